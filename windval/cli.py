@@ -1,0 +1,243 @@
+"""The ``windval`` command: parses arguments and calls the Python API, nothing more.
+
+Data and usage problems end with exit status 2 and one line
+``windval: error: <file>:<line>: <what and what to do>``; a traceback is shown
+only with ``--debug``.
+"""
+
+from __future__ import annotations
+
+import sys
+import traceback
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import click
+import numpy as np
+import yaml
+
+from windval._version import __version__
+from windval.errors import ConfigError, WindvalError
+
+__all__ = ["main", "cli"]
+
+_DEBUG = {"on": False}
+
+
+def _parse_option(text: str) -> tuple[str, Any]:
+    if "=" not in text:
+        raise click.BadParameter(f"{text!r} is not KEY=VALUE", param_hint="--option")
+    key, value = text.split("=", 1)
+    try:
+        parsed = yaml.safe_load(value) if value else ""
+    except yaml.YAMLError:
+        parsed = value
+    return key.strip(), parsed
+
+
+def _reader_options(
+    fmt: str | None, utc_offset: str | None, instrument: str | None, option: Sequence[str]
+) -> dict[str, Any]:
+    options: dict[str, Any] = dict(_parse_option(o) for o in option)
+    if utc_offset is not None:
+        options["utc_offset"] = utc_offset
+    if instrument is not None:
+        options["descriptor"] = instrument
+    return options
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, "--version", prog_name="windval")
+@click.option("--debug", is_flag=True, help="Show the full traceback of an error.")
+def cli(debug: bool) -> None:
+    """windval: wind from multirotor drone motion, validated against ground sensors.
+
+    Read SoDAR, sonic anemometer and UAS flight-log files into CF NetCDF,
+    estimate wind with the DRBWindPro method and validate it.
+    """
+    _DEBUG["on"] = debug
+
+
+_format_opt = click.option(
+    "--format", "fmt", metavar="NAME", help="Reader to use (default: recognised from content)."
+)
+_utc_opt = click.option(
+    "--utc-offset",
+    metavar="HOURS",
+    help="UTC offset of the instrument clock, local = UTC + HOURS (e.g. -4 for EDT).",
+)
+_instr_opt = click.option(
+    "--instrument",
+    metavar="DESCRIPTOR",
+    help="Instrument descriptor name (see instruments/) or path to a YAML file.",
+)
+_option_opt = click.option(
+    "--option",
+    "option",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Further reader option (repeatable), e.g. start_time=2018-06-05T13:00:00Z.",
+)
+
+
+@cli.command()
+@click.argument("inputs", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option(
+    "-o", "--output", required=True, type=click.Path(dir_okay=False), help="NetCDF file to write."
+)
+@_format_opt
+@_utc_opt
+@_instr_opt
+@_option_opt
+def convert(
+    inputs: tuple[str, ...],
+    output: str,
+    fmt: str | None,
+    utc_offset: str | None,
+    instrument: str | None,
+    option: tuple[str, ...],
+) -> None:
+    """Convert raw files of one instrument into one CF NetCDF file.
+
+    Several INPUTS of one instrument are concatenated along time. The output
+    is written atomically and never over an input file.
+    """
+    from windval.io import to_netcdf
+    from windval.io.combine import open_datasets
+
+    out = Path(output).resolve()
+    for path in inputs:
+        if Path(path).resolve() == out:
+            raise ConfigError("the output would overwrite an input file; choose another -o", path)
+    options = _reader_options(fmt, utc_offset, instrument, option)
+    ds = open_datasets(list(inputs), format=fmt, **options)
+    to_netcdf(ds, output)
+    click.echo(
+        f"wrote {output}: {ds.attrs.get('windval_format', '?')}, "
+        f"{ds.attrs.get('windval_records_read', '?')} records, "
+        f"{ds.attrs.get('windval_records_dropped', 0)} dropped"
+    )
+
+
+def _span(ds: Any) -> str:
+    if "time" not in ds.coords or ds["time"].size == 0:
+        return "no time axis"
+    t = ds["time"].values
+    start = np.datetime_as_string(t[0], unit="s").replace("T", " ")
+    end = np.datetime_as_string(t[-1], unit="s").replace("T", " ")
+    return f"{start} .. {end} UTC ({t.size} time steps)"
+
+
+def _heights(ds: Any) -> str:
+    if "height" not in ds.coords:
+        return "none"
+    h = ds["height"].values
+    if h.size == 0:
+        return "none"
+    steps = np.unique(np.round(np.diff(np.sort(h)), 3)) if h.size > 1 else np.array([])
+    step = f", step {steps[0]:g} m" if steps.size == 1 else ""
+    return f"{h.min():g} .. {h.max():g} m ({h.size} levels{step})"
+
+
+@cli.command()
+@click.argument("input_", metavar="INPUT", type=click.Path(dir_okay=False))
+@_format_opt
+@_utc_opt
+@_instr_opt
+@_option_opt
+def info(
+    input_: str,
+    fmt: str | None,
+    utc_offset: str | None,
+    instrument: str | None,
+    option: tuple[str, ...],
+) -> None:
+    """Describe a file: format, instrument, time span, heights, variables, counts."""
+    from windval.io import READERS, open_dataset
+
+    ds = open_dataset(input_, format=fmt, **_reader_options(fmt, utc_offset, instrument, option))
+    name = str(ds.attrs.get("windval_format", fmt or "?"))
+    reader = READERS.get(name)
+    click.echo(f"file:        {input_}")
+    click.echo(f"format:      {name}" + (f" ({reader.description})" if reader else ""))
+    click.echo(f"instrument:  {ds.attrs.get('source', 'unknown')}")
+    click.echo(f"time span:   {_span(ds)}")
+    click.echo(f"heights:     {_heights(ds)}")
+    click.echo(
+        f"records:     {ds.attrs.get('windval_records_read', '?')} read, "
+        f"{ds.attrs.get('windval_records_flagged', '?')} flagged, "
+        f"{ds.attrs.get('windval_records_dropped', '?')} dropped"
+    )
+    click.echo(f"dropped:     {ds.attrs.get('windval_drop_reasons', 'none')}")
+    if ds.attrs.get("windval_notes"):
+        click.echo(f"notes:       {ds.attrs['windval_notes']}")
+    click.echo("variables:")
+    for vname, var in ds.data_vars.items():
+        std = var.attrs.get("standard_name", "")
+        units = var.attrs.get("units", "")
+        click.echo(f"  {vname:<36} {std:<36} {units:<10} {'x'.join(map(str, var.shape))}")
+
+
+@cli.command()
+def formats() -> None:
+    """List the file formats windval reads."""
+    from windval.io import READERS
+
+    for reader in sorted(READERS.values(), key=lambda r: r.name):
+        ext = " ".join(reader.extensions)
+        click.echo(f"{reader.name:<18} {reader.description}" + (f"  [{ext}]" if ext else ""))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit status.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments without the program name (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 on success, 2 for data or usage errors, 1 for internal errors.
+    """
+    args = list(sys.argv[1:] if argv is None else argv)
+    _DEBUG["on"] = "--debug" in args
+    try:
+        cli.main(args=args, prog_name="windval", standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        return int(exc.exit_code or 0)
+    except click.exceptions.Abort:
+        click.echo("windval: aborted", err=True)
+        return 1
+    except click.UsageError as exc:
+        hint = f" (see 'windval {exc.ctx.command.name} --help')" if exc.ctx else ""
+        click.echo(f"windval: error: {exc.format_message()}{hint}", err=True)
+        return 2
+    except WindvalError as exc:
+        if _DEBUG["on"]:
+            traceback.print_exc()
+        click.echo(f"windval: error: {exc.format()}", err=True)
+        return 2
+    except (OSError, click.ClickException) as exc:
+        if _DEBUG["on"]:
+            traceback.print_exc()
+        where = f"{exc.filename}: " if isinstance(exc, OSError) and exc.filename else ""
+        msg = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        click.echo(f"windval: error: {where}{msg}", err=True)
+        return 2
+    except Exception as exc:  # last line of defence: never a raw traceback
+        if _DEBUG["on"]:
+            traceback.print_exc()
+        click.echo(
+            f"windval: internal error: {type(exc).__name__}: {exc} "
+            "(this is a bug in windval; rerun with --debug and report it)",
+            err=True,
+        )
+        return 1
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,211 @@
+"""Helpers shared by the text readers: bytes, lines, time zones, time order."""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from windval.errors import ConfigError, DataError, FormatError
+from windval.io.report import ReadReport
+
+__all__ = [
+    "read_bytes",
+    "text_lines",
+    "resolve_utc_offset",
+    "parse_utc_token",
+    "sort_and_dedupe_time",
+    "check_options",
+    "nothing_left",
+]
+
+
+def read_bytes(path: str | os.PathLike[str]) -> bytes:
+    """Read a whole file, turning OS errors into :class:`FormatError`.
+
+    Parameters
+    ----------
+    path : path-like
+
+    Returns
+    -------
+    bytes
+    """
+    try:
+        return Path(path).read_bytes()
+    except IsADirectoryError:
+        raise FormatError("is a directory, not a data file", path=path) from None
+    except FileNotFoundError:
+        raise FormatError("file not found", path=path) from None
+    except OSError as exc:
+        raise FormatError(f"cannot read file: {exc.strerror or exc}", path=path) from None
+
+
+def text_lines(data: bytes) -> list[str]:
+    """Split raw bytes into lines (any of LF, CRLF, CR), decoded as Latin-1.
+
+    Latin-1 maps every byte to a character, so decoding never fails and
+    byte-level control characters (STX/ETX) survive for the parsers.
+
+    Parameters
+    ----------
+    data : bytes
+
+    Returns
+    -------
+    list of str
+        Lines without their terminators; index ``i`` is line ``i + 1``.
+    """
+    return data.decode("latin-1").splitlines()
+
+
+_UTC_TOKEN = re.compile(r"^UTC([+-])(\d{1,2})(?::?(\d{2}))?$")
+
+
+def parse_utc_token(token: str) -> float | None:
+    """Parse a ``UTC±hh[[:]mm]`` zone token into an offset in hours.
+
+    Parameters
+    ----------
+    token : str
+        e.g. ``"UTC-08"``, ``"UTC+05:30"``, ``"UTC"``.
+
+    Returns
+    -------
+    float or None
+        Hours to *add to UTC* to get the local time (``UTC-08`` -> ``-8.0``),
+        or None when the token is not a zone token.
+    """
+    if token == "UTC":
+        return 0.0
+    m = _UTC_TOKEN.match(token)
+    if not m:
+        return None
+    hours = int(m.group(2)) + int(m.group(3) or 0) / 60.0
+    return -hours if m.group(1) == "-" else hours
+
+
+def resolve_utc_offset(
+    option: float | str | None,
+    descriptor: Mapping[str, object] | None,
+    path: str | os.PathLike[str],
+    *,
+    required: bool,
+    what: str,
+) -> float | None:
+    """Decide the UTC offset of local time stamps, or fail clearly.
+
+    Parameters
+    ----------
+    option : float or str or None
+        ``utc_offset`` given by the user (hours, local = UTC + offset); a
+        string like ``"UTC-04"`` or ``"-4"`` is accepted.
+    descriptor : mapping or None
+        The instrument descriptor's ``reader`` options (key ``utc_offset_h``).
+    path : path-like
+        The file, for the error message.
+    required : bool
+        When True and no offset is known, raise :class:`DataError`.
+    what : str
+        Short description of the time stamps (for the message).
+
+    Returns
+    -------
+    float or None
+        Offset in hours, None when unknown and not required.
+    """
+    for value in (option, (descriptor or {}).get("utc_offset_h")):
+        if value is None:
+            continue
+        if isinstance(value, str):
+            parsed = parse_utc_token(value.strip())
+            if parsed is None:
+                try:
+                    parsed = float(value)
+                except ValueError:
+                    raise ConfigError(
+                        f"utc_offset {value!r} is not a number of hours or a UTC+hh token"
+                    ) from None
+            value = parsed
+        offset = float(value)  # type: ignore[arg-type]
+        if not -14.0 <= offset <= 14.0:
+            raise ConfigError(f"utc_offset {offset} h is outside -14..+14 h")
+        return offset
+    if required:
+        raise DataError(
+            f"{what} carry no time zone; give the UTC offset of the instrument clock "
+            "(--utc-offset HOURS, local = UTC + HOURS, e.g. -4 for EDT; or utc_offset_h in "
+            "the instrument descriptor or campaign file)",
+            path=path,
+        )
+    return None
+
+
+def sort_and_dedupe_time(ds: xr.Dataset, report: ReadReport) -> xr.Dataset:
+    """Sort a dataset by ``time`` and drop repeated time stamps (first kept).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Dataset with a ``time`` dimension.
+    report : ReadReport
+        Receives a count of the duplicates dropped.
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    t = ds["time"].values
+    order = np.argsort(t, kind="stable")
+    if not np.all(order == np.arange(t.size)):
+        report.notes.append("records were not in time order; sorted by time")
+        ds = ds.isel(time=order)
+        t = ds["time"].values
+    if t.size > 1:
+        dup = np.concatenate([[False], t[1:] == t[:-1]])
+        if dup.any():
+            report.drop("duplicate time stamp (first record kept)", count=int(dup.sum()))
+            ds = ds.isel(time=np.flatnonzero(~dup))
+    return ds
+
+
+def check_options(options: Mapping[str, object], allowed: set[str], fmt: str) -> None:
+    """Reject reader options the reader does not know.
+
+    Parameters
+    ----------
+    options : mapping
+        Options passed by the user.
+    allowed : set of str
+        Names the reader accepts.
+    fmt : str
+        Format name, for the message.
+    """
+    unknown = sorted(set(options) - allowed)
+    if unknown:
+        raise ConfigError(
+            f"unknown option(s) for format {fmt!r}: {', '.join(unknown)}; "
+            f"known: {', '.join(sorted(allowed)) or 'none'}"
+        )
+
+
+def nothing_left(path: str | os.PathLike[str], report: ReadReport, what: str) -> DataError:
+    """Build the error raised when a file held no usable record.
+
+    Parameters
+    ----------
+    path : path-like
+    report : ReadReport
+    what : str
+        What was expected (e.g. "WindSonic messages").
+
+    Returns
+    -------
+    DataError
+    """
+    reasons = report.reasons_text() or "no recognisable records"
+    return DataError(f"no valid {what} found ({reasons})", path=path)

@@ -1,0 +1,153 @@
+"""CF NetCDF output (atomic) and reading windval's own NetCDF files back.
+
+The encoding is chosen so that files pass ``compliance-checker --test=cf:1.8``
+with no high-priority failure and reopen into an identical dataset:
+
+* ``time`` (and time bounds) as float64 *microseconds* since 1970-01-01 UTC,
+  which holds every microsecond time stamp exactly (the contract keeps time
+  at microsecond resolution); ``calendar = "standard"``.
+* No ``_FillValue`` on coordinates or bounds (CF forbids it on coordinates).
+* Integer QC variables without fill values; float data with NaN fill.
+
+Files are written to a temporary file in the target folder, flushed to disk
+and renamed over the target, so a reader never sees a half-written file.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from windval.errors import DataError, FormatError
+from windval.io.registry import Reader, register
+
+__all__ = ["to_netcdf", "read_netcdf", "atomic_write_path"]
+
+_TIME_UNITS = "microseconds since 1970-01-01 00:00:00"
+
+
+def _encoding(ds: xr.Dataset) -> dict[str, dict[str, object]]:
+    enc: dict[str, dict[str, object]] = {}
+    bounds = {v.attrs["bounds"] for v in ds.variables.values() if "bounds" in v.attrs}
+    for name, var in ds.variables.items():
+        e: dict[str, object] = {}
+        if np.issubdtype(var.dtype, np.datetime64):
+            e.update(units=_TIME_UNITS, calendar="standard", dtype="float64")
+        if name in ds.coords or name in bounds or not np.issubdtype(var.dtype, np.floating):
+            e["_FillValue"] = None
+        if np.issubdtype(var.dtype, np.floating) and name not in ds.coords and name not in bounds:
+            e["zlib"] = True
+            e["complevel"] = 4
+        enc[str(name)] = e
+    return enc
+
+
+def _clean_attrs(attrs: dict[object, object]) -> dict[str, object]:
+    out: dict[str, object] = {}
+    for key, value in attrs.items():
+        if value is None:
+            continue
+        if isinstance(value, bool | np.bool_):
+            value = int(value)
+        elif isinstance(value, list | tuple):
+            value = np.asarray(value)
+        elif isinstance(value, dict):
+            value = str(value)
+        out[str(key)] = value
+    return out
+
+
+def _prepared(ds: xr.Dataset) -> xr.Dataset:
+    out = ds.copy(deep=False)
+    out.attrs = _clean_attrs(dict(ds.attrs))
+    for name in out.variables:
+        out[name].attrs = _clean_attrs(dict(out[name].attrs))
+        out[name].encoding = {}
+    return out
+
+
+def atomic_write_path(target: str | os.PathLike[str]) -> tuple[Path, Path]:
+    """Return ``(target, temporary)`` paths for an atomic write into ``target``'s folder.
+
+    Parameters
+    ----------
+    target : path-like
+
+    Returns
+    -------
+    tuple of pathlib.Path
+    """
+    target = Path(target)
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise DataError(f"output folder {str(folder)!r} does not exist", path=target)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+    os.close(fd)
+    return target, Path(tmp)
+
+
+def to_netcdf(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
+    """Write a dataset as CF NetCDF-4, atomically.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A dataset following the windval data contract.
+    path : path-like
+        Target file; replaced only once the new file is complete.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+    """
+    target, tmp = atomic_write_path(path)
+    try:
+        prepared = _prepared(ds)
+        prepared.to_netcdf(tmp, format="NETCDF4", engine="netcdf4", encoding=_encoding(prepared))
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return target
+
+
+def read_netcdf(path: str | os.PathLike[str], *, descriptor: object = None) -> xr.Dataset:
+    """Read a NetCDF file fully into memory (the file is closed afterwards).
+
+    Parameters
+    ----------
+    path : path-like
+    descriptor : ignored
+        Accepted for a uniform reader signature.
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    try:
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            return ds.load()
+    except (OSError, ValueError) as exc:
+        raise FormatError(f"cannot read NetCDF file: {exc}", path=path) from None
+
+
+def _sniff(head: bytes, path: str) -> int:
+    return 100 if head[:4] == b"\x89HDF" or head[:3] == b"CDF" else 0
+
+
+register(
+    Reader(
+        name="netcdf",
+        description="NetCDF file (e.g. one written by windval)",
+        sniff=_sniff,
+        read=read_netcdf,
+        extensions=(".nc", ".nc4", ".cdf"),
+    )
+)
