@@ -130,11 +130,14 @@ def _span(ds: Any) -> str:
 
 
 def _heights(ds: Any) -> str:
-    if "height" not in ds.coords:
+    if "height" not in ds.variables:
         return "none"
     h = ds["height"].values
+    h = h[np.isfinite(h)]
     if h.size == 0:
         return "none"
+    if "height" not in ds.coords:
+        return f"{h.min():.1f} .. {h.max():.1f} m above ground (aircraft)"
     steps = np.unique(np.round(np.diff(np.sort(h)), 3)) if h.size > 1 else np.array([])
     step = f", step {steps[0]:g} m" if steps.size == 1 else ""
     return f"{h.min():g} .. {h.max():g} m ({h.size} levels{step})"
@@ -172,11 +175,39 @@ def info(
     click.echo(f"dropped:     {ds.attrs.get('windval_drop_reasons', 'none')}")
     if ds.attrs.get("windval_notes"):
         click.echo(f"notes:       {ds.attrs['windval_notes']}")
+    if "time_reference" in ds.attrs:
+        click.echo(f"time:        {ds.attrs['time_reference']}")
+        if ds.attrs.get("time_fit_fixes_used"):
+            click.echo(
+                f"time fit:    {ds.attrs['time_fit_fixes_used']} fixes "
+                f"({ds.attrs.get('time_fit_fixes_rejected', 0)} rejected), clock drift "
+                f"{ds.attrs.get('time_fit_drift_ppm', float('nan')):.1f} ppm, residual std "
+                f"{1e3 * float(ds.attrs.get('time_fit_residual_std_s', float('nan'))):.1f} ms"
+            )
+    if "segment_kind" in ds:
+        _echo_segments(ds)
     click.echo("variables:")
     for vname, var in ds.data_vars.items():
         std = var.attrs.get("standard_name", "")
         units = var.attrs.get("units", "")
         click.echo(f"  {vname:<36} {std:<36} {units:<10} {'x'.join(map(str, var.shape))}")
+
+
+def _echo_segments(ds: Any) -> None:
+    click.echo("segments:")
+    click.echo(
+        f"  {'kind':<18} {'start (UTC)':<21} {'duration':>9} {'ascent':>8} {'height':>7}  mode"
+    )
+    for i in range(ds.sizes.get("segment", 0)):
+        start = ds["segment_start"].values[i]
+        dur = (ds["segment_end"].values[i] - start) / np.timedelta64(1, "s")
+        click.echo(
+            f"  {ds['segment_kind'].values[i]!s:<18} "
+            f"{np.datetime_as_string(start, unit='s').replace('T', ' '):<21} "
+            f"{dur:>8.1f}s {float(ds['segment_mean_ascent_rate'].values[i]):>6.2f}m/s "
+            f"{float(ds['segment_mean_height'].values[i]):>6.1f}m  "
+            f"{ds['segment_flight_mode'].values[i]}"
+        )
 
 
 @cli.command()

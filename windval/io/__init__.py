@@ -8,7 +8,15 @@ from windval.io.netcdf import to_netcdf
 from windval.io.registry import READERS, open_dataset, sniff_format
 
 # Instrument readers register themselves on import; each is optional until written.
-for _module in ("gill_windsonic", "asc_sodar", "remtech_sodar"):
+for _module in (
+    "gill_windsonic",
+    "asc_sodar",
+    "remtech_sodar",
+    "dataflash_streams",
+    "tlog",
+    "ulog",
+    "uas_csv",
+):
     try:
         __import__(f"windval.io.{_module}")
     except ModuleNotFoundError as _exc:  # pragma: no cover - during development only

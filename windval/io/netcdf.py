@@ -28,6 +28,8 @@ from windval.io.registry import Reader, register
 __all__ = ["to_netcdf", "read_netcdf", "atomic_write_path"]
 
 _TIME_UNITS = "microseconds since 1970-01-01 00:00:00"
+#: Attributes that are always arrays in windval datasets, even with one element.
+_ARRAY_ATTRS = ("flag_masks", "flag_values", "valid_range", "actual_range")
 
 
 def _encoding(ds: xr.Dataset) -> dict[str, dict[str, object]]:
@@ -133,9 +135,14 @@ def read_netcdf(path: str | os.PathLike[str], *, descriptor: object = None) -> x
     """
     try:
         with xr.open_dataset(path, engine="netcdf4") as ds:
-            return ds.load()
+            ds = ds.load()
     except (OSError, ValueError) as exc:
         raise FormatError(f"cannot read NetCDF file: {exc}", path=path) from None
+    for var in ds.variables.values():
+        for key in _ARRAY_ATTRS:
+            if key in var.attrs:  # NetCDF returns one-element arrays as scalars
+                var.attrs[key] = np.atleast_1d(var.attrs[key])
+    return ds
 
 
 def _sniff(head: bytes, path: str) -> int:

@@ -1,0 +1,233 @@
+"""GPS time to UTC, and the fit of an autopilot's boot clock against GPS.
+
+Two facts drive this module (see ``docs/uas-logs.md``):
+
+* GPS time runs ahead of UTC by the leap seconds inserted since 1980: 17 s
+  from 2015-07-01 to 2016-12-31 and 18 s from 2017-01-01 (no leap second
+  since). pymavlink assumes 18 s for every log, so its times for 2016 logs are
+  a second late; windval uses the table below.
+* The autopilot's crystal drifts by tens of ppm against GPS, so one constant
+  offset is not enough for a long flight: :func:`fit_boot_clock` fits
+  ``UTC = a + b * boot_time`` robustly over every good fix and reports the
+  residual scatter.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from windval.errors import DataError
+
+__all__ = ["GPS_EPOCH", "LEAP_SECONDS", "gps_to_utc", "gps_minus_utc", "ClockFit", "fit_boot_clock"]
+
+#: The GPS time origin, 1980-01-06 00:00:00 (UTC and GPS agreed then).
+GPS_EPOCH = np.datetime64("1980-01-06T00:00:00", "ns")
+
+#: (UTC date from which the offset holds, GPS - UTC in seconds).
+LEAP_SECONDS: tuple[tuple[str, int], ...] = (
+    ("1981-07-01", 1),
+    ("1982-07-01", 2),
+    ("1983-07-01", 3),
+    ("1985-07-01", 4),
+    ("1988-01-01", 5),
+    ("1990-01-01", 6),
+    ("1991-01-01", 7),
+    ("1992-07-01", 8),
+    ("1993-07-01", 9),
+    ("1994-07-01", 10),
+    ("1996-01-01", 11),
+    ("1997-07-01", 12),
+    ("1999-01-01", 13),
+    ("2006-01-01", 14),
+    ("2009-01-01", 15),
+    ("2012-07-01", 16),
+    ("2015-07-01", 17),
+    ("2017-01-01", 18),
+)
+
+_LEAP_UTC = np.array([np.datetime64(d, "ns") for d, _ in LEAP_SECONDS])
+_LEAP_VAL = np.array([n for _, n in LEAP_SECONDS], dtype=np.int64)
+
+
+def gps_minus_utc(gps_time: np.ndarray) -> np.ndarray:
+    """Return GPS − UTC (whole seconds) in force at each GPS time.
+
+    Parameters
+    ----------
+    gps_time : numpy.ndarray of datetime64[ns]
+        Times on the GPS time scale.
+
+    Returns
+    -------
+    numpy.ndarray of int64
+        Leap-second offsets [s].
+    """
+    gps_time = np.asarray(gps_time, dtype="datetime64[ns]")
+    # A leap second applies from its UTC date, i.e. from GPS time date + new offset.
+    thresholds = _LEAP_UTC + (_LEAP_VAL * 1_000_000_000).astype("timedelta64[ns]")
+    idx = np.searchsorted(thresholds, gps_time, side="right")
+    out = np.zeros(gps_time.shape, dtype=np.int64)
+    has = idx > 0
+    out[has] = _LEAP_VAL[idx[has] - 1]
+    return out
+
+
+def gps_to_utc(week: np.ndarray, ms_of_week: np.ndarray) -> np.ndarray:
+    """Convert GPS week and milliseconds of week to UTC.
+
+    Parameters
+    ----------
+    week : array_like of int
+        GPS week number (continuous, not modulo 1024).
+    ms_of_week : array_like
+        Milliseconds since the start of the GPS week [ms].
+
+    Returns
+    -------
+    numpy.ndarray of datetime64[ns]
+        UTC times.
+    """
+    week = np.asarray(week, dtype=np.int64)
+    ms = np.asarray(ms_of_week, dtype=np.float64)
+    ns = week * 604_800 * 1_000_000_000 + np.round(ms * 1e6).astype(np.int64)
+    gps = GPS_EPOCH + ns.astype("timedelta64[ns]")
+    leap = gps_minus_utc(gps)
+    return gps - (leap * 1_000_000_000).astype("timedelta64[ns]")
+
+
+@dataclass(frozen=True)
+class ClockFit:
+    """A linear map from autopilot boot time to UTC.
+
+    Attributes
+    ----------
+    boot_ref_us : int
+        Boot time of the reference point [µs].
+    utc_ref : numpy.datetime64
+        UTC at the reference point.
+    rate : float
+        UTC seconds per boot second (1 + drift).
+    n_used, n_rejected : int
+        Fixes used and rejected as outliers.
+    residual_std_s, residual_p025_s, residual_p975_s, residual_max_abs_s : float
+        Scatter of the residuals of the used fixes [s].
+    source : str
+        What the fixes were (e.g. ``"GPS GWk/GMS at GPA.SMS"``).
+    """
+
+    boot_ref_us: int
+    utc_ref: np.datetime64
+    rate: float
+    n_used: int
+    n_rejected: int
+    residual_std_s: float
+    residual_p025_s: float
+    residual_p975_s: float
+    residual_max_abs_s: float
+    source: str
+
+    @property
+    def drift_ppm(self) -> float:
+        """Clock drift of the autopilot against GPS [ppm] (negative: boot clock fast)."""
+        return (self.rate - 1.0) * 1e6
+
+    def to_utc(self, boot_us: np.ndarray) -> np.ndarray:
+        """Map boot times [µs] to UTC (``datetime64[ns]``, rounded to µs)."""
+        dt_s = (np.asarray(boot_us, dtype=np.float64) - self.boot_ref_us) * 1e-6 * self.rate
+        us = np.round(dt_s * 1e6).astype(np.int64)
+        base = self.utc_ref.astype("datetime64[us]")
+        return (base + us.astype("timedelta64[us]")).astype("datetime64[ns]")
+
+    def to_attrs(self) -> dict[str, object]:
+        """Global attributes describing the fit."""
+        return {
+            "time_reference": self.source,
+            "time_fit_drift_ppm": round(self.drift_ppm, 3),
+            "time_fit_fixes_used": int(self.n_used),
+            "time_fit_fixes_rejected": int(self.n_rejected),
+            "time_fit_residual_std_s": round(self.residual_std_s, 6),
+            "time_fit_residual_p025_s": round(self.residual_p025_s, 6),
+            "time_fit_residual_p975_s": round(self.residual_p975_s, 6),
+            "time_fit_residual_max_abs_s": round(self.residual_max_abs_s, 6),
+        }
+
+
+def fit_boot_clock(
+    boot_us: np.ndarray,
+    utc: np.ndarray,
+    *,
+    source: str,
+    reject_sigma: float = 5.0,
+    iterations: int = 4,
+) -> ClockFit:
+    """Fit ``UTC = a + b * boot`` over GPS fixes, rejecting outliers.
+
+    Parameters
+    ----------
+    boot_us : array_like
+        Boot-clock time of each fix [µs].
+    utc : array_like of datetime64
+        UTC of each fix.
+    source : str
+        Description of the fixes, stored in the result.
+    reject_sigma : float
+        Fixes farther than this many robust standard deviations (1.4826·MAD,
+        at least 1 ms) from the fit are rejected, iteratively.
+    iterations : int
+        Number of fit/reject rounds.
+
+    Returns
+    -------
+    ClockFit
+
+    Raises
+    ------
+    DataError
+        With no usable fix.
+    """
+    boot = np.asarray(boot_us, dtype=np.float64)
+    t = np.asarray(utc, dtype="datetime64[ns]")
+    ok = np.isfinite(boot) & ~np.isnat(t)
+    boot, t = boot[ok], t[ok]
+    if boot.size == 0:
+        raise DataError(
+            "the log has no GPS fix with a valid time, so its clock cannot be tied to UTC; "
+            "give the UTC time of the first sample (start_time option)"
+        )
+    ref_b = float(np.median(boot))
+    ref_i = int(np.argmin(np.abs(boot - ref_b)))
+    ref_b = float(boot[ref_i])
+    ref_t = t[ref_i]
+    x = (boot - ref_b) * 1e-6
+    y = (t - ref_t).astype(np.int64) * 1e-9 - x  # UTC - boot, relative [s]
+    use = np.ones(x.size, dtype=bool)
+    a, c = float(np.median(y)), 0.0
+    for _ in range(iterations):
+        if use.sum() >= 2 and np.ptp(x[use]) > 1.0:
+            c, a = np.polyfit(x[use], y[use], 1)
+        else:
+            c, a = 0.0, float(np.median(y[use]))
+        res = y - (a + c * x)
+        scale = max(1.4826 * float(np.median(np.abs(res[use] - np.median(res[use])))), 1e-3)
+        new_use = np.abs(res) <= reject_sigma * scale
+        if new_use.sum() == 0 or np.array_equal(new_use, use):
+            use = new_use if new_use.sum() else use
+            break
+        use = new_use
+    res = (y - (a + c * x))[use]
+    rate = 1.0 + c
+    utc_ref = ref_t + np.timedelta64(int(round(a * 1e9)), "ns")
+    return ClockFit(
+        boot_ref_us=int(round(ref_b)),
+        utc_ref=utc_ref,
+        rate=float(rate),
+        n_used=int(use.sum()),
+        n_rejected=int((~use).sum()),
+        residual_std_s=float(np.std(res)) if res.size > 1 else 0.0,
+        residual_p025_s=float(np.percentile(res, 2.5)),
+        residual_p975_s=float(np.percentile(res, 97.5)),
+        residual_max_abs_s=float(np.max(np.abs(res))),
+        source=source,
+    )
