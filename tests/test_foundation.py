@@ -175,3 +175,27 @@ def test_xarray_backend_opens_netcdf_written_by_windval(tmp_path):
     path = to_netcdf(ds, tmp_path / "x.nc")
     back = xr.open_dataset(path, engine=WindvalBackendEntrypoint)
     xr.testing.assert_identical(ds, back)
+
+
+def test_text_lines_split_only_on_line_breaks():
+    from windval.io.common import text_lines
+
+    assert text_lines(b"a\r\nb\rc\nd\x0ce\x1cf\n") == ["a", "b", "c", "d\x0ce\x1cf"]
+    assert text_lines(b"") == []
+
+
+def test_add_qc_keeps_extra_attributes_and_single_flag_round_trip(tmp_path):
+    ds = _profile_dataset().drop_vars("qc_wind_speed")
+    ds["wind_speed"].attrs.pop("ancillary_variables")
+    schema.add_qc(ds, "wind_speed", {"gap": (np.isnan(ds["wind_speed"].values), "missing")})
+    ds["qc_wind_speed"].attrs["threshold"] = 4.5
+    schema.add_qc(ds, "wind_speed", {"gap": (np.zeros((2, 3), bool), "missing")})
+    assert ds["qc_wind_speed"].attrs["threshold"] == 4.5
+    path = to_netcdf(ds, tmp_path / "one.nc")
+    xr.testing.assert_identical(ds, windval.open_dataset(path))
+
+
+@pytest.mark.parametrize("bad", [[1], {"h": 1}, True])
+def test_utc_offset_of_wrong_type_is_a_config_error(bad):
+    with pytest.raises(ConfigError):
+        resolve_utc_offset(bad, None, "f", required=True, what="x")

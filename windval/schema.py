@@ -265,10 +265,9 @@ def add_qc(
         mask_arr = mask.values if isinstance(mask, xr.DataArray) else np.asarray(mask)
         mask_arr = np.broadcast_to(mask_arr.astype(bool), data.shape)
         values[mask_arr] |= _QC_DTYPE(bit)
-    ds[qc_name] = xr.Variable(
-        data.dims,
-        values,
-        attrs={
+    attrs = dict(ds[qc_name].attrs) if qc_name in ds else {}
+    attrs.update(
+        {
             "long_name": f"quality flags for {var}",
             "standard_name": "quality_flag",
             "units": "1",
@@ -276,8 +275,9 @@ def add_qc(
             "flag_meanings": " ".join(meanings),
             "flag_descriptions": " | ".join(descriptions),
             "comment": "bit set = test failed; 0 = all tests passed; raw values are kept",
-        },
+        }
     )
+    ds[qc_name] = xr.Variable(data.dims, values, attrs=attrs)
     ancillary = data.attrs.get("ancillary_variables", "").split()
     if qc_name not in ancillary:
         ancillary.append(qc_name)

@@ -60,9 +60,13 @@ def text_lines(data: bytes) -> list[str]:
     list of str
         Lines without their terminators; index ``i`` is line ``i + 1``.
     """
-    return data.decode("latin-1").splitlines()
+    lines = _LINE_BREAK.split(data.decode("latin-1"))
+    if lines and lines[-1] == "":
+        lines.pop()
+    return lines
 
 
+_LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _UTC_TOKEN = re.compile(r"^UTC([+-])(\d{1,2})(?::?(\d{2}))?$")
 
 
@@ -121,6 +125,8 @@ def resolve_utc_offset(
     for value in (option, (descriptor or {}).get("utc_offset_h")):
         if value is None:
             continue
+        if isinstance(value, bool) or not isinstance(value, str | int | float):
+            raise ConfigError(f"utc_offset {value!r} is not a number of hours")
         if isinstance(value, str):
             parsed = parse_utc_token(value.strip())
             if parsed is None:
