@@ -31,9 +31,7 @@ def _profile_dataset() -> xr.Dataset:
             featureType="timeSeriesProfile",
         ),
     )
-    schema.add_qc(
-        ds, "wind_speed", {"too_fast": (speed > 4.5, "speed above 4.5 m/s")}
-    )
+    schema.add_qc(ds, "wind_speed", {"too_fast": (speed > 4.5, "speed above 4.5 m/s")})
     schema.add_qc(ds, "wind_speed", {"gap": (np.isnan(speed), "missing value")})
     return ds
 
@@ -125,9 +123,7 @@ def test_resolve_utc_offset_rules():
 
 def test_descriptor_errors_point_at_the_yaml_line(tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text(
-        "id: x\nkind: sodar\nmake: ASC\nmodel: m\nname: n\nformat: asc_sdr\nspecs: 1\n"
-    )
+    bad.write_text("id: x\nkind: sodar\nmake: ASC\nmodel: m\nname: n\nformat: asc_sdr\nspecs: 1\n")
     with pytest.raises(ConfigError) as err:
         load_descriptor(bad)
     assert err.value.line == 7
