@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -228,3 +230,46 @@ def test_grid_interpolates_and_keeps_gaps():
     yaw = ds["platform_yaw"].values
     assert np.all((yaw[~gap] >= 0) & (yaw[~gap] < 360))
     assert np.nanmax(np.abs(np.diff(np.unwrap(np.radians(yaw[~gap]))))) < np.radians(1)
+
+
+@pytest.fixture(scope="module")
+def bin_head(samples) -> bytes:
+    return (samples / BIN_364).read_bytes()[:60_000]
+
+
+def _open_bytes(tmp_path_factory, data: bytes):
+    path = tmp_path_factory.mktemp("fuzz") / "x.bin"
+    path.write_bytes(data)
+    try:
+        return windval.open_dataset(path, format="dataflash")
+    except windval.WindvalError:
+        return None
+
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(
+    max_examples=int(os.environ.get("WINDVAL_FUZZ_EXAMPLES", 40)), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    cuts=st.lists(st.tuples(st.integers(0, 59_999), st.binary(max_size=40)), max_size=6),
+    length=st.integers(2_000, 60_000),
+)
+def test_damaged_logs_give_a_state_or_our_error(bin_head, tmp_path_factory, cuts, length):
+    data = bytearray(bin_head[:length])
+    for pos, junk in cuts:
+        pos = min(pos, len(data))
+        data[pos : pos + len(junk)] = junk
+    ds = _open_bytes(tmp_path_factory, bytes(data))
+    if ds is not None:
+        assert schema.validate(ds) == []
+
+
+@settings(
+    max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(st.binary(max_size=3000))
+def test_arbitrary_bytes_as_dataflash(tmp_path_factory, data):
+    _open_bytes(tmp_path_factory, b"\xa3\x95\x80" + data)
