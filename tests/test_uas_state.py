@@ -251,7 +251,9 @@ from hypothesis import strategies as st  # noqa: E402
 
 
 @settings(
-    max_examples=int(os.environ.get("WINDVAL_FUZZ_EXAMPLES", 40)), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=int(os.environ.get("WINDVAL_FUZZ_EXAMPLES", 40)),
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(
     cuts=st.lists(st.tuples(st.integers(0, 59_999), st.binary(max_size=40)), max_size=6),

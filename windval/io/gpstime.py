@@ -47,6 +47,8 @@ LEAP_SECONDS: tuple[tuple[str, int], ...] = (
     ("2017-01-01", 18),
 )
 
+# Boot times more than 100 years from the reference map to NaT (corrupt stamps).
+_MAX_SPAN_S = 100 * 365.25 * 86400.0
 _LEAP_UTC = np.array([np.datetime64(d, "ns") for d, _ in LEAP_SECONDS])
 _LEAP_VAL = np.array([n for _, n in LEAP_SECONDS], dtype=np.int64)
 
@@ -134,11 +136,14 @@ class ClockFit:
         return (self.rate - 1.0) * 1e6
 
     def to_utc(self, boot_us: np.ndarray) -> np.ndarray:
-        """Map boot times [µs] to UTC (``datetime64[ns]``, rounded to µs)."""
+        """Map boot times [µs] to UTC (``datetime64[ns]``, rounded to µs; NaT for NaN)."""
         dt_s = (np.asarray(boot_us, dtype=np.float64) - self.boot_ref_us) * 1e-6 * self.rate
-        us = np.round(dt_s * 1e6).astype(np.int64)
+        bad = ~np.isfinite(dt_s) | (np.abs(dt_s) > _MAX_SPAN_S)
+        us = np.round(np.where(bad, 0.0, dt_s) * 1e6).astype(np.int64)
         base = self.utc_ref.astype("datetime64[us]")
-        return (base + us.astype("timedelta64[us]")).astype("datetime64[ns]")
+        out = (base + us.astype("timedelta64[us]")).astype("datetime64[ns]")
+        out[bad] = np.datetime64("NaT")
+        return out
 
     def to_attrs(self) -> dict[str, object]:
         """Global attributes describing the fit."""
@@ -161,6 +166,8 @@ def fit_boot_clock(
     source: str,
     reject_sigma: float = 5.0,
     iterations: int = 4,
+    min_span_s: float = 20.0,
+    max_drift_ppm: float = 1000.0,
 ) -> ClockFit:
     """Fit ``UTC = a + b * boot`` over GPS fixes, rejecting outliers.
 
@@ -177,6 +184,12 @@ def fit_boot_clock(
         at least 1 ms) from the fit are rejected, iteratively.
     iterations : int
         Number of fit/reject rounds.
+    min_span_s : float
+        Fixes must span at least this long [s] for the drift to be fitted;
+        shorter spans fit an offset only (a slope from a few seconds is noise).
+    max_drift_ppm : float
+        A fitted drift beyond this [ppm] is implausible for a crystal; the fit
+        then falls back to an offset only.
 
     Returns
     -------
@@ -205,7 +218,7 @@ def fit_boot_clock(
     use = np.ones(x.size, dtype=bool)
     a, c = float(np.median(y)), 0.0
     for _ in range(iterations):
-        if use.sum() >= 2 and np.ptp(x[use]) > 1.0:
+        if use.sum() >= 2 and np.ptp(x[use]) >= min_span_s:
             c, a = np.polyfit(x[use], y[use], 1)
         else:
             c, a = 0.0, float(np.median(y[use]))
@@ -216,6 +229,12 @@ def fit_boot_clock(
             use = new_use if new_use.sum() else use
             break
         use = new_use
+    if abs(c) * 1e6 > max_drift_ppm:
+        c = 0.0
+        a = float(np.median(y[use]))
+        source += f" (fitted drift beyond {max_drift_ppm:g} ppm rejected; offset only)"
+    elif c == 0.0:
+        source += " (offset only: fixes span too short to fit the drift)"
     res = (y - (a + c * x))[use]
     rate = 1.0 + c
     utc_ref = ref_t + np.timedelta64(int(round(a * 1e9)), "ns")

@@ -32,6 +32,8 @@ __all__ = ["build_state", "native_dataset", "register_uas_reader", "normalise_st
 # Largest gap bridged by interpolation, as a multiple of the stream's median interval.
 _GAP_FACTOR = 3.0
 _MIN_GAP_S = 0.5
+# Largest grid built (about 28 h at 10 Hz): a longer span means broken time stamps.
+_MAX_GRID = 1_000_000
 
 
 def _grid(streams: UasStreams, rate_hz: float) -> np.ndarray:
@@ -40,12 +42,20 @@ def _grid(streams: UasStreams, rate_hz: float) -> np.ndarray:
         raise DataError("the log has no attitude data; a UAS state needs roll, pitch and yaw")
     if not 0.1 <= rate_hz <= 1000.0:
         raise ConfigError(f"rate_hz {rate_hz} is outside 0.1..1000 Hz")
+    if not {"roll", "pitch"} <= set(att.columns):
+        raise DataError("the log's attitude has no roll and pitch; a UAS state needs both")
     step_us = int(round(1e6 / rate_hz))
     t = att.index.values.astype("datetime64[us]").astype(np.int64)
     start = -(-int(t[0]) // step_us) * step_us  # first grid point at or after the first sample
     n = int((int(t[-1]) - start) // step_us) + 1
     if n < 2:
         raise DataError("the log holds less than two grid intervals of attitude data")
+    if n > _MAX_GRID:
+        hours = (int(t[-1]) - int(t[0])) / 3.6e9
+        raise DataError(
+            f"the log's attitude spans {hours:.1f} h, too long for a {rate_hz:g} Hz grid "
+            f"(more than {_MAX_GRID} samples); check its time stamps or lower rate_hz"
+        )
     return (
         (start + step_us * np.arange(n, dtype=np.int64))
         .astype("datetime64[us]")
@@ -144,7 +154,10 @@ def _rc_sticks(grid: np.ndarray, streams: UasStreams) -> dict[str, tuple[np.ndar
     p = streams.params
     sticks = {}
     for axis, default in (("roll", 1), ("pitch", 2), ("throttle", 3), ("yaw", 4)):
-        ch = int(p.get(f"RCMAP_{axis.upper()}", default))
+        # ArduPilot RCMAP_ROLL, PX4 RC_MAP_ROLL (0 = unassigned in PX4).
+        ch = int(
+            p.get(f"RCMAP_{axis.upper()}", p.get(f"RC_MAP_{axis.upper()}", default)) or default
+        )
         col = f"c{ch}"
         if col not in rc:
             continue
@@ -293,9 +306,10 @@ def build_state(
     assert att is not None
     for col, name in (("roll", "platform_roll"), ("pitch", "platform_pitch")):
         data[name] = _var(_interp(grid, att, col), schema.cf_attrs(name))
-    data["platform_yaw"] = _var(
-        _interp(grid, att, "yaw", angle=True), schema.cf_attrs("platform_yaw")
-    )
+    if "yaw" in att:
+        data["platform_yaw"] = _var(
+            _interp(grid, att, "yaw", angle=True), schema.cf_attrs("platform_yaw")
+        )
     for col, name, what in (
         ("des_roll", "commanded_roll", "roll"),
         ("des_pitch", "commanded_pitch", "pitch"),

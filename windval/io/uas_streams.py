@@ -75,7 +75,9 @@ COPTER_MODES: dict[int, str] = {
     5: "LOITER",
     6: "RTL",
     7: "CIRCLE",
+    8: "POSITION",
     9: "LAND",
+    10: "OF_LOITER",
     11: "DRIFT",
     13: "SPORT",
     14: "FLIP",
@@ -92,6 +94,7 @@ COPTER_MODES: dict[int, str] = {
     25: "SYSTEMID",
     26: "AUTOROTATE",
     27: "AUTO_RTL",
+    28: "TURTLE",
 }
 
 
