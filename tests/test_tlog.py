@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 
 import windval
 from windval.errors import ConfigError, DataError, FormatError, WindvalError
-from windval.io.tlog import parse_start_time, sniff_tlog, tlog_streams
-from windval.io.uas_streams import STREAM_COLUMNS, UasStreams
+from windval.io.tlog import sniff_tlog, tlog_streams
+from windval.io.uas_streams import STREAM_COLUMNS, UasStreams, parse_start_time
 
 SAMPLES = Path(__file__).resolve().parents[1].parent / "shared" / "samples"
 TLOG = SAMPLES / "uas" / "mavlink_tlog"

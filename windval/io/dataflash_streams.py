@@ -22,7 +22,7 @@ from windval.io.dataflash import DataFlashLog, read_dataflash, sniff_dataflash
 from windval.io.gpstime import ClockFit, fit_boot_clock, gps_to_utc
 from windval.io.report import ReadReport
 from windval.io.uas_state import register_uas_reader
-from windval.io.uas_streams import COPTER_MODES, UasStreams, empty_events
+from windval.io.uas_streams import COPTER_MODES, UasStreams, empty_events, parse_start_time
 
 __all__ = ["dataflash_streams", "log_streams", "streams_from_messages"]
 
@@ -106,18 +106,7 @@ def _clock(messages: Messages, start_time: str | None, path: str) -> ClockFit:
             return fit_boot_clock(boot[ok], utc, source=source)
     if start_time is not None:
         first = _first_time_us(messages)
-        try:
-            t0 = np.datetime64(pd.Timestamp(start_time).tz_convert("UTC").tz_localize(None), "ns")
-        except (ValueError, TypeError):
-            try:
-                ts = pd.Timestamp(start_time)
-            except (ValueError, TypeError):
-                raise DataError(f"start_time {start_time!r} is not an ISO time") from None
-            if ts.tzinfo is None:
-                raise DataError(
-                    f"start_time {start_time!r} has no time zone; add Z for UTC or an offset"
-                ) from None
-            t0 = np.datetime64(ts.tz_convert("UTC").tz_localize(None), "ns")
+        t0 = parse_start_time(start_time)
         return ClockFit(
             boot_ref_us=first,
             utc_ref=t0,

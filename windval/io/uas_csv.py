@@ -44,8 +44,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from windval.errors import ConfigError, DataError, FormatError
 from windval.io.common import check_options, read_bytes, resolve_utc_offset
 from windval.io.report import ReadReport
-from windval.io.tlog import parse_start_time, time_outliers
-from windval.io.uas_streams import STREAM_COLUMNS, UasStreams, empty_events
+from windval.io.uas_streams import (
+    STREAM_COLUMNS,
+    UasStreams,
+    empty_events,
+    parse_start_time,
+    time_outliers,
+)
 
 try:
     from windval.io.uas_state import register_uas_reader

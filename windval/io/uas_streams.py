@@ -42,13 +42,28 @@ Events (:attr:`UasStreams.events`): a DataFrame with columns ``time``
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+import numpy as np
 import pandas as pd
 
+from windval.errors import ConfigError, FormatError
 from windval.io.report import ReadReport
 
-__all__ = ["UasStreams", "STREAM_COLUMNS", "COPTER_MODES"]
+__all__ = [
+    "UasStreams",
+    "STREAM_COLUMNS",
+    "COPTER_MODES",
+    "empty_events",
+    "check_readable",
+    "parse_start_time",
+    "time_outliers",
+    "stream_frame",
+    "events_frame",
+    "change_mask",
+]
 
 #: Column names allowed in each canonical stream.
 STREAM_COLUMNS: dict[str, tuple[str, ...]] = {
@@ -150,3 +165,184 @@ def empty_events() -> pd.DataFrame:
             "number": pd.Series([], dtype="int64"),
         }
     )
+
+
+# Helpers shared by the UAS readers (dataflash, tlog, ulog, uas_csv)
+
+
+def check_readable(path: str | os.PathLike[str]) -> str:
+    """Return ``path`` as a string, or raise :class:`FormatError` if it cannot be read.
+
+    Parameters
+    ----------
+    path : path-like
+
+    Returns
+    -------
+    str
+    """
+    path = os.fspath(path)
+    try:
+        with open(path, "rb") as fh:
+            fh.read(1)
+    except IsADirectoryError:
+        raise FormatError("is a directory, not a data file", path=path) from None
+    except FileNotFoundError:
+        raise FormatError("file not found", path=path) from None
+    except OSError as exc:
+        raise FormatError(f"cannot read file: {exc.strerror or exc}", path=path) from None
+    return path
+
+
+def parse_start_time(value: object) -> np.datetime64:
+    """Parse the ``start_time`` option into UTC ``datetime64[ns]``.
+
+    Parameters
+    ----------
+    value : str, datetime.datetime, pandas.Timestamp or numpy.datetime64
+        A time with an explicit zone (``2018-06-05T13:00:00Z``,
+        ``...+02:00``); a ``numpy.datetime64`` is taken as UTC.
+
+    Returns
+    -------
+    numpy.datetime64
+        UTC, nanosecond unit.
+
+    Raises
+    ------
+    ConfigError
+        When the value is not a time or has no time zone.
+    """
+    if isinstance(value, np.datetime64):
+        if np.isnat(value):
+            raise ConfigError("start_time is NaT")
+        return value.astype("datetime64[ns]")
+    try:
+        ts = pd.Timestamp(value)  # type: ignore[arg-type]
+    except (ValueError, TypeError, OverflowError):
+        raise ConfigError(
+            f"start_time {value!r} is not an ISO 8601 time (e.g. 2018-06-05T13:00:00Z)"
+        ) from None
+    if ts is pd.NaT:
+        raise ConfigError(f"start_time {value!r} is not a time")
+    if ts.tzinfo is None:
+        raise ConfigError(
+            f"start_time {value!r} has no time zone; add Z for UTC or an offset "
+            "(e.g. 2018-06-05T13:00:00Z)"
+        )
+    return np.datetime64(ts.tz_convert("UTC").tz_localize(None).as_unit("ns"), "ns")
+
+
+def time_outliers(values: np.ndarray, margin: float) -> np.ndarray:
+    """Mark values far outside the bulk of a time series (e.g. corrupted time stamps).
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        Times as numbers (any unit) or ``datetime64``; NaN/NaT are never outliers.
+    margin : float
+        Slack beyond the 1st..99th percentile range, in the unit of ``values``
+        (plus 10 % of that range).
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        True for outliers.
+    """
+    v = np.asarray(values)
+    if v.dtype.kind == "M":
+        ok = ~np.isnat(v)
+        x = v.astype("datetime64[ns]").astype(np.int64).astype(np.float64)
+    else:
+        x = v.astype(np.float64)
+        ok = np.isfinite(x)
+    out = np.zeros(v.shape, dtype=bool)
+    if ok.sum() < 3:
+        return out
+    lo, hi = np.percentile(x[ok], [1.0, 99.0])
+    pad = 0.1 * (hi - lo) + margin
+    out[ok] = (x[ok] < lo - pad) | (x[ok] > hi + pad)
+    return out
+
+
+def stream_frame(
+    times: np.ndarray,
+    columns: Mapping[str, np.ndarray],
+    report: ReadReport | None = None,
+    what: str = "",
+) -> pd.DataFrame:
+    """Build one canonical stream: UTC index rounded to µs, sorted, unique.
+
+    Parameters
+    ----------
+    times : numpy.ndarray of datetime64
+        UTC of each row; NaT rows are left out.
+    columns : mapping of str to numpy.ndarray
+        Column values, one per row.
+    report : ReadReport, optional
+        Receives the count of repeated time stamps dropped.
+    what : str
+        Name used in the drop reason (e.g. ``"ATTITUDE"``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by a ``DatetimeIndex`` named ``time``.
+    """
+    t = np.asarray(times, dtype="datetime64[ns]").astype("datetime64[us]").astype("datetime64[ns]")
+    far = time_outliers(t, 600e9)
+    if far.any() and report is not None:
+        report.drop(f"{what}: time far outside the log's time span", count=int(far.sum()))
+    keep = ~np.isnat(t) & ~far
+    order = np.flatnonzero(keep)[np.argsort(t[keep], kind="stable")]
+    t = t[order]
+    dup = np.zeros(t.size, dtype=bool)
+    dup[1:] = t[1:] == t[:-1]
+    if dup.any() and report is not None:
+        report.drop(f"{what}: repeated time stamp (first kept)", count=int(dup.sum()))
+    rows = order[~dup]
+    data = {name: np.asarray(values)[rows] for name, values in columns.items()}
+    return pd.DataFrame(data, index=pd.DatetimeIndex(t[~dup], name="time"))
+
+
+def events_frame(
+    times: np.ndarray, kinds: np.ndarray, values: np.ndarray, numbers: np.ndarray
+) -> pd.DataFrame:
+    """Build the events table (``time``, ``kind``, ``value``, ``number``), sorted by time.
+
+    Parameters
+    ----------
+    times : numpy.ndarray of datetime64
+    kinds, values : numpy.ndarray of str
+    numbers : numpy.ndarray of int
+        Mode numbers, -1 for arming events.
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
+    t = np.asarray(times, dtype="datetime64[ns]")
+    if t.size == 0:
+        return empty_events()
+    keep = ~np.isnat(t)
+    df = pd.DataFrame(
+        {
+            "time": t[keep],
+            "kind": np.asarray(kinds, dtype=object)[keep],
+            "value": np.asarray(values, dtype=object)[keep],
+            "number": np.asarray(numbers, dtype=np.int64)[keep],
+        }
+    )
+    return df.sort_values("time", kind="stable").reset_index(drop=True)
+
+
+def change_mask(*arrays: np.ndarray) -> np.ndarray:
+    """True at the first element and wherever any of the arrays changes value."""
+    n = len(arrays[0])
+    out = np.zeros(n, dtype=bool)
+    if n:
+        out[0] = True
+        for a in arrays:
+            a = np.asarray(a)
+            out[1:] |= a[1:] != a[:-1]
+    return out

@@ -27,15 +27,16 @@ from windval.errors import ConfigError, DataError, FormatError
 from windval.io.common import check_options
 from windval.io.gpstime import ClockFit, fit_boot_clock
 from windval.io.report import ReadReport
-from windval.io.tlog import (
+from windval.io.uas_streams import (
+    UasStreams,
     change_mask,
     check_readable,
+    empty_events,
     events_frame,
     parse_start_time,
     stream_frame,
     time_outliers,
 )
-from windval.io.uas_streams import UasStreams, empty_events
 
 try:
     from windval.io.uas_state import register_uas_reader
