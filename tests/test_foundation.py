@@ -195,3 +195,17 @@ def test_add_qc_keeps_extra_attributes_and_single_flag_round_trip(tmp_path):
 def test_utc_offset_of_wrong_type_is_a_config_error(bad):
     with pytest.raises(ConfigError):
         resolve_utc_offset(bad, None, "f", required=True, what="x")
+
+
+def test_netcdf_time_round_trip_is_exact_to_the_microsecond(tmp_path):
+    rng = np.random.default_rng(3)
+    us = np.sort(rng.integers(1_500_000_000_000_000, 1_700_000_000_000_000, 2000))
+    times = np.unique(us).astype("datetime64[us]").astype("datetime64[ns]")
+    ds = xr.Dataset(
+        {"wind_speed": ("time", np.ones(times.size), schema.cf_attrs("wind_speed"))},
+        coords={"time": schema.time_coord(times)},
+        attrs=schema.global_attrs(title="t", source="s", raw_files=["r"], history="h"),
+    )
+    ds["start"] = xr.Variable("time", times, attrs={"long_name": "a time variable"})
+    back = windval.open_dataset(to_netcdf(ds, tmp_path / "t.nc"))
+    xr.testing.assert_identical(ds, back)

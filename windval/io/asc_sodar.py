@@ -66,7 +66,7 @@ _SDR_DESC_READER = {"utc_offset_h", "include_raw"}
 _MINI_DESC_READER = {"utc_offset_h", "include_raw", "fill_values"}
 _DEFAULT_FILLS = (99.99, 9999.0)
 
-_NUMBER = re.compile(r"^\s*[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d{1,3})?\s*$")
+_NUMBER = re.compile(r"^[ \t]*[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d{1,3})?[ \t]*\Z")
 _DIGITS = re.compile(r"^[0-9]{1,9}$")
 
 

@@ -37,8 +37,6 @@ def _encoding(ds: xr.Dataset) -> dict[str, dict[str, object]]:
     bounds = {v.attrs["bounds"] for v in ds.variables.values() if "bounds" in v.attrs}
     for name, var in ds.variables.items():
         e: dict[str, object] = {}
-        if np.issubdtype(var.dtype, np.datetime64):
-            e.update(units=_TIME_UNITS, calendar="standard", dtype="float64")
         if name in ds.coords or name in bounds or not np.issubdtype(var.dtype, np.floating):
             e["_FillValue"] = None
         if np.issubdtype(var.dtype, np.floating) and name not in ds.coords and name not in bounds:
@@ -63,12 +61,28 @@ def _clean_attrs(attrs: dict[object, object]) -> dict[str, object]:
     return out
 
 
+def _encode_time(var: xr.Variable) -> xr.Variable:
+    """datetime64 -> float64 microseconds since 1970, exactly (xarray's own encoding is not)."""
+    t = var.values.astype("datetime64[ns]")
+    nat = np.isnat(t)
+    us = t.astype("datetime64[us]").astype(np.int64).astype(np.float64)
+    us[nat] = np.nan
+    attrs = dict(var.attrs, units=_TIME_UNITS, calendar="standard")
+    return xr.Variable(var.dims, us, attrs=attrs)
+
+
 def _prepared(ds: xr.Dataset) -> xr.Dataset:
     out = ds.copy(deep=False)
     out.attrs = _clean_attrs(dict(ds.attrs))
-    for name in out.variables:
-        out[name].attrs = _clean_attrs(dict(out[name].attrs))
-        out[name].encoding = {}
+    for name in list(out.variables):
+        var = out.variables[name]
+        if np.issubdtype(var.dtype, np.datetime64):
+            var = _encode_time(var)
+        var = xr.Variable(var.dims, var.values, attrs=_clean_attrs(dict(var.attrs)))
+        if name in out.coords:
+            out = out.assign_coords({name: var})
+        else:
+            out[name] = var
     return out
 
 
@@ -134,15 +148,50 @@ def read_netcdf(path: str | os.PathLike[str], *, descriptor: object = None) -> x
     xarray.Dataset
     """
     try:
-        with xr.open_dataset(path, engine="netcdf4") as ds:
-            ds = ds.load()
-    except (OSError, ValueError) as exc:
+        with xr.open_dataset(path, engine="netcdf4", decode_times=False) as raw:
+            raw = raw.load()
+        ds = _decode_times(raw)
+    except (OSError, ValueError, TypeError) as exc:
         raise FormatError(f"cannot read NetCDF file: {exc}", path=path) from None
     for var in ds.variables.values():
         for key in _ARRAY_ATTRS:
             if key in var.attrs:  # NetCDF returns one-element arrays as scalars
                 var.attrs[key] = np.atleast_1d(var.attrs[key])
     return ds
+
+
+def _decode_times(raw: xr.Dataset) -> xr.Dataset:
+    """Decode time variables exactly to the microsecond, then let xarray decode the rest.
+
+    xarray decodes float64 offsets by floating-point multiplication, which is off by up to
+    about 100 ns; windval's own time variables are rounded to whole microseconds instead.
+    """
+    exact = {}
+    for name, var in raw.variables.items():
+        if var.attrs.get("units") == _TIME_UNITS and np.issubdtype(var.dtype, np.floating):
+            values = var.values
+            bad = ~np.isfinite(values)
+            us = np.round(np.where(bad, 0.0, values)).astype(np.int64)
+            times = us.astype("datetime64[us]").astype("datetime64[ns]")
+            times[bad] = np.datetime64("NaT")
+            attrs = {k: v for k, v in var.attrs.items() if k not in ("units", "calendar")}
+            exact[name] = xr.Variable(var.dims, times, attrs=attrs)
+            exact[name].encoding = {
+                "units": _TIME_UNITS,
+                "calendar": "standard",
+                "dtype": "float64",
+            }
+    rest = xr.decode_cf(raw.drop_vars(list(exact)), decode_times=True)
+    for name, var in exact.items():
+        if name in raw.coords:
+            rest = rest.assign_coords({name: var})
+        else:
+            rest[name] = var
+    return (
+        rest[list(raw.data_vars)]
+        .assign_coords({c: rest[c] for c in raw.coords})
+        .assign_attrs(rest.attrs)
+    )
 
 
 def _sniff(head: bytes, path: str) -> int:
