@@ -211,6 +211,207 @@ def _echo_segments(ds: Any) -> None:
 
 
 @cli.command()
+@click.argument("logs", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option(
+    "-o", "--output", required=True, type=click.Path(dir_okay=False), help="NetCDF file to write."
+)
+@click.option(
+    "--aircraft",
+    default="3dr-solo-2018",
+    show_default=True,
+    metavar="NAME_OR_FILE",
+    help="Aircraft descriptor (instruments/) or YAML file.",
+)
+@click.option(
+    "--method",
+    type=click.Choice(["drbwindpro", "steady", "tilt", "ekf", "all"]),
+    default="drbwindpro",
+    show_default=True,
+    help="Estimator; 'all' adds every available baseline beside DRBWindPro.",
+)
+@click.option("--smooth", is_flag=True, help="Forward-backward (RTS) smoothed estimate.")
+@click.option("--rate-hz", type=float, default=10.0, show_default=True, help="Grid rate [Hz].")
+@click.option(
+    "--wind-time-constant",
+    type=float,
+    default=None,
+    metavar="SECONDS",
+    help="t63 of the wind estimate (default from the aircraft descriptor).",
+)
+@_format_opt
+@_option_opt
+def estimate(
+    logs: tuple[str, ...],
+    output: str,
+    aircraft: str,
+    method: str,
+    smooth: bool,
+    rate_hz: float,
+    wind_time_constant: float | None,
+    fmt: str | None,
+    option: tuple[str, ...],
+) -> None:
+    """Estimate the wind from UAS flight logs with the DRBWindPro method.
+
+    Each LOG is estimated on its own and the results are concatenated along time.
+    """
+    import xarray as xr
+
+    from windval.io import open_dataset, to_netcdf
+    from windval.uas.wind import estimate_wind
+
+    out = Path(output).resolve()
+    if any(Path(p).resolve() == out for p in logs):
+        raise ConfigError("the output would overwrite an input file; choose another -o")
+    options = dict(_parse_option(o) for o in option)
+    parts = []
+    for log in logs:
+        state = open_dataset(log, format=fmt, rate_hz=rate_hz, **options)
+        parts.append(
+            estimate_wind(
+                state,
+                aircraft=aircraft,
+                method=method,  # type: ignore[arg-type]
+                smooth=smooth,
+                wind_time_constant=wind_time_constant,
+            )
+        )
+    ds = parts[0] if len(parts) == 1 else xr.concat(parts, dim="time", combine_attrs="override")
+    if len(parts) > 1:
+        ds.attrs["raw_files"] = "; ".join(str(p.attrs.get("raw_files", "")) for p in parts)
+    to_netcdf(ds, output)
+    speed = ds["wind_speed"].values
+    click.echo(
+        f"wrote {output}: {ds.attrs['method']} with {ds.attrs['aircraft']}, "
+        f"{int(np.isfinite(speed).sum())} samples, median speed {np.nanmedian(speed):.2f} m/s"
+    )
+    if "aircraft_warning" in ds.attrs:
+        click.echo(f"note: {ds.attrs['aircraft_warning']}", err=True)
+
+
+def _reference_of(path: str, own: Any, fmt: str | None, options: dict[str, Any]) -> Any:
+    """Reference wind: from a reference file, or from the log's own reference columns."""
+    import xarray as xr
+
+    from windval.io import open_dataset
+    from windval.schema import by_standard_name
+
+    if path:
+        ref = open_dataset(
+            path, **({"utc_offset": options["utc_offset"]} if "utc_offset" in options else {})
+        )
+        out = {"wind_speed": by_standard_name(ref, "wind_speed")}
+        if any(
+            v.attrs.get("standard_name") == "wind_from_direction" for v in ref.data_vars.values()
+        ):
+            out["wind_from_direction"] = by_standard_name(ref, "wind_from_direction")
+        return xr.Dataset(out).assign_attrs(raw_files=ref.attrs.get("raw_files", path))
+    raw = own
+    if "reference_wind_speed" not in raw:
+        raise ConfigError(
+            "the log has no reference wind columns; give --reference FILE (e.g. a sonic file)"
+        )
+    data = {"wind_speed": ("time", raw["reference_wind_speed"].values)}
+    if "reference_wind_from_direction" in raw:
+        data["wind_from_direction"] = ("time", raw["reference_wind_from_direction"].values)
+    return xr.Dataset(data, coords={"time": raw["time_reference"].values}).assign_attrs(
+        raw_files=f"reference columns of {raw.attrs.get('raw_files', '?')}"
+    )
+
+
+@cli.command()
+@click.argument("log", type=click.Path(dir_okay=False))
+@click.option(
+    "-o", "--output", required=True, type=click.Path(dir_okay=False), help="Aircraft YAML to write."
+)
+@click.option(
+    "--reference",
+    default="",
+    metavar="FILE",
+    help="Reference anemometer file (default: the log's own reference columns).",
+)
+@click.option("--aircraft", default="3dr-solo-2018", show_default=True, metavar="NAME_OR_FILE")
+@click.option(
+    "--curve", type=click.Choice(["sqrt_tan", "linear"]), default="sqrt_tan", show_default=True
+)
+@click.option(
+    "--average", type=float, default=10.0, show_default=True, help="Averaging window [s]."
+)
+@click.option("--name", default=None, help="Name of the new aircraft descriptor.")
+@click.option(
+    "--check",
+    "checks",
+    multiple=True,
+    type=click.Path(dir_okay=False),
+    help="Other log(s) with reference columns to report the calibration's error on.",
+)
+@_format_opt
+@_option_opt
+def calibrate(
+    log: str,
+    output: str,
+    reference: str,
+    aircraft: str,
+    curve: str,
+    average: float,
+    name: str | None,
+    checks: tuple[str, ...],
+    fmt: str | None,
+    option: tuple[str, ...],
+) -> None:
+    """Calibrate an aircraft from a hover beside a reference anemometer.
+
+    Fits the tilt-to-speed curve (and, when heading and velocity are logged, the
+    per-axis tilt-to-wind gains) and writes a new aircraft descriptor with the fit
+    and its standard errors.
+    """
+    from windval.io import open_dataset
+    from windval.uas.aircraft import load_aircraft, save_aircraft
+    from windval.uas.calibration import calibrate as run_calibration
+    from windval.uas.calibration import evaluate_tilt, tilt_angle
+
+    if Path(output).resolve() in {Path(p).resolve() for p in (log, reference, *checks) if p}:
+        raise ConfigError("the output would overwrite an input file; choose another -o")
+    options = dict(_parse_option(o) for o in option)
+    state = open_dataset(log, format=fmt, rate_hz=1.0, **options)
+    own = open_dataset(log, format=fmt, raw=True, **options) if not reference else None
+    ref = _reference_of(reference, own, fmt, options)
+    base = load_aircraft(aircraft)
+    new, report = run_calibration(state, ref, base, curve=curve, average_s=average, name=name)  # type: ignore[arg-type]
+    save_aircraft(new, output)
+    fit = report["tilt"]
+    click.echo(
+        f"tilt calibration ({fit.curve}): a = {fit.a:.3f} ± {fit.a_se:.3f}, "
+        f"b = {fit.b:.3f} ± {fit.b_se:.3f} m/s; {fit.n} windows of {fit.average_s:g} s, "
+        f"RMSE {fit.rmse:.2f} m/s, r {fit.r:.2f}; {fit.degrees_per_ms:.2f} deg of tilt per m/s"
+    )
+    if report.get("axis_gains") is not None:
+        g = report["axis_gains"]
+        click.echo(
+            f"axis gains: k_x = {g.k_x:.2f} ± {g.k_x_se:.2f}, "
+            f"k_y = {g.k_y:.2f} ± {g.k_y_se:.2f} m/s/rad"
+        )
+    for other in checks:
+        st = open_dataset(other, format=fmt, rate_hz=1.0, **options)
+        raw = open_dataset(other, format=fmt, raw=True, **options)
+        r = _reference_of("", raw, fmt, options)
+        t0 = st["time"].values[0]
+        ts = (st["time"].values - t0).astype("timedelta64[ns]").astype(np.int64) * 1e-9
+        tr = (r["time"].values - t0).astype("timedelta64[ns]").astype(np.int64) * 1e-9
+        ref_speed = np.interp(ts, tr, r["wind_speed"].values, left=np.nan, right=np.nan)
+        tilt = tilt_angle(
+            np.radians(st["platform_roll"].values), np.radians(st["platform_pitch"].values)
+        )
+        ev = evaluate_tilt(fit, ts, tilt, ref_speed)
+        click.echo(
+            f"check {other}: RMSE {ev['rmse']:.2f} m/s, bias {ev['bias']:+.2f} m/s, "
+            f"r {ev['r']:.2f} "
+            f"({ev['n']} windows, mean reference {ev['mean_reference']:.2f} m/s)"
+        )
+    click.echo(f"wrote {output}")
+
+
+@cli.command()
 def formats() -> None:
     """List the file formats windval reads."""
     from windval.io import READERS

@@ -1,0 +1,1739 @@
+"""Discrete Kalman filter and RTS smoother on a uniform grid, built for speed.
+
+The continuous model ``dx/dt = A x + B u + G n``, ``y = C x + v`` is discretised with a
+zero-order hold on the inputs (``scipy.linalg.expm`` of the block matrix) and the process
+noise with Van Loan's method.  The filter is the a-posteriori (measurement-update) form::
+
+    x-_k = F x+_{k-1} + B u_{k-1}          P-_k = F P+_{k-1} F' + Q
+    K_k  = P-_k H' (H P-_k H' + R)^-1       (rows of missing measurements removed)
+    x+_k = x-_k + K_k (z_k - H x-_k)        P+_k = P-_k - K_k S_k K_k'
+
+with missing measurements given as NaN, and the Rauch-Tung-Striebel smoother::
+
+    C_k  = P+_k F' (P-_{k+1})^-1
+    xs_k = x+_k + C_k (xs_{k+1} - x-_{k+1})  Ps_k = P+_k + C_k (Ps_{k+1} - P-_{k+1}) C_k'
+
+How it is fast
+--------------
+* The system is split exactly into independent channels (connected components of the
+  coupling of ``F``, ``Q``, ``H``, ``R``); the DRBWindPro model splits into
+  longitudinal, lateral, vertical and yaw channels of 2-4 states.
+* The gain sequence depends only on the pattern of available measurements (and the model
+  index), not on the data.  The pattern is cut into stretches that are periodic (e.g. 5 Hz
+  GPS on a 50 Hz grid: period 10).  For each periodic pattern the periodic steady state
+  is solved once (a DARE of the period-lifted system, cached), the transient from the
+  current covariance to it is evaluated in closed form (the difference of two Riccati
+  solutions, ``dP_k = Psi_k dP_0 (I + O_k dP_0)^-1 Psi_k'``, vectorised), and after
+  convergence the periodic gains are reused.  Only irregular or undetectable stretches
+  (e.g. a GPS gap) run a per-sample Riccati loop.
+* On constant-gain stretches the state recursion ``x_{k+1} = M x_k + d_k`` (lifted over
+  one period) runs in C through ``scipy.signal.lfilter``: the lifted matrix is brought to
+  complex Schur form ``M = Z T Z^H`` and each mode is a first-order complex recursion
+  (solved from the last mode to the first).  The RTS backward pass is done the same way;
+  the time-varying stretches use a log-depth parallel prefix scan.
+
+:func:`reference_filter` is the plain per-sample loop the fast filter is tested against.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from math import gcd
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+import scipy.signal
+
+from windval.errors import ModelError
+
+__all__ = [
+    "ContinuousSystem",
+    "DiscreteSystem",
+    "SteadyState",
+    "ObserverNoise",
+    "KalmanResult",
+    "zoh",
+    "van_loan",
+    "estimation_system",
+    "steady_state",
+    "kalman_filter",
+    "reference_filter",
+    "initial_covariance",
+    "wind_step_response",
+    "wind_t63",
+    "wind_time_constants",
+    "q_w_for_time_constant",
+]
+
+_T63 = 1.0 - np.exp(-1.0)
+
+
+# ---------------------------------------------------------------------------------------
+# discretisation
+
+
+def zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-order-hold discretisation via the matrix exponential of ``[[A, B], [0, 0]]``.
+
+    Parameters
+    ----------
+    a : ndarray, shape (n, n)
+        Continuous state matrix (1/s).
+    b : ndarray, shape (n, m)
+        Continuous input matrix.
+    dt : float
+        Sample interval (s).
+
+    Returns
+    -------
+    F : ndarray, shape (n, n)
+    Bd : ndarray, shape (n, m)
+    """
+    n, m = b.shape
+    blk = np.zeros((n + m, n + m))
+    blk[:n, :n] = a
+    blk[:n, n:] = b
+    e = scipy.linalg.expm(blk * dt)
+    return e[:n, :n], e[:n, n:]
+
+
+def van_loan(a: np.ndarray, q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Discrete process-noise covariance by Van Loan's method.
+
+    Parameters
+    ----------
+    a : ndarray, shape (n, n)
+        Continuous state matrix.
+    q : ndarray, shape (n, n)
+        Continuous noise intensity ``G Qc G'`` (PSD per unit time).
+    dt : float
+        Sample interval (s).
+
+    Returns
+    -------
+    F : ndarray, shape (n, n)
+        ``expm(A dt)``.
+    Qd : ndarray, shape (n, n)
+        ``integral_0^dt expm(A s) q expm(A s)' ds``.
+    """
+    n = a.shape[0]
+    blk = np.zeros((2 * n, 2 * n))
+    blk[:n, :n] = -a
+    blk[:n, n:] = q
+    blk[n:, n:] = a.T
+    e = scipy.linalg.expm(blk * dt)
+    f = e[n:, n:].T
+    qd = f @ e[:n, n:]
+    return f, 0.5 * (qd + qd.T)
+
+
+def _components(
+    mats_states: Sequence[np.ndarray],
+    h_list: Sequence[np.ndarray],
+    r_list: Sequence[np.ndarray],
+    n: int,
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Independent channels: connected components of the state/output coupling."""
+    parent = list(range(n))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    def union(i: int, j: int) -> None:
+        ri, rj = find(i), find(j)
+        if ri != rj:
+            parent[ri] = rj
+
+    for m in mats_states:
+        for i, j in zip(*np.nonzero(m), strict=True):
+            union(int(i), int(j))
+    p = h_list[0].shape[0]
+    out_states: list[set[int]] = [set() for _ in range(p)]
+    for h in h_list:
+        for k in range(p):
+            out_states[k].update(int(j) for j in np.flatnonzero(h[k]))
+    for r in r_list:
+        for i, j in zip(*np.nonzero(r - np.diag(np.diag(r))), strict=True):
+            out_states[int(i)].update(out_states[int(j)])
+            out_states[int(j)].update(out_states[int(i)])
+    for states in out_states:
+        s = sorted(states)
+        for j in s[1:]:
+            union(s[0], j)
+    roots: dict[int, list[int]] = {}
+    for i in range(n):
+        roots.setdefault(find(i), []).append(i)
+    comps = []
+    for states in sorted(roots.values()):
+        sset = set(states)
+        outs = [k for k in range(p) if out_states[k] and out_states[k] <= sset]
+        comps.append((np.array(states), np.array(outs, dtype=int)))
+    return comps
+
+
+# ---------------------------------------------------------------------------------------
+# systems
+
+
+@dataclass(frozen=True)
+class DiscreteSystem:
+    """Discrete-time system ``x_{k+1} = F x_k + B u_k + w``, ``z_k = H x_k + v``.
+
+    Attributes
+    ----------
+    F, B, H, Q, R : ndarray
+        Transition, input, output, process-noise and measurement-noise matrices.
+    dt : float
+        Sample interval (s).
+    state_names, output_names, input_names : tuple of str
+    """
+
+    F: np.ndarray
+    B: np.ndarray
+    H: np.ndarray
+    Q: np.ndarray
+    R: np.ndarray
+    dt: float
+    state_names: tuple[str, ...] = ()
+    output_names: tuple[str, ...] = ()
+    input_names: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class ContinuousSystem:
+    """Continuous model ``dx/dt = A x + B u + w`` (``E[w w'] = Q dt``), ``y = C x + v``.
+
+    Attributes
+    ----------
+    A, B, C : ndarray
+    Q : ndarray, shape (n, n)
+        Process-noise intensity ``G Qc G'``.
+    R : ndarray, shape (p, p)
+        Measurement-noise covariance of one sample.
+    state_names, output_names, input_names : tuple of str
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    Q: np.ndarray
+    R: np.ndarray
+    state_names: tuple[str, ...] = ()
+    output_names: tuple[str, ...] = ()
+    input_names: tuple[str, ...] = ()
+
+    def discretize(self, dt: float) -> DiscreteSystem:
+        """ZOH / Van Loan discretisation, done per independent channel.
+
+        Channels that are exactly decoupled in continuous time stay exactly decoupled
+        (exact zeros) in the discrete matrices, which the fast filter relies on.
+        """
+        if not dt > 0:
+            raise ModelError(f"sample interval must be positive, got {dt}")
+        n = self.A.shape[0]
+        f = np.zeros((n, n))
+        bd = np.zeros_like(self.B, dtype=float)
+        qd = np.zeros((n, n))
+        for si, _ in _components([self.A, self.Q], [self.C], [self.R], n):
+            ix = np.ix_(si, si)
+            fc, bc = zoh(self.A[ix], self.B[si], dt)
+            _, qc = van_loan(self.A[ix], self.Q[ix], dt)
+            f[ix], bd[si], qd[ix] = fc, bc, qc
+        return DiscreteSystem(
+            F=f,
+            B=bd,
+            H=np.array(self.C, float),
+            Q=qd,
+            R=np.array(self.R, float),
+            dt=float(dt),
+            state_names=self.state_names,
+            output_names=self.output_names,
+            input_names=self.input_names,
+        )
+
+
+@dataclass(frozen=True)
+class ObserverNoise:
+    """Noise model of the observer (SI units: rad, m, s).
+
+    Attributes
+    ----------
+    measurement_sigma : Mapping of str to float
+        One-sigma noise per output name (``phi``, ``Vx``, ``p``, ...).
+    process_psd : Mapping of str to float
+        Process-noise PSD per state group: ``position`` (m^2/s), ``attitude`` (rad^2/s),
+        ``velocity`` ((m/s^2)^2/s), ``rates`` ((rad/s^2)^2/s).
+    wind_vertical_ratio : float
+        Vertical wind random-walk PSD as a fraction of the horizontal ``q_W``.
+    """
+
+    measurement_sigma: Mapping[str, float]
+    process_psd: Mapping[str, float]
+    wind_vertical_ratio: float = 0.1
+
+    @classmethod
+    def default(cls) -> ObserverNoise:
+        """Pixhawk-class defaults (research notes, section 3)."""
+        deg = np.pi / 180.0
+        return cls(
+            measurement_sigma={
+                "x": 0.5,
+                "y": 0.5,
+                "z": 0.3,
+                "phi": 0.5 * deg,
+                "theta": 0.5 * deg,
+                "psi": 1.0 * deg,
+                "Vx": 0.10,
+                "Vy": 0.10,
+                "Vz": 0.15,
+                "p": 1.0 * deg,
+                "q": 1.0 * deg,
+                "r": 1.0 * deg,
+            },
+            process_psd={"position": 1e-6, "attitude": 1e-6, "velocity": 0.05, "rates": 0.05},
+        )
+
+    @classmethod
+    def from_aircraft(cls, aircraft: object) -> ObserverNoise:
+        """Noise model from an :class:`~windval.uas.aircraft.Aircraft` descriptor."""
+        from windval.uas.aircraft import Aircraft
+
+        if not isinstance(aircraft, Aircraft):
+            raise TypeError("expected an Aircraft descriptor")
+        obs = aircraft.observer
+        return cls(
+            measurement_sigma=obs.measurement_sigma_si(),
+            process_psd=obs.process_psd_si(),
+            wind_vertical_ratio=obs.wind_vertical_ratio,
+        )
+
+
+def estimation_system(aug: object, noise: ObserverNoise, q_w: float) -> ContinuousSystem:
+    """The observer's continuous model for a wind-augmented aircraft model.
+
+    Parameters
+    ----------
+    aug : windval.uas.models.AugmentedModel
+        Wind-augmented model (``paper`` or ``reduced`` form).
+    noise : ObserverNoise
+        Measurement sigmas and process PSDs.
+    q_w : float
+        Horizontal wind random-walk PSD ((m/s)^2/s); vertical is
+        ``q_w * noise.wind_vertical_ratio``.
+
+    Returns
+    -------
+    ContinuousSystem
+    """
+    if not q_w > 0:
+        raise ModelError(f"wind random-walk PSD q_W must be positive, got {q_w}")
+    psd = {"position": 1e-6, **dict(noise.process_psd)}
+    qc = []
+    for group in aug.noise_groups:  # type: ignore[attr-defined]
+        if group == "wind_h":
+            qc.append(q_w)
+        elif group == "wind_v":
+            qc.append(q_w * noise.wind_vertical_ratio)
+        else:
+            qc.append(psd[group])
+    g = aug.G  # type: ignore[attr-defined]
+    q = g @ np.diag(qc) @ g.T
+    missing = [o for o in aug.output_names if o not in noise.measurement_sigma]  # type: ignore[attr-defined]
+    if missing:
+        raise ModelError(f"no measurement sigma for outputs {missing}")
+    r = np.diag([noise.measurement_sigma[o] ** 2 for o in aug.output_names])  # type: ignore[attr-defined]
+    return ContinuousSystem(
+        A=aug.A,  # type: ignore[attr-defined]
+        B=aug.B,  # type: ignore[attr-defined]
+        C=aug.C,  # type: ignore[attr-defined]
+        Q=q,
+        R=r,
+        state_names=aug.state_names,  # type: ignore[attr-defined]
+        output_names=aug.output_names,  # type: ignore[attr-defined]
+        input_names=aug.input_names,  # type: ignore[attr-defined]
+    )
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    """Steady-state Kalman filter with all measurements present.
+
+    Attributes
+    ----------
+    K : ndarray, shape (n, p)
+        A-posteriori gain.
+    P_prior, P_post : ndarray, shape (n, n)
+        Steady a-priori and a-posteriori covariances.
+    """
+
+    K: np.ndarray
+    P_prior: np.ndarray
+    P_post: np.ndarray
+
+
+def steady_state(system: DiscreteSystem, *, method: str = "scipy") -> SteadyState:
+    """Steady-state Kalman filter with all outputs present.
+
+    Parameters
+    ----------
+    system : DiscreteSystem
+    method : {"scipy", "doubling"}, default "scipy"
+        ``"scipy"`` solves the discrete algebraic Riccati equation with
+        ``scipy.linalg.solve_discrete_are(F', H', Q, R)``; ``"doubling"`` uses
+        structure-preserving doubling in plain numpy (the same solution; used in the
+        inner loops, where LAPACK's Schur solver on tiny matrices costs more, especially
+        with multi-threaded BLAS).
+
+    Raises
+    ------
+    windval.errors.ModelError
+        If no stabilising solution exists (undetectable system).
+    """
+    f, h, q, r = system.F, system.H, system.Q, system.R
+    n = f.shape[0]
+    p = None
+    if method == "scipy":
+        try:
+            p = _symm(scipy.linalg.solve_discrete_are(f.T, h.T, q, r))
+        except (np.linalg.LinAlgError, ValueError):
+            p = None
+    elif method == "doubling":
+        try:
+            m = _symm(h.T @ np.linalg.solve(r, h))
+            p = _sda(f.T.copy(), m, _symm(q))
+        except np.linalg.LinAlgError:
+            p = None
+    else:
+        raise ModelError(f"unknown method {method!r}")
+    if p is None or not np.all(np.isfinite(p)):
+        raise ModelError("no steady-state Kalman filter: the system is not detectable")
+    s = h @ p @ h.T + r
+    k = np.linalg.solve(s, h @ p).T
+    pp = _symm(p - k @ s @ k.T)
+    if np.max(np.abs(np.linalg.eigvals(f @ (np.eye(n) - k @ h)))) >= 1.0:
+        raise ModelError("no stabilising steady-state Kalman filter (undetectable modes)")
+    return SteadyState(K=k, P_prior=p, P_post=pp)
+
+
+# ---------------------------------------------------------------------------------------
+# the wind-estimate time constant
+
+
+def wind_step_response(
+    system: DiscreteSystem,
+    aug: object,
+    axis: str = "x",
+    duration: float | None = None,
+    *,
+    stop_at: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Response of the steady-state filter's wind estimate to a unit step of true wind.
+
+    The true wind along ``axis`` jumps by 1 m/s just before sample 0; the air-relative
+    velocity jumps by -1 m/s (the inertial velocity is continuous).  With the model
+    exact and the input known the estimation error obeys the filter's error dynamics
+    only, so the response does not depend on the flight controller.
+
+    Parameters
+    ----------
+    system : DiscreteSystem
+        Discretised observer model (from :func:`estimation_system`).
+    aug : windval.uas.models.AugmentedModel
+        The augmented model the system was built from (for the state indices).
+    axis : {"x", "y", "z"}
+    duration : float, optional
+        Length of the response (s); default 200 s.
+    stop_at : float, optional
+        Stop as soon as the response reaches this level.
+
+    Returns
+    -------
+    t : ndarray
+        Time after the step (s), ``k * dt``.
+    response : ndarray
+        Estimated wind step (m/s) after the measurement update of each sample.
+    """
+    names = aug.state_names  # type: ignore[attr-defined]
+    wi = names.index("W" + axis)
+    vi = names.index({"x": "u", "y": "v", "z": "w"}[axis])
+    comp = next(
+        c
+        for c in _components([system.F, system.Q], [system.H], [system.R], len(names))
+        if wi in c[0]
+    )
+    si, oi = comp
+    ix = np.ix_(si, si)
+    sub = DiscreteSystem(
+        system.F[ix],
+        system.B[si],
+        system.H[np.ix_(oi, si)],
+        system.Q[ix],
+        system.R[np.ix_(oi, oi)],
+        system.dt,
+    )
+    ss = steady_state(sub, method="doubling")
+    a_post = np.eye(len(si)) - ss.K @ sub.H
+    e0 = np.zeros(len(si))
+    e0[list(si).index(wi)] = 1.0
+    e0[list(si).index(vi)] = -1.0
+    w_local = list(si).index(wi)
+    n = int(round((duration or 200.0) / system.dt)) + 1
+    # error after the update of sample k: a_post (F a_post)^k e0, evaluated in chunks
+    m = (sub.F @ a_post)[None]
+    pieces = []
+    done = 0
+    chunk = 256
+    start_pow = np.eye(len(si))
+    while done < n:
+        cnt = min(chunk, n - done)
+        pw = _periodic_prefix(m, cnt - 1, 0) @ start_pow  # (F a_post)^(done + j)
+        e = (a_post @ pw @ e0)[:, w_local]
+        pieces.append(1.0 - e)
+        start_pow = m[0] @ pw[-1]
+        done += cnt
+        if stop_at is not None and pieces[-1].max() >= stop_at:
+            out = np.concatenate(pieces)
+            k = int(np.argmax(out >= stop_at))
+            out = out[: k + 1]
+            return np.arange(len(out)) * system.dt, out
+        chunk *= 2
+    out = np.concatenate(pieces)[:n]
+    return np.arange(len(out)) * system.dt, out
+
+
+def wind_t63(system: DiscreteSystem, aug: object, axis: str = "x") -> float:
+    """63 % time (s) of the wind estimate's step response (see :func:`wind_step_response`).
+
+    Linear interpolation between samples; ``inf`` if not reached within 2000 s.
+    """
+    t, y = wind_step_response(system, aug, axis, duration=2000.0, stop_at=_T63)
+    if y[-1] < _T63:
+        return float("inf")
+    k = len(y) - 1
+    if k == 0:
+        return 0.0
+    return float(t[k - 1] + (_T63 - y[k - 1]) / (y[k] - y[k - 1]) * (t[k] - t[k - 1]))
+
+
+def wind_time_constants(
+    aug: object, noise: ObserverNoise, q_w: float, dt: float
+) -> dict[str, float]:
+    """t63 (s) of the wind estimate on each axis for a given ``q_W`` and grid.
+
+    Returns
+    -------
+    dict
+        ``{"x": t63_x, "y": t63_y, "z": t63_z}``.
+    """
+    system = estimation_system(aug, noise, q_w).discretize(dt)
+    return {ax: wind_t63(system, aug, ax) for ax in ("x", "y", "z")}
+
+
+def q_w_for_time_constant(
+    aug: object, noise: ObserverNoise, t63: float, dt: float, *, axis: str = "x"
+) -> float:
+    """The wind random-walk PSD ``q_W`` that gives a wind-estimate t63 on ``axis``.
+
+    Solves ``wind_t63(q_W) = t63`` (monotonically decreasing in ``q_W``) by Brent's
+    method on ``log10(q_W)`` within 1e-9 .. 1e5 (m/s)^2/s.
+
+    Parameters
+    ----------
+    aug : windval.uas.models.AugmentedModel
+    noise : ObserverNoise
+    t63 : float
+        Target 63 % time (s).
+    dt : float
+        Grid interval (s).
+    axis : {"x", "y", "z"}, default "x"
+
+    Returns
+    -------
+    float
+        ``q_W`` in (m/s)^2/s.
+
+    Raises
+    ------
+    windval.errors.ModelError
+        If the time constant cannot be reached in that range.
+    """
+    if not t63 > 0:
+        raise ModelError(f"wind time constant must be positive, got {t63}")
+    # Qd is linear in q_W: discretise twice, then combine (no expm per evaluation)
+    base = estimation_system(aug, noise, 1.0).discretize(dt)
+    q2 = estimation_system(aug, noise, 2.0).discretize(dt).Q
+    dq = q2 - base.Q
+
+    def t63_of(logq: float) -> float:
+        sysq = replace(base, Q=base.Q + (10.0**logq - 1.0) * dq)
+        return wind_t63(sysq, aug, axis)
+
+    def f(logq: float) -> float:
+        return np.log(max(t63_of(logq), 1e-12)) - np.log(t63)
+
+    # t63 ~ q_W^(-1/2): start from that scaling, then bracket
+    guess = -1.0 + 2.0 * np.log10(t63_of(-1.0) / t63)
+    lo, hi = guess - 0.5, guess + 0.5
+    flo, fhi = f(lo), f(hi)
+    for _ in range(30):
+        if flo >= 0 >= fhi:
+            break
+        if flo < 0:
+            lo, hi, fhi = lo - 1.0, lo, flo
+            flo = f(lo)
+        else:
+            lo, hi, flo = hi, hi + 1.0, fhi
+            fhi = f(hi)
+        if lo < -12 or hi > 8:
+            raise ModelError(f"wind time constant {t63} s out of reach on this grid")
+    logq = scipy.optimize.brentq(f, lo, hi, xtol=1e-7)
+    return float(10.0**logq)
+
+
+# ---------------------------------------------------------------------------------------
+# results
+
+
+@dataclass
+class KalmanResult:
+    """Output of :func:`kalman_filter` / :func:`reference_filter`.
+
+    Attributes
+    ----------
+    x : ndarray, shape (N, n)
+        Filtered (a-posteriori) states.
+    var : ndarray, shape (N, n)
+        Diagonal of the filtered covariance.
+    cov : ndarray, shape (N, k, k) or None
+        Filtered covariance of the states ``cov_states``.
+    x_smooth, var_smooth, cov_smooth : ndarray or None
+        The same for the RTS smoother (if requested).
+    cov_states : tuple of int
+    state_names : tuple of str
+    info : dict
+        Diagnostics (number of channels, samples with time-varying gain, ...).
+    """
+
+    x: np.ndarray
+    var: np.ndarray
+    cov: np.ndarray | None = None
+    x_smooth: np.ndarray | None = None
+    var_smooth: np.ndarray | None = None
+    cov_smooth: np.ndarray | None = None
+    cov_states: tuple[int, ...] = ()
+    state_names: tuple[str, ...] = ()
+    info: dict = field(default_factory=dict)
+
+
+# ---------------------------------------------------------------------------------------
+# input handling
+
+
+def _prepare(
+    systems: DiscreteSystem | Sequence[DiscreteSystem],
+    z: np.ndarray,
+    u: np.ndarray | None,
+    model_index: np.ndarray | None,
+    x0: np.ndarray | None,
+) -> tuple[list[DiscreteSystem], np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    syslist = [systems] if isinstance(systems, DiscreteSystem) else list(systems)
+    if not syslist:
+        raise ModelError("no system given")
+    n, p = syslist[0].F.shape[0], syslist[0].H.shape[0]
+    m = syslist[0].B.shape[1]
+    for s in syslist:
+        if s.F.shape != (n, n) or s.H.shape != (p, n) or s.B.shape != (n, m):
+            raise ModelError("all systems must have the same dimensions")
+    z = np.asarray(z, float)
+    if z.ndim != 2 or z.shape[1] != p:
+        raise ModelError(f"z must have shape (N, {p}), got {z.shape}")
+    big_n = z.shape[0]
+    if u is None:
+        u = np.zeros((big_n, m))
+    u = np.asarray(u, float)
+    if u.shape != (big_n, m):
+        raise ModelError(f"u must have shape ({big_n}, {m}), got {u.shape}")
+    if not np.all(np.isfinite(u)):
+        raise ModelError("inputs u must be finite (use 0 where unknown)")
+    if model_index is None:
+        model_index = np.zeros(big_n, dtype=np.int64)
+    model_index = np.asarray(model_index, dtype=np.int64)
+    if model_index.shape != (big_n,):
+        raise ModelError("model_index must have one entry per sample")
+    if big_n and (model_index.min() < 0 or model_index.max() >= len(syslist)):
+        raise ModelError("model_index out of range")
+    x0 = np.zeros(n) if x0 is None else np.asarray(x0, float)
+    if x0.shape != (n,):
+        raise ModelError(f"x0 must have shape ({n},)")
+    return syslist, z, u, model_index, x0
+
+
+# ---------------------------------------------------------------------------------------
+# reference implementation
+
+
+def reference_filter(
+    systems: DiscreteSystem | Sequence[DiscreteSystem],
+    z: np.ndarray,
+    u: np.ndarray | None = None,
+    *,
+    model_index: np.ndarray | None = None,
+    x0: np.ndarray | None = None,
+    P0: np.ndarray | None = None,  # noqa: N803
+    smooth: bool = False,
+    cov_states: Sequence[int] | None = None,
+) -> KalmanResult:
+    """Plain per-sample Kalman filter and RTS smoother (the test oracle).
+
+    Same arguments and result as :func:`kalman_filter`; slow.
+    """
+    syslist, z, u, model_index, x0 = _prepare(systems, z, u, model_index, x0)
+    n = syslist[0].F.shape[0]
+    big_n = z.shape[0]
+    p_cur = initial_covariance(syslist, z, model_index) if P0 is None else np.array(P0, float)
+    x_cur = x0.copy()
+    xf = np.empty((big_n, n))
+    pf = np.empty((big_n, n, n))
+    xp = np.empty((big_n, n))
+    pm = np.empty((big_n, n, n))
+    avail = np.isfinite(z)
+    for k in range(big_n):
+        s = syslist[model_index[k]]
+        xp[k], pm[k] = x_cur, p_cur
+        rows = np.flatnonzero(avail[k])
+        if rows.size:
+            h, r = s.H[rows], s.R[np.ix_(rows, rows)]
+            pht = p_cur @ h.T
+            sm = h @ pht + r
+            kt = np.linalg.solve(sm, pht.T)
+            x_cur = x_cur + kt.T @ (z[k, rows] - h @ x_cur)
+            p_cur = p_cur - pht @ kt
+            p_cur = 0.5 * (p_cur + p_cur.T)
+        xf[k], pf[k] = x_cur, p_cur
+        x_cur = s.F @ x_cur + s.B @ u[k]
+        p_cur = s.F @ p_cur @ s.F.T + s.Q
+        p_cur = 0.5 * (p_cur + p_cur.T)
+    cs = tuple(cov_states) if cov_states is not None else ()
+    res = KalmanResult(
+        x=xf,
+        var=np.einsum("kii->ki", pf).copy(),
+        cov=pf[:, cs][:, :, cs].copy() if cs else None,
+        cov_states=cs,
+        state_names=syslist[0].state_names,
+    )
+    if smooth and big_n:
+        xs = np.empty_like(xf)
+        ps = np.empty_like(pf)
+        xs[-1], ps[-1] = xf[-1], pf[-1]
+        for k in range(big_n - 2, -1, -1):
+            s = syslist[model_index[k]]
+            c = np.linalg.solve(pm[k + 1], s.F @ pf[k]).T
+            xs[k] = xf[k] + c @ (xs[k + 1] - xp[k + 1])
+            pk = pf[k] + c @ (ps[k + 1] - pm[k + 1]) @ c.T
+            ps[k] = 0.5 * (pk + pk.T)
+        res.x_smooth = xs
+        res.var_smooth = np.einsum("kii->ki", ps).copy()
+        res.cov_smooth = ps[:, cs][:, :, cs].copy() if cs else None
+    return res
+
+
+# ---------------------------------------------------------------------------------------
+# fast engine: building blocks
+
+
+def _symm(a: np.ndarray) -> np.ndarray:
+    return 0.5 * (a + np.swapaxes(a, -1, -2))
+
+
+def _lti_recursion(a: np.ndarray, d: np.ndarray, y0: np.ndarray) -> np.ndarray:
+    """``Y_t = A Y_{t-1} + d_t`` (t = 0..T-1, ``Y_{-1} = y0``) via Schur form + lfilter.
+
+    ``A = Z T Z^H`` (complex Schur); each mode of the triangular system is a first-order
+    complex recursion run by ``scipy.signal.lfilter``, from the last mode to the first.
+    Complex products are split into real ones (real BLAS is much faster for these
+    skinny shapes than complex BLAS).
+    """
+    t_len, n = d.shape
+    if t_len == 0:
+        return np.zeros((0, n))
+    if t_len <= 16:
+        out = np.empty((t_len, n))
+        y = y0
+        for t in range(t_len):
+            y = a @ y + d[t]
+            out[t] = y
+        return out
+    tri, z = scipy.linalg.schur(a.astype(complex), output="complex")
+    zr, zi = np.ascontiguousarray(z.real), np.ascontiguousarray(z.imag)
+    e = d @ zr - 1j * (d @ zi)  # rows: Z^H d_t
+    xi0 = z.conj().T @ y0
+    xr = np.empty((t_len, n))
+    xim = np.empty((t_len, n))
+    one = np.array([1.0 + 0j])
+    for i in range(n - 1, -1, -1):
+        g = e[:, i]
+        if i < n - 1:
+            k = n - i - 1
+            pr = np.empty((t_len, k))
+            pi = np.empty((t_len, k))
+            pr[0], pi[0] = xi0[i + 1 :].real, xi0[i + 1 :].imag
+            pr[1:], pi[1:] = xr[:-1, i + 1 :], xim[:-1, i + 1 :]
+            tr, ti = tri[i, i + 1 :].real, tri[i, i + 1 :].imag
+            g = g + ((pr @ tr - pi @ ti) + 1j * (pr @ ti + pi @ tr))
+        lam = tri[i, i]
+        out = scipy.signal.lfilter(one, np.array([1.0 + 0j, -lam]), g, zi=np.array([lam * xi0[i]]))[
+            0
+        ]
+        xr[:, i], xim[:, i] = out.real, out.imag
+    return xr @ zr.T - xim @ zi.T
+
+
+def _apply(tab: np.ndarray, v: np.ndarray, phase0: int) -> np.ndarray:
+    """Row-wise ``tab[(phase0 + t) % L] @ v_t`` for a periodic table of L rows."""
+    big_l = tab.shape[0]
+    t_len = v.shape[0]
+    if big_l == 1:
+        return v @ tab[0].T
+    out = np.empty((t_len, tab.shape[1]))
+    head = min((-phase0) % big_l, t_len)  # rows before the first full period
+    for t in range(head):
+        out[t] = tab[(phase0 + t) % big_l] @ v[t]
+    nper = (t_len - head) // big_l
+    body = slice(head, head + nper * big_l)
+    if nper:
+        vr = v[body].reshape(nper, big_l, -1).transpose(1, 0, 2)
+        np.matmul(
+            vr, tab.transpose(0, 2, 1), out=out[body].reshape(nper, big_l, -1).transpose(1, 0, 2)
+        )
+    for t in range(head + nper * big_l, t_len):
+        out[t] = tab[(phase0 + t) % big_l] @ v[t]
+    return out
+
+
+def _periodic_take(table: np.ndarray, phase0: int, t_len: int) -> np.ndarray:
+    """``out[t] = table[(phase0 + t) % L]`` for t < t_len (a view of a broadcast fill)."""
+    big_l = table.shape[0]
+    nper = -(-(phase0 + t_len) // big_l)
+    out = np.empty((nper, *table.shape))
+    out[:] = table
+    return out.reshape((nper * big_l, *table.shape[1:]))[phase0 : phase0 + t_len]
+
+
+def _affine_periodic(m: np.ndarray, inp: np.ndarray, x_init: np.ndarray, phase0: int) -> np.ndarray:
+    """``W_r = M_{(phase0+r) % L} W_{r-1} + inp_r`` with ``W_{-1} = x_init``.
+
+    Lifted over one period the recursion is time-invariant,
+    ``y_{i+1} = (M_{L-1}...M_0) y_i + sum_j (M_{L-1}...M_{j+1}) inp_{iL+j}``, which runs
+    through :func:`_lti_recursion`; the phases in between follow by L-1 vectorised steps.
+    """
+    big_l, n, _ = m.shape
+    t_len = inp.shape[0]
+    if t_len == 0:
+        return np.zeros((0, n))
+    if big_l == 1:
+        return _lti_recursion(m[0], inp, x_init)
+    mr = np.roll(m, -phase0, axis=0)
+    nfull = t_len // big_l
+    w = np.empty((t_len, n))
+    last = x_init
+    if nfull:
+        suffix = np.empty((big_l, n, n))  # suffix[j] = M_{L-1} ... M_{j+1}
+        suffix[-1] = np.eye(n)
+        for j in range(big_l - 2, -1, -1):
+            suffix[j] = suffix[j + 1] @ mr[j + 1]
+        ip3 = inp[: nfull * big_l].reshape(nfull, big_l, n)
+        d = ip3.reshape(nfull, big_l * n) @ suffix.transpose(0, 2, 1).reshape(big_l * n, n)
+        y = _lti_recursion(suffix[0] @ mr[0], d, x_init)  # W at the end of each period
+        w3 = w[: nfull * big_l].reshape(nfull, big_l, n)
+        cur = np.empty((nfull, n))
+        cur[0] = x_init
+        cur[1:] = y[:-1]
+        for j in range(big_l - 1):
+            cur = cur @ mr[j].T
+            cur += ip3[:, j]
+            w3[:, j] = cur
+        w3[:, -1] = y
+        last = y[-1]
+    for t in range(nfull * big_l, t_len):
+        last = mr[t % big_l] @ last + inp[t]
+        w[t] = last
+    return w
+
+
+def _affine_varying(m: np.ndarray, inp: np.ndarray, x_init: np.ndarray) -> np.ndarray:
+    """``W_r = M_r W_{r-1} + inp_r`` with time-varying ``M_r`` (parallel prefix scan)."""
+    t_len, n = inp.shape
+    if t_len <= 48:
+        out = np.empty((t_len, n))
+        w = x_init
+        for r in range(t_len):
+            w = m[r] @ w + inp[r]
+            out[r] = w
+        return out
+    a = m.copy()
+    b = inp.copy()
+    s = 1
+    while s < t_len:
+        a_new = a.copy()
+        b_new = b.copy()
+        a_new[s:] = a[s:] @ a[:-s]
+        b_new[s:] = np.einsum("tab,tb->ta", a[s:], b[:-s]) + b[s:]
+        a, b = a_new, b_new
+        s *= 2
+    return a @ x_init + b
+
+
+def _cov_varying(c: np.ndarray, d: np.ndarray, p_init: np.ndarray) -> np.ndarray:
+    """``P_r = C_r P_{r-1} C_r' + D_r`` with ``P_{-1} = p_init`` (prefix scan)."""
+    t_len = c.shape[0]
+    if t_len <= 48:
+        out = np.empty_like(d)
+        p = p_init
+        for r in range(t_len):
+            p = c[r] @ p @ c[r].T + d[r]
+            out[r] = p
+        return _symm(out)
+    a = c.copy()
+    b = d.copy()
+    s = 1
+    while s < t_len:
+        a_new = a.copy()
+        b_new = b.copy()
+        a_new[s:] = a[s:] @ a[:-s]
+        b_new[s:] = a[s:] @ b[:-s] @ a[s:].transpose(0, 2, 1) + b[s:]
+        a, b = a_new, b_new
+        s *= 2
+    return _symm(a @ p_init @ a.transpose(0, 2, 1) + b)
+
+
+def _periodic_prefix(m: np.ndarray, t_len: int, phase0: int) -> np.ndarray:
+    """``out[r] = M_{(phase0+r-1)%L} ... M_{phase0}`` for r = 0..t_len (out[0] = I)."""
+    big_l, n, _ = m.shape
+    mr = np.roll(m, -phase0, axis=0)
+    pre = np.empty((big_l + 1, n, n))
+    pre[0] = np.eye(n)
+    for j in range(big_l):
+        pre[j + 1] = mr[j] @ pre[j]
+    nper = t_len // big_l + 1
+    pows = np.empty((nper, n, n))
+    pows[0] = np.eye(n)
+    if nper > 1:
+        pows[1] = pre[big_l]
+    filled = min(2, nper)
+    while filled < nper:
+        step = pows[filled - 1] @ pre[big_l]  # Pi^filled
+        cnt = min(filled, nper - filled)
+        pows[filled : filled + cnt] = pows[:cnt] @ step
+        filled += cnt
+    out = np.matmul(pre[None, :big_l], pows[:, None]).reshape(nper * big_l, n, n)
+    return out[: t_len + 1]
+
+
+# ---------------------------------------------------------------------------------------
+# fast engine: one channel
+
+
+@dataclass
+class _Periodic:
+    """Periodic steady state of one measurement pattern (tables per phase)."""
+
+    keys: tuple[int, ...]
+    pm: np.ndarray  # (L, n, n) a-priori
+    pp: np.ndarray  # (L, n, n) a-posteriori
+    k: np.ndarray  # (L, n, p) gains, zero columns for missing outputs
+    phibar: np.ndarray  # (L, n, n) F_j (I - K_j H_j)
+    minfo: np.ndarray  # (L, n, n) H_j' S_j^-1 H_j
+    rho: float  # spectral radius of the closed-loop period map
+
+
+@dataclass
+class _Block:
+    """Gains of a run of samples: per sample (L == 0) or per phase (periodic)."""
+
+    start: int
+    end: int
+    big_l: int
+    phase0: int
+    k: np.ndarray  # (rows, n, p)
+    pp: np.ndarray  # (rows, n, n)
+    model: np.ndarray  # (rows,)
+
+    def rows(self) -> np.ndarray:
+        t = np.arange(self.end - self.start)
+        return t if self.big_l == 0 else (self.phase0 + t) % self.big_l
+
+
+class _Channel:
+    """One independent channel of the filter."""
+
+    def __init__(
+        self, systems: Sequence[DiscreteSystem], si: np.ndarray, oi: np.ndarray, tol: float
+    ) -> None:
+        self.si, self.oi = si, oi
+        self.n, self.p = len(si), len(oi)
+        ix = np.ix_(si, si)
+        self.F = np.stack([s.F[ix] for s in systems])
+        self.B = np.stack([s.B[si] for s in systems])
+        self.H = np.stack([s.H[np.ix_(oi, si)] for s in systems])
+        self.Q = np.stack([s.Q[ix] for s in systems])
+        self.R = np.stack([s.R[np.ix_(oi, oi)] for s in systems])
+        self.tol = tol
+        # F^-T per model (to recover x+ from x- of the next sample), None if ill-conditioned
+        self.f_inv_t = [np.linalg.inv(f).T if np.linalg.cond(f) < 1e8 else None for f in self.F]
+        self._diag_r = [not np.any(r - np.diag(np.diag(r))) for r in self.R]
+        self._meas: dict[int, tuple[int, np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._periodic: dict[tuple[int, ...], _Periodic | None] = {}
+        self._lifted: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.n_varying = 0
+        self.n_loop = 0
+
+    # -- measurement pattern ------------------------------------------------------------
+    def keys(self, avail: np.ndarray, model_index: np.ndarray) -> np.ndarray:
+        code = np.zeros(len(model_index), dtype=np.int64)
+        for j, o in enumerate(self.oi):
+            code |= avail[:, o].astype(np.int64) << j
+        return model_index * (1 << self.p) + code
+
+    def meas(self, key: int) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+        got = self._meas.get(key)
+        if got is None:
+            model, code = key >> self.p, key & ((1 << self.p) - 1)
+            rows = np.array([j for j in range(self.p) if code >> j & 1], dtype=int)
+            got = (model, rows, self.H[model][rows], self.R[model][np.ix_(rows, rows)])
+            self._meas[key] = got
+        return got
+
+    def update(self, pm: np.ndarray, key: int) -> tuple[np.ndarray, np.ndarray, int]:
+        """Measurement update: (K full, P+, model).
+
+        With a diagonal R the rows are processed one at a time (no matrix inverse;
+        identical to the batch update in exact arithmetic) and the batch gain is
+        recovered as ``K = P+ H' R^-1``.
+        """
+        model, rows, h, r = self.meas(key)
+        k = np.zeros((self.n, self.p))
+        if rows.size == 0:
+            return k, pm, model
+        if self._diag_r[model]:
+            pp = pm
+            rd = np.diag(r)
+            for j in range(rows.size):
+                ph = pp @ h[j]
+                pp = pp - np.outer(ph, ph / (h[j] @ ph + rd[j]))
+            pp = 0.5 * (pp + pp.T)
+            k[:, rows] = (pp @ h.T) / rd
+            return k, pp, model
+        pht = pm @ h.T
+        kt = np.linalg.solve(h @ pht + r, pht.T)
+        k[:, rows] = kt.T
+        pp = pm - pht @ kt
+        return k, 0.5 * (pp + pp.T), model
+
+    def predict(self, pp: np.ndarray, model: int) -> np.ndarray:
+        f = self.F[model]
+        pm = f @ pp @ f.T + self.Q[model]
+        return 0.5 * (pm + pm.T)
+
+    # -- periodic steady state ----------------------------------------------------------
+    def periodic(self, keys: tuple[int, ...]) -> tuple[_Periodic | None, int]:
+        """Periodic steady state of a pattern, cached under its canonical rotation.
+
+        Returns the tables (None if the pattern has no stabilising steady state) and
+        the phase (in the tables) of ``keys[0]``.
+        """
+        big_l = len(keys)
+        rot = min(range(big_l), key=lambda c: keys[c:] + keys[:c])
+        canon = keys[rot:] + keys[:rot]
+        if canon not in self._periodic:
+            self._periodic[canon] = self._solve_periodic(canon)
+        return self._periodic[canon], (-rot) % big_l
+
+    def lifted(self, keys: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One period of the Riccati recursion as a single map (cached).
+
+        The a-priori covariance at the start of the next period is
+        ``P' = Qp + Ap P (I + Mp P)^-1 Ap'`` with the lifted, decorrelated system
+        ``Ap = T_L - S R^-1 H``, ``Qp = V_L - S R^-1 S'`` and information
+        ``Mp = H' R^-1 H`` of the stacked measurements of the period.  Returned in the
+        doubling convention ``(A0, G0, H0) = (Ap', Mp, Qp)``.
+        """
+        got = self._lifted.get(keys)
+        if got is not None:
+            return got
+        n = self.n
+        big_l = len(keys)
+        meas = [self.meas(k) for k in keys]
+        fs = [self.F[m[0]] for m in meas]
+        qs = [self.Q[m[0]] for m in meas]
+        trans = [np.eye(n)]
+        v = [np.zeros((n, n))]
+        for j in range(big_l):
+            trans.append(fs[j] @ trans[j])
+            v.append(_symm(fs[j] @ v[j] @ fs[j].T + qs[j]))
+        blocks = [(j, m[2], m[3]) for j, m in enumerate(meas) if m[1].size]
+        if not blocks:
+            got = (trans[big_l].T.copy(), np.zeros((n, n)), v[big_l])
+            self._lifted[keys] = got
+            return got
+        # phi_to[j][d] = transition from phase j to phase j + d
+        phi_to: list[list[np.ndarray]] = []
+        for j in range(big_l + 1):
+            row = [np.eye(n)]
+            for l_ in range(j, big_l):
+                row.append(fs[l_] @ row[-1])
+            phi_to.append(row)
+        hl = np.vstack([h @ trans[j] for j, h, _ in blocks])
+        sizes = [h.shape[0] for _, h, _ in blocks]
+        offs = np.concatenate([[0], np.cumsum(sizes)])
+        rl = np.zeros((offs[-1], offs[-1]))
+        sl = np.zeros((n, offs[-1]))
+        for a, (j, hj, rj) in enumerate(blocks):
+            hv = hj @ v[j]
+            sl[:, offs[a] : offs[a + 1]] = phi_to[j][big_l - j] @ hv.T
+            for b in range(a, len(blocks)):
+                lb, hb, _ = blocks[b]
+                blk = hv @ phi_to[j][lb - j].T @ hb.T
+                if a == b:
+                    blk = blk + rj
+                rl[offs[a] : offs[a + 1], offs[b] : offs[b + 1]] = blk
+                rl[offs[b] : offs[b + 1], offs[a] : offs[a + 1]] = blk.T
+        chol = np.linalg.cholesky(rl)
+        w = np.linalg.solve(chol, hl)  # numpy, not a threaded trsm, for these tiny systems
+        uu = np.linalg.solve(chol, sl.T)
+        got = ((trans[big_l] - uu.T @ w).T.copy(), _symm(w.T @ w), _symm(v[big_l] - uu.T @ uu))
+        self._lifted[keys] = got
+        return got
+
+    def _solve_periodic(self, keys: tuple[int, ...]) -> _Periodic | None:
+        n = self.n
+        big_l = len(keys)
+        try:
+            x = _sda(*self.lifted(keys))
+        except np.linalg.LinAlgError:
+            return None
+        if x is None:
+            return None
+        # polish: iterate the period map (the fixed point the plain loop converges to)
+        for _ in range(20):
+            pm_tab, pp_tab, k_tab = self._period_map(x, keys)
+            d = _normdiff(pm_tab[big_l], x)
+            x = pm_tab[big_l]
+            if d <= 1e-15:
+                break
+        if d > 1e-10:
+            return None
+        pm_tab, pp_tab, k_tab = self._period_map(x, keys)
+        phibar = np.empty((big_l, n, n))
+        minfo = np.empty((big_l, n, n))
+        for j, key in enumerate(keys):
+            model, rows, h, r = self.meas(key)
+            hf = np.zeros((self.p, n))
+            hf[rows] = h
+            phibar[j] = self.F[model] @ (np.eye(n) - k_tab[j] @ hf)
+            if rows.size:
+                minfo[j] = h.T @ np.linalg.solve(h @ pm_tab[j] @ h.T + r, h)
+            else:
+                minfo[j] = 0.0
+        rho = float(np.max(np.abs(np.linalg.eigvals(_prod(phibar)))))
+        if rho >= 1.0 - 1e-12:
+            return None
+        return _Periodic(keys, pm_tab[:big_l].copy(), pp_tab, k_tab, phibar, minfo, rho)
+
+    def _period_map(
+        self, pm0: np.ndarray, keys: Sequence[int]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        big_l = len(keys)
+        pm = np.empty((big_l + 1, self.n, self.n))
+        pp = np.empty((big_l, self.n, self.n))
+        k = np.empty((big_l, self.n, self.p))
+        pm[0] = pm0
+        for j, key in enumerate(keys):
+            k[j], pp[j], model = self.update(pm[j], key)
+            pm[j + 1] = self.predict(pp[j], model)
+        return pm, pp, k
+
+    # -- gain schedule ------------------------------------------------------------------
+    def schedule(self, key: np.ndarray, p0: np.ndarray | None) -> list[_Block]:
+        """Gains for every sample, as blocks."""
+        blocks: list[_Block] = []
+        pm: np.ndarray | None = None if p0 is None else np.array(p0, float)
+        for start, end, big_l in _segments(key):
+            if big_l == 0:
+                if pm is None:
+                    pm = self._default_p0(int(key[start]))
+                pm = self._loop(key, start, end, pm, blocks)
+                continue
+            keys = tuple(int(k) for k in key[start : start + big_l])
+            per, off = self.periodic(keys) if end - start >= 32 else (None, 0)
+            if per is None:
+                if pm is None:
+                    pm = self._default_p0(keys[0])
+                pm = self._doubling_run(keys, start, end, pm, blocks)
+                continue
+            if pm is None:
+                pm = per.pm[off].copy()
+            pm = self._periodic_run(per, off, start, end, pm, blocks)
+        return blocks
+
+    def _default_p0(self, key: int) -> np.ndarray:
+        model = key >> self.p
+        sub = DiscreteSystem(
+            self.F[model], self.B[model], self.H[model], self.Q[model], self.R[model], 1.0
+        )
+        return steady_state(sub, method="doubling").P_prior
+
+    def _loop(
+        self, key: np.ndarray, start: int, end: int, pm: np.ndarray, blocks: list[_Block]
+    ) -> np.ndarray:
+        t_len = end - start
+        ks = np.empty((t_len, self.n, self.p))
+        pps = np.empty((t_len, self.n, self.n))
+        models = np.empty(t_len, dtype=np.int64)
+        for t in range(t_len):
+            ks[t], pps[t], models[t] = self.update(pm, int(key[start + t]))
+            pm = self.predict(pps[t], int(models[t]))
+        blocks.append(_Block(start, end, 0, 0, ks, pps, models))
+        self.n_loop += t_len
+        self.n_varying += t_len
+        return pm
+
+    def _doubling_run(
+        self, keys: tuple[int, ...], start: int, end: int, pm: np.ndarray, blocks: list[_Block]
+    ) -> np.ndarray:
+        """Exact Riccati over a periodic stretch without a steady state (e.g. a GPS gap).
+
+        The a-priori covariance at every period start is obtained by doubling the
+        one-period map (``P_{i+c} = map_c(P_i)`` for c = 1, 2, 4, ...), the phases in
+        between by batched one-step updates.
+        """
+        n = self.n
+        big_l = len(keys)
+        t_len = end - start
+        nfull, rem = divmod(t_len, big_l)
+        npst = nfull + 1  # period starts 0..nfull
+        a, g, h = self.lifted(keys)
+        pst = np.empty((npst, n, n))
+        pst[0] = pm
+        filled = 1
+        eye = np.eye(n)
+        while filled < npst:
+            cnt = min(filled, npst - filled)
+            x = pst[:cnt]
+            y = np.linalg.solve(eye + x @ g, x)  # P (I + G P)^-1, symmetric
+            pst[filled : filled + cnt] = _symm(h + a.T @ y @ a)
+            filled += cnt
+            if filled < npst:
+                wi = np.linalg.solve(eye + g @ h, np.hstack([a, g]))
+                a, g, h = (
+                    a @ wi[:, :n],
+                    _symm(g + a @ wi[:, n:] @ a.T),
+                    _symm(h + a.T @ h @ wi[:, :n]),
+                )
+        nper = nfull + (1 if rem else 0)
+        ks = np.zeros((nper * big_l, n, self.p))
+        pps = np.empty((nper * big_l, n, n))
+        models = np.empty(nper * big_l, dtype=np.int64)
+        cur = pst[:nper]
+        exit_pm = pst[nfull]
+        for j, key in enumerate(keys):
+            kj, ppj, model = self._batch_update(cur, key)
+            ks[j::big_l], pps[j::big_l], models[j::big_l] = kj, ppj, model
+            cur = _symm(self.F[model] @ ppj @ self.F[model].T + self.Q[model])
+            if rem and j == rem - 1:
+                exit_pm = cur[-1]
+        blocks.append(_Block(start, end, 0, 0, ks[:t_len], pps[:t_len], models[:t_len]))
+        self.n_varying += t_len
+        return exit_pm.copy()
+
+    def _batch_update(self, pm: np.ndarray, key: int) -> tuple[np.ndarray, np.ndarray, int]:
+        """Measurement update of a batch of a-priori covariances with one pattern."""
+        model, rows, h, r = self.meas(key)
+        ks = np.zeros((pm.shape[0], self.n, self.p))
+        if rows.size == 0:
+            return ks, pm.copy(), model
+        pht = pm @ h.T
+        kt = np.linalg.solve(h @ pht + r, pht.transpose(0, 2, 1))  # (t, rows, n)
+        ks[:, :, rows] = kt.transpose(0, 2, 1)
+        return ks, _symm(pm - pht @ kt), model
+
+    def _periodic_run(
+        self, per: _Periodic, off: int, start: int, end: int, pm: np.ndarray, blocks: list[_Block]
+    ) -> np.ndarray:
+        big_l = len(per.keys)
+        models = np.array([self.meas(k)[0] for k in per.keys])
+        delta = pm - per.pm[off]
+        k = start
+        # first chunk: the predicted length of the transient (deviations decay like rho^2
+        # per period), so that one chunk usually suffices
+        dev = max(_normdiff(pm, per.pm[off]), self.tol)
+        periods = np.log(self.tol / dev) / (2.0 * np.log(max(per.rho, 1e-300))) + 2.0
+        chunk = int(min(max(4 * big_l, big_l * np.ceil(1.1 * periods)), 1 << 20))
+        while k < end:
+            phase = (k - start + off) % big_l
+            if _normdiff(per.pm[phase] + delta, per.pm[phase]) <= self.tol:
+                blocks.append(_Block(k, end, big_l, phase, per.k, per.pp, models))
+                return per.pm[(end - start + off) % big_l].copy()
+            t_len = min(end - k, chunk)
+            dl = self._transient(per, phase, delta, t_len)  # (t_len + 1, n, n)
+            rows = (phase + np.arange(t_len + 1)) % big_l
+            err = _normdiff_batch(per.pm[rows] + dl, per.pm[rows])
+            bad = np.flatnonzero(err > self.tol)
+            conv = 0 if bad.size == 0 else int(bad[-1]) + 1  # first index of the good tail
+            done = conv <= t_len - 1 or k + t_len == end
+            n_var = min(conv, t_len) if done else t_len
+            if n_var:
+                self._varying_from_prior(
+                    per, rows[:n_var], per.pm[rows[:n_var]] + dl[:n_var], k, blocks
+                )
+            if done:
+                if k + n_var < end:
+                    blocks.append(
+                        _Block(
+                            k + n_var, end, big_l, (phase + n_var) % big_l, per.k, per.pp, models
+                        )
+                    )
+                    return per.pm[(end - start + off) % big_l].copy()
+                return per.pm[rows[t_len]] + dl[t_len]
+            delta = dl[t_len]
+            k += t_len
+            chunk *= 2
+        return per.pm[(end - start + off) % big_l] + delta
+
+    def _transient(self, per: _Periodic, phase: int, delta0: np.ndarray, t_len: int) -> np.ndarray:
+        """Closed-form deviation from the periodic Riccati solution for t_len+1 samples.
+
+        ``dP_k = Psi_k dP_0 (I + O_k dP_0)^-1 Psi_k'`` with ``Psi_k`` the product of the
+        periodic closed-loop matrices ``F (I - K H)`` and
+        ``O_k = sum_{i<k} Psi_i' H_i' S_i^-1 H_i Psi_i``.
+        """
+        n = self.n
+        psi = _periodic_prefix(per.phibar, t_len, phase)  # (t_len+1, n, n)
+        big_l = len(per.keys)
+        mi = per.minfo[(phase + np.arange(t_len)) % big_l]
+        terms = psi[:-1].transpose(0, 2, 1) @ mi @ psi[:-1]
+        obs = np.zeros((t_len + 1, n, n))
+        np.cumsum(terms, axis=0, out=obs[1:])
+        xm = np.eye(n) + obs @ delta0
+        ym = psi @ delta0
+        sol = np.linalg.solve(xm.transpose(0, 2, 1), ym.transpose(0, 2, 1)).transpose(0, 2, 1)
+        return _symm(sol @ psi.transpose(0, 2, 1))
+
+    def _varying_from_prior(
+        self, per: _Periodic, rows: np.ndarray, pm: np.ndarray, k0: int, blocks: list[_Block]
+    ) -> None:
+        """Gains and P+ for samples whose a-priori covariance is known (vectorised)."""
+        t_len = len(rows)
+        ks = np.zeros((t_len, self.n, self.p))
+        pps = np.empty((t_len, self.n, self.n))
+        models = np.empty(t_len, dtype=np.int64)
+        keys = np.asarray(per.keys)[rows]
+        for key in np.unique(keys):
+            sel = np.flatnonzero(keys == key)
+            ks[sel], pps[sel], models[sel] = self._batch_update(pm[sel], int(key))
+        blocks.append(_Block(k0, k0 + t_len, 0, 0, ks, pps, models))
+        self.n_varying += t_len
+
+    # -- state passes -------------------------------------------------------------------
+    def forward(
+        self, blocks: list[_Block], z0: np.ndarray, u: np.ndarray, x0: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Filtered states x+ (N, n) and priors x- (N+1, n)."""
+        big_n = z0.shape[0]
+        xf = np.empty((big_n, self.n))
+        xp = np.empty((big_n + 1, self.n))
+        xp[0] = x0
+        eye = np.eye(self.n)
+        for b in blocks:
+            sl = slice(b.start, b.end)
+            f, bm, h = self.F[b.model], self.B[b.model], self.H[b.model]
+            m = f @ (eye - b.k @ h)
+            fk = f @ b.k
+            zz, uu = z0[sl], u[sl]
+            if b.big_l:
+                finv = self.f_inv_t[b.model[0]]
+                if finv is not None and bool(np.all(b.model == b.model[0])):
+                    bu = uu @ bm[0].T  # one model: the input term is phase-free
+                    inp = _apply(fk, zz, b.phase0)
+                    inp += bu
+                    nxt = _affine_periodic(m, inp, xp[b.start], b.phase0)
+                    xp[b.start + 1 : b.end + 1] = nxt
+                    # x+_k = F^-1 (x-_{k+1} - B u_k): one product instead of the update
+                    nxt -= bu
+                    xf[sl] = nxt @ finv
+                else:
+                    inp = _apply(np.concatenate([fk, bm], axis=2), np.hstack([zz, uu]), b.phase0)
+                    xp[b.start + 1 : b.end + 1] = _affine_periodic(m, inp, xp[b.start], b.phase0)
+                    xm = xp[sl]
+                    xf[sl] = xm + _apply(b.k, zz - _apply(h, xm, b.phase0), b.phase0)
+            else:
+                inp = np.einsum("tab,tb->ta", fk, zz) + np.einsum("tab,tb->ta", bm, uu)
+                xp[b.start + 1 : b.end + 1] = _affine_varying(m, inp, xp[b.start])
+                xm = xp[sl]
+                innov = zz - np.einsum("tab,tb->ta", h, xm)
+                xf[sl] = xm + np.einsum("tab,tb->ta", b.k, innov)
+        return xf, xp
+
+    def smoother_gains(self, b: _Block) -> tuple[np.ndarray, np.ndarray]:
+        """RTS gains C and covariance offsets D = P+ - C F P+ per table row."""
+        f, q = self.F[b.model], self.Q[b.model]
+        fp = f @ b.pp
+        pm_next = _symm(fp @ f.transpose(0, 2, 1) + q)
+        c = np.linalg.solve(pm_next, fp).transpose(0, 2, 1)
+        d = _symm(b.pp - c @ fp)
+        return c, d
+
+    def backward(
+        self, blocks: list[_Block], xf: np.ndarray, xp: np.ndarray, want_cov: bool
+    ) -> tuple[np.ndarray, list[tuple[int, int, np.ndarray, np.ndarray | None]]]:
+        """RTS smoothed states (N, n) and smoothed-covariance segments.
+
+        Segments are ``(k0, k1, table, rows)``: the covariance of sample k in
+        ``[k0, k1)`` is ``table[rows[k - k0]]`` (``table[k - k0]`` if rows is None).
+        """
+        big_n = xf.shape[0]
+        xs = np.empty_like(xf)
+        xs[-1] = xf[-1]
+        last_pp = _block_pp(blocks[-1], big_n - 1)
+        ps_next = last_pp
+        segs: list[tuple[int, int, np.ndarray, int | None]] = [
+            (big_n - 1, big_n, last_pp[None], None)
+        ]
+        for b in reversed(blocks):
+            end = min(b.end, big_n - 1)  # the last sample is its own smoothed value
+            t_len = end - b.start
+            if t_len <= 0:
+                continue
+            c, d = self.smoother_gains(b)
+            sl = slice(b.start, end)
+            nxt = slice(b.start + 1, end + 1)
+            if b.big_l:
+                e = xf[sl] - _apply(c, xp[nxt], b.phase0)
+                c0 = (b.phase0 + t_len - 1) % b.big_l
+                crev = c[(-np.arange(b.big_l)) % b.big_l]
+                w = _affine_periodic(crev, e[::-1], xs[end], (-c0) % b.big_l)
+            else:
+                cb = c[:t_len]
+                e = xf[sl] - np.einsum("tab,tb->ta", cb, xp[nxt])
+                w = _affine_varying(cb[::-1], e[::-1], xs[end])
+            xs[sl] = w[::-1]
+            if want_cov:
+                new = self._smooth_cov(b, c, d, end, ps_next)
+                segs.extend(new)
+                _, _, tab, phase = new[-1]
+                ps_next = tab[0] if phase is None else tab[phase]
+        return xs, segs[::-1]
+
+    def _smooth_cov(
+        self, b: _Block, c: np.ndarray, d: np.ndarray, end: int, ps_next: np.ndarray
+    ) -> list[tuple[int, int, np.ndarray, np.ndarray | None]]:
+        """Smoothed covariances of samples [b.start, end) as segments, last segment first."""
+        t_len = end - b.start
+        if not b.big_l:
+            out = _cov_varying(c[:t_len][::-1], d[:t_len][::-1], ps_next)
+            return [(b.start, end, out[::-1], None)]
+        big_l = b.big_l
+        c0 = (b.phase0 + t_len - 1) % big_l
+        rev = (c0 - np.arange(big_l)) % big_l  # phase of reversed position r (mod L)
+        crev, drev = c[rev], d[rev]
+        # steady periodic solution at the input of reversed position 0
+        comp = np.eye(self.n)
+        dd = np.zeros((self.n, self.n))
+        for j in range(big_l):
+            comp = crev[j] @ comp
+            dd = crev[j] @ dd @ crev[j].T + drev[j]
+        y0 = _symm(scipy.linalg.solve_discrete_lyapunov(comp, dd))
+        steady = np.empty((big_l, self.n, self.n))
+        cur = y0
+        for j in range(big_l):
+            cur = crev[j] @ cur @ crev[j].T + drev[j]
+            steady[j] = cur
+        steady = _symm(steady)
+        delta = ps_next - y0
+        parts = []
+        r = 0
+        chunk = max(256, 4 * big_l)
+        while r < t_len:
+            if _normdiff(steady[r % big_l] + delta, steady[r % big_l]) <= self.tol:
+                break
+            n_c = min(chunk, t_len - r)
+            pre = _periodic_prefix(crev, n_c, r % big_l)  # pre[i] = maps r..r+i-1
+            dl = _symm(pre[1:] @ delta @ pre[1:].transpose(0, 2, 1))
+            parts.append(steady[(r + np.arange(n_c)) % big_l] + dl)
+            delta = dl[-1]
+            r += n_c
+            chunk *= 2
+        segs: list[tuple[int, int, np.ndarray, int | None]] = []
+        if parts:
+            trans = np.concatenate(parts)[::-1]
+            segs.append((end - r, end, trans, None))
+        if r < t_len:
+            rev_tab = steady[(-np.arange(big_l)) % big_l]
+            segs.append((b.start, end - r, rev_tab, (b.start - end + 1) % big_l))
+        return segs
+
+
+def _sda(a: np.ndarray, g: np.ndarray, h: np.ndarray, max_iter: int = 64) -> np.ndarray | None:
+    """Steady state of ``P = h + a' P (I + g P)^-1 a`` by structure-preserving doubling.
+
+    Each iteration doubles the horizon of the Riccati recursion started from zero;
+    returns None if it does not converge (no stabilising solution).
+    """
+    n = a.shape[0]
+    eye = np.eye(n)
+    with np.errstate(all="ignore"):
+        for it in range(max_iter):
+            wi = np.linalg.solve(eye + g @ h, np.hstack([a, g]))
+            h_new = _symm(h + a.T @ h @ wi[:, :n])
+            if not np.all(np.isfinite(h_new)):
+                return None
+            g = _symm(g + a @ wi[:, n:] @ a.T)
+            a = a @ wi[:, :n]
+            rel = np.max(np.abs(h_new - h)) / np.max(np.abs(h_new))
+            if rel <= 1e-15:
+                return h_new
+            if it >= 20 and rel > 1e-3:  # horizon 2^20 steps and still growing: diverges
+                return None
+            h = h_new
+    return None
+
+
+def _prod(maps: np.ndarray) -> np.ndarray:
+    out = np.eye(maps.shape[1])
+    for m in maps:
+        out = m @ out
+    return out
+
+
+def _normdiff(a: np.ndarray, ref: np.ndarray) -> float:
+    d = np.sqrt(np.abs(np.diag(ref)))
+    d[d == 0] = 1.0
+    return float(np.max(np.abs(a - ref) / np.outer(d, d)))
+
+
+def _normdiff_batch(a: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    d = np.sqrt(np.abs(np.einsum("tii->ti", ref)))
+    d[d == 0] = 1.0
+    return np.max(np.abs(a - ref) / (d[:, :, None] * d[:, None, :]), axis=(1, 2))
+
+
+def _block_pp(b: _Block, k: int) -> np.ndarray:
+    return b.pp[b.rows()[k - b.start]]
+
+
+def _segments(
+    key: np.ndarray, max_period: int = 64, min_len: int = 32
+) -> list[tuple[int, int, int]]:
+    """Cut the pattern into (start, end, period) stretches; period 0 = irregular."""
+    big_n = len(key)
+    if big_n == 0:
+        return []
+    cands = {1}
+    counts_all = np.bincount(key)
+    for value in np.flatnonzero(counts_all >= 3):
+        pos = np.flatnonzero(key == value)
+        gaps, counts = np.unique(np.diff(pos), return_counts=True)
+        order = np.argsort(-counts)
+        d1 = int(gaps[order[0]])
+        cands.add(d1)
+        if len(order) > 1 and counts[order[1]] >= 0.2 * counts[order[0]]:
+            d2 = int(gaps[order[1]])
+            cands.update({d2, d1 + d2, d1 * d2 // gcd(d1, d2)})
+    cands_l = sorted(c for c in cands if 1 <= c <= max_period)
+    breaks = {c: np.flatnonzero(key[c:] != key[:-c]) + c for c in cands_l}
+    out: list[tuple[int, int, int]] = []
+    s = 0
+    irr_start = -1
+    while s < big_n:
+        best_l, best_end = 0, s
+        for c in cands_l:
+            if s + c >= big_n:
+                e = big_n
+            else:
+                br = breaks[c]
+                i = np.searchsorted(br, s + c)
+                e = int(br[i]) if i < len(br) else big_n
+            if e > best_end:
+                best_l, best_end = c, e
+        if best_end - s >= max(min_len, 3 * best_l) or (
+            best_end == big_n and irr_start < 0 and best_end - s >= 2 * best_l
+        ):
+            if irr_start >= 0:
+                out.append((irr_start, s, 0))
+                irr_start = -1
+            out.append((s, best_end, best_l))
+            s = best_end
+        else:
+            if irr_start < 0:
+                irr_start = s
+            s += 1
+    if irr_start >= 0:
+        out.append((irr_start, big_n, 0))
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# fast engine: public entry points
+
+
+def _channels(
+    syslist: Sequence[DiscreteSystem], p0: np.ndarray | None, tol: float
+) -> list[_Channel]:
+    n = syslist[0].F.shape[0]
+    mats = [m for s in syslist for m in (s.F, s.Q)]
+    if p0 is not None:
+        mats.append(np.asarray(p0))
+    comps = _components(mats, [s.H for s in syslist], [s.R for s in syslist], n)
+    return [_Channel(syslist, si, oi, tol) for si, oi in comps]
+
+
+def initial_covariance(
+    systems: DiscreteSystem | Sequence[DiscreteSystem],
+    z: np.ndarray,
+    model_index: np.ndarray | None = None,
+) -> np.ndarray:
+    """Default initial a-priori covariance: the steady state of the first pattern.
+
+    For each channel, the periodic steady-state a-priori covariance of the first
+    measurement-availability pattern (or, if that pattern cannot be solved, the steady
+    state with all outputs present).
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+    """
+    syslist, z, _, model_index, _ = _prepare(systems, z, None, model_index, None)
+    n = syslist[0].F.shape[0]
+    out = np.zeros((n, n))
+    avail = np.isfinite(z)
+    for ch in _channels(syslist, None, 1e-12):
+        key = ch.keys(avail, model_index)
+        segs = _segments(key)
+        p = None
+        if segs and segs[0][2] and segs[0][1] - segs[0][0] >= 32:
+            per, off = ch.periodic(tuple(int(k) for k in key[: segs[0][2]]))
+            if per is not None:
+                p = per.pm[off]
+        if p is None:
+            p = ch._default_p0(int(key[0]) if len(key) else 0)
+        out[np.ix_(ch.si, ch.si)] = p
+    return out
+
+
+def _emit(
+    var: np.ndarray,
+    cov: np.ndarray | None,
+    si: np.ndarray,
+    gi: list[int],
+    li: list[int],
+    segs: Sequence[tuple[int, int, np.ndarray, int | None]],
+    big_n: int,
+) -> None:
+    """Write a channel's per-sample variances and covariance block from its segments."""
+    for k0, k1, tab, phase in segs:
+        dg = np.einsum("tii->ti", tab)
+        if phase is None:
+            var[k0:k1, si] = dg
+        else:
+            var[k0:k1, si] = _periodic_take(dg, phase, k1 - k0)
+        if cov is None:
+            continue
+        for a, ga in enumerate(gi):
+            for b, gb in enumerate(gi):
+                col = tab[:, li[a], li[b]]
+                cov[k0:k1, ga, gb] = col if phase is None else _periodic_take(col, phase, k1 - k0)
+
+
+def kalman_filter(
+    systems: DiscreteSystem | Sequence[DiscreteSystem],
+    z: np.ndarray,
+    u: np.ndarray | None = None,
+    *,
+    model_index: np.ndarray | None = None,
+    x0: np.ndarray | None = None,
+    P0: np.ndarray | None = None,  # noqa: N803
+    smooth: bool = False,
+    cov_states: Sequence[int] | None = None,
+    tol: float = 1e-11,
+) -> KalmanResult:
+    """Time-varying Kalman filter (and RTS smoother) with missing measurements.
+
+    Parameters
+    ----------
+    systems : DiscreteSystem or sequence of DiscreteSystem
+        One system, or several of the same dimensions selected per sample by
+        ``model_index`` (model switching: the state and covariance carry across).
+        Sample ``k`` uses the measurement model and the dynamics to ``k+1`` of
+        ``systems[model_index[k]]``.
+    z : ndarray, shape (N, p)
+        Measurements on the uniform grid; NaN where missing.
+    u : ndarray, shape (N, m), optional
+        Known inputs (zero if omitted); ``u_k`` acts from sample k to k+1.
+    model_index : ndarray of int, shape (N,), optional
+    x0 : ndarray, shape (n,), optional
+        A-priori state at sample 0 (zeros if omitted).
+    P0 : ndarray, shape (n, n), optional
+        A-priori covariance at sample 0; default :func:`initial_covariance`.
+    smooth : bool, default False
+        Also run the RTS smoother (states and covariances).
+    cov_states : sequence of int, optional
+        States whose full covariance block is returned per sample (e.g. the wind).
+    tol : float, default 1e-11
+        Normalised covariance difference below which the gains are taken as converged
+        to the periodic steady state (the results then agree with the plain loop to
+        about this relative precision).
+
+    Returns
+    -------
+    KalmanResult
+    """
+    syslist, z, u, model_index, x0 = _prepare(systems, z, u, model_index, x0)
+    n = syslist[0].F.shape[0]
+    big_n = z.shape[0]
+    avail = np.isfinite(z)
+    z0 = np.where(avail, z, 0.0)
+    cs = tuple(int(i) for i in cov_states) if cov_states is not None else ()
+    res = KalmanResult(
+        x=np.empty((big_n, n)),
+        var=np.empty((big_n, n)),
+        cov=np.zeros((big_n, len(cs), len(cs))) if cs else None,
+        cov_states=cs,
+        state_names=syslist[0].state_names,
+    )
+    if smooth:
+        res.x_smooth = np.empty((big_n, n))
+        res.var_smooth = np.empty((big_n, n))
+        res.cov_smooth = np.zeros((big_n, len(cs), len(cs))) if cs else None
+    if big_n == 0:
+        return res
+    p0 = None if P0 is None else np.asarray(P0, float)
+    chans = _channels(syslist, p0, tol)
+    n_blocks = 0
+    for ch in chans:
+        key = ch.keys(avail, model_index)
+        p0c = None if p0 is None else p0[np.ix_(ch.si, ch.si)]
+        blocks = ch.schedule(key, p0c)
+        n_blocks += len(blocks)
+        zc = z0[:, ch.oi]
+        xf, xp = ch.forward(blocks, zc, u, x0[ch.si])
+        res.x[:, ch.si] = xf
+        local = [(g, int(np.flatnonzero(ch.si == s)[0])) for g, s in enumerate(cs) if s in ch.si]
+        gi = [g for g, _ in local]
+        li = [i for _, i in local]
+        segs = [(b.start, b.end, b.pp, b.phase0 if b.big_l else None) for b in blocks]
+        _emit(res.var, res.cov, ch.si, gi, li, segs, big_n)
+        if smooth:
+            xs, ssegs = ch.backward(blocks, xf, xp, True)
+            res.x_smooth[:, ch.si] = xs  # type: ignore[index]
+            _emit(res.var_smooth, res.cov_smooth, ch.si, gi, li, ssegs, big_n)  # type: ignore[arg-type]
+    res.info = {
+        "channels": [tuple(ch.si.tolist()) for ch in chans],
+        "blocks": n_blocks,
+        "varying_samples": sum(ch.n_varying for ch in chans),
+        "loop_samples": sum(ch.n_loop for ch in chans),
+    }
+    return res

@@ -1,0 +1,263 @@
+"""Wind from a UAS state dataset: the notebook API over the array estimator.
+
+:func:`estimate_wind` takes the UAS state dataset of :func:`windval.open_dataset`
+(any log format) and returns a CF dataset of wind on the same time grid, with
+standard errors, the model used and QC flags; baselines can be computed side by
+side. It is a pure function of datasets and descriptors.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+import xarray as xr
+
+from windval import schema
+from windval.errors import DataError, ModelError
+from windval.uas import estimator as est
+from windval.uas.aircraft import Aircraft, load_aircraft
+
+__all__ = ["METHODS", "estimate_wind", "state_arrays"]
+
+#: Methods of :func:`estimate_wind`.
+METHODS = ("drbwindpro", "steady", "tilt", "ekf", "all")
+
+_REQUIRED = {
+    "platform_roll": "roll",
+    "platform_pitch": "pitch",
+    "platform_yaw": "yaw",
+    "velocity_north": "vn",
+    "velocity_east": "ve",
+    "velocity_down": "vd",
+}
+_RATES = {"platform_roll_rate": "p", "platform_pitch_rate": "q", "platform_yaw_rate": "r"}
+_SUFFIX = {"steady": "_steady", "tilt": "_tilt", "ekf": "_ekf"}
+
+
+def state_arrays(ds: xr.Dataset, *, need_velocity: bool = True) -> dict[str, np.ndarray]:
+    """Arrays the estimator needs, in SI units and radians, from a UAS state dataset.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        UAS state (``platform_roll`` ... in degrees, ``velocity_*`` in m/s).
+    need_velocity : bool
+        Require the inertial velocity (the tilt method does not).
+
+    Returns
+    -------
+    dict
+        ``time`` [s from the first sample], ``roll``, ``pitch``, ``yaw`` [rad], ``p``,
+        ``q``, ``r`` [rad/s], ``vn``, ``ve``, ``vd`` [m/s], and where present ``d_roll``,
+        ``d_pitch`` [rad] (commanded lean angles) and ``throttle`` [−1..1].
+
+    Raises
+    ------
+    DataError
+        When a required variable is missing.
+    """
+    required = dict(_REQUIRED)
+    if not need_velocity:
+        for name in ("velocity_north", "velocity_east", "velocity_down"):
+            required.pop(name)
+    missing = [name for name in required if name not in ds]
+    if missing:
+        raise DataError(
+            "the UAS dataset lacks " + ", ".join(missing) + "; wind estimation needs attitude "
+            "(with heading) and the inertial velocity of the aircraft"
+        )
+    t = ds["time"].values
+    out: dict[str, np.ndarray] = {
+        "time": (t - t[0]).astype("timedelta64[ns]").astype(np.int64) * 1e-9
+    }
+    for name, key in required.items():
+        values = ds[name].values.astype(np.float64)
+        out[key] = np.radians(values) if name.startswith("platform_") else values
+    for name, key in _RATES.items():
+        out[key] = (
+            np.radians(ds[name].values.astype(np.float64)) if name in ds else np.zeros(t.size)
+        )
+    if "commanded_roll" in ds and "commanded_pitch" in ds:
+        out["d_roll"] = np.radians(ds["commanded_roll"].values.astype(np.float64))
+        out["d_pitch"] = np.radians(ds["commanded_pitch"].values.astype(np.float64))
+    if "stick_throttle" in ds:
+        out["throttle"] = ds["stick_throttle"].values.astype(np.float64)
+    return out
+
+
+def _variables(result: est.WindEstimate, suffix: str) -> dict[str, xr.Variable]:
+    out = {}
+    for name, values in result.as_dict().items():
+        if name == "qc" or (suffix and name in ("ascent_rate_model", "climb_rate")):
+            continue
+        attrs = dict(est.CF_ATTRIBUTES.get(name, {}))
+        if name in schema.VARIABLES:
+            attrs = schema.cf_attrs(name, **attrs)
+        attrs["source"] = f"windval {result.method}"
+        out[name + suffix] = xr.Variable("time", np.asarray(values, dtype=np.float64), attrs=attrs)
+    return out
+
+
+def _add_flags(ds: xr.Dataset, result: est.WindEstimate, suffix: str) -> None:
+    tests = {
+        meaning: ((result.qc & bit) != 0, est._QC_DESCRIPTIONS.get(meaning, meaning))
+        for meaning, bit in est.QC_FLAGS.items()
+    }
+    for base in ("eastward_wind", "northward_wind", "wind_speed", "wind_from_direction"):
+        if base + suffix in ds:
+            schema.add_qc(ds, base + suffix, tests)
+
+
+def _run(
+    method: str,
+    arrays: dict[str, np.ndarray],
+    ds: xr.Dataset,
+    aircraft: Aircraft,
+    smooth: bool,
+    wind_time_constant: float | None,
+    q_w: float | None,
+) -> est.WindEstimate:
+    a = arrays
+    if method == "drbwindpro":
+        return est.estimate_wind(
+            aircraft,
+            a["time"],
+            a["roll"],
+            a["pitch"],
+            a["yaw"],
+            a["p"],
+            a["q"],
+            a["r"],
+            a["vn"],
+            a["ve"],
+            a["vd"],
+            d_roll=a.get("d_roll"),
+            d_pitch=a.get("d_pitch"),
+            throttle=a.get("throttle"),
+            wind_time_constant=wind_time_constant,
+            q_w=q_w,
+            smooth=smooth,
+        )
+    if method == "steady":
+        return est.steady_inversion(
+            aircraft, a["time"], a["roll"], a["pitch"], a["yaw"], a["vn"], a["ve"], a["vd"]
+        )
+    if method == "tilt":
+        if aircraft.tilt_calibration is None:
+            raise ModelError(
+                f"aircraft {aircraft.name!r} has no tilt calibration; fit one with "
+                "'windval calibrate' against a reference anemometer"
+            )
+        return est.tilt_method(
+            a["time"], a["roll"], a["pitch"], a["yaw"], calibration=aircraft.tilt_calibration
+        )
+    if method == "ekf":
+        if "eastward_wind_ekf" not in ds:
+            raise DataError("the log has no active autopilot EKF wind (XKF2/NKF2 VWN/VWE all zero)")
+        return _ekf_result(ds, a["time"])
+    raise ModelError(f"unknown method {method!r}; one of {', '.join(METHODS)}")
+
+
+def _ekf_result(ds: xr.Dataset, time: np.ndarray) -> est.WindEstimate:
+    vn = ds["northward_wind_ekf"].values.astype(np.float64)
+    ve = ds["eastward_wind_ekf"].values.astype(np.float64)
+    conv = est.ekf_wind(vn, ve)
+    nan = np.full(time.size, np.nan)
+    return est.WindEstimate(
+        time=time,
+        eastward_wind=np.asarray(conv["eastward_wind"]),
+        northward_wind=np.asarray(conv["northward_wind"]),
+        wind_speed=np.asarray(conv["wind_speed"]),
+        wind_from_direction=np.asarray(conv["wind_from_direction"]),
+        ascent_rate_model=nan,
+        climb_rate=nan,
+        qc=np.zeros(time.size, dtype=np.uint8),
+        method="ekf",
+    )
+
+
+def estimate_wind(
+    ds: xr.Dataset,
+    aircraft: str | Aircraft = "3dr-solo-2018",
+    method: Literal["drbwindpro", "steady", "tilt", "ekf", "all"] = "drbwindpro",
+    *,
+    smooth: bool = False,
+    wind_time_constant: float | None = None,
+    q_w: float | None = None,
+) -> xr.Dataset:
+    """Estimate the wind from a UAS state dataset.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        UAS state from :func:`windval.open_dataset` on a flight log.
+    aircraft : str or Aircraft
+        Aircraft descriptor name (``instruments/<name>.yaml``), path, or object.
+        The default is the paper's published 3DR Solo models, whose tilt gains are
+        several times larger than real Solo data show: calibrate or identify your
+        aircraft before trusting absolute speeds.
+    method : {"drbwindpro", "steady", "tilt", "ekf", "all"}
+        ``drbwindpro``: the Kalman filter of the wind-augmented models, scheduled over
+        ascent rate; ``steady``: steady-state inversion of the same models; ``tilt``:
+        tilt-angle method with the aircraft's calibration; ``ekf``: the autopilot's own
+        EKF wind; ``all``: DRBWindPro as the primary variables and every available
+        baseline beside it (``*_steady``, ``*_tilt``, ``*_ekf``).
+    smooth : bool
+        RTS-smoothed DRBWindPro estimate (post-processing, no lag).
+    wind_time_constant : float, optional
+        t63 of the wind estimate [s] (the one tuning knob); default from the descriptor.
+    q_w : float, optional
+        Wind random-walk PSD [(m/s)^2/s], overriding the time constant.
+
+    Returns
+    -------
+    xarray.Dataset
+        On the UAS ``time``: ``eastward_wind``, ``northward_wind``, ``wind_speed``,
+        ``wind_from_direction`` with ``*_standard_error`` (filter methods),
+        ``ascent_rate_model``, ``climb_rate``, ``height`` (when the log has one) and
+        ``qc_*`` flags.
+    """
+    if method not in METHODS:
+        raise ModelError(f"unknown method {method!r}; one of {', '.join(METHODS)}")
+    ac = aircraft if isinstance(aircraft, Aircraft) else load_aircraft(aircraft)
+    arrays = state_arrays(ds, need_velocity=method not in ("tilt", "ekf"))
+    runs = ["drbwindpro", "steady", "tilt", "ekf"] if method == "all" else [method]
+    out = xr.Dataset(coords={"time": ds["time"]})
+    notes = []
+    for i, name in enumerate(runs):
+        try:
+            result = _run(name, arrays, ds, ac, smooth, wind_time_constant, q_w)
+        except (ModelError, DataError) as exc:
+            if method != "all" or i == 0:
+                raise
+            notes.append(f"{name} baseline not computed: {exc.message}")
+            continue
+        suffix = "" if i == 0 else _SUFFIX[name]
+        out = out.assign(_variables(result, suffix))
+        _add_flags(out, result, suffix)
+        if i == 0:
+            primary = result
+    if "height" in ds:
+        out["height"] = ds["height"]
+    out.attrs = schema.global_attrs(
+        title=f"UAS wind estimate ({primary.method})",
+        source=str(ds.attrs.get("source", "unknown")),
+        raw_files=str(ds.attrs.get("raw_files", "")).split("; "),
+        history=f"estimate_wind(method={method!r}, aircraft={ac.name!r}, smooth={smooth})",
+        featureType="trajectory",
+        aircraft=ac.name,
+        method=primary.method,
+    )
+    if primary.q_w is not None:
+        out.attrs["wind_random_walk_psd"] = float(primary.q_w)
+    if primary.wind_time_constant:
+        out.attrs["wind_time_constant_s"] = "; ".join(
+            f"{rate:g} m/s: x {tx:.2f}, y {ty:.2f}"
+            for rate, (tx, ty) in sorted(primary.wind_time_constant.items())
+        )
+    if ac.warning:
+        out.attrs["aircraft_warning"] = " ".join(ac.warning.split())
+    if notes:
+        out.attrs["windval_notes"] = " | ".join(notes)
+    return out
