@@ -37,14 +37,17 @@ How it is fast
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import functools
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from math import gcd
+from typing import Any
 
 import numpy as np
 import scipy.linalg
 import scipy.optimize
 import scipy.signal
+from threadpoolctl import threadpool_limits
 
 from windval.errors import ModelError
 
@@ -72,6 +75,19 @@ _T63 = 1.0 - np.exp(-1.0)
 
 # ---------------------------------------------------------------------------------------
 # discretisation
+
+
+def _single_blas_thread(func: Callable[..., Any]) -> Callable[..., Any]:
+    """Run ``func`` with one BLAS thread: the filter's matrices are tiny (<= 5x5 per
+    channel), and threaded BLAS made each call milliseconds slower (measured: 345 k instead
+    of 590-680 k samples/s with two OpenBLAS threads)."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        with threadpool_limits(limits=1, user_api="blas"):
+            return func(*args, **kwargs)
+
+    return wrapper
 
 
 def zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -1648,6 +1664,7 @@ def _emit(
                 cov[k0:k1, ga, gb] = col if phase is None else _periodic_take(col, phase, k1 - k0)
 
 
+@_single_blas_thread
 def kalman_filter(
     systems: DiscreteSystem | Sequence[DiscreteSystem],
     z: np.ndarray,
