@@ -1,0 +1,99 @@
+"""End-to-end command-line tests on real files: convert (one and several inputs), info."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import windval
+from windval.cli import main
+
+GILL = "gill_windsonic/ncas_cvao_sonic_2017-08-30.txt"
+BIN_344 = "uas/ardupilot_bin/copter-3.4.4rc1_pixhawk1_althold_2016-12-23.bin"
+
+
+def test_convert_concatenates_several_inputs_along_time(samples, tmp_path, capsys):
+    lines = (samples / GILL).read_bytes().splitlines(keepends=True)
+    first, second = tmp_path / "a.txt", tmp_path / "b.txt"
+    # Overlapping halves: the 100 shared lines must appear once in the result.
+    first.write_bytes(b"".join(lines[:2400]))
+    second.write_bytes(b"".join(lines[2300:]))
+    out = tmp_path / "both.nc"
+    assert main(["convert", str(second), str(first), "-o", str(out)]) == 0
+    capsys.readouterr()
+    ds = windval.open_dataset(out)
+    whole = windval.open_dataset(samples / GILL)
+    np.testing.assert_array_equal(ds["time"].values, whole["time"].values)
+    np.testing.assert_array_equal(ds["wind_speed"].values, whole["wind_speed"].values)
+    assert ds.attrs["windval_records_read"] == whole.attrs["windval_records_read"] == 4413
+    assert "repeated time stamps across files" in ds.attrs["windval_drop_reasons"]
+    assert "a.txt" in ds.attrs["raw_files"] and "b.txt" in ds.attrs["raw_files"]
+
+
+def test_convert_refuses_mixed_formats(samples, tmp_path, capsys):
+    out = tmp_path / "x.nc"
+    args = ["convert", str(samples / GILL), str(samples / BIN_344), "-o", str(out)]
+    assert main(args) == 2
+    assert "different formats" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_info_on_a_sodar_and_a_flight_log(samples, capsys):
+    assert main(["info", str(samples / "asc_sodar/valcex_mcrae_20120101_first24records.sdr")]) == 0
+    text = capsys.readouterr().out
+    assert "format:      asc_sdr" in text
+    assert "2012-01-01 08:00:00 .. " in text
+    assert "15 .. 395 m (39 levels, step 10 m)" in text
+    assert main(["info", str(samples / BIN_344)]) == 0
+    text = capsys.readouterr().out
+    assert "time fit:    753 fixes" in text and "segments:" in text and "takeoff" in text
+
+
+def test_missing_utc_offset_is_one_line_exit_2(samples, capsys):
+    assert main(["info", str(samples / "remtech_sodar/niwe_20231207.dat")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--utc-offset" in err[0]
+
+
+def test_xarray_engine_entry_point(samples):
+    from importlib.metadata import entry_points
+
+    if not any(ep.name == "windval" for ep in entry_points(group="xarray.backends")):
+        pytest.skip("windval is not installed, so its xarray entry point is not registered")
+    ds = xr.open_dataset(samples / GILL, engine="windval")
+    assert ds.attrs["windval_format"] == "gill_windsonic"
+    assert ds.sizes["time"] == 4413
+
+
+def _text_log(binary, path) -> None:
+    """Write a text DataFlash log (.log) from a binary one, through pymavlink."""
+    from pymavlink import DFReader
+
+    reader = DFReader.DFReader_binary(str(binary))
+    lines = ["FMT, 128, 89, FMT, BBnNZ, Type,Length,Name,Format,Columns"]
+    seen = set()
+    while (m := reader.recv_msg()) is not None:
+        name = m.get_type()
+        if name in ("FMT", "FMTU", "UNIT", "MULT") or name.startswith("BAD"):
+            continue
+        fmt = reader.name_to_id.get(name)
+        if name not in seen:
+            f = reader.formats[fmt]
+            lines.append(f"FMT, {fmt}, {f.len}, {name}, {f.format}, {','.join(f.columns)}")
+            seen.add(name)
+        values = [str(getattr(m, c)) for c in m.get_fieldnames()]
+        lines.append(", ".join([name, *values]))
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_text_dataflash_log_gives_the_same_state(samples, tmp_path):
+    text = tmp_path / "flight.log"
+    _text_log(samples / BIN_344, text)
+    assert windval.sniff_format(text) == "dataflash_text"
+    ds_text = windval.open_dataset(text)
+    ds_bin = windval.open_dataset(samples / BIN_344)
+    assert ds_text.attrs["time_fit_fixes_used"] == ds_bin.attrs["time_fit_fixes_used"]
+    assert ds_text.sizes["time"] == ds_bin.sizes["time"]
+    np.testing.assert_allclose(ds_text["platform_roll"], ds_bin["platform_roll"], atol=0.011)
+    np.testing.assert_allclose(ds_text["height"], ds_bin["height"], atol=0.01)
