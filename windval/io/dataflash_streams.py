@@ -107,17 +107,10 @@ def _clock(messages: Messages, start_time: str | None, path: str) -> ClockFit:
     if start_time is not None:
         first = _first_time_us(messages)
         t0 = parse_start_time(start_time)
-        return ClockFit(
-            boot_ref_us=first,
-            utc_ref=t0,
-            rate=1.0,
-            n_used=0,
-            n_rejected=0,
-            residual_std_s=float("nan"),
-            residual_p025_s=float("nan"),
-            residual_p975_s=float("nan"),
-            residual_max_abs_s=float("nan"),
-            source=f"user-given start_time {start_time} at the first logged sample (no GPS time)",
+        return ClockFit.fixed(
+            first,
+            t0,
+            f"user-given start_time {start_time} at the first logged sample (no GPS time)",
         )
     raise DataError(
         "the log has no GPS fix with a valid week/time, so its boot clock cannot be tied to "

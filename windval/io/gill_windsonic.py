@@ -1354,8 +1354,8 @@ def _instrument_frame(
         direction = np.where(speed > 0, np.degrees(np.arctan2(-east, -north)), np.nan)
         return north, east, direction
     direction = sel(w.dir_instr)
-    rad = np.radians(direction)
-    return -speed * np.cos(rad), -speed * np.sin(rad), direction
+    north, east = schema.wind_components(speed, direction)
+    return north, east, direction
 
 
 def _components(w: _Wind, cfg: _Config) -> dict[str, np.ndarray]:

@@ -130,6 +130,26 @@ class ClockFit:
     residual_max_abs_s: float
     source: str
 
+    @classmethod
+    def fixed(cls, boot_ref_us: int, utc_ref: np.datetime64, source: str) -> ClockFit:
+        """A clock tied to UTC at one point only (no drift, no scatter), e.g. a user's start time.
+
+        Parameters
+        ----------
+        boot_ref_us : int
+            Boot time of the reference point [µs].
+        utc_ref : numpy.datetime64
+            UTC at that point.
+        source : str
+            What the reference is.
+
+        Returns
+        -------
+        ClockFit
+        """
+        nan = float("nan")
+        return cls(int(boot_ref_us), utc_ref, 1.0, 0, 0, nan, nan, nan, nan, source)
+
     @property
     def drift_ppm(self) -> float:
         """Clock drift of the autopilot against GPS [ppm] (negative: boot clock fast)."""

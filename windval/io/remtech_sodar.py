@@ -755,15 +755,12 @@ def _add_components(ds: xr.Dataset) -> None:
     """Add eastward/northward wind from speed and direction (meteorological convention)."""
     if "wind_speed" not in ds or "wind_from_direction" not in ds:
         return
-    speed = ds["wind_speed"].values
-    rad = np.deg2rad(ds["wind_from_direction"].values)
+    north, east = schema.wind_components(ds["wind_speed"].values, ds["wind_from_direction"].values)
     comment = "derived: u = -SPEED sin(DIR), v = -SPEED cos(DIR) (DIR = direction the wind is from)"
     dims = ("time", "height")
-    ds["eastward_wind"] = xr.Variable(
-        dims, -speed * np.sin(rad), schema.cf_attrs("eastward_wind", comment=comment)
-    )
+    ds["eastward_wind"] = xr.Variable(dims, east, schema.cf_attrs("eastward_wind", comment=comment))
     ds["northward_wind"] = xr.Variable(
-        dims, -speed * np.cos(rad), schema.cf_attrs("northward_wind", comment=comment)
+        dims, north, schema.cf_attrs("northward_wind", comment=comment)
     )
 
 

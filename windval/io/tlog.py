@@ -464,17 +464,10 @@ def _fits_start_time(tl: _Timeline, epochs: np.ndarray, start_time: object) -> d
             for e, f in fits.items()
         }
     e0 = int(epochs[0])
-    fit = ClockFit(
-        boot_ref_us=int(np.min(tl.boot_us[tl.epoch == e0])),
-        utc_ref=t0,
-        rate=1.0,
-        n_used=0,
-        n_rejected=0,
-        residual_std_s=float("nan"),
-        residual_p025_s=float("nan"),
-        residual_p975_s=float("nan"),
-        residual_max_abs_s=float("nan"),
-        source=f"user-given start_time {start_time} at the first message "
+    fit = ClockFit.fixed(
+        int(np.min(tl.boot_us[tl.epoch == e0])),
+        t0,
+        f"user-given start_time {start_time} at the first message "
         "(no SYSTEM_TIME, no usable reception times)",
     )
     return {e0: fit}

@@ -403,8 +403,7 @@ def _ekf_wind(grid: np.ndarray, streams: UasStreams) -> dict[str, xr.Variable]:
         return {}
     wind = wind[active]
     vn, ve = _interp(grid, wind, "vwn"), _interp(grid, wind, "vwe")
-    speed = np.hypot(vn, ve)
-    direction = np.mod(np.degrees(np.arctan2(-ve, -vn)), 360.0)
+    speed, direction = schema.wind_speed_direction(vn, ve)
     note = "autopilot EKF wind (moving-to components VWN/VWE converted to CF)"
     return {
         "eastward_wind_ekf": _var(ve, schema.cf_attrs("eastward_wind", source=note)),

@@ -211,17 +211,10 @@ def _clock(
             source=f"PX4 {name}.time_utc_usec (receiver UTC) at {at}, fixes with fix_type >= 3",
         )
     if start_time is not None:
-        return ClockFit(
-            boot_ref_us=int(ulog.start_timestamp),
-            utc_ref=parse_start_time(start_time),
-            rate=1.0,
-            n_used=0,
-            n_rejected=0,
-            residual_std_s=float("nan"),
-            residual_p025_s=float("nan"),
-            residual_p975_s=float("nan"),
-            residual_max_abs_s=float("nan"),
-            source=f"user-given start_time {start_time} at the ULog start timestamp "
+        return ClockFit.fixed(
+            int(ulog.start_timestamp),
+            parse_start_time(start_time),
+            f"user-given start_time {start_time} at the ULog start timestamp "
             "(no GPS time in the log)",
         )
     raise DataError(

@@ -26,6 +26,7 @@ from typing import Literal
 import numpy as np
 
 from windval.errors import DataError, ModelError
+from windval.schema import wind_speed_direction
 from windval.uas.aircraft import Aircraft, TiltCalibration, load_aircraft
 from windval.uas.models import (
     augmented_model,
@@ -177,29 +178,6 @@ class WindEstimate:
 
 # ---------------------------------------------------------------------------------------
 # helpers
-
-
-def wind_speed_direction(
-    northward: np.ndarray, eastward: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Speed (m/s) and from-direction (degrees clockwise from north) of a wind vector.
-
-    Parameters
-    ----------
-    northward, eastward : array_like
-        Wind components (m/s, moving towards north / east).
-
-    Returns
-    -------
-    speed, from_direction : ndarray
-        ``from_direction = atan2(-E, -N)`` in [0, 360); NaN where the speed is zero.
-    """
-    wn = np.asarray(northward, float)
-    we = np.asarray(eastward, float)
-    speed = np.hypot(wn, we)
-    with np.errstate(invalid="ignore"):
-        direction = np.where(speed > 0, np.mod(np.degrees(np.arctan2(-we, -wn)), 360.0), np.nan)
-    return speed, direction
 
 
 def _speed_direction_se(
