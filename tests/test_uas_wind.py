@@ -119,6 +119,11 @@ def test_methods_side_by_side_and_their_errors(hover_log, solo):
         estimate_wind(ds.drop_vars("velocity_north"))
     smooth = estimate_wind(ds, smooth=True)
     assert smooth.attrs["method"] == "drbwindpro-smoothed"
+    assert "upward_air_velocity" not in w
+    vertical = estimate_wind(ds, include_vertical=True)
+    assert vertical["upward_air_velocity"].attrs["standard_name"] == "upward_air_velocity"
+    with pytest.raises(ModelError, match="vertical"):
+        estimate_wind(ds, method="steady", include_vertical=True)
 
 
 def test_real_log_estimate_is_cf_and_round_trips(samples, tmp_path):

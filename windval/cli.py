@@ -230,6 +230,7 @@ def _echo_segments(ds: Any) -> None:
     help="Estimator; 'all' adds every available baseline beside DRBWindPro.",
 )
 @click.option("--smooth", is_flag=True, help="Forward-backward (RTS) smoothed estimate.")
+@click.option("--vertical", is_flag=True, help="Also write the (poorly determined) vertical wind.")
 @click.option("--rate-hz", type=float, default=10.0, show_default=True, help="Grid rate [Hz].")
 @click.option(
     "--wind-time-constant",
@@ -246,6 +247,7 @@ def estimate(
     aircraft: str,
     method: str,
     smooth: bool,
+    vertical: bool,
     rate_hz: float,
     wind_time_constant: float | None,
     fmt: str | None,
@@ -274,6 +276,7 @@ def estimate(
                 method=method,  # type: ignore[arg-type]
                 smooth=smooth,
                 wind_time_constant=wind_time_constant,
+                include_vertical=vertical,
             )
         )
     ds = parts[0] if len(parts) == 1 else xr.concat(parts, dim="time", combine_attrs="override")

@@ -28,6 +28,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
+import windval
 from windval.io.dataflash import read_dataflash
 from windval.io.dataflash_writer import DataFlashWriter
 
@@ -203,6 +204,14 @@ def main(argv: list[str] | None = None) -> int:
         _check_equal(ours, theirs)
         print(f"pymavlink recv_match (same 8):     {t_pym * 1e3:8.1f} ms  (values identical)")
         print(f"speed-up: {t_pym / t_ours:.0f}x (8 types), {t_pym / t_all:.0f}x (all types)")
+        t_state, state = _time(lambda: windval.open_dataset(path), 3)
+        print(
+            f"windval.open_dataset (state, 10 Hz): {t_state * 1e3:6.1f} ms "
+            f"({state.sizes['time']} samples, {state.sizes.get('segment', 0)} segments): "
+            f"{t_pym / t_state:.0f}x pymavlink"
+        )
+        peak_state = _peak_memory(lambda: windval.open_dataset(path))
+        print(f"peak memory of open_dataset: {peak_state / size:.2f}x file")
 
         del ours, full
         peak8 = _peak_memory(lambda: read_dataflash(path, types=TYPES))

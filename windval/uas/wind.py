@@ -185,6 +185,7 @@ def estimate_wind(
     smooth: bool = False,
     wind_time_constant: float | None = None,
     q_w: float | None = None,
+    include_vertical: bool = False,
 ) -> xr.Dataset:
     """Estimate the wind from a UAS state dataset.
 
@@ -209,6 +210,11 @@ def estimate_wind(
         t63 of the wind estimate [s] (the one tuning knob); default from the descriptor.
     q_w : float, optional
         Wind random-walk PSD [(m/s)^2/s], overriding the time constant.
+    include_vertical : bool
+        Also return the filter's vertical wind as ``upward_air_velocity``. It is poorly
+        determined (it rests on the throttle input, its trim and the plunge model, which
+        was identified at hover only, and climb-rate controllers reject updrafts), so it
+        stays inside the filter unless asked for.
 
     Returns
     -------
@@ -238,6 +244,19 @@ def estimate_wind(
         _add_flags(out, result, suffix)
         if i == 0:
             primary = result
+    if include_vertical:
+        if primary.states is None or "Wz" not in primary.state_names:
+            raise ModelError(f"method {primary.method!r} has no vertical wind state")
+        wz = primary.states[:, primary.state_names.index("Wz")]
+        out["upward_air_velocity"] = xr.Variable(
+            "time",
+            -wz,
+            schema.cf_attrs(
+                "upward_air_velocity",
+                comment="filter state Wz (positive down) negated; poorly determined: it rests "
+                "on the throttle input, its trim and the hover plunge model",
+            ),
+        )
     if "height" in ds:
         out["height"] = ds["height"]
     out.attrs = schema.global_attrs(
