@@ -143,6 +143,22 @@ def _frame(msg: Mapping[str, np.ndarray], cols: Mapping[str, str], clock: ClockF
     return df.sort_index()
 
 
+def _native(messages: Messages, clock: ClockFit) -> dict[str, pd.DataFrame]:
+    """Every time-stamped message with its numeric columns, at its native rate."""
+    native = {}
+    for name, msg in messages.items():
+        if "TimeUS" not in msg or name in ("FMT", "FMTU", "UNIT", "MULT", "PARM", "MSG"):
+            continue
+        cols = {
+            c: c
+            for c, v in msg.items()
+            if c != "TimeUS" and np.asarray(v).ndim == 1 and np.asarray(v).dtype.kind in "biuf"
+        }
+        if cols:
+            native[name] = _frame(msg, cols, clock)
+    return native
+
+
 def _vehicle(text: list[str]) -> str:
     for line in text:
         if re.search(r"(ArduCopter|APM:Copter|ArduPlane|APM:Plane|ArduRover|ArduSub)", line):
@@ -250,17 +266,6 @@ def streams_from_messages(
     copter = "Copter" in vehicle or "copter" in vehicle.lower()
     events = _events(messages, clock, copter)
     report.notes.append("streams: " + ", ".join(used))
-    native = {}
-    for name, msg in messages.items():
-        if "TimeUS" not in msg or name in ("FMT", "FMTU", "UNIT", "MULT", "PARM", "MSG"):
-            continue
-        cols = {
-            c: c
-            for c, v in msg.items()
-            if c != "TimeUS" and np.asarray(v).ndim == 1 and np.asarray(v).dtype.kind in "biuf"
-        }
-        if cols:
-            native[name] = _frame(msg, cols, clock)
     return UasStreams(
         format=fmt,
         raw_files=[Path(path).name],
@@ -270,7 +275,7 @@ def streams_from_messages(
         events=events,
         time_attrs=clock.to_attrs(),
         report=report,
-        native=native,
+        native_fn=lambda: _native(messages, clock),
     )
 
 

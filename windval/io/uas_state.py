@@ -444,7 +444,10 @@ def native_dataset(streams: UasStreams) -> xr.Dataset:
     """
     data: dict[str, xr.Variable] = {}
     coords: dict[str, xr.Variable] = {}
-    sources = {**{k: v for k, v in streams.streams.items() if v is not None}, **streams.native}
+    sources = {
+        **{k: v for k, v in streams.streams.items() if v is not None},
+        **streams.native_streams(),
+    }
     for name, df in sources.items():
         if df is None or not len(df):
             continue

@@ -43,7 +43,7 @@ Events (:attr:`UasStreams.events`): a DataFrame with columns ``time``
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -137,6 +137,9 @@ class UasStreams:
         Counts of what was read and dropped.
     native : dict of str to pandas.DataFrame
         Original per-message streams at native rates (for ``raw=True``).
+    native_fn : callable, optional
+        Builds further native streams on demand (readers with many message types
+        use it so that the gridded state does not pay for them).
     """
 
     format: str
@@ -148,6 +151,11 @@ class UasStreams:
     time_attrs: dict[str, object]
     report: ReadReport
     native: dict[str, pd.DataFrame] = field(default_factory=dict)
+    native_fn: Callable[[], dict[str, pd.DataFrame]] | None = None
+
+    def native_streams(self) -> dict[str, pd.DataFrame]:
+        """All native streams: :attr:`native` plus those built by :attr:`native_fn`."""
+        return {**self.native, **(self.native_fn() if self.native_fn is not None else {})}
 
     def stream(self, name: str) -> pd.DataFrame | None:
         """Return a stream, or None when the log does not have it."""
