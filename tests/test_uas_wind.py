@@ -236,3 +236,15 @@ def test_cli_calibrate_writes_a_loadable_aircraft(samples, tmp_path, capsys):
     cal = load_aircraft(out)
     assert cal.tilt_calibration is not None
     assert cal.name == "3dr-solo-2018-calibrated"
+
+
+def test_tilt_method_with_a_calibrated_aircraft_on_a_log_without_heading(samples, tmp_path):
+    out = tmp_path / "cal.yaml"
+    csv = samples / CROWE / "data_032620-concat-solo.csv"
+    assert main(["calibrate", str(csv), "-o", str(out)]) == 0
+    state = windval.open_dataset(csv, rate_hz=1.0)
+    w = estimate_wind(state, aircraft=str(out), method="tilt")
+    assert np.isnan(w["wind_from_direction"]).all()
+    raw = windval.open_dataset(csv, raw=True)
+    ref_mean = float(np.mean(raw["reference_wind_speed"]))
+    assert float(np.nanmean(w["wind_speed"])) == pytest.approx(ref_mean, abs=0.3)

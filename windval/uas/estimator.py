@@ -775,12 +775,12 @@ def tilt_method(
     azimuth = np.arctan2(np.sin(roll), -np.cos(roll) * np.sin(pitch))
     frm = yaw + azimuth
     wn, we = -speed * np.cos(frm), -speed * np.sin(frm)
-    spd, direction = wind_speed_direction(wn, we)
+    _, direction = wind_speed_direction(wn, we)  # NaN without a heading; the speed is not
     return WindEstimate(
         time=time,
         eastward_wind=we,
         northward_wind=wn,
-        wind_speed=spd,
+        wind_speed=speed,
         wind_from_direction=direction,
         ascent_rate_model=np.full(n, np.nan),
         climb_rate=np.full(n, np.nan),

@@ -43,7 +43,8 @@ def state_arrays(ds: xr.Dataset, *, need_velocity: bool = True) -> dict[str, np.
     ds : xarray.Dataset
         UAS state (``platform_roll`` ... in degrees, ``velocity_*`` in m/s).
     need_velocity : bool
-        Require the inertial velocity (the tilt method does not).
+        Require the inertial velocity and the heading (the tilt method needs neither; without
+        a heading its direction is NaN).
 
     Returns
     -------
@@ -61,6 +62,8 @@ def state_arrays(ds: xr.Dataset, *, need_velocity: bool = True) -> dict[str, np.
     if not need_velocity:
         for name in ("velocity_north", "velocity_east", "velocity_down"):
             required.pop(name)
+        if "platform_yaw" not in ds:  # tilt speed needs no heading; direction is then NaN
+            required.pop("platform_yaw")
     missing = [name for name in required if name not in ds]
     if missing:
         raise DataError(
@@ -74,6 +77,8 @@ def state_arrays(ds: xr.Dataset, *, need_velocity: bool = True) -> dict[str, np.
     for name, key in required.items():
         values = ds[name].values.astype(np.float64)
         out[key] = np.radians(values) if name.startswith("platform_") else values
+    if "yaw" not in out:
+        out["yaw"] = np.full(t.size, np.nan)
     for name, key in _RATES.items():
         out[key] = (
             np.radians(ds[name].values.astype(np.float64)) if name in ds else np.zeros(t.size)
