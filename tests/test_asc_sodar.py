@@ -708,3 +708,34 @@ def test_mutated_sdr_gives_a_dataset_or_a_windval_error(fuzz_file, mutations):
 def test_mutated_minisodar_gives_a_dataset_or_a_windval_error(fuzz_file, mutations):
     fuzz_file.write_bytes(_mutate(_MINI_BYTES, mutations))
     _read_any(fuzz_file)
+
+
+@needs_samples
+def test_direction_360_reads_0_and_impossible_directions_are_nan(tmp_path):
+    # MiniSoDAR: DIR 360 (from north) at 30 m, DIR 400 at 40 m; GDIR 360 at 50 m.
+    lines = MINI.read_text(encoding="latin-1").splitlines(keepends=True)
+    for k, line in enumerate(lines):
+        if line.startswith("  30   0.96  157"):
+            lines[k] = line.replace("  30   0.96  157", "  30   0.96  360", 1)
+        elif line.startswith("  40   0.76   83"):
+            lines[k] = line.replace("  40   0.76   83", "  40   0.76  400", 1)
+        elif line.startswith("  50   2.01  118"):
+            lines[k] = line.replace("5.61  132", "5.61  360", 1)
+    path = tmp_path / "mini.txt"
+    path.write_text("".join(lines), encoding="latin-1")
+    rec = read_asc_minisodar(path, utc_offset=-5).isel(time=0)
+    assert float(rec["wind_from_direction"].sel(height=30.0)) == 0.0
+    assert np.isnan(float(rec["wind_from_direction"].sel(height=40.0)))
+    assert float(rec["wind_gust_from_direction"].sel(height=50.0)) == 0.0
+    # .sdr: a DCL field of 360 reads 0.
+    sdr = mcrae_lines()[: 2 * LINES_PER_RECORD]
+    k = next(i for i, line in enumerate(sdr) if line.startswith("DCL"))
+    field = sdr[k][3:9]
+    sdr[k] = sdr[k][:3] + "   360" + sdr[k][9:]
+    path = tmp_path / "dir.sdr"
+    path.write_text("".join(sdr), encoding="latin-1")
+    ds = read_asc_sdr(path)
+    first = ds["wind_from_direction"].isel(time=0, height=0)
+    assert float(first) == 0.0, field
+    d = ds["wind_from_direction"].values
+    assert np.nanmax(d) < 360.0 and np.nanmin(d) >= 0.0

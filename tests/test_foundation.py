@@ -209,3 +209,18 @@ def test_netcdf_time_round_trip_is_exact_to_the_microsecond(tmp_path):
     ds["start"] = xr.Variable("time", times, attrs={"long_name": "a time variable"})
     back = windval.open_dataset(to_netcdf(ds, tmp_path / "t.nc"))
     xr.testing.assert_identical(ds, back)
+
+
+def test_time_bounds_round_trip(tmp_path):
+    times = np.array(["2014-03-02T00:30:00", "2014-03-02T00:45:00"], dtype="datetime64[ns]")
+    ds = xr.Dataset(
+        {"wind_speed": ("time", [1.0, 2.0], schema.cf_attrs("wind_speed"))},
+        coords={"time": schema.time_coord(times, bounds="time_bounds")},
+        attrs=schema.global_attrs(title="t", source="s", raw_files=["r"], history="h"),
+    )
+    ds["time_bounds"] = xr.Variable(
+        ("time", "nv"), np.stack([times - np.timedelta64(15, "m"), times], 1)
+    )
+    back = windval.open_dataset(to_netcdf(ds, tmp_path / "b.nc"))
+    assert back["time_bounds"].dtype == np.dtype("datetime64[ns]")
+    xr.testing.assert_identical(ds, back)

@@ -525,3 +525,30 @@ def test_mutated_sample_gives_dataset_or_windval_error(edits):
             del data[pos:]
     with tempfile.TemporaryDirectory() as folder:
         _read_bytes_as_file(Path(folder), bytes(data))
+
+
+def test_niwe_directions_are_in_0_360(ds_niwe):
+    # Line 609 of the NIWE day has DIR = 360 at 50 m (wind from north): it must read 0.
+    d = ds_niwe["wind_from_direction"].values
+    finite = d[np.isfinite(d)]
+    assert finite.size > 400
+    assert finite.min() >= 0.0 and finite.max() < 360.0
+    assert (finite == 0.0).sum() >= 1
+
+
+def test_direction_360_reads_0_and_impossible_directions_are_nan(tmp_path):
+    text = _nccoos_text(with_alt_line=True).replace(
+        "    70   120   350   270    -5", "    70   120   350   360    -5", 1
+    )
+    text = text.replace("    50   300   250   180     3", "    50   300   250   400     3", 1)
+    path = tmp_path / "dir.dat"
+    path.write_text(text)
+    ds = read_remtech_dat(path, utc_offset=0)
+    first = ds.isel(time=0)
+    assert float(first["wind_from_direction"].sel(height=70.0)) == 0.0
+    assert float(first["northward_wind"].sel(height=70.0)) == pytest.approx(-3.5)
+    assert np.isnan(float(first["wind_from_direction"].sel(height=50.0)))
+    assert np.isnan(float(first["eastward_wind"].sel(height=50.0)))
+    assert float(first["wind_speed"].sel(height=50.0)) == pytest.approx(2.5)  # speed kept
+    assert "outside 0-360" in ds.attrs["windval_notes"]
+    assert schema.validate(ds) == []

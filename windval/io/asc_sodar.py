@@ -37,6 +37,7 @@ from windval.descriptors import InstrumentDescriptor, load_descriptor
 from windval.errors import ConfigError
 from windval.io.common import (
     check_options,
+    from_direction,
     nothing_left,
     parse_utc_token,
     read_bytes,
@@ -903,6 +904,8 @@ def _build_sdr(
         got = take(tag)
         if got is not None:
             data[name] = got[0]
+            if name.startswith("wind_from_direction"):
+                data[name] = from_direction(got[0], report, f"row {tag.strip()}")
             have[name] = have_tag[tag.strip()]
     beam_data: dict[str, np.ndarray] = {}
     for prefix, name in _SDR_BEAM_ROWS.items():
@@ -1618,7 +1621,7 @@ def read_asc_minisodar(
         what="ASC MiniSoDAR real-time time stamps",
     )
     assert offset is not None  # required=True raises otherwise
-    ds = _mini_dataset(records, offset, fills, include_raw)
+    ds = _mini_dataset(records, offset, fills, include_raw, report)
     _mini_qc(ds, snr_min)
     ds = sort_and_dedupe_time(ds, report)
     report.records_read = int(ds.sizes["time"])
@@ -1647,7 +1650,11 @@ def read_asc_minisodar(
 
 
 def _mini_dataset(
-    records: Sequence[_MiniRecord], offset: float, fills: Sequence[float], include_raw: bool
+    records: Sequence[_MiniRecord],
+    offset: float,
+    fills: Sequence[float],
+    include_raw: bool,
+    report: ReadReport,
 ) -> xr.Dataset:
     grid = _union_heights([r.heights for r in records])
     n_t, n_h = len(records), grid.size
@@ -1662,6 +1669,9 @@ def _mini_dataset(
     for arr in arrays.values():
         for f in fills:
             arr[np.isclose(arr, f, rtol=0.0, atol=1e-9)] = np.nan
+    for c in ("DIR", "GDIR"):
+        if c in arrays:
+            arrays[c] = from_direction(arrays[c], report, f"column {c}")
     start = _to_utc(np.array([r.start for r in records]), np.full(n_t, offset))
     end = _to_utc(np.array([r.end for r in records]), np.full(n_t, offset))
     period = _constant((end - start).astype("timedelta64[s]").astype(np.float64))

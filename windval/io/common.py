@@ -21,6 +21,7 @@ __all__ = [
     "sort_and_dedupe_time",
     "check_options",
     "nothing_left",
+    "from_direction",
 ]
 
 
@@ -215,3 +216,34 @@ def nothing_left(path: str | os.PathLike[str], report: ReadReport, what: str) ->
     """
     reasons = report.reasons_text() or "no recognisable records"
     return DataError(f"no valid {what} found ({reasons})", path=path)
+
+
+def from_direction(values: np.ndarray, report: ReadReport, what: str) -> np.ndarray:
+    """Bring a from-direction column (degree) into [0, 360).
+
+    360 (north, as some instruments write it) becomes 0. Values outside
+    0-360 cannot be directions: they become NaN and a note counts them.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        Directions in degrees as read (NaN where missing).
+    report : ReadReport
+        Receives a note when values were outside 0-360.
+    what : str
+        Name of the column, for the note.
+
+    Returns
+    -------
+    numpy.ndarray
+        A new float64 array.
+    """
+    out = np.array(values, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        outside = (out < 0.0) | (out > 360.0)
+    out[outside] = np.nan
+    out[out == 360.0] = 0.0
+    if outside.any():
+        count = int(outside.sum())
+        report.notes.append(f"{what}: {count} direction(s) outside 0-360 deg set to NaN")
+    return out

@@ -167,8 +167,15 @@ def _decode_times(raw: xr.Dataset) -> xr.Dataset:
     about 100 ns; windval's own time variables are rounded to whole microseconds instead.
     """
     exact = {}
+    # CF bounds variables carry no units of their own: they inherit their parent's.
+    bounds_of_time = {
+        v.attrs["bounds"]
+        for v in raw.variables.values()
+        if "bounds" in v.attrs and v.attrs.get("units") == _TIME_UNITS
+    }
     for name, var in raw.variables.items():
-        if var.attrs.get("units") == _TIME_UNITS and np.issubdtype(var.dtype, np.floating):
+        is_time = var.attrs.get("units") == _TIME_UNITS or name in bounds_of_time
+        if is_time and np.issubdtype(var.dtype, np.floating):
             values = var.values
             bad = ~np.isfinite(values)
             us = np.round(np.where(bad, 0.0, values)).astype(np.int64)

@@ -55,6 +55,7 @@ from windval.descriptors import InstrumentDescriptor, load_descriptor
 from windval.errors import ConfigError
 from windval.io.common import (
     check_options,
+    from_direction,
     nothing_left,
     read_bytes,
     resolve_utc_offset,
@@ -739,6 +740,8 @@ def _body_variables(
         if c in _BODY_FIELDS:
             name, scaled, attrs = _BODY_FIELDS[c]
             data = grids[c] * settings.speed_factor if scaled else grids[c]
+            if name == "wind_from_direction":
+                data = from_direction(data, report, "DIR")
             attrs = dict(attrs)
         else:
             name, data = names.unknown(c), grids[c]
