@@ -248,3 +248,12 @@ def test_tilt_method_with_a_calibrated_aircraft_on_a_log_without_heading(samples
     raw = windval.open_dataset(csv, raw=True)
     ref_mean = float(np.mean(raw["reference_wind_speed"]))
     assert float(np.nanmean(w["wind_speed"])) == pytest.approx(ref_mean, abs=0.3)
+
+
+def test_estimate_on_a_very_short_real_log(samples):
+    # The truncated Plane sample gives only ten grid points: shorter than the smoothing window.
+    ds = windval.open_dataset(
+        samples / "uas/ardupilot_bin/plane-3.8.2dev_pixracer_truncated64k_2017-10-29.BIN"
+    )
+    w = estimate_wind(ds, method="steady")
+    assert w.sizes["time"] == ds.sizes["time"] == 10

@@ -238,12 +238,16 @@ def _flight_rows(ds, a, b, climb, raw_climb, height, hspeed, modes, settings, dt
     if h is not None and np.isfinite(h).any():
         above = np.flatnonzero(np.nan_to_num(h, nan=-np.inf) >= settings.takeoff_height)
         if above.size:
-            t_end = a + int(above[0])
-            rows.append(_row(ds, a, t_end + 1, "takeoff", raw_climb, height, modes))
+            # A run that starts (ends) already above take-off height is a log that starts
+            # (ends) in the air, or a gap in the height: no take-off (landing) in it.
+            if above[0] > 0:
+                t_end = a + int(above[0])
+                rows.append(_row(ds, a, t_end + 1, "takeoff", raw_climb, height, modes))
+                start = t_end + 1
             l_start = a + int(above[-1])
             if l_start < b - 1:
                 rows.append(_row(ds, l_start, b, "landing", raw_climb, height, modes))
-            start, stop = t_end + 1, l_start
+                stop = l_start
     if stop - start < 2:
         return rows
     c = climb[start:stop]
@@ -262,10 +266,44 @@ def _flight_rows(ds, a, b, climb, raw_climb, height, hspeed, modes, settings, dt
         "unknown": int(round(settings.min_climb_s / dt)),
     }
     labels = _merge_short(labels, min_len)
+    labels = _trim_climb_edges(labels, c)
     for ra, rb, lab in _runs(labels):
         if lab != "unknown":
             rows.append(_row(ds, start + ra, start + rb, str(lab), raw_climb, height, modes))
     return rows
+
+
+_LEVEL = ("hover", "translation")
+
+
+def _trim_climb_edges(labels: np.ndarray, climb: np.ndarray) -> np.ndarray:
+    """Give the ramps at the ends of each climb/descent to the neighbouring segments.
+
+    The centred smoothing spreads each change of climb rate over the window, and the
+    hover band is much narrower than a climb rate, so a climb run starts and ends with
+    the ramps to and from hover. A climb's edge is put where the smoothed rate passes half
+    the run's median rate; the samples outside go to the neighbouring level run (a climb
+    next to a descent keeps its edge).
+    """
+    labels = labels.copy()
+    runs = _runs(labels)
+    for i, (a, b, lab) in enumerate(runs):
+        if lab not in ("climb", "descent"):
+            continue
+        seg = climb[a:b]
+        ok = np.isfinite(seg)
+        if not ok.any():
+            continue
+        half = 0.5 * abs(float(np.median(seg[ok])))
+        core = np.flatnonzero(np.nan_to_num(np.abs(seg)) >= half)
+        if core.size == 0:
+            continue
+        lo, hi = a + int(core[0]), a + int(core[-1]) + 1
+        if i > 0 and runs[i - 1][2] in _LEVEL:
+            labels[a:lo] = runs[i - 1][2]
+        if i + 1 < len(runs) and runs[i + 1][2] in _LEVEL:
+            labels[hi:b] = runs[i + 1][2]
+    return labels
 
 
 def segments_to_dataset(df: pd.DataFrame) -> xr.Dataset:

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from windval.io.dataflash_writer import DataFlashWriter
-from windval.io.gpstime import GPS_EPOCH, gps_minus_utc
+from windval.io.gpstime import GPS_EPOCH, LEAP_SECONDS
 from windval.io.uas_streams import parse_start_time
 from windval.uas.simulate_linear import SimulatedFlight
 
@@ -28,12 +28,25 @@ _ANGLE_MAX_CDEG = 3000.0
 
 def _gps_week_ms(utc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """UTC -> (GPS week, ms of week), with the leap-second table."""
-    leap = gps_minus_utc(utc)  # within a second of the boundary this is exact enough
+    # The table gives the offset from each leap second's UTC date, so look it up on the UTC
+    # scale (gps_minus_utc takes GPS time: on UTC it lags each leap second by the offset).
+    dates = np.array([np.datetime64(d, "ns") for d, _ in LEAP_SECONDS])
+    values = np.array([n for _, n in LEAP_SECONDS], dtype=np.int64)
+    idx = np.searchsorted(dates, np.asarray(utc, dtype="datetime64[ns]"), side="right")
+    leap = np.where(idx > 0, values[np.maximum(idx - 1, 0)], 0)
     gps = utc + (leap * 1_000_000_000).astype("timedelta64[ns]")
     ns = (gps - GPS_EPOCH).astype(np.int64)
     week = ns // (604_800 * 1_000_000_000)
     ms = np.round((ns - week * 604_800 * 1_000_000_000) / 1e6).astype(np.int64)
     return week, ms
+
+
+def _between_fixes(t: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Velocity on every sample: linear between the fixes, 0 without any fix."""
+    ok = np.isfinite(v)
+    if not ok.any():
+        return np.zeros_like(v)
+    return np.interp(t, t[ok], v[ok])
 
 
 def write_dataflash_log(
@@ -80,8 +93,10 @@ def write_dataflash_log(
     vd = np.asarray(flight.vd, dtype=np.float64)
     fix = np.isfinite(vn) & np.isfinite(ve) & np.isfinite(vd)
     dt = np.diff(t, prepend=t[0])
-    pn = np.cumsum(np.where(np.isfinite(vn), vn, 0.0) * dt)
-    pe = np.cumsum(np.where(np.isfinite(ve), ve, 0.0) * dt)
+    # Between fixes (NaN) the vehicle keeps moving: integrate the interpolated velocity.
+    vn_i, ve_i, vd_i = (_between_fixes(t, v) for v in (vn, ve, vd))
+    pn = np.cumsum(vn_i * dt)
+    pe = np.cumsum(ve_i * dt)
     lat = lat0 + pn / _M_PER_DEG
     lon = lon0 + pe / (_M_PER_DEG * np.cos(np.radians(lat0)))
     height = np.asarray(flight.height, dtype=np.float64)
@@ -158,8 +173,8 @@ def write_dataflash_log(
     step = max(1, int(round(gps_interval_s / float(np.median(np.diff(t))))))
     g = np.arange(0, t.size, step)
     week, ms = _gps_week_ms(utc[g])
-    speed = np.hypot(np.nan_to_num(vn[g]), np.nan_to_num(ve[g]))
-    course = np.mod(np.degrees(np.arctan2(np.nan_to_num(ve[g]), np.nan_to_num(vn[g]))), 360.0)
+    speed = np.hypot(vn_i[g], ve_i[g])
+    course = np.mod(np.degrees(np.arctan2(ve_i[g], vn_i[g])), 360.0)
     w.write_columns(
         "GPS",
         TimeUS=boot_us[g],
@@ -173,7 +188,7 @@ def write_dataflash_log(
         Alt=alt0 + height[g],
         Spd=speed,
         GCrs=course,
-        VZ=np.nan_to_num(vd[g]),
+        VZ=vd_i[g],
         U=1,
     )
     w.write_columns(

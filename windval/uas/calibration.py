@@ -345,6 +345,33 @@ def apply_axis_gains(aircraft: Aircraft, gains: AxisGains, *, note: str) -> Airc
     )
 
 
+def _on_uas_time(
+    ts: np.ndarray, tr: np.ndarray, values: np.ndarray, *, degrees: bool = False
+) -> np.ndarray:
+    """Reference values interpolated onto the UAS time [s], over their valid samples only.
+
+    NaN outside the reference and inside reference gaps longer than three of its median
+    sampling intervals; directions (``degrees``) are interpolated on the unwrapped angle.
+    """
+    v = np.asarray(values, dtype=np.float64)
+    tr = np.asarray(tr, dtype=np.float64)
+    ok = np.isfinite(v) & np.isfinite(tr)
+    out = np.full(ts.size, np.nan)
+    if ok.sum() < 2:
+        return out
+    order = np.argsort(tr[ok], kind="stable")
+    x, y = tr[ok][order], v[ok][order]
+    if degrees:
+        y = np.degrees(np.unwrap(np.radians(y)))
+    out = np.interp(ts, x, y, left=np.nan, right=np.nan)
+    step = np.diff(tr[np.isfinite(tr)])
+    step = step[step > 0]
+    max_gap = 3.0 * float(np.median(step)) if step.size else 0.0
+    idx = np.clip(np.searchsorted(x, ts, side="right"), 1, x.size - 1)
+    out[(x[idx] - x[idx - 1]) > max_gap] = np.nan
+    return out
+
+
 def calibrate(
     uas: xr.Dataset,
     reference: xr.Dataset,
@@ -384,7 +411,14 @@ def calibrate(
     t0 = t_uas[0]
     ts = (t_uas - t0).astype("timedelta64[ns]").astype(np.int64) * 1e-9
     tr = (reference["time"].values - t0).astype("timedelta64[ns]").astype(np.int64) * 1e-9
-    ref_speed = np.interp(ts, tr, reference["wind_speed"].values, left=np.nan, right=np.nan)
+    ref_speed = _on_uas_time(ts, tr, reference["wind_speed"].values)
+    if not np.isfinite(ref_speed).any():
+        times = reference["time"].values
+        span = f"{times[0]} to {times[-1]}" if times.size else "no samples"
+        raise DataError(
+            f"the reference wind ({span}) has no valid speed during the UAS record "
+            f"({t_uas[0]} to {t_uas[-1]}); check the files and their clocks"
+        )
     roll = np.radians(uas["platform_roll"].values.astype(float))
     pitch = np.radians(uas["platform_pitch"].values.astype(float))
     fit = fit_tilt_curve(ts, tilt_angle(roll, pitch), ref_speed, curve=curve, average_s=average_s)
@@ -411,21 +445,26 @@ def calibrate(
         "wind_from_direction" in reference
     )
     if have_axes:
-        d = np.interp(ts, tr, np.unwrap(np.radians(reference["wind_from_direction"].values)))
+        d = np.radians(_on_uas_time(ts, tr, reference["wind_from_direction"].values, degrees=True))
         wn, we = -ref_speed * np.cos(d), -ref_speed * np.sin(d)
-        gains = fit_axis_gains(
-            ts,
-            roll,
-            pitch,
-            np.radians(uas["platform_yaw"].values.astype(float)),
-            uas["velocity_north"].values.astype(float),
-            uas["velocity_east"].values.astype(float),
-            wn,
-            we,
-            average_s=average_s,
-        )
-        new = apply_axis_gains(new, gains, note="axis gains fitted against the reference")
-        report["axis_gains"] = gains
+        try:
+            gains = fit_axis_gains(
+                ts,
+                roll,
+                pitch,
+                np.radians(uas["platform_yaw"].values.astype(float)),
+                uas["velocity_north"].values.astype(float),
+                uas["velocity_east"].values.astype(float),
+                wn,
+                we,
+                average_s=average_s,
+            )
+        except DataError as exc:  # e.g. no reference direction: keep the tilt calibration
+            report["axis_gains"] = None
+            report["axis_gains_skipped"] = exc.message
+        else:
+            new = apply_axis_gains(new, gains, note="axis gains fitted against the reference")
+            report["axis_gains"] = gains
     else:
         report["axis_gains"] = None
     return new, report

@@ -193,6 +193,7 @@ def _speed_direction_se(
 
 def _moving_average(x: np.ndarray, n: int) -> np.ndarray:
     """Centred NaN-aware moving average over n samples (odd)."""
+    n = min(n, x.size if x.size % 2 else x.size - 1)  # a kernel longer than x breaks "same"
     if n <= 1:
         return x.copy()
     valid = np.isfinite(x)
