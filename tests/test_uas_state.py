@@ -65,6 +65,21 @@ def test_clock_fit_recovers_drift_and_rejects_outliers():
         fit_boot_clock([], np.array([], dtype="datetime64[ns]"), source="x")
 
 
+def test_clock_fit_survives_a_third_of_the_fixes_one_second_late():
+    rng = np.random.default_rng(2)
+    boot = np.arange(0, 600e6, 200e3)
+    utc_s = boot * 1e-6 * (1 + 200e-6) + rng.normal(0, 0.005, boot.size)
+    late = rng.random(boot.size) < 0.33
+    utc_s[late] += 1.0
+    utc = np.datetime64("2018-06-05T22:00:00", "ns") + (utc_s * 1e9).astype("int64").astype(
+        "timedelta64[ns]"
+    )
+    fit = fit_boot_clock(boot, utc, source="test")
+    assert fit.drift_ppm == pytest.approx(200.0, abs=2.0)
+    assert fit.n_rejected == int(late.sum())
+    assert fit.residual_max_abs_s < 0.03
+
+
 def test_normalise_stick_like_arducopter():
     pwm = np.array([1100, 1300, 1500, 1510, 1700, 1900, 2100, np.nan])
     n = normalise_stick(pwm, pwm_min=1100, pwm_max=1900, trim=1500, dead_zone=20)

@@ -179,6 +179,19 @@ class ClockFit:
         }
 
 
+def _robust_line(x: np.ndarray, y: np.ndarray, min_span_s: float) -> tuple[float, float]:
+    """Intercept and slope of ``y ~ x`` by Theil-Sen (median of pairwise slopes)."""
+    if x.size < 2 or np.ptp(x) < min_span_s:
+        return float(np.median(y)), 0.0
+    idx = np.unique(np.linspace(0, x.size - 1, min(x.size, 400)).round().astype(int))
+    xs, ys = x[idx], y[idx]
+    i, j = np.triu_indices(xs.size, k=1)
+    dx = xs[j] - xs[i]
+    ok = dx > 0
+    slope = float(np.median((ys[j] - ys[i])[ok] / dx[ok])) if ok.any() else 0.0
+    return float(np.median(y - slope * x)), slope
+
+
 def fit_boot_clock(
     boot_us: np.ndarray,
     utc: np.ndarray,
@@ -235,8 +248,12 @@ def fit_boot_clock(
     ref_t = t[ref_i]
     x = (boot - ref_b) * 1e-6
     y = (t - ref_t).astype(np.int64) * 1e-9 - x  # UTC - boot, relative [s]
-    use = np.ones(x.size, dtype=bool)
-    a, c = float(np.median(y)), 0.0
+    # Robust start (Theil-Sen on at most 400 fixes), so that even many late fixes (e.g. a
+    # third of them 1 s off) cannot pull the first least-squares line away.
+    a, c = _robust_line(x, y, min_span_s)
+    res = y - (a + c * x)
+    scale = max(1.4826 * float(np.median(np.abs(res - np.median(res)))), 1e-3)
+    use = np.abs(res) <= reject_sigma * scale
     for _ in range(iterations):
         if use.sum() >= 2 and np.ptp(x[use]) >= min_span_s:
             c, a = np.polyfit(x[use], y[use], 1)
