@@ -29,13 +29,6 @@ def _need(path: Path) -> Path:
     return path
 
 
-def _need_state() -> None:
-    try:
-        from windval.io.uas_state import build_state  # noqa: F401
-    except ImportError:
-        pytest.skip("windval.io.uas_state.build_state is not available yet")
-
-
 @pytest.fixture(scope="module")
 def s0917() -> UasStreams:
     return tlog_streams(_need(T0917))
@@ -175,7 +168,6 @@ def test_sitl_wind_round_trip(ssitl):
 
 
 def test_sniff_and_open_dataset(ssitl):
-    _need_state()
     assert windval.sniff_format(TSITL) == "tlog"
     ds = windval.open_dataset(TSITL)
     assert ds.attrs["time_reference"].startswith("MAVLink SYSTEM_TIME")

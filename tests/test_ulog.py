@@ -32,13 +32,6 @@ def _need(path: Path) -> Path:
     return path
 
 
-def _need_state() -> None:
-    try:
-        from windval.io.uas_state import build_state  # noqa: F401
-    except ImportError:
-        pytest.skip("windval.io.uas_state.build_state is not available yet")
-
-
 @pytest.fixture(scope="module")
 def cube() -> UasStreams:
     return ulog_streams(_need(CUBE))
@@ -132,7 +125,6 @@ def test_wind_estimate_sign(tmp_path):
     s = ulog_streams(tmp_path / "w.ulg")
     w = s.streams["ekf_wind"]
     assert (w["vwn"] == 3.0).all() and (w["vwe"] == -4.0).all()  # multi_id 0, not 1 (zeros)
-    _need_state()
     ds = windval.open_dataset(tmp_path / "w.ulg")
     assert float(ds["eastward_wind_ekf"].max()) == pytest.approx(-4.0)
     assert float(ds["northward_wind_ekf"].max()) == pytest.approx(3.0)
@@ -169,7 +161,6 @@ def test_missing_pyulog_is_a_config_error(monkeypatch):
 
 
 def test_sniff_and_open_dataset():
-    _need_state()
     assert sniff_ulog(_need(CUBE).read_bytes()[:64], "x") == 100
     assert windval.sniff_format(CUBE) == "ulog"
     ds = windval.open_dataset(CUBE)

@@ -48,6 +48,7 @@ from windval.errors import DataError, FormatError
 from windval.io.common import check_options
 from windval.io.gpstime import ClockFit, fit_boot_clock
 from windval.io.report import ReadReport
+from windval.io.uas_state import register_uas_reader
 from windval.io.uas_streams import (
     COPTER_MODES,
     UasStreams,
@@ -59,11 +60,6 @@ from windval.io.uas_streams import (
     stream_frame,
     time_outliers,
 )
-
-try:
-    from windval.io.uas_state import register_uas_reader
-except ImportError:  # pragma: no cover - while uas_state is being written
-    register_uas_reader = None
 
 __all__ = [
     "tlog_streams",
@@ -879,11 +875,10 @@ def sniff_tlog(head: bytes, path: str) -> int:
     return 90 if ok >= 3 else 40 if ok else 0
 
 
-if register_uas_reader is not None:
-    register_uas_reader(
-        FORMAT,
-        "MAVLink telemetry log (.tlog) of a ground station, through pymavlink",
-        sniff_tlog,
-        tlog_streams,
-        extensions=(".tlog",),
-    )
+register_uas_reader(
+    FORMAT,
+    "MAVLink telemetry log (.tlog) of a ground station, through pymavlink",
+    sniff_tlog,
+    tlog_streams,
+    extensions=(".tlog",),
+)

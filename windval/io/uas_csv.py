@@ -44,6 +44,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from windval.errors import ConfigError, DataError, FormatError
 from windval.io.common import check_options, read_bytes, resolve_utc_offset
 from windval.io.report import ReadReport
+from windval.io.uas_state import register_uas_reader
 from windval.io.uas_streams import (
     STREAM_COLUMNS,
     UasStreams,
@@ -51,11 +52,6 @@ from windval.io.uas_streams import (
     parse_start_time,
     time_outliers,
 )
-
-try:
-    from windval.io.uas_state import register_uas_reader
-except ImportError:  # pragma: no cover - while uas_state is being written
-    register_uas_reader = None
 
 __all__ = ["csv_streams", "sniff_uas_csv", "PRESETS", "ColumnSpec", "CsvMapping"]
 
@@ -685,22 +681,20 @@ def sniff_uas_csv(head: bytes, path: str) -> int:
     return 30 if _auto_columns(header) is not None else 0
 
 
-if register_uas_reader is not None:
-    register_uas_reader(
-        FORMAT,
-        "tabular UAS export (CSV) with a column mapping (presets: crowe2020_solo, crowe2020_mav)",
-        sniff_uas_csv,
-        csv_streams,
-        extensions=(".csv",),
-        options={
-            "preset": "built-in column mapping: " + ", ".join(sorted(PRESETS)),
-            "columns": "mapping {stream.column: CSV column}, e.g. {attitude.roll: solo_roll}",
-            "mapping": "YAML file (or dict) with columns, time_column, time_format ...",
-            "time_column": "name of the time column (default: datetime, time ... if present)",
-            "time_format": "ISO 8601 (default), a strftime format, unix, unix_ms, unix_us, "
-            "elapsed_s",
-            "utc_offset": "hours, local = UTC + offset, for time stamps without a zone",
-            "sample_rate_hz": "row rate [Hz] of files without a time column (with start_time)",
-            "delimiter": "field separator (default: guessed)",
-        },
-    )
+register_uas_reader(
+    FORMAT,
+    "tabular UAS export (CSV) with a column mapping (presets: crowe2020_solo, crowe2020_mav)",
+    sniff_uas_csv,
+    csv_streams,
+    extensions=(".csv",),
+    options={
+        "preset": "built-in column mapping: " + ", ".join(sorted(PRESETS)),
+        "columns": "mapping {stream.column: CSV column}, e.g. {attitude.roll: solo_roll}",
+        "mapping": "YAML file (or dict) with columns, time_column, time_format ...",
+        "time_column": "name of the time column (default: datetime, time ... if present)",
+        "time_format": "ISO 8601 (default), a strftime format, unix, unix_ms, unix_us, elapsed_s",
+        "utc_offset": "hours, local = UTC + offset, for time stamps without a zone",
+        "sample_rate_hz": "row rate [Hz] of files without a time column (with start_time)",
+        "delimiter": "field separator (default: guessed)",
+    },
+)

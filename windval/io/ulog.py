@@ -27,6 +27,7 @@ from windval.errors import ConfigError, DataError, FormatError
 from windval.io.common import check_options
 from windval.io.gpstime import ClockFit, fit_boot_clock
 from windval.io.report import ReadReport
+from windval.io.uas_state import register_uas_reader
 from windval.io.uas_streams import (
     UasStreams,
     change_mask,
@@ -37,11 +38,6 @@ from windval.io.uas_streams import (
     stream_frame,
     time_outliers,
 )
-
-try:
-    from windval.io.uas_state import register_uas_reader
-except ImportError:  # pragma: no cover - while uas_state is being written
-    register_uas_reader = None
 
 __all__ = ["ulog_streams", "sniff_ulog", "quaternion_to_euler", "PX4_NAV_STATES"]
 
@@ -539,11 +535,10 @@ def sniff_ulog(head: bytes, path: str) -> int:
     return 100 if head.startswith(ULOG_MAGIC) else 0
 
 
-if register_uas_reader is not None:
-    register_uas_reader(
-        FORMAT,
-        "PX4 ULog flight log (.ulg), through pyulog",
-        sniff_ulog,
-        ulog_streams,
-        extensions=(".ulg",),
-    )
+register_uas_reader(
+    FORMAT,
+    "PX4 ULog flight log (.ulg), through pyulog",
+    sniff_ulog,
+    ulog_streams,
+    extensions=(".ulg",),
+)
