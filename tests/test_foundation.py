@@ -224,3 +224,19 @@ def test_time_bounds_round_trip(tmp_path):
     back = windval.open_dataset(to_netcdf(ds, tmp_path / "b.nc"))
     assert back["time_bounds"].dtype == np.dtype("datetime64[ns]")
     xr.testing.assert_identical(ds, back)
+
+
+def test_duplicate_time_stamps_are_dropped_with_their_line():
+    from windval.io.common import sort_and_dedupe_time
+    from windval.io.report import ReadReport
+
+    t = np.array(["2020-01-01T00:00:01", "2020-01-01T00:00:00", "2020-01-01T00:00:01"], "M8[ns]")
+    ds = xr.Dataset(
+        {"source_line": ("time", [3, 5, 9]), "x": ("time", [1.0, 2.0, 3.0])},
+        coords={"time": schema.time_coord(t)},
+    )
+    report = ReadReport("f", "test")
+    out = sort_and_dedupe_time(ds, report)
+    np.testing.assert_array_equal(out["x"].values, [2.0, 1.0])
+    assert report.dropped["duplicate time stamp (first record kept)"] == 1
+    assert report.first_line["duplicate time stamp (first record kept)"] == 9

@@ -160,7 +160,8 @@ def sort_and_dedupe_time(ds: xr.Dataset, report: ReadReport) -> xr.Dataset:
     ds : xarray.Dataset
         Dataset with a ``time`` dimension.
     report : ReadReport
-        Receives a count of the duplicates dropped.
+        Receives a count of the duplicates dropped (with the first duplicate's line when the
+        dataset has a ``source_line`` variable).
 
     Returns
     -------
@@ -175,7 +176,10 @@ def sort_and_dedupe_time(ds: xr.Dataset, report: ReadReport) -> xr.Dataset:
     if t.size > 1:
         dup = np.concatenate([[False], t[1:] == t[:-1]])
         if dup.any():
-            report.drop("duplicate time stamp (first record kept)", count=int(dup.sum()))
+            line = None
+            if "source_line" in ds:  # readers that keep each record's line number
+                line = int(np.min(ds["source_line"].values[dup]))
+            report.drop("duplicate time stamp (first record kept)", line=line, count=int(dup.sum()))
             ds = ds.isel(time=np.flatnonzero(~dup))
     return ds
 
