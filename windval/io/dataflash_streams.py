@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -76,6 +76,11 @@ _MAP: dict[str, list[tuple[str, dict[str, str]]]] = {
 }
 
 _ARMED_EVENTS = {10: "armed", 15: "armed", 11: "disarmed"}
+
+#: Message types decoded for the state dataset (``raw=True`` decodes every type).
+_STATE_TYPES = sorted(
+    {name for candidates in _MAP.values() for name, _ in candidates} | {"GPA", "MODE", "EV", "ARM"}
+)
 
 
 def _primary_core(msg: Mapping[str, np.ndarray]) -> np.ndarray:
@@ -210,6 +215,7 @@ def streams_from_messages(
     path: str,
     report: ReadReport,
     start_time: str | None = None,
+    native_messages: Callable[[], Messages] | None = None,
 ) -> UasStreams:
     """Map decoded DataFlash messages to canonical UAS streams on UTC.
 
@@ -229,6 +235,8 @@ def streams_from_messages(
         Receives notes.
     start_time : str, optional
         UTC of the first sample, for logs without GPS time.
+    native_messages : callable, optional
+        Returns every message of the log, for ``raw=True`` (default: ``messages``).
 
     Returns
     -------
@@ -275,7 +283,7 @@ def streams_from_messages(
         events=events,
         time_attrs=clock.to_attrs(),
         report=report,
-        native_fn=lambda: _native(messages, clock),
+        native_fn=lambda: _native(native_messages() if native_messages else messages, clock),
     )
 
 
@@ -294,7 +302,11 @@ def dataflash_streams(path: str | os.PathLike[str], *, start_time: str | None = 
     """
     path = os.fspath(path)
     try:
-        log: DataFlashLog = read_dataflash(path)
+        log: DataFlashLog = read_dataflash(path, types=_STATE_TYPES)
+        if not log.report.messages_per_type.get("RATE") and log.report.messages_per_type.get(
+            "IMU"
+        ):  # no RATE: the body rates come from the IMU gyros
+            log.messages.update(read_dataflash(path, types=["IMU"]).messages)
     except OSError as exc:
         raise FormatError(f"cannot read file: {exc.strerror or exc}", path=path) from None
     report = ReadReport(path=path, format="dataflash")
@@ -319,6 +331,7 @@ def dataflash_streams(path: str | os.PathLike[str], *, start_time: str | None = 
         path=path,
         report=report,
         start_time=start_time,
+        native_messages=lambda: read_dataflash(path).messages,
     )
 
 
