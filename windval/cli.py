@@ -37,7 +37,7 @@ def _parse_option(text: str) -> tuple[str, Any]:
 
 
 def _reader_options(
-    fmt: str | None, utc_offset: str | None, instrument: str | None, option: Sequence[str]
+    utc_offset: str | None, instrument: str | None, option: Sequence[str]
 ) -> dict[str, Any]:
     options: dict[str, Any] = dict(_parse_option(o) for o in option)
     if utc_offset is not None:
@@ -110,7 +110,7 @@ def convert(
     for path in inputs:
         if Path(path).resolve() == out:
             raise ConfigError("the output would overwrite an input file; choose another -o", path)
-    options = _reader_options(fmt, utc_offset, instrument, option)
+    options = _reader_options(utc_offset, instrument, option)
     ds = open_datasets(list(inputs), format=fmt, **options)
     to_netcdf(ds, output)
     click.echo(
@@ -159,7 +159,7 @@ def info(
     """Describe a file: format, instrument, time span, heights, variables, counts."""
     from windval.io import READERS, open_dataset
 
-    ds = open_dataset(input_, format=fmt, **_reader_options(fmt, utc_offset, instrument, option))
+    ds = open_dataset(input_, format=fmt, **_reader_options(utc_offset, instrument, option))
     name = str(ds.attrs.get("windval_format", fmt or "?"))
     reader = READERS.get(name)
     click.echo(f"file:        {input_}")
@@ -292,7 +292,7 @@ def estimate(
         click.echo(f"note: {ds.attrs['aircraft_warning']}", err=True)
 
 
-def _reference_of(path: str, own: Any, fmt: str | None, options: dict[str, Any]) -> Any:
+def _reference_of(path: str, own: Any, options: dict[str, Any]) -> Any:
     """Reference wind: from a reference file, or from the log's own reference columns."""
     import xarray as xr
 
@@ -370,15 +370,15 @@ def calibrate(
     """
     from windval.io import open_dataset
     from windval.uas.aircraft import load_aircraft, save_aircraft
+    from windval.uas.calibration import aligned_tilt_and_reference, evaluate_tilt
     from windval.uas.calibration import calibrate as run_calibration
-    from windval.uas.calibration import evaluate_tilt, tilt_angle
 
     if Path(output).resolve() in {Path(p).resolve() for p in (log, reference, *checks) if p}:
         raise ConfigError("the output would overwrite an input file; choose another -o")
     options = dict(_parse_option(o) for o in option)
     state = open_dataset(log, format=fmt, rate_hz=1.0, **options)
     own = open_dataset(log, format=fmt, raw=True, **options) if not reference else None
-    ref = _reference_of(reference, own, fmt, options)
+    ref = _reference_of(reference, own, options)
     base = load_aircraft(aircraft)
     new, report = run_calibration(state, ref, base, curve=curve, average_s=average, name=name)  # type: ignore[arg-type]
     save_aircraft(new, output)
@@ -397,14 +397,8 @@ def calibrate(
     for other in checks:
         st = open_dataset(other, format=fmt, rate_hz=1.0, **options)
         raw = open_dataset(other, format=fmt, raw=True, **options)
-        r = _reference_of("", raw, fmt, options)
-        t0 = st["time"].values[0]
-        ts = (st["time"].values - t0).astype("timedelta64[ns]").astype(np.int64) * 1e-9
-        tr = (r["time"].values - t0).astype("timedelta64[ns]").astype(np.int64) * 1e-9
-        ref_speed = np.interp(ts, tr, r["wind_speed"].values, left=np.nan, right=np.nan)
-        tilt = tilt_angle(
-            np.radians(st["platform_roll"].values), np.radians(st["platform_pitch"].values)
-        )
+        r = _reference_of("", raw, options)
+        ts, _, ref_speed, tilt = aligned_tilt_and_reference(st, r)
         ev = evaluate_tilt(fit, ts, tilt, ref_speed)
         click.echo(
             f"check {other}: RMSE {ev['rmse']:.2f} m/s, bias {ev['bias']:+.2f} m/s, "

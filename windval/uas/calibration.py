@@ -40,6 +40,7 @@ __all__ = [
     "apply_axis_gains",
     "calibrate",
     "evaluate_tilt",
+    "aligned_tilt_and_reference",
 ]
 
 Curve = Literal["sqrt_tan", "linear"]
@@ -372,6 +373,52 @@ def _on_uas_time(
     return out
 
 
+def aligned_tilt_and_reference(
+    uas: xr.Dataset, reference: xr.Dataset
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The UAS tilt and the reference speed on the UAS time grid.
+
+    Parameters
+    ----------
+    uas : xarray.Dataset
+        UAS state (``platform_roll``, ``platform_pitch`` [deg]).
+    reference : xarray.Dataset
+        Reference wind on its own ``time`` with ``wind_speed`` [m/s].
+
+    Returns
+    -------
+    time_s : numpy.ndarray
+        UAS time [s from its first sample].
+    reference_time_s : numpy.ndarray
+        Reference time on the same origin [s].
+    reference_speed : numpy.ndarray
+        Reference speed interpolated over its valid samples onto the UAS time [m/s]
+        (NaN outside the reference and in its long gaps).
+    tilt : numpy.ndarray
+        Tilt of the UAS [rad].
+
+    Raises
+    ------
+    DataError
+        When the reference has no valid speed during the UAS record.
+    """
+    t_uas = uas["time"].values
+    t0 = t_uas[0]
+    ts = (t_uas - t0).astype("timedelta64[ns]").astype(np.int64) * 1e-9
+    tr = (reference["time"].values - t0).astype("timedelta64[ns]").astype(np.int64) * 1e-9
+    ref_speed = _on_uas_time(ts, tr, reference["wind_speed"].values)
+    if not np.isfinite(ref_speed).any():
+        times = reference["time"].values
+        span = f"{times[0]} to {times[-1]}" if times.size else "no samples"
+        raise DataError(
+            f"the reference wind ({span}) has no valid speed during the UAS record "
+            f"({t_uas[0]} to {t_uas[-1]}); check the files and their clocks"
+        )
+    roll = np.radians(uas["platform_roll"].values.astype(float))
+    pitch = np.radians(uas["platform_pitch"].values.astype(float))
+    return ts, tr, ref_speed, tilt_angle(roll, pitch)
+
+
 def calibrate(
     uas: xr.Dataset,
     reference: xr.Dataset,
@@ -407,21 +454,10 @@ def calibrate(
     report : dict
         The fits and their statistics.
     """
-    t_uas = uas["time"].values
-    t0 = t_uas[0]
-    ts = (t_uas - t0).astype("timedelta64[ns]").astype(np.int64) * 1e-9
-    tr = (reference["time"].values - t0).astype("timedelta64[ns]").astype(np.int64) * 1e-9
-    ref_speed = _on_uas_time(ts, tr, reference["wind_speed"].values)
-    if not np.isfinite(ref_speed).any():
-        times = reference["time"].values
-        span = f"{times[0]} to {times[-1]}" if times.size else "no samples"
-        raise DataError(
-            f"the reference wind ({span}) has no valid speed during the UAS record "
-            f"({t_uas[0]} to {t_uas[-1]}); check the files and their clocks"
-        )
+    ts, tr, ref_speed, tilt = aligned_tilt_and_reference(uas, reference)
     roll = np.radians(uas["platform_roll"].values.astype(float))
     pitch = np.radians(uas["platform_pitch"].values.astype(float))
-    fit = fit_tilt_curve(ts, tilt_angle(roll, pitch), ref_speed, curve=curve, average_s=average_s)
+    fit = fit_tilt_curve(ts, tilt, ref_speed, curve=curve, average_s=average_s)
     source = (
         f"fitted by windval to {uas.attrs.get('raw_files', '?')} against "
         f"{reference.attrs.get('raw_files', '?')}: {fit.n} windows of {average_s:g} s, "
