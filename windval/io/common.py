@@ -5,7 +5,6 @@ from __future__ import annotations
 import os
 import re
 from collections.abc import Mapping
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -25,19 +24,25 @@ __all__ = [
 ]
 
 
-def read_bytes(path: str | os.PathLike[str]) -> bytes:
-    """Read a whole file, turning OS errors into :class:`FormatError`.
+def read_bytes(path: str | os.PathLike[str], limit: int | None = None) -> bytes:
+    """Read a file (or its first ``limit`` bytes), turning OS errors into :class:`FormatError`.
+
+    This is the one place where a missing, unreadable or directory path becomes a clear
+    windval error; readers, the format sniffer and the UAS readers all go through it.
 
     Parameters
     ----------
     path : path-like
+    limit : int, optional
+        Read at most this many bytes (default: the whole file).
 
     Returns
     -------
     bytes
     """
     try:
-        return Path(path).read_bytes()
+        with open(path, "rb") as fh:
+            return fh.read() if limit is None else fh.read(limit)
     except IsADirectoryError:
         raise FormatError("is a directory, not a data file", path=path) from None
     except FileNotFoundError:

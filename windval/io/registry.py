@@ -16,6 +16,7 @@ from typing import Any
 import xarray as xr
 
 from windval.errors import ConfigError, FormatError, WindvalError
+from windval.io.common import read_bytes
 
 __all__ = ["Reader", "register", "READERS", "sniff_format", "open_dataset", "SNIFF_BYTES"]
 
@@ -66,15 +67,7 @@ def register(reader: Reader) -> Reader:
 
 
 def _head(path: str | os.PathLike[str]) -> bytes:
-    try:
-        with open(path, "rb") as fh:
-            return fh.read(SNIFF_BYTES)
-    except IsADirectoryError:
-        raise FormatError("is a directory, not a data file", path=path) from None
-    except FileNotFoundError:
-        raise FormatError("file not found", path=path) from None
-    except OSError as exc:
-        raise FormatError(f"cannot read file: {exc.strerror or exc}", path=path) from None
+    return read_bytes(path, SNIFF_BYTES)
 
 
 def sniff_format(path: str | os.PathLike[str]) -> str:

@@ -49,7 +49,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from windval.errors import ConfigError, FormatError
+from windval.errors import ConfigError
+from windval.io.common import read_bytes
 from windval.io.report import ReadReport
 
 __all__ = [
@@ -189,17 +190,8 @@ def check_readable(path: str | os.PathLike[str]) -> str:
     -------
     str
     """
-    path = os.fspath(path)
-    try:
-        with open(path, "rb") as fh:
-            fh.read(1)
-    except IsADirectoryError:
-        raise FormatError("is a directory, not a data file", path=path) from None
-    except FileNotFoundError:
-        raise FormatError("file not found", path=path) from None
-    except OSError as exc:
-        raise FormatError(f"cannot read file: {exc.strerror or exc}", path=path) from None
-    return path
+    read_bytes(path, 1)
+    return os.fspath(path)
 
 
 def parse_start_time(value: object) -> np.datetime64:
