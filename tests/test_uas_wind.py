@@ -257,3 +257,22 @@ def test_estimate_on_a_very_short_real_log(samples):
     )
     w = estimate_wind(ds, method="steady")
     assert w.sizes["time"] == ds.sizes["time"] == 10
+
+
+def test_ekf_baseline_passes_the_state_ekf_wind_through(hover_log):
+    _, path = hover_log
+    ds = windval.open_dataset(path)
+    n = ds.sizes["time"]
+    vn, ve = np.full(n, -2.0), np.full(n, 1.0)  # moving towards south-east: from NW
+    speed, direction = schema.wind_speed_direction(vn, ve)
+    ds = ds.assign(
+        northward_wind_ekf=("time", vn),
+        eastward_wind_ekf=("time", ve),
+        wind_speed_ekf=("time", speed),
+        wind_from_direction_ekf=("time", direction),
+    )
+    w = estimate_wind(ds, method="ekf")
+    np.testing.assert_allclose(w["wind_speed"], np.hypot(2.0, 1.0))
+    np.testing.assert_allclose(w["wind_from_direction"], np.degrees(np.arctan2(-1.0, 2.0)) % 360)
+    both = estimate_wind(ds, method="all")
+    np.testing.assert_allclose(both["eastward_wind_ekf"], 1.0)

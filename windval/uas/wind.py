@@ -165,16 +165,18 @@ def _run(
 
 
 def _ekf_result(ds: xr.Dataset, time: np.ndarray) -> est.WindEstimate:
-    vn = ds["northward_wind_ekf"].values.astype(np.float64)
-    ve = ds["eastward_wind_ekf"].values.astype(np.float64)
-    conv = est.ekf_wind(vn, ve)
+    """The autopilot's EKF wind, already converted to CF by the state builder."""
     nan = np.full(time.size, np.nan)
+
+    def values(name: str) -> np.ndarray:
+        return ds[name].values.astype(np.float64)
+
     return est.WindEstimate(
         time=time,
-        eastward_wind=np.asarray(conv["eastward_wind"]),
-        northward_wind=np.asarray(conv["northward_wind"]),
-        wind_speed=np.asarray(conv["wind_speed"]),
-        wind_from_direction=np.asarray(conv["wind_from_direction"]),
+        eastward_wind=values("eastward_wind_ekf"),
+        northward_wind=values("northward_wind_ekf"),
+        wind_speed=values("wind_speed_ekf"),
+        wind_from_direction=values("wind_from_direction_ekf"),
         ascent_rate_model=nan,
         climb_rate=nan,
         qc=np.zeros(time.size, dtype=np.uint8),
