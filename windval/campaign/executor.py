@@ -11,7 +11,7 @@ file system).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from distributed import Client, LocalCluster, as_completed
@@ -50,19 +50,27 @@ class Executor:
         force: bool = False,
         progress: Progress | None = None,
     ) -> dict[str, Record]:
-        """Run every job (skipping up-to-date products); return their records by key."""
-        raise NotImplementedError
+        """Run every job (skipping up-to-date products); return their records by key.
 
-    def _tick(
-        self, record: Record, job: Job, manifest: Manifest, progress: Progress | None
-    ) -> None:
-        manifest.put(record)
-        self.done += 1
-        if progress is not None:
-            what = job.label or job.key
-            if record.status != "made":
-                what += " (up to date)"
-            progress(what, self.done, self.total)
+        Each record is stored in the manifest as soon as its job finishes.
+        """
+        out = {}
+        for job, record in self._records(jobs, manifest, force):
+            out[job.key] = record
+            manifest.put(record)
+            self.done += 1
+            if progress is not None:
+                what = job.label or job.key
+                if record.status != "made":
+                    what += " (up to date)"
+                progress(what, self.done, self.total)
+        return out
+
+    def _records(
+        self, jobs: Sequence[Job], manifest: Manifest, force: bool
+    ) -> Iterator[tuple[Job, Record]]:
+        """Yield each job with its record, as the jobs finish."""
+        raise NotImplementedError
 
 
 class SerialExecutor(Executor):
@@ -70,20 +78,11 @@ class SerialExecutor(Executor):
 
     name = "serial"
 
-    def run(
-        self,
-        jobs: Sequence[Job],
-        manifest: Manifest,
-        *,
-        force: bool = False,
-        progress: Progress | None = None,
-    ) -> dict[str, Record]:
-        out = {}
+    def _records(
+        self, jobs: Sequence[Job], manifest: Manifest, force: bool
+    ) -> Iterator[tuple[Job, Record]]:
         for job in jobs:
-            record = execute(job, manifest.get(job.key), force)
-            out[job.key] = record
-            self._tick(record, job, manifest, progress)
-        return out
+            yield job, execute(job, manifest.get(job.key), force)
 
 
 class DaskExecutor(Executor):
@@ -119,9 +118,8 @@ class DaskExecutor(Executor):
         elif scheduler is not None:
             self.client = Client(scheduler)
         else:
-            n = int(workers or 1)
             self._cluster = LocalCluster(
-                n_workers=n,
+                n_workers=int(workers or 1),
                 threads_per_worker=1,
                 processes=processes,
                 dashboard_address=None,
@@ -139,34 +137,25 @@ class DaskExecutor(Executor):
             if self._cluster is not None:
                 self._cluster.close()
 
-    def run(
-        self,
-        jobs: Sequence[Job],
-        manifest: Manifest,
-        *,
-        force: bool = False,
-        progress: Progress | None = None,
-    ) -> dict[str, Record]:
-        futures = {}
-        for job in jobs:
-            fut = self.client.submit(
+    def _records(
+        self, jobs: Sequence[Job], manifest: Manifest, force: bool
+    ) -> Iterator[tuple[Job, Record]]:
+        futures = {
+            self.client.submit(
                 execute, job, manifest.get(job.key), force, key=f"{job.key}-{id(job)}", pure=False
-            )
-            futures[fut] = job
-        out: dict[str, Record] = {}
+            ): job
+            for job in jobs
+        }
         errors: list[BaseException] = []
         for fut in as_completed(futures):
-            job = futures[fut]
             try:
                 record = fut.result()
-            except Exception as exc:  # re-raised below, after the others finished
+            except Exception as exc:  # raised once the others have finished and been kept
                 errors.append(exc)
                 continue
-            out[job.key] = record
-            self._tick(record, job, manifest, progress)
+            yield futures[fut], record
         if errors:
             raise errors[0]
-        return out
 
 
 def make_executor(
