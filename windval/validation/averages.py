@@ -23,8 +23,9 @@ Definitions (``docs/validation.md`` gives them with their references):
   block that each input QC test flagged, and the block's ``qc_<var>`` has the input test's bit
   set when at least one of its samples was flagged (and, with ``exclude_flagged``, left out).
 
-Everything here is a pure function of datasets and works unchanged on dask-backed data (the
-block QC variables are computed, they are small).
+Everything here is a pure function of datasets and works unchanged on dask-backed data: a
+lazy input gives a lazy result (QC variables included), computed in one pass when its values
+are needed (``docs/archives.md``).
 """
 
 from __future__ import annotations
@@ -302,7 +303,8 @@ def yamartino_std(mean_resultant_length: xr.DataArray) -> xr.DataArray:
     >>> float(yamartino_std(xr.DataArray(np.cos(np.radians(10.0)))).round(3))
     10.008
     """
-    eps = np.sqrt(np.clip(1.0 - mean_resultant_length**2, 0.0, 1.0))
+    # the method, not numpy.clip: numpy.clip would compute a dask-backed array here
+    eps = np.sqrt((1.0 - mean_resultant_length**2).clip(0.0, 1.0))
     return np.degrees(np.arcsin(eps) * (1.0 + (2.0 / np.sqrt(3.0) - 1.0) * eps**3))
 
 
@@ -439,10 +441,9 @@ def _finish(
             out["flagged_sample_count"].sel(qc_test_meaning=meaning, drop=True) > 0,
             f"at least one sample of the block was flagged: {descriptions.get(meaning, meaning)}",
         )
-    computed = {k: (mask.compute(), text) for k, (mask, text) in tests.items()}
     for name in WIND_VARIABLES:
         if name in out:
-            contract.add_qc(out, name, computed)
+            contract.add_qc(out, name, tests)
     return out
 
 
