@@ -27,6 +27,7 @@ def reduced_kentland(folder: Path, *, models: list[str] | None = None) -> Path:
     data["identification"].update(ascent_rates=[0.0, 1.5], repeats=1)
     data["comparisons"][0]["window"] = dict(PERIOD)
     data["comparisons"][1]["window"] = dict(PERIOD)
+    data["outputs"]["dpi"] = 30  # the smallest figures: the test suite's time
     if models is not None:
         data["estimation"]["models"] = models
     data["data"] = "no-real-data-here"

@@ -194,17 +194,29 @@ def test_truth_rows_from_the_truth_files(kentland_run):
         _check(rows[("hover-1805", model)], ds, dd)
 
 
+#: One product of each writer (an instrument with its QC and interference flags, an estimate,
+#: the fused grid); the slow run checks every product.
+_COMPLIANCE = (
+    "sr-sodar.nc",
+    "estimates/profile-1844.identified.nc",
+    "blocks.nc",
+)
+
+
 def test_netcdf_products_are_compliance_checker_clean(kentland_run, tmp_path):
     _, run = kentland_run
-    nc = run.out / "netcdf"
-    for path in (
-        nc / "sonic.nc",
-        nc / "sr-sodar.nc",
-        nc / "lr-sodar.nc",
-        nc / "lr-sodar.interference.nc",
-        nc / "estimates" / "profile-1844.identified.nc",
-        nc / "blocks.nc",
-    ):
+    for name in _COMPLIANCE:
+        assert cf_high_priority_failures(run.out / "netcdf" / name, tmp_path) == [], name
+
+
+@pytest.mark.slow
+def test_every_netcdf_product_is_compliance_checker_clean(kentland_run, tmp_path):
+    _, run = kentland_run
+    paths = sorted((run.out / "netcdf").rglob("*.nc")) + sorted(
+        (run.out / "twin" / "truth").glob("*.nc")
+    )
+    assert len(paths) > len(_COMPLIANCE)
+    for path in paths:
         assert cf_high_priority_failures(path, tmp_path) == [], path.name
 
 
@@ -298,12 +310,15 @@ def test_crowe_calibrates_on_one_day_and_compares_on_the_other(crowe_run):
 
 
 def test_dask_local_cluster_gives_the_serial_results(crowe_run, samples, tmp_path):
+    import dask
     from distributed import Client, LocalCluster
 
     data = samples / "uas" / "crowe2020_solo_sonic"
     # worker processes: HDF5 (netCDF4) is not thread-safe, so threads of one process could
-    # read and write NetCDF products at the same time
+    # read and write NetCDF products at the same time; forked (not spawned) workers start with
+    # this process's imports, which keeps the test to seconds
     with (
+        dask.config.set({"distributed.worker.multiprocessing-method": "fork"}),
         LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
         ) as cluster,
