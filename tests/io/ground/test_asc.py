@@ -8,9 +8,7 @@ Hand-checked values below were read off the files with a text editor.
 from __future__ import annotations
 
 import datetime as dt
-import json
 import shutil
-import time
 from pathlib import Path
 
 import numpy as np
@@ -584,7 +582,8 @@ def test_sniffing_recognises_the_content_even_renamed(tmp_path, path, fmt, optio
 
 @needs_samples
 @pytest.mark.parametrize(("path", "fmt", "options"), CASES, ids=["mcrae", "primet", "mini"])
-def test_contract_round_trip_and_cf(tmp_path, path, fmt, options):
+def test_contract_and_netcdf_round_trip(tmp_path, path, fmt, options):
+    # compliance-checker runs on every sample's file in tests/contract/test_catalogue.py
     ds = windval.open_dataset(path, **options)
     assert ds.attrs["windval_format"] == fmt
     assert contract.validate(ds) == []
@@ -592,31 +591,6 @@ def test_contract_round_trip_and_cf(tmp_path, path, fmt, options):
     with xr.open_dataset(out) as back:
         back.load()
     xr.testing.assert_identical(ds, back)
-    failures = cf_high_priority(out, tmp_path)
-    assert failures == [], "CF high-priority failures:\n" + "\n".join(failures)
-
-
-def cf_high_priority(path: Path, tmp_path: Path) -> list[str]:
-    """The IOOS compliance checker's failed high-priority CF 1.8 checks."""
-    from compliance_checker.runner import CheckSuite, ComplianceChecker
-
-    CheckSuite.load_all_available_checkers()
-    report = tmp_path / "cf.json"
-    ComplianceChecker.run_checker(
-        str(path),
-        ["cf:1.8"],
-        verbose=0,
-        criteria="normal",
-        output_filename=str(report),
-        output_format="json",
-    )
-    result = json.loads(report.read_text())["cf:1.8"]
-    failures = []
-    for item in result.get("high_priorities", []):
-        scored, possible = item.get("value", (0, 0))
-        if scored < possible:
-            failures.append(f"{item.get('name')}: {'; '.join(item.get('msgs', []))}")
-    return failures
 
 
 def test_descriptors_load_and_match_the_paper():
@@ -642,23 +616,26 @@ def test_descriptors_load_and_match_the_paper():
 
 
 @needs_samples
-def test_a_day_of_30_s_records_parses_fast(tmp_path):
+def test_many_records_keep_their_stamps_and_values(tmp_path):
+    # speed is measured in tests/benchmarks/bench_asc_sodar.py, not here
     lines = mcrae_lines()
     records = [lines[i * LINES_PER_RECORD : (i + 1) * LINES_PER_RECORD] for i in range(24)]
     start = dt.datetime(2012, 1, 1)
     out = []
-    for k in range(2880):
+    for k in range(240):
         rec = list(records[k % 24])
         stamp = (start + dt.timedelta(seconds=30 * k)).strftime("%y%m%d%H%M%S")
         rec[0] = "SDR " + stamp + rec[0][16:]
         out.extend(rec)
-    path = tmp_path / "day.sdr"
-    path.write_text("".join(out), encoding="latin-1")  # about 97 MB
-    t0 = time.perf_counter()
+    path = tmp_path / "two-hours.sdr"
+    path.write_text("".join(out), encoding="latin-1")
     ds = read_asc_sdr(path)
-    elapsed = time.perf_counter() - t0
-    assert ds.sizes["time"] == 2880
-    assert elapsed < 20.0, f"one day of 30-s records took {elapsed:.1f} s"
+    # the stamps are local time, UTC-08
+    expected = np.datetime64("2012-01-01T08:00:00", "ns") + np.arange(240) * np.timedelta64(30, "s")
+    np.testing.assert_array_equal(ds["time"].values, expected)
+    first = read_asc_sdr(MCRAE)
+    for name in ("wind_speed", "wind_from_direction"):
+        np.testing.assert_array_equal(ds[name].values[24:48], first[name].values)
 
 
 # --------------------------------------------------------------------------------------

@@ -7,7 +7,6 @@ note (``shared/research/instrument-formats.md`` section 2).
 
 from __future__ import annotations
 
-import json
 import tempfile
 from pathlib import Path
 
@@ -245,29 +244,6 @@ def test_contract_and_netcdf_round_trip(ds_niwe, tmp_path):
     path = to_netcdf(ds_niwe, tmp_path / "remtech.nc")
     with xr.open_dataset(path) as back:
         xr.testing.assert_identical(ds_niwe, back.load())
-
-
-def test_cf_1_8_no_high_priority_failure(ds_niwe, tmp_path):
-    from compliance_checker.runner import CheckSuite, ComplianceChecker
-
-    path = to_netcdf(ds_niwe, tmp_path / "remtech.nc")
-    report = tmp_path / "cc.json"
-    CheckSuite.load_all_available_checkers()
-    ComplianceChecker.run_checker(
-        str(path),
-        ["cf:1.8"],
-        verbose=0,
-        criteria="normal",
-        output_filename=str(report),
-        output_format="json",
-    )
-    result = json.loads(report.read_text())["cf:1.8"]
-    high = [
-        f"{item['name']}: {'; '.join(item.get('msgs', []))}"
-        for item in result.get("high_priorities", [])
-        if item["value"][0] < item["value"][1]
-    ]
-    assert high == [], "high-priority CF failures:\n" + "\n".join(high)
 
 
 def test_registry_sniffs_and_opens_the_sample(niwe):
