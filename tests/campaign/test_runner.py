@@ -1,8 +1,8 @@
-"""The campaign runner on a reduced Kentland day (the twin) and on the real Crowe data.
+"""The campaign runner on a reduced Kentland day (its twin), and the notebook on that day.
 
 Values are checked against independent computations from the run's NetCDF products: block
 means with pandas, speed and direction with MetPy, differences by hand; compliance with the
-IOOS compliance checker.
+IOOS compliance checker. The real-data runs (Crowe et al. 2020) are in test_real_data.py.
 """
 
 from __future__ import annotations
@@ -10,17 +10,20 @@ from __future__ import annotations
 import json
 import math
 import shutil
+from pathlib import Path
 
 import metpy.calc as mpcalc
+import nbformat
 import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
 import yaml
 from metpy.units import units
+from nbclient import NotebookClient
 
 import windval.campaign
-from tests.campaign.conftest import CROWE, reduced_kentland
+from tests.campaign.conftest import reduced_kentland
 from tests.conftest import cf_high_priority_failures
 from windval.campaign.validate import ROW_KEYS
 from windval.cli import main
@@ -261,85 +264,7 @@ def test_a_second_run_skips_everything_and_an_edit_remakes_what_depends_on_it(
     assert figure.read_bytes() == before
 
 
-# --------------------------------------------------------------------------- real data
-
-
-@pytest.fixture(scope="module")
-def crowe_run(samples, tmp_path_factory):
-    out = tmp_path_factory.mktemp("crowe") / "out"
-    data = samples / "uas" / "crowe2020_solo_sonic"
-    return windval.campaign.run(CROWE, out, data=data)
-
-
-def test_crowe_calibrates_on_one_day_and_compares_on_the_other(crowe_run):
-    run = crowe_run
-    rows = _rows(run)
-    summary = json.loads(run.summary.read_text())
-    assert summary["twin"] is False and "truth" not in summary
-    fits = {c["day"]: c["fit_flights"] for c in summary["calibration"]}
-    assert fits == {"2020-03-26": ["solo-0602"], "2020-06-02": ["solo-0326"]}
-    for day, other in (("2020-03-26", "drone_and_sonic_data_060320"), ("2020-06-02", "032620")):
-        text = (run.out / "aircraft" / f"calibrated-for-{day}.yaml").read_text()
-        assert other in text  # the tilt calibration's source: the other day's file
-    sonic = xr.open_dataset(run.out / "netcdf" / "sonic.nc")
-    for flight, (lo, hi) in {
-        "solo-0326": ("2020-03-26T17:56", "2020-03-26T18:48"),
-        "solo-0602": ("2020-06-02T19:36", "2020-06-02T20:24"),
-    }.items():
-        est = xr.open_dataset(run.out / "netcdf" / "estimates" / f"{flight}.calibrated.nc")
-        lo_t, hi_t = np.datetime64(lo), np.datetime64(hi)
-        est = est.isel(time=np.flatnonzero((est.time.values >= lo_t) & (est.time.values < hi_t)))
-        means = []
-        for d, step in ((sonic, 1.0), (est, 1.0)):
-            ok = np.isfinite(d["wind_speed"].values)
-            if "qc_wind_speed" in d:
-                ok &= d["qc_wind_speed"].values == 0
-            s = pd.Series(d["wind_speed"].values[ok], index=pd.DatetimeIndex(d.time.values[ok]))
-            g = s.resample("300s", origin="epoch")
-            m, n = g.mean(), g.count()
-            means.append(m[np.minimum(n * step / PERIOD, 1.0) >= 0.75])
-        both = pd.concat(means, axis=1, join="inner")
-        diff = both.iloc[:, 1].values - both.iloc[:, 0].values
-        row = rows[f"hover-300s/{flight}/sonic/calibrated"]
-        assert row["n"] == diff.size > 3
-        assert row["speed_mbe"] == pytest.approx(diff.mean(), abs=1e-9)
-        assert row["speed_rmse"] == pytest.approx(np.sqrt(np.mean(diff**2)), abs=1e-9)
-        assert row["direction_mbe"] is None and row["speed_only"] is True
-        # the tilt method beside a sonic: within 1 m/s, as on the real Solo data
-        assert row["speed_rmse"] < 1.0
-
-
-def test_dask_local_cluster_gives_the_serial_results(crowe_run, samples, tmp_path):
-    import dask
-    from distributed import Client, LocalCluster
-
-    data = samples / "uas" / "crowe2020_solo_sonic"
-    # worker processes: HDF5 (netCDF4) is not thread-safe, so threads of one process could
-    # read and write NetCDF products at the same time; forked (not spawned) workers start with
-    # this process's imports, which keeps the test to seconds
-    with (
-        dask.config.set({"distributed.worker.multiprocessing-method": "fork"}),
-        LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-        ) as cluster,
-        Client(cluster) as client,
-    ):
-        run = windval.campaign.run(CROWE, tmp_path / "out", data=data, client=client)
-    assert _rows(run) == _rows(crowe_run)
-    assert len(run.made) == len(crowe_run.records)
-
-
 # --------------------------------------------------------------------------- bad input
-
-
-def test_cli_runs_crowe_on_real_data(samples, tmp_path, capsys):
-    data = samples / "uas" / "crowe2020_solo_sonic"
-    args = ["campaign", str(CROWE), "--data", str(data), "--out", str(tmp_path / "o")]
-    assert main(args) == 0
-    out = capsys.readouterr().out
-    assert "products made" in out and "report.html" in out
-    assert main([*args, "-q"]) == 0
-    assert capsys.readouterr().out == ""
 
 
 @pytest.mark.parametrize(
@@ -391,3 +316,26 @@ def test_the_whole_kentland_day(tmp_path):
         "valid",
         "inconclusive",
     }
+
+
+# --------------------------------------------------------------------------- the notebook
+
+# docs/notebooks/kentland-2018.ipynb on the reduced day (in this file, so that pytest-xdist's
+# --dist loadfile makes the reduced day once for both)
+NOTEBOOK = Path(__file__).resolve().parents[2] / "docs" / "notebooks" / "kentland-2018.ipynb"
+
+
+def test_the_kentland_notebook_runs_on_the_reduced_day(kentland_run, tmp_path, monkeypatch):
+    path, run = kentland_run
+    # the notebook's run finds every product up to date: it runs in seconds
+    monkeypatch.setenv("WINDVAL_CAMPAIGN", str(path))
+    monkeypatch.setenv("WINDVAL_OUT", str(run.out))
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    client = NotebookClient(
+        nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    )
+    client.execute()
+    outputs = [o for cell in nb.cells if cell.cell_type == "code" for o in cell.outputs]
+    assert not [o for o in outputs if o.get("output_type") == "error"]
+    text = json.dumps([o.get("text", "") for o in outputs])
+    assert "0 products made" in text  # everything was up to date
