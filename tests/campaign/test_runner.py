@@ -22,12 +22,15 @@ import yaml
 from metpy.units import units
 from nbclient import NotebookClient
 
+import windval
 import windval.campaign
 from tests.campaign.conftest import reduced_kentland
 from tests.conftest import cf_high_priority_failures
 from windval.campaign.validate import ROW_KEYS
 from windval.cli import main
 from windval.errors import ConfigError
+from windval.validation.averages import profile_average
+from windval.validation.windows import profile_comparison
 
 PERIOD = 300.0
 
@@ -204,6 +207,47 @@ _COMPLIANCE = (
     "estimates/profile-1844.identified.nc",
     "blocks.nc",
 )
+
+
+def test_profile_rows_of_each_model_are_windval_validation_profile_comparisons(kentland_run):
+    # the runner averages each SoDAR once per flight and differences every model against
+    # those means; windval.validation.profile_comparison on each model must agree
+    _, run = kentland_run
+    comp = run.plan.campaign.comparison("profiles")
+    est = {
+        m: windval.open_dataset(run.out / "netcdf" / "estimates" / f"profile-1844.{m}.nc").load()
+        for m in ("identified", "published")
+    }
+
+    def span(ds, prefix):
+        return tuple(np.datetime64(ds.attrs[f"{prefix}_{k}"].rstrip("Z")) for k in ("start", "end"))
+
+    spans = [
+        span(xr.open_dataset(run.out / "netcdf" / "estimates" / f"{f}.identified.nc"), "flight")
+        for f in ("hover-1805", "profile-1844")
+    ]
+    flight = spans[1]
+    rows = _rows(run)
+    for sodar_name in ("sr-sodar", "lr-sodar"):
+        sodar = windval.open_dataset(run.out / "netcdf" / f"{sodar_name}.nc").load()
+        wind = ("eastward_wind", "northward_wind", "wind_speed", "wind_from_direction")
+        keep = [v for v in sodar.data_vars if v in wind or v[3:] in wind or v == "time_bounds"]
+        sodar = sodar[keep].sel(height=slice(5.0, 125.0))  # the profile's 10-120 m bins
+        for model, e in est.items():
+            t0, t1 = span(e, "climb")
+            climb = e.isel(time=np.flatnonzero((e.time.values >= t0) & (e.time.values < t1)))
+            profile = profile_average(climb, comp.bin_m)
+            diff, verdict = profile_comparison(
+                profile, sodar, flight, before="15min", after="15min", flights=spans
+            )
+            ds = diff["wind_speed_difference"].values
+            dd = diff["wind_from_direction_difference"].values
+            row = rows[f"profiles/profile-1844/{sodar_name}/{model}"]
+            assert row["stationarity"] == verdict.label
+            assert row["n"] == np.isfinite(ds).sum() > 0
+            assert row["speed_mbe"] == pytest.approx(np.nanmean(ds), abs=1e-9)
+            assert row["speed_rmse"] == pytest.approx(np.sqrt(np.nanmean(ds**2)), abs=1e-9)
+            assert row["direction_mbe"] == pytest.approx(np.nanmean(dd), abs=1e-7)
 
 
 def test_netcdf_products_are_compliance_checker_clean(kentland_run, tmp_path):

@@ -522,6 +522,26 @@ def _diff_row(
     }
 
 
+def _against_sodar_means(profile: xr.Dataset, diff: xr.Dataset) -> xr.Dataset:
+    """``profile`` against the SoDAR means of ``diff`` (another model's profile comparison).
+
+    The SoDAR's before/after means and the stationarity verdict do not depend on the model:
+    every model's profile of one flight has the same height bins (one track), so the
+    SoDAR is averaged once (:func:`~windval.validation.windows.profile_comparison`) and the
+    other models are differenced against the same means.
+    """
+    if not np.array_equal(profile["height"].values, diff["height"].values):
+        raise DataError("the models' profiles of one flight have different height bins")
+    out = diff.drop_vars([c for c in diff.coords]).assign_coords(height=profile["height"])
+    out["wind_speed_difference"].values = (
+        profile["wind_speed"].values - diff["wind_speed_sodar"].values
+    )
+    out["wind_from_direction_difference"].values = wrap_direction(
+        profile["wind_from_direction"].values - diff["wind_from_direction_sodar"].values
+    )
+    return out
+
+
 def _profile(job: Job) -> tuple[list[str], dict[str, Any]]:
     plan, layout = job.plan, job.layout
     comp = plan.campaign.comparison(job.params["comparison"])
@@ -544,17 +564,21 @@ def _profile(job: Job) -> tuple[list[str], dict[str, Any]]:
             sodar, span, before=comp.before, after=comp.after, flights=spans
         )
         verdict = None
+        first_diff: xr.Dataset | None = None
         for model, prof in profiles.items():
             try:
-                diff, verdict = profile_comparison(
-                    prof,
-                    sodar,
-                    span,
-                    before=comp.before,
-                    after=comp.after,
-                    flights=spans,
-                    **thresholds,
-                )
+                if first_diff is None:
+                    first_diff, verdict = profile_comparison(
+                        profiles[models[0]],
+                        sodar,
+                        span,
+                        before=comp.before,
+                        after=comp.after,
+                        flights=spans,
+                        **thresholds,
+                    )
+                assert verdict is not None
+                diff = _against_sodar_means(prof, first_diff)
             except DataError as exc:
                 part.data["notes"].append(f"{f.name} vs {ref_name}: {exc.message}")
                 part.data["comparisons"].append(
