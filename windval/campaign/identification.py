@@ -103,7 +103,7 @@ def _identify(job: Job) -> tuple[list[str], dict[str, Any]]:
             name: {
                 "value": p.value,
                 "se": p.standard_error,
-                "units": p.units,
+                "unit": p.units,  # UDUNITS string of the parameter
                 "per_flight": list(p.per_flight),
             }
             for a in result.axes.values()
@@ -173,7 +173,7 @@ def _tables(infos: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         for n, p in i["parameters"].items():
             if n not in names:
                 names.append(n)
-                units[n] = p["units"]
+                units[n] = p["unit"]
     params = []
     for n in names:
         row: list[Any] = [n, units[n]]
