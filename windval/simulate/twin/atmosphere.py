@@ -164,7 +164,12 @@ def _bilin(tab: np.ndarray, z: float, t: float, grid: np.ndarray) -> float:
     ) * wz
 
 
-@njit(cache=True, fastmath=True)
+# No fastmath here (nor anywhere in the twin): numba links a copy of this function into every
+# compiled caller (_fly, _wind_points) and the JIT resolves the symbol to whichever copy is
+# loaded first, the standalone one on a cold compile, the caller's own from a warm cache.
+# Under fastmath each copy is re-optimised in its caller's context (contraction, reassociation)
+# and the copies differ in the last bits, so a seed's files depended on the cache state.
+@njit(cache=True)
 def wind_point(east: float, north: float, z: float, t: float, atm: tuple, out: np.ndarray) -> None:
     """Wind (north, east, down) [m s-1] at one point into ``out``.
 
