@@ -114,7 +114,11 @@ class Leg:
     Attributes
     ----------
     height : float
-        Target height above the take-off point [m] (0 on the last leg: land).
+        Target height above the take-off point [m], as the autopilot estimates it.  0 is a
+        ground leg: wait on the ground until ``until`` (the first leg: arming to take-off),
+        or land (the last leg: touch down and disarm).  A ground leg ends on the land
+        detector, not on the estimated height, so take-off is on time whatever the
+        barometer's error.
     rate : float
         Climb or descent rate of the pilot's throttle [m s-1] (> 0).
     until : float
@@ -319,10 +323,15 @@ def _fly(
         last = leg == n_legs - 1
         dh = tgt_h - h_e
         rc = 0.0
-        if last and tgt_h <= 0.0:
-            # landing: keep the stick down until the land detector disarms
+        if tgt_h <= 0.0:
+            # a ground leg: wait on the ground, or land (stick down until the land detector
+            # says landed).  The pilot goes by the vehicle being on the ground, never by the
+            # altimeter: on the ground the estimated height is the barometer's error, which
+            # can stay tens of centimetres off zero for minutes.
             if armed and not landed:
                 rc = -max(0.5, rate * min(1.0, max(h_e, 0.0) / 3.0))
+            else:
+                reached = True
         elif not reached:
             if abs(dh) < 0.05:
                 reached = True

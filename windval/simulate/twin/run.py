@@ -81,9 +81,26 @@ def _atmosphere(scenario: Scenario, identification: bool, seed: int) -> Atmosphe
 
 
 def simulate_flight_task(
-    task: FlightTask, scenario: Scenario, atm: Atmosphere, seed: int
+    task: FlightTask,
+    scenario: Scenario,
+    atm: Atmosphere,
+    seed: int,
+    duration: float | None = None,
 ) -> tuple[FlightRecord, np.ndarray, np.ndarray]:
-    """Fly one task: its record, the navigation errors and the gyro bias it was flown with."""
+    """Fly one task: its record, the navigation errors and the gyro bias it was flown with.
+
+    Parameters
+    ----------
+    task : FlightTask
+    scenario : Scenario
+    atm : Atmosphere
+    seed : int
+        The run's seed.
+    duration : float, optional
+        Fly only the first ``duration`` seconds of the mission.  The errors and noise are
+        drawn for the whole mission, so the record is the beginning of the full flight's,
+        value for value (the flight is causal).
+    """
     rng = task_rng(seed, task.name)
     m = task.mission
     n50 = int(round(m.duration * 50)) + 2
@@ -95,7 +112,7 @@ def simulate_flight_task(
         gains=scenario.gains,
         atmosphere=atm,
         start=m.start,
-        duration=m.duration,
+        duration=m.duration if duration is None else min(float(duration), m.duration),
         origin=task.origin,
         heading=math.radians(task.heading_deg),
         excitation=m.excitation,
