@@ -8,34 +8,36 @@ sonic anemometer and two SoDARs that hear the drone (:mod:`.instruments`) and wr
 own formats; every run also writes the truth (:mod:`.truth`).  :func:`run_twin` runs a
 :class:`Scenario`; :mod:`windval.campaign.twin` builds one from a campaign file.
 See ``docs/twin.md``.
+
+Public names are imported on first use (PEP 562), so importing one module of the twin (the
+flight loop, the atmosphere) does not import the whole of it.
 """
 
-from windval.simulate.twin.airframe import SOLO, Airframe
-from windval.simulate.twin.atmosphere import Atmosphere
-from windval.simulate.twin.controller import DEFAULT_GAINS, Gains
-from windval.simulate.twin.dynamics import RigidBody
-from windval.simulate.twin.flight import FlightRecord, Leg, fly
-from windval.simulate.twin.run import TwinResult, run_twin
-from windval.simulate.twin.scenario import FlightTask, InstrumentTask, Scenario, SiteFrame
-from windval.simulate.twin.spec import AtmosphereSpec, ScheduleEntry, TwinSpec
+from __future__ import annotations
 
-__all__ = [
-    "SOLO",
-    "Airframe",
-    "Atmosphere",
-    "AtmosphereSpec",
-    "DEFAULT_GAINS",
-    "FlightRecord",
-    "FlightTask",
-    "Gains",
-    "InstrumentTask",
-    "Leg",
-    "RigidBody",
-    "Scenario",
-    "ScheduleEntry",
-    "SiteFrame",
-    "TwinResult",
-    "TwinSpec",
-    "fly",
-    "run_twin",
-]
+from windval._lazy import lazy_exports
+
+_EXPORTS: dict[str, str] = {
+    "SOLO": "windval.simulate.twin.airframe",
+    "Airframe": "windval.simulate.twin.airframe",
+    "Atmosphere": "windval.simulate.twin.atmosphere",
+    "DEFAULT_GAINS": "windval.simulate.twin.controller",
+    "Gains": "windval.simulate.twin.controller",
+    "RigidBody": "windval.simulate.twin.dynamics",
+    "FlightRecord": "windval.simulate.twin.flight",
+    "Leg": "windval.simulate.twin.flight",
+    "fly": "windval.simulate.twin.flight",
+    "TwinResult": "windval.simulate.twin.run",
+    "run_twin": "windval.simulate.twin.run",
+    "FlightTask": "windval.simulate.twin.scenario",
+    "InstrumentTask": "windval.simulate.twin.scenario",
+    "Scenario": "windval.simulate.twin.scenario",
+    "SiteFrame": "windval.simulate.twin.scenario",
+    "AtmosphereSpec": "windval.simulate.twin.spec",
+    "ScheduleEntry": "windval.simulate.twin.spec",
+    "TwinSpec": "windval.simulate.twin.spec",
+}
+
+__all__ = sorted(_EXPORTS)
+
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
