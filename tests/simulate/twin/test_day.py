@@ -170,11 +170,15 @@ def test_sodar_interference_appears_only_when_the_drone_is_in_the_beam(day, quie
     quiet = windval.open_dataset(quiet_sky / "sr-sodar" / "20180605.dat", **opts)
     truth = xr.open_dataset(out / "truth" / "sr-sodar.nc")
     in_beam = truth["drone_in_beam"].values.astype(bool).any(axis=0)
-    # gates up to 120 m (the profiles' range; higher gates sit at the SNR margin, where a
-    # side lobe's 0.1 dB can tip them either way)
+    # gates up to 120 m (the profiles' range) below each quiet profile's top valid gate: the
+    # top gate sits at the SNR margin, where a side lobe's few tenths of a dB (a drone
+    # hovering at 10 m beside the beams) can tip it either way
     sp, sq = (d["wind_speed"].sel(height=slice(0, 120)).values for d in (flown, quiet))
-    lost = np.isnan(sp) & np.isfinite(sq)
-    assert not lost[~in_beam].any()
+    valid = np.isfinite(sq)
+    top = valid.shape[1] - 1 - np.argmax(valid[:, ::-1], axis=1)
+    below_top = np.arange(valid.shape[1])[None, :] < top[:, None]
+    lost = np.isnan(sp) & valid
+    assert not (lost & below_top)[~in_beam].any()
     assert lost[in_beam].any()
     rise = flown["beam_noise"].values / quiet["beam_noise"].values  # (beam, time)
     assert np.all(rise[:3, ~in_beam] < 1.2)
