@@ -9,8 +9,9 @@ hover-1819 took off 6.5 min late, because the pilot waited on the ground until t
 *estimated* height (the barometer's error) came within 5 cm of zero; with seeds 0-4, 48 of
 150 flights took off more than 1 s late and 5 never did.
 
-The default run flies the beginning of every flight (to its scheduled start + 5 s: the
-record is the full flight's beginning, value for value); the slow test flies them whole.
+The default run flies the beginning of every campaign flight for two seeds (to its scheduled
+start + 5 s: the record is the full flight's beginning, value for value); the slow tests add
+the identification flights' beginnings and fly every flight whole, for five seeds.
 """
 
 from __future__ import annotations
@@ -80,8 +81,12 @@ SCHEDULE = _schedule()
 @functools.lru_cache(maxsize=2)
 def _day(seed: int):
     scenario = scenario_from_campaign(load_campaign(CAMPAIGN), seed)
-    atm = {ident: _atmosphere(scenario, ident, seed) for ident in (False, True)}
-    return seed, scenario, atm
+    return seed, scenario
+
+
+@functools.lru_cache(maxsize=4)
+def _air(seed: int, identification: bool):
+    return _atmosphere(_day(seed)[1], identification, seed)
 
 
 @pytest.fixture(params=SEEDS, ids=lambda s: f"seed{s}")
@@ -95,10 +100,12 @@ def every_day(request):
 
 
 def _fly(day, sched: Scheduled, until: float | None):
-    seed, scenario, atm = day
+    seed, scenario = day
     (task,) = [f for f in scenario.flights if f.name == sched.name]
     duration = None if until is None else until - task.mission.start
-    record, _, _ = simulate_flight_task(task, scenario, atm[task.identification], seed, duration)
+    record, _, _ = simulate_flight_task(
+        task, scenario, _air(seed, task.identification), seed, duration
+    )
     return record
 
 
@@ -137,13 +144,24 @@ def _beginning_faults(record, s: Scheduled) -> list[str]:
     return faults
 
 
-def test_every_flight_takes_off_on_time_and_is_at_its_height_at_its_start(day):
+def _beginnings(day, flights: list[Scheduled]) -> dict[str, list[str]]:
     faults = {}
-    for s in SCHEDULE:
+    for s in flights:
         record = _fly(day, s, s.start + 5.0)
         if found := _beginning_faults(record, s):
             faults[s.name] = found
+    return faults
+
+
+def test_every_campaign_flight_takes_off_on_time_and_is_at_its_height_at_its_start(day):
+    faults = _beginnings(day, [s for s in SCHEDULE if s.kind != "identification"])
     assert not faults, f"seed {day[0]}: {faults}"
+
+
+@pytest.mark.slow
+def test_every_identification_flight_takes_off_on_time(every_day):
+    faults = _beginnings(every_day, [s for s in SCHEDULE if s.kind == "identification"])
+    assert not faults, f"seed {every_day[0]}: {faults}"
 
 
 def test_a_short_flight_is_the_beginning_of_the_full_flight():
