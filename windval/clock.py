@@ -20,7 +20,15 @@ import numpy as np
 
 from windval.errors import DataError
 
-__all__ = ["GPS_EPOCH", "LEAP_SECONDS", "gps_to_utc", "gps_minus_utc", "ClockFit", "fit_boot_clock"]
+__all__ = [
+    "GPS_EPOCH",
+    "LEAP_SECONDS",
+    "gps_to_utc",
+    "gps_minus_utc",
+    "ClockFit",
+    "fit_boot_clock",
+    "stamp_quantum",
+]
 
 #: The GPS time origin, 1980-01-06 00:00:00 (UTC and GPS agreed then).
 GPS_EPOCH = np.datetime64("1980-01-06T00:00:00", "ns")
@@ -192,6 +200,39 @@ def _robust_line(x: np.ndarray, y: np.ndarray, min_span_s: float) -> tuple[float
     return float(np.median(y - slope * x)), slope
 
 
+def stamp_quantum(y: np.ndarray) -> float:
+    """The step of quantised clock differences [s] (0 when they look continuous).
+
+    Parameters
+    ----------
+    y : numpy.ndarray
+        UTC − boot time of each fix [s], before any fit.
+
+    Returns
+    -------
+    float
+        The median step between the distinct values of ``y`` rounded to µs: 1 ms for
+        millisecond stamps, 20 ms where an autopilot stamps fixes on a 50 Hz loop (ArduCopter
+        3.6.4's ``GPA.SMS`` steps 180/200/220 ms, so UTC − SMS takes only 0 and ±20 ms), a µs
+        or less for stamps that are not quantised. The median keeps a few odd fixes from
+        changing it.
+
+    Examples
+    --------
+    >>> stamp_quantum(np.array([0.0, 0.02, 0.02, -0.02, 0.0, 0.04]))
+    0.02
+    """
+    values = np.unique(np.round(np.asarray(y, dtype=np.float64) * 1e6))
+    if values.size < 2:
+        return 0.0
+    return float(np.median(np.diff(values))) * 1e-6
+
+
+def _scale(res: np.ndarray, floor: float) -> float:
+    """Robust standard deviation (1.4826·MAD) of ``res``, at least ``floor``."""
+    return max(1.4826 * float(np.median(np.abs(res - np.median(res)))), floor)
+
+
 def fit_boot_clock(
     boot_us: np.ndarray,
     utc: np.ndarray,
@@ -213,8 +254,10 @@ def fit_boot_clock(
     source : str
         Description of the fixes, stored in the result.
     reject_sigma : float
-        Fixes farther than this many robust standard deviations (1.4826·MAD,
-        at least 1 ms) from the fit are rejected, iteratively.
+        Fixes farther than this many robust standard deviations (1.4826·MAD, at
+        least 1 ms and at least one quantum of the stamps, :func:`stamp_quantum`) from the
+        fit are rejected, iteratively. Without the quantum, stamps that take only a few
+        values (0 and ±20 ms) have a MAD of 0 and every fix one step off would be rejected.
     iterations : int
         Number of fit/reject rounds.
     min_span_s : float
@@ -252,7 +295,8 @@ def fit_boot_clock(
     # third of them 1 s off) cannot pull the first least-squares line away.
     a, c = _robust_line(x, y, min_span_s)
     res = y - (a + c * x)
-    scale = max(1.4826 * float(np.median(np.abs(res - np.median(res)))), 1e-3)
+    floor = max(1e-3, stamp_quantum(y))
+    scale = _scale(res, floor)
     use = np.abs(res) <= reject_sigma * scale
     for _ in range(iterations):
         if use.sum() >= 2 and np.ptp(x[use]) >= min_span_s:
@@ -260,7 +304,7 @@ def fit_boot_clock(
         else:
             c, a = 0.0, float(np.median(y[use]))
         res = y - (a + c * x)
-        scale = max(1.4826 * float(np.median(np.abs(res[use] - np.median(res[use])))), 1e-3)
+        scale = _scale(res[use], floor)
         new_use = np.abs(res) <= reject_sigma * scale
         if new_use.sum() == 0 or np.array_equal(new_use, use):
             use = new_use if new_use.sum() else use

@@ -80,6 +80,52 @@ def test_clock_fit_survives_a_third_of_the_fixes_one_second_late():
     assert fit.residual_max_abs_s < 0.03
 
 
+def test_clock_fit_keeps_fixes_one_stamp_step_off():
+    # An autopilot that stamps GPS fixes on a 50 Hz loop: receive times are quantised to
+    # 20 ms, so UTC - stamp takes a few values 20 ms apart and its MAD is 0. A 1 ms floor of
+    # the robust scale rejected every fix one step off (copter 3.6.4: 123 of 365).
+    rng = np.random.default_rng(3)
+    gps_s = np.arange(0, 700, 0.2)  # fixes at 5 Hz on the GPS scale, 700 s
+    drift = -17.5e-6
+    arrival = gps_s + rng.uniform(0.0, 0.02, gps_s.size)  # latency (dithers the ticks)
+    phase = 0.0071  # of the 50 Hz loop against the GPS second
+    boot_s = np.floor((arrival / (1 + drift) - phase) / 0.02) * 0.02 + phase  # its tick
+    utc = np.datetime64("2019-03-27T14:53:18", "ns") + (gps_s * 1e9).astype(
+        "int64"
+    ).astype("timedelta64[ns]")
+    fit = fit_boot_clock(boot_s * 1e6, utc, source="test")
+    assert fit.n_rejected == 0
+    assert fit.drift_ppm == pytest.approx(-17.5, abs=1.5)
+    assert 0.005 < fit.residual_std_s < 0.009  # 20 ms steps: 20 / sqrt(12) = 5.8 ms, and more
+
+
+def test_copter_364_clock_fit_uses_every_fix(samples):
+    # Oracle: the least-squares line of GPS.GMS against GPA.SMS over every fix with
+    # Status >= 3, read by pymavlink (docs/uas-logs.md: -17.5 ppm, 7.9 ms).
+    from pymavlink import mavutil
+
+    mlog = mavutil.mavlink_connection(str(samples / BIN_364))
+    gms, sms, status = [], [], []
+    while (msg := mlog.recv_match(type=["GPS", "GPA"])) is not None:
+        if msg.get_type() == "GPS":
+            gms.append(msg.GMS)
+            status.append(msg.Status)
+        else:
+            sms.append(msg.SMS)
+    ok = np.asarray(status) >= 3
+    x = np.asarray(sms, dtype=np.float64)[ok] * 1e-3
+    y = np.asarray(gms, dtype=np.float64)[ok] * 1e-3 - x
+    slope, intercept = np.polyfit(x, y, 1)
+    ds = windval.open_dataset(samples / BIN_364)
+    assert ds.attrs["time_fit_fixes_used"] == ok.sum() == 365
+    assert ds.attrs["time_fit_fixes_rejected"] == 0
+    assert ds.attrs["time_fit_drift_ppm"] == pytest.approx(slope * 1e6, abs=0.01)
+    assert ds.attrs["time_fit_drift_ppm"] == pytest.approx(-17.5, abs=0.05)
+    std = float(np.std(y - (intercept + slope * x)))
+    assert ds.attrs["time_fit_residual_std_s"] == pytest.approx(std, abs=1e-5)
+    assert ds.attrs["time_fit_residual_std_s"] == pytest.approx(0.0079, abs=5e-5)
+
+
 def test_normalise_stick_like_arducopter():
     pwm = np.array([1100, 1300, 1500, 1510, 1700, 1900, 2100, np.nan])
     n = normalise_stick(pwm, pwm_min=1100, pwm_max=1900, trim=1500, dead_zone=20)

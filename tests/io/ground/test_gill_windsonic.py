@@ -713,3 +713,26 @@ def test_damaged_microsecond_host_stamp_is_dropped_and_counted(cvao, tmp_path, p
     kept = cvao.drop_sel(time=np.datetime64("2017-08-30T00:00:05.166992", "ns"))
     np.testing.assert_array_equal(ds["time"].values, kept["time"].values)
     np.testing.assert_array_equal(ds["wind_speed"].values, kept["wind_speed"].values)
+
+
+@pytest.mark.parametrize("offset", [None, -4])
+def test_host_prefix_with_a_damaged_zone_token_is_dropped_and_counted(
+    cvao, tmp_path, parse_path, offset
+):
+    # Line 1001 of the CVAO day: "2017-08-30 00:38:10,UTC,2017-08-30T00:38:11.687641 ...".
+    # Before, one damaged UTC token made the whole file "carry no time zone" (refused), and
+    # with an offset of -4 h that one line was placed at 04:38:11, 1.6 h after the real end.
+    data = CVAO.read_bytes().split(b"\n")
+    assert data[1000].startswith(b"2017-08-30 00:38:10,UTC,2017-08-30T00:38:11.687641 ")
+    data[1000] = data[1000].replace(b",UTC,", b",UXC,")
+    path = tmp_path / "damaged-zone.txt"
+    path.write_bytes(b"\n".join(data))
+    ds = read_gill_windsonic(path, **({} if offset is None else {"utc_offset": offset}))
+    reasons = ds.attrs["windval_drop_reasons"]
+    assert "damaged host time stamp (no time zone" in reasons
+    assert "(first at line 1001): 1" in reasons
+    kept = cvao.drop_sel(time=np.datetime64("2017-08-30T00:38:11.687641", "ns"))
+    np.testing.assert_array_equal(ds["time"].values, kept["time"].values)
+    np.testing.assert_array_equal(ds["wind_speed"].values, kept["wind_speed"].values)
+    assert ds.attrs["windval_records_dropped"] == cvao.attrs["windval_records_dropped"] + 1
+    assert ds["time"].values[-1] == cvao["time"].values[-1]  # nothing hours late

@@ -25,7 +25,9 @@ Time, three ways
 a. A host time prefix before each message (``2017-08-30 00:00:02,UTC,2017-08-30T00:00:02.864523
    <STX>Q,...``). The most precise ISO stamp of the prefix is used (the last one on
    ties); a zone on the stamp (``Z``, ``+01:00``) or a ``UTC``/``GMT``/``UTC+hh`` token
-   in the prefix is honoured; a prefix with no zone needs ``utc_offset``.
+   in the prefix is honoured; a prefix with no zone needs ``utc_offset``. A line whose
+   prefix lacks the stamp, the precision or the zone that most lines of the file have is
+   damaged: it is dropped and counted ("damaged host time stamp").
 b. A Campbell Scientific TOA5 table (LoggerNet ASCII, 4 header lines); the logger clock
    has no zone (``utc_offset`` required) and time stamps mark the *end* of the
    logger's interval. Column names are user-defined: map them with ``speed_column``,
@@ -1204,6 +1206,28 @@ def _damaged_stamps(rec: _Block, stamped: np.ndarray, report: ReadReport) -> np.
     return bad
 
 
+def _damaged_zones(rec: _Block, stamped: np.ndarray, report: ReadReport) -> np.ndarray:
+    """Host prefixes without the zone most lines of the file carry: damaged, so dropped.
+
+    A file's host logger writes one zone (a ``UTC`` token or a ``Z`` on the stamp) on every
+    line; a line that lacks it (``,UXC,`` for ``,UTC,``) has a damaged prefix, not another
+    clock. Taking it as zone-less would refuse the whole file for want of ``utc_offset``,
+    or, with an offset given, place that one line hours away; it is dropped and counted
+    instead. Only where more lines carry a zone than do not.
+    """
+    zoned = stamped & np.isfinite(rec.zone_h)
+    bare = stamped & np.isnan(rec.zone_h)
+    if not bare.any() or zoned.sum() <= bare.sum():
+        return np.zeros(rec.line.size, bool)
+    _drop(
+        report,
+        f"damaged host time stamp (no time zone, where {int(zoned.sum())} lines carry one)",
+        bare,
+        rec.line,
+    )
+    return bare
+
+
 def _times(
     rec: _Block,
     keep: np.ndarray,
@@ -1222,6 +1246,7 @@ def _times(
         _drop(report, "invalid host time stamp", stamped & ~rec.stamp_ok, rec.line)
         keep = stamped & rec.stamp_ok
         keep &= ~_damaged_stamps(rec, keep, report)
+        keep &= ~_damaged_zones(rec, keep, report)
         zone = rec.zone_h.copy()
         no_zone = keep & np.isnan(zone)
         if no_zone.any():
