@@ -9,9 +9,21 @@ import numpy as np
 import xarray as xr
 
 from windval.contract import append_history
+from windval.contract.qc import unify_qc
 from windval.errors import DataError
 
-__all__ = ["concat_along_time"]
+__all__ = ["concat_along_time", "CONCAT_OPTIONS"]
+
+#: How files are concatenated along ``time`` (also for ``xr.open_mfdataset(paths,
+#: engine="windval", combine="nested", concat_dim="time", **CONCAT_OPTIONS)``): variables
+#: without ``time`` and the station coordinates from the first file, heights joined.
+CONCAT_OPTIONS: dict[str, str] = {
+    "data_vars": "minimal",
+    "coords": "minimal",
+    "compat": "override",
+    "join": "outer",
+    "combine_attrs": "override",
+}
 
 _COUNT_ATTRS = ("windval_records_read", "windval_records_flagged", "windval_records_dropped")
 
@@ -29,7 +41,10 @@ def concat_along_time(parts: Sequence[xr.Dataset]) -> xr.Dataset:
     xarray.Dataset
         One dataset sorted by time; counts of records read, flagged and dropped are summed,
         and the drop reasons list each file. Repeated time stamps across files are dropped
-        (first kept) and counted.
+        (first kept) and counted. The QC variables are put on the union of the files' tests
+        (:func:`windval.contract.qc.unify_qc`). Notes that differ between files are listed
+        per file. Variables without ``time`` and the station coordinates are the first
+        file's. Dask-backed parts stay lazy: only the time coordinates are read.
     """
     parts = list(parts)
     if len(parts) == 1:
@@ -37,15 +52,22 @@ def concat_along_time(parts: Sequence[xr.Dataset]) -> xr.Dataset:
     if any("time" not in ds.dims for ds in parts):
         raise DataError("these files have no time dimension and cannot be concatenated")
     parts.sort(key=lambda ds: ds["time"].values[0])
-    merged = xr.concat(
-        parts,
-        dim="time",
-        data_vars="minimal",
-        coords="minimal",
-        compat="override",
-        join="outer",
-        combine_attrs="override",
-    )
+    parts = unify_qc(parts)
+    t = np.concatenate([ds["time"].values for ds in parts])
+    order = np.argsort(t, kind="stable")
+    in_order = not np.any(order != np.arange(order.size))
+    n_dup = 0
+    if in_order:
+        # files one after the other: repeats dropped file by file, so that every file stays
+        # one chunk of its own (no index across files for dask to shuffle)
+        dup = np.concatenate([[False], t[1:] == t[:-1]])
+        n_dup = int(dup.sum())
+        edges = np.cumsum([0] + [ds.sizes["time"] for ds in parts])
+        parts = [
+            ds if not dup[a:b].any() else ds.isel(time=np.flatnonzero(~dup[a:b]))
+            for ds, a, b in zip(parts, edges[:-1], edges[1:], strict=True)
+        ]
+    merged = xr.concat(parts, dim="time", **CONCAT_OPTIONS)
     merged.attrs = dict(parts[0].attrs)
     for key in _COUNT_ATTRS:
         merged.attrs[key] = int(sum(int(ds.attrs.get(key, 0)) for ds in parts))
@@ -56,15 +78,41 @@ def concat_along_time(parts: Sequence[xr.Dataset]) -> xr.Dataset:
     ]
     merged.attrs["windval_drop_reasons"] = "; ".join(reasons) or "none"
     merged.attrs["raw_files"] = "; ".join(str(ds.attrs.get("raw_files", "")) for ds in parts)
-    merged = merged.isel(time=np.argsort(merged["time"].values, kind="stable"))
-    t = merged["time"].values
-    dup = np.concatenate([[False], t[1:] == t[:-1]])
-    if dup.any():
-        merged = merged.isel(time=np.flatnonzero(~dup))
-        merged.attrs["windval_records_dropped"] += int(dup.sum())
-        merged.attrs["windval_records_read"] -= int(dup.sum())
-        extra = f"repeated time stamps across files (first kept): {int(dup.sum())}"
+    if "windval_read_report_of" in merged.attrs:  # the report now covers every file
+        merged.attrs["windval_read_report_of"] = merged.attrs["raw_files"]
+    _merge_notes(merged, parts)
+    first, last = (Path(str(ds.attrs.get("raw_files", ""))).name for ds in (parts[0], parts[-1]))
+    title = str(merged.attrs.get("title", ""))
+    if first and title.endswith(f" from {first}"):
+        merged.attrs["title"] = f"{title} to {last} ({len(parts)} files)"
+    if not in_order:
+        merged = merged.isel(time=order)
+        t = merged["time"].values
+        dup = np.concatenate([[False], t[1:] == t[:-1]])
+        n_dup = int(dup.sum())
+        if n_dup:
+            merged = merged.isel(time=np.flatnonzero(~dup))
+    if n_dup:
+        merged.attrs["windval_records_dropped"] += n_dup
+        merged.attrs["windval_records_read"] -= n_dup
+        extra = f"repeated time stamps across files (first kept): {n_dup}"
         old = merged.attrs["windval_drop_reasons"]
         merged.attrs["windval_drop_reasons"] = extra if old == "none" else f"{old}; {extra}"
     append_history(merged, f"concatenated {len(parts)} files along time")
     return merged
+
+
+def _merge_notes(merged: xr.Dataset, parts: Sequence[xr.Dataset]) -> None:
+    """Notes every file has once; the others with the name of their file (in place)."""
+    per_file = [
+        [n.strip() for n in str(ds.attrs.get("windval_notes", "")).split(" | ") if n.strip()]
+        for ds in parts
+    ]
+    if not any(per_file):
+        return
+    common = [n for n in per_file[0] if all(n in notes for notes in per_file)]
+    notes = list(common)
+    for ds, own in zip(parts, per_file, strict=True):
+        name = Path(str(ds.attrs.get("raw_files", "?"))).name
+        notes.extend(f"{name}: {n}" for n in own if n not in common)
+    merged.attrs["windval_notes"] = " | ".join(notes)
