@@ -7,7 +7,9 @@ import pytest
 import xarray as xr
 
 import windval
+from windval.api import check_one_instrument
 from windval.cli import main
+from windval.errors import ConfigError
 
 GILL = "gill_windsonic/ncas_cvao_sonic_2017-08-30.txt"
 BIN_344 = "uas/ardupilot_bin/copter-3.4.4rc1_pixhawk1_althold_2016-12-23.bin"
@@ -37,6 +39,81 @@ def test_convert_refuses_mixed_formats(samples, tmp_path, capsys):
     assert main(args) == 2
     assert "different formats" in capsys.readouterr().err
     assert not out.exists()
+
+
+MCRAE = "asc_sodar/valcex_mcrae_20120101_first24records.sdr"
+PRIMET = "asc_sodar/valcex_primet_test_reduced.sdr"
+TLOGS = (
+    "uas/mavlink_tlog/copter-3.5.7_pixhawk_auto_2018-09-17.tlog",
+    "uas/mavlink_tlog/copter-3.5.7_pixhawk_auto_2018-09-25.tlog",
+)
+
+
+@pytest.mark.parametrize(
+    "logs",
+    [(BIN_344, "uas/ardupilot_bin/copter-3.6.4_fmuv5_shorthovers_2019-03-27.bin"), TLOGS],
+)
+def test_convert_refuses_several_flight_logs_and_says_what_to_do(samples, tmp_path, capsys, logs):
+    # Before: internal error AlignmentError on dimension 'segment' ({11, 21}).
+    out = tmp_path / "cat.nc"
+    assert main(["convert", *(str(samples / p) for p in logs), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("windval: error: 2 flight logs are 2 flights")
+    assert "windval convert LOG -o LOG.nc" in err[0] and "windval estimate LOG..." in err[0]
+    assert not out.exists()
+    with pytest.raises(ConfigError, match="2 flights"):
+        windval.open_datasets([samples / p for p in logs])
+
+
+def test_open_datasets_refuses_several_uas_state_files(samples, tmp_path, capsys):
+    one = tmp_path / "a.nc"
+    assert main(["convert", str(samples / BIN_344), "-o", str(one)]) == 0
+    other = tmp_path / "b.nc"
+    other.write_bytes(one.read_bytes())
+    with pytest.raises(ConfigError, match=r"\(flight states or estimates\) are 2 flights"):
+        windval.open_datasets([one, other])
+
+
+def test_convert_refuses_files_of_two_different_sodars(samples, tmp_path, capsys):
+    # McRae and PRIMET (VALCEX): both ASC 4000i files of the same day, beams pointing
+    # 80/170/0 and 0/90/0 deg. Before: internal error "coordinate 'beam_zenith' not present
+    # in all datasets".
+    out = tmp_path / "cat.nc"
+    assert main(["convert", str(samples / PRIMET), str(samples / MCRAE), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not of one instrument" in err[0]
+    assert "beam_azimuth 80/170/0 deg" in err[0] and "valcex_primet_test_reduced.sdr" in err[0]
+    assert not out.exists()
+
+
+def test_one_sodar_split_in_two_files_is_still_concatenated(samples, tmp_path):
+    # The beam zenith of the phased array follows the speed of sound (15.51-15.52 deg
+    # here): it is not a reason to refuse; the halves give back the whole file.
+    data = (samples / MCRAE).read_bytes()
+    starts = [
+        i for i in range(len(data)) if data.startswith(b"SDR ", i) and (i == 0 or data[i - 1] == 10)
+    ]
+    assert len(starts) == 24
+    first, second = tmp_path / "a.sdr", tmp_path / "b.sdr"
+    first.write_bytes(data[: starts[12]])
+    second.write_bytes(data[starts[12] :])
+    ds = windval.open_datasets([second, first])
+    whole = windval.open_dataset(samples / MCRAE)
+    np.testing.assert_array_equal(ds["time"].values, whole["time"].values)
+    np.testing.assert_array_equal(ds["wind_speed"].values, whole["wind_speed"].values)
+    np.testing.assert_array_equal(ds["beam_zenith"].values, whole["beam_zenith"].values)
+
+
+def test_datasets_of_different_stations_are_refused(samples):
+    sonic = windval.open_dataset(samples / GILL)
+    later = sonic.assign_coords(time=sonic["time"] + np.timedelta64(1, "D"))
+    check_one_instrument([sonic, later])  # the same station on two days
+    other = later.assign_coords(station="mast-2")
+    with pytest.raises(ConfigError, match="station ids differ"):
+        check_one_instrument([sonic, other])
+    moved = later.assign_coords(latitude=16.85, longitude=-24.87)
+    with pytest.raises(ConfigError, match="station latitude differs"):
+        check_one_instrument([sonic.assign_coords(latitude=16.80, longitude=-24.87), moved])
 
 
 def test_info_on_a_sodar_and_a_flight_log(samples, capsys):

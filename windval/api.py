@@ -46,6 +46,7 @@ __all__ = [
     "is_uas_state",
     "describe",
     "open_mfdataset",
+    "check_one_instrument",
 ]
 
 
@@ -288,6 +289,13 @@ def open_datasets(
     -------
     xarray.Dataset
         One dataset (see :func:`windval.io.combine.concat_along_time`).
+
+    Raises
+    ------
+    ConfigError
+        Files of different formats; flight logs (each is a flight: convert them one by
+        one, or estimate them together with :func:`windval.estimate_winds`); files of
+        different stations or beam geometries (:func:`check_one_instrument`).
     """
     step = progress or (lambda path: None)
     if not paths:
@@ -296,11 +304,116 @@ def open_datasets(
         step(os.fspath(paths[0]))
         return open_dataset(paths[0], format=format, **options)
     fmt = _one_format(paths, format)
+    if READERS[fmt].kind == "log":
+        raise ConfigError(_several_flights(paths, "flight logs"))
     parts = []
     for p in paths:
         step(os.fspath(p))
         parts.append(open_dataset(p, format=fmt, **dict(options)))
+    check_one_instrument(parts)
     return concat_along_time(parts)
+
+
+def _several_flights(paths: Sequence[str | os.PathLike[str]], what: str) -> str:
+    """Why several flights are not concatenated, and what to do instead."""
+    names = [Path(p).name for p in paths]
+    listing = ", ".join(names[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
+    return (
+        f"{len(names)} {what} are {len(names)} flights, not one instrument's files along "
+        f"time ({listing}); convert each on its own (windval convert LOG -o LOG.nc), or "
+        "estimate them together (windval estimate LOG... -o wind.nc writes their estimates "
+        "as CF trajectories)"
+    )
+
+
+#: Beam directions (coordinates on a beam dimension) that must agree between files of one
+#: SoDAR [degrees]. Zenith angles are not compared: a phased array's beam tilt follows the
+#: speed of sound (15.5-16.1 deg in the VALCEX files of one day).
+_BEAM_AZIMUTH_TOLERANCE_DEG = 1.0
+
+
+def check_one_instrument(parts: Sequence[xr.Dataset]) -> None:
+    """Refuse datasets that are not of one instrument, before they are concatenated.
+
+    Parameters
+    ----------
+    parts : sequence of xarray.Dataset
+        Datasets from :func:`open_dataset`, one per file (``encoding["source"]`` names it).
+
+    Raises
+    ------
+    ConfigError
+        When the datasets are flights (UAS states or wind estimates: CF trajectories),
+        or stations that differ in id (``station``), in position (``latitude``,
+        ``longitude``) or in beam geometry (``beam_azimuth``; beam coordinates present in
+        some files only).
+
+    Examples
+    --------
+    >>> import numpy as np, xarray as xr
+    >>> a = xr.Dataset(coords={"time": [0], "station": "mcrae"})
+    >>> check_one_instrument([a, a.assign_coords(time=[1])])  # one station: fine
+    >>> check_one_instrument([a, a.assign_coords(station="primet")])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    windval.errors.ConfigError: the files are not of one instrument: station ids differ (...
+    """
+    if len(parts) < 2:
+        return
+    names = [
+        Path(str(ds.encoding.get("source") or ds.attrs.get("raw_files", "?"))).name for ds in parts
+    ]
+    flights = [ds.attrs.get("featureType") == "trajectory" or is_uas_state(ds) for ds in parts]
+    if any(flights):
+        raise ConfigError(_several_flights(names, "UAS datasets (flight states or estimates)"))
+
+    def listing(values: Sequence[str]) -> str:
+        return ", ".join(f"{n}: {v}" for n, v in zip(names, values, strict=True))
+
+    def refuse(what: str, values: Sequence[str]) -> None:
+        raise ConfigError(
+            f"the files are not of one instrument: {what} ({listing(values)}); convert "
+            "each instrument's files on their own (and compare or fuse the results)"
+        )
+
+    ids = [str(ds["station"].values) if "station" in ds.coords else "" for ds in parts]
+    if len(set(ids)) > 1:
+        refuse("station ids differ", ids)
+    for name in ("latitude", "longitude"):
+        values = [
+            float(ds[name].values) if name in ds.coords and ds[name].ndim == 0 else math.nan
+            for ds in parts
+        ]
+        known = [v for v in values if math.isfinite(v)]
+        if known and max(known) - min(known) > 1e-3:  # about 100 m
+            refuse(f"station {name} differs", [f"{v:.5f}" for v in values])
+    beams = [ds["beam_azimuth"] if "beam_azimuth" in ds.coords else None for ds in parts]
+    if any(b is not None for b in beams) and not all(b is not None for b in beams):
+        refuse(
+            "some files record a beam geometry and others none",
+            ["beam_azimuth " + _directions(b) if b is not None else "no beams" for b in beams],
+        )
+    if all(b is not None for b in beams):
+        first = np.asarray(beams[0].values, dtype=np.float64)
+        for b in beams[1:]:
+            other = np.asarray(b.values, dtype=np.float64)
+            diff = (
+                np.abs((other - first + 180.0) % 360.0 - 180.0)
+                if other.shape == first.shape
+                else None
+            )
+            if diff is None or np.nanmax(diff, initial=0.0) > _BEAM_AZIMUTH_TOLERANCE_DEG:
+                refuse(
+                    "the beam azimuths differ", ["beam_azimuth " + _directions(x) for x in beams]
+                )
+
+
+def _directions(var: xr.DataArray) -> str:
+    """Beam directions as text, e.g. ``80/170/0 deg`` (medians over time)."""
+    values = np.asarray(var.values, dtype=np.float64)
+    if values.ndim > 1:
+        values = np.nanmedian(values, axis=tuple(range(1, values.ndim)))
+    return "/".join(f"{v:g}" for v in values) + " deg"
 
 
 def _time_span(ds: xr.Dataset) -> dict[str, Any] | None:
@@ -497,7 +610,8 @@ def open_mfdataset(
     Raises
     ------
     ConfigError
-        No file, or files of different formats.
+        No file, files of different formats, several flight logs, or files of different
+        stations or beam geometries (:func:`check_one_instrument`).
     WindvalError
         For a file that cannot be read (at opening), or one that changed on disk after it
         was opened (when its data are computed).
@@ -521,6 +635,8 @@ def open_mfdataset(
     if not files:
         raise ConfigError("no input files given")
     fmt = _one_format(files, format)
+    if READERS[fmt].kind == "log" and len(files) > 1:
+        raise ConfigError(_several_flights(files, "flight logs"))
 
     def one(path: str | os.PathLike[str]) -> xr.Dataset:
         ds = open_lazy(path, fmt, **options)
@@ -530,4 +646,5 @@ def open_mfdataset(
         parts = list(dask.compute(*[dask.delayed(one)(p) for p in files]))
     else:
         parts = [one(p) for p in files]
+    check_one_instrument(parts)
     return concat_along_time(parts)

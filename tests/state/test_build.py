@@ -90,9 +90,9 @@ def test_clock_fit_keeps_fixes_one_stamp_step_off():
     arrival = gps_s + rng.uniform(0.0, 0.02, gps_s.size)  # latency (dithers the ticks)
     phase = 0.0071  # of the 50 Hz loop against the GPS second
     boot_s = np.floor((arrival / (1 + drift) - phase) / 0.02) * 0.02 + phase  # its tick
-    utc = np.datetime64("2019-03-27T14:53:18", "ns") + (gps_s * 1e9).astype(
-        "int64"
-    ).astype("timedelta64[ns]")
+    utc = np.datetime64("2019-03-27T14:53:18", "ns") + (gps_s * 1e9).astype("int64").astype(
+        "timedelta64[ns]"
+    )
     fit = fit_boot_clock(boot_s * 1e6, utc, source="test")
     assert fit.n_rejected == 0
     assert fit.drift_ppm == pytest.approx(-17.5, abs=1.5)
