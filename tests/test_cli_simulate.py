@@ -34,3 +34,18 @@ def test_simulate_errors_are_one_line_with_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"windval: error: {bad}:") and "site.time_zone" in err
     assert main(["simulate", CAMPAIGN, "--out", str(tmp_path), "--window", "13:00"]) == 2
+
+
+def test_simulate_seed_must_be_a_whole_number_from_zero(tmp_path, capsys):
+    # Finding 8: --seed -1 was an internal error ValueError (rc 1).
+    assert main(["simulate", CAMPAIGN, "--out", str(tmp_path), "--seed", "-1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("windval: error: Invalid value for '--seed'")
+
+
+def test_simulate_a_window_outside_the_day_is_an_error(tmp_path, capsys):
+    # Finding 12: "wrote 0 raw files and 0 truth files", rc 0, no note.
+    args = ["simulate", CAMPAIGN, "--out", str(tmp_path / "o"), "--window", "03:00-04:00"]
+    assert main([*args, "--only", "sonic"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "nothing to simulate in --window 03:00-04:00" in err[0]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -119,13 +121,98 @@ def test_calibrate_checks_every_input_before_writing(samples, tmp_path, capsys):
     assert not out.exists() and not list(tmp_path.iterdir())
 
 
-@pytest.mark.parametrize("value", ["0", "-3"])
+@pytest.mark.parametrize("value", ["0", "-3", "nan", "inf", "abc"])
 def test_calibrate_average_must_be_positive(samples, tmp_path, capsys, value):
+    # Finding 8: nan gave a RuntimeWarning, then an internal error.
     out = tmp_path / "cal.yaml"
-    assert main(["calibrate", str(samples / MARCH), "-o", str(out), "--average", value]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("windval: error: Invalid value for '--average'") and "x>0" in err
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert main(["calibrate", str(samples / MARCH), "-o", str(out), "--average", value]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("windval: error: Invalid value for '--average'")
+    assert "finite number greater than 0" in err[0] or "not a number" in err[0]
     assert not out.exists()
+
+
+def test_calibrate_average_needs_two_samples_per_window(samples, tmp_path, capsys):
+    # Finding 12: --average 0.001 on 1 Hz data wrote "2445 windows of 0.001 s".
+    out = tmp_path / "cal.yaml"
+    assert main(["calibrate", str(samples / MARCH), "-o", str(out), "--average", "0.001"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "shorter than two samples" in err[0] and "2 s or more" in err[0]
+    assert not out.exists()
+
+
+def test_wind_time_constant_inf_is_refused_without_a_python_warning(samples, tmp_path, capsys):
+    # Finding 8: "RuntimeWarning: divide by zero" before the rc-2 error.
+    out = tmp_path / "e.nc"
+    args = ["estimate", str(samples / BIN_344), "-o", str(out), "--wind-time-constant", "inf"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "'--wind-time-constant': 'inf' is not a finite number" in err[0]
+
+
+def test_a_tilt_calibrated_aircraft_estimates_tilt_without_warnings(samples, tmp_path, capsys):
+    # Findings 7 and 8: the "calibrate first" note for a tilt-calibrated aircraft, and
+    # "RuntimeWarning: invalid value in sqrt" where the 3.4.4 log turns over (95.6 deg of
+    # tilt at 14:17:50.3, its crash): no estimate there.
+    cal = tmp_path / "solo.yaml"
+    assert main(["calibrate", str(samples / MARCH), "-o", str(cal)]) == 0
+    capsys.readouterr()
+    out = tmp_path / "tilt.nc"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        args = ["estimate", str(samples / BIN_344), "--aircraft", str(cal), "--method", "tilt"]
+        assert main([*args, "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "note:" not in err and "Warning" not in err
+    ds = windval.open_dataset(out)
+    assert "aircraft_warning" not in ds.attrs
+    state = open_state(samples / BIN_344)
+    roll, pitch = np.radians(state["platform_roll"]), np.radians(state["platform_pitch"])
+    upside_down = (np.cos(roll) * np.cos(pitch) < 0).values
+    assert upside_down.sum() == 2
+    assert np.isnan(ds["wind_speed"].values[upside_down]).all()
+    assert np.isfinite(ds["wind_speed"].values[~upside_down & np.isfinite(roll.values)]).all()
+
+
+def test_calibrate_refuses_a_fit_that_is_not_significant_unless_forced(samples, tmp_path, capsys):
+    # Finding 6: a fit with a within its SE of zero was written with no warning. The
+    # reference: the Gill sonic of Cape Verde 2017 moved onto the March flight's time.
+    gill = windval.open_dataset(samples / GILL)
+    state = open_state(samples / MARCH, rate_hz=1.0)
+    moved = gill.assign_coords(time=gill["time"] - (gill["time"][0] - state["time"][0]))
+    windval.to_netcdf(moved, tmp_path / "elsewhere.nc")
+    out = tmp_path / "weak.yaml"
+    args = ["calibrate", str(samples / MARCH), "--reference", str(tmp_path / "elsewhere.nc")]
+    assert main([*args, "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "the tilt fit is not significant: a = -1.9" in err[0]
+    assert "--force" in err[0] and not out.exists()
+    assert main([*args, "-o", str(out), "--force"]) == 0
+    err = capsys.readouterr().err
+    assert "note: WARNING: the tilt fit is not significant" in err
+    assert load_aircraft(out).tilt_calibration.source.startswith("NOT SIGNIFICANT")
+    est = tmp_path / "tilt.nc"
+    assert main(["estimate", str(samples / BIN_344), "--aircraft", str(out), "--method", "tilt",
+                 "-o", str(est)]) == 0  # fmt: skip
+    assert "tilt calibration of 3dr-solo-2018-calibrated is not significant" in (
+        capsys.readouterr().err
+    )
+
+
+def test_estimate_winds_takes_paths(samples):
+    # Finding 8: AttributeError 'str' object has no attribute 'encoding'.
+    from windval.uas.wind import estimate_winds
+
+    path = samples / BIN_344
+    by_path = estimate_winds([str(path)])
+    one = estimate_winds(path)
+    by_state = estimate_winds([open_state(path)])
+    np.testing.assert_array_equal(by_path["wind_speed"].values, by_state["wind_speed"].values)
+    np.testing.assert_array_equal(one["wind_speed"].values, by_state["wind_speed"].values)
 
 
 @pytest.mark.parametrize(

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import signal
 import sys
@@ -231,7 +232,26 @@ _option_opt = click.option(
     metavar="KEY=VALUE",
     help="Further reader option (repeatable), e.g. start_time=2018-06-05T13:00:00Z.",
 )
-_positive = click.FloatRange(min=0.0, min_open=True)
+
+
+class _PositiveFinite(click.ParamType):
+    """A finite number greater than zero (``nan`` and ``inf`` are refused)."""
+
+    name = "float"
+
+    def convert(
+        self, value: Any, param: click.Parameter | None, ctx: click.Context | None
+    ) -> float:
+        try:
+            x = float(value)
+        except (TypeError, ValueError):
+            self.fail(f"{value!r} is not a number", param, ctx)
+        if not math.isfinite(x) or x <= 0:
+            self.fail(f"{value!r} is not a finite number greater than 0", param, ctx)
+        return x
+
+
+_positive = _PositiveFinite()
 _compress_opt = click.option(
     "--no-compress",
     "no_compress",
@@ -491,7 +511,13 @@ def estimate(
         f"wrote {output}: {ds.attrs['method']} with {ds.attrs['aircraft']}, "
         f"{int(np.isfinite(speed).sum())} samples, median speed {median}"
     )
-    if "aircraft_warning" in ds.attrs:
+    if "aircraft_warning" in ds.attrs and ds.attrs["method"] == "tilt":
+        _note(
+            f"the tilt calibration of {ds.attrs['aircraft']} is not significant, so its "
+            "tilt-method speeds are not calibrated (details in the output's aircraft_warning "
+            "attribute)"
+        )
+    elif "aircraft_warning" in ds.attrs:
         _note(
             f"aircraft {ds.attrs['aircraft']} carries a plausibility warning, so its absolute "
             "wind speeds are suspect until you calibrate or identify your aircraft (details "
@@ -571,6 +597,11 @@ def _anemometer(path: str, options: dict[str, Any]) -> None:
 )
 @click.option("--name", default=None, help="Name of the new aircraft descriptor.")
 @click.option(
+    "--force",
+    is_flag=True,
+    help="Write a tilt fit that is not significant (with a warning in the descriptor).",
+)
+@click.option(
     "--check",
     "checks",
     multiple=True,
@@ -589,6 +620,7 @@ def calibrate(
     curve: str,
     average: float,
     name: str | None,
+    force: bool,
     checks: tuple[str, ...],
     fmt: str | None,
     utc_offset: str | None,
@@ -599,7 +631,9 @@ def calibrate(
     Fits the tilt-to-speed curve (and, when heading and velocity are logged, the
     per-axis tilt-to-wind gains) and writes a new aircraft descriptor with the fit
     and its standard errors. Every input (the --check logs included) is read and
-    checked before anything is written.
+    checked before anything is written. A fit that is not significant (slope within
+    2 standard errors of zero) is refused unless --force; axis gains that are not
+    significant are left out.
     """
     from windval.api import open_dataset, open_state
     from windval.config.aircraft import load_aircraft, save_aircraft
@@ -632,7 +666,15 @@ def calibrate(
     else:
         state, ref = own_reference(log)
     _report(state)
-    new, report = run_calibration(state, ref, base, curve=curve, average_s=average, name=name)  # type: ignore[arg-type]
+    new, report = run_calibration(
+        state,
+        ref,
+        base,
+        curve=curve,  # type: ignore[arg-type]
+        average_s=average,
+        name=name,
+        force=force,
+    )
     fit = report["tilt"]
     evaluations = []
     for other in checks:
@@ -660,6 +702,16 @@ def calibrate(
             f"({ev['n']} windows, mean reference {ev['mean_reference']:.2f} m/s)"
         )
     _summary(f"wrote {output}")
+    if report.get("tilt_weakness"):
+        _note(
+            f"WARNING: the tilt fit is not significant ({report['tilt_weakness']}); written "
+            f"because of --force, and every tilt estimate with {new.name} will say so"
+        )
+    if report.get("axis_gains") is None and report.get("axis_gains_skipped"):
+        _note(
+            f"{report['axis_gains_skipped']}: the models of {new.name} keep the gains of "
+            f"{base.name}" + (" (and its plausibility warning)" if new.warning else "")
+        )
 
 
 # -- windval sysid ------------------------------------------------------------------------
@@ -807,7 +859,13 @@ def sysid(
     type=click.Path(file_okay=False),
     help="Output folder: raw files in the campaign's layout, truth in truth/.",
 )
-@click.option("--seed", type=int, default=0, show_default=True, help="Same seed, same files.")
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Same seed, same files (a whole number, 0 or more).",
+)
 @click.option(
     "--only",
     "only",
@@ -872,6 +930,13 @@ def simulate(campaign: str, out: str, seed: int, only: tuple[str, ...], window: 
 
         result = simulate_campaign(
             camp, target, seed=seed, only=selection, window=span, progress=progress
+        )
+    if window is not None and not result.raw and not result.truth:
+        raise ConfigError(
+            f"nothing to simulate in --window {window}: no flight and no instrument record of "
+            "the campaign falls inside it (local time of the campaign's site); choose a "
+            "window inside the campaign's day",
+            camp.path,
         )
     _summary(
         f"wrote {len(result.raw)} raw files and {len(result.truth)} truth files to {out} "

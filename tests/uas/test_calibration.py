@@ -4,22 +4,27 @@ turning hover, and the honest transfer report on the real Crowe (2020) Solo data
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
+import scipy.stats
 import xarray as xr
 
 import windval
 from windval.config.aircraft import load_aircraft
-from windval.errors import DataError
+from windval.errors import ConfigError, DataError
 from windval.simulate.linear import FlightPlan, simulate_flight
 from windval.uas.calibration import (
+    aligned_tilt_and_reference,
     apply_attitude_trim,
     apply_axis_gains,
+    calibrate,
     calibration_transfer,
     effective_sample_factor,
     fit_attitude_trim,
     fit_axis_gains,
 )
 from windval.uas.models import linear_model, steady_tilt_gains
+from windval.uas.wind import estimate_wind
 
 CROWE = "uas/crowe2020_solo_sonic/"
 START = np.datetime64("2020-03-26T18:00:00", "ns")
@@ -145,3 +150,71 @@ def test_calibration_transfer_both_ways_on_real_solo_data(samples):
     assert long.rmse < row.rmse and abs(long.bias) > 0.3
     inside = df[(df.fit == df.check) & (df.window_s == 10.0)]
     assert np.allclose(inside.bias, 0.0, atol=1e-9)
+
+
+def _another_days_wind(samples, state):
+    """The Gill sonic of Cape Verde (2017), moved onto the UAS record: a real wind that the
+    aircraft never felt, so no tilt curve can follow it."""
+    gill = windval.open_dataset(samples / "gill_windsonic/ncas_cvao_sonic_2017-08-30.txt")
+    shift = gill["time"].values[0] - state["time"].values[0]
+    return xr.Dataset({"wind_speed": gill["wind_speed"]}).assign_coords(
+        time=gill["time"].values - shift
+    )
+
+
+def test_calibrate_refuses_a_fit_that_is_not_significant(samples, solo):
+    # Finding 6: a = 1.592 ± 1.451, r 0.13 was written with no warning.
+    march, _ = _crowe(samples, "data_032620-concat-solo.csv")
+    ref = _another_days_wind(samples, march)
+    with pytest.raises(DataError, match=r"tilt fit is not significant: a = -1\.9\d* ± 2\.0"):
+        calibrate(march, ref, solo)
+    new, report = calibrate(march, ref, solo, force=True)
+    fit = report["tilt"]
+    # the slope is an ordinary least-squares slope of the 10-s means (scipy as the oracle)
+    t = (march["time"].values - march["time"].values[0]) / np.timedelta64(1, "s")
+    _, _, speed, tilt = aligned_tilt_and_reference(march, ref)
+    frame = pd.DataFrame({"x": np.sqrt(np.tan(tilt)), "y": speed, "w": np.floor(t / 10.0)})
+    good = frame.groupby("w").filter(lambda g: g.notna().all().all())
+    means = good.groupby("w").mean()
+    assert len(means) == fit.n
+    oracle = scipy.stats.linregress(means.x, means.y)
+    assert fit.a == pytest.approx(oracle.slope, rel=1e-9)
+    assert fit.a_se_white == pytest.approx(oracle.stderr, rel=1e-6)
+    assert abs(fit.a) < 2 * fit.a_se
+    assert report["tilt_weakness"] and new.tilt_calibration.source.startswith("NOT SIGNIFICANT")
+    est = estimate_wind(march, new, "tilt")
+    assert est.attrs["aircraft_warning"].startswith("Tilt calibration not significant: a = -1.9")
+
+
+def test_a_significant_tilt_calibration_carries_only_the_models_warning(samples, solo):
+    # Finding 7: calibrate copied the base's "calibrate first" warning. The Crowe files
+    # have no heading: the tilt curve is calibrated, the models (DRBWindPro) are not.
+    march, march_ref = _crowe(samples, "data_032620-concat-solo.csv")
+    new, report = calibrate(march, march_ref, solo)
+    assert report["tilt_weakness"] is None and report["tilt"].a > 10 * report["tilt"].a_se
+    assert report["axis_gains"] is None
+    assert new.warning.startswith("The models are not calibrated: this descriptor's")
+    assert new.warning.endswith(solo.warning)
+    again, _ = calibrate(march, march_ref, new)  # not nested twice
+    assert again.warning == new.warning
+    assert "aircraft_warning" not in estimate_wind(march, new, "tilt").attrs
+    bin344 = windval.open_dataset(
+        samples / "uas/ardupilot_bin/copter-3.4.4rc1_pixhawk1_althold_2016-12-23.bin"
+    )
+    model = estimate_wind(bin344, new, "drbwindpro")
+    assert model.attrs["aircraft_warning"].startswith("The models are not calibrated")
+
+
+@pytest.mark.parametrize(
+    ("average_s", "match"),
+    [
+        (float("nan"), "positive number of seconds, not nan"),
+        (0.0, "positive number of seconds"),
+        (0.001, r"shorter than two samples of the reference \(one every 1 s\); average over 2 s"),
+    ],
+)
+def test_calibrate_refuses_windows_without_two_samples(samples, solo, average_s, match):
+    # Findings 8 and 12: nan gave an internal error, 0.001 s on 1 Hz data "2445 windows".
+    march, march_ref = _crowe(samples, "data_032620-concat-solo.csv")
+    with pytest.raises(ConfigError, match=match):
+        calibrate(march, march_ref, solo, average_s=average_s)

@@ -161,11 +161,13 @@ def _reference(sim, rate_hz: float, *, offset_s: float = 0.0, shift_s: float = 0
 def test_calibrate_against_a_reference_on_another_grid(solo, hover, rate_hz, offset_s):
     sim, ds = hover
     k = steady_tilt_gains(linear_model(solo, 0.0))
-    _, rep = calibrate(ds, _reference(sim, rate_hz, offset_s=offset_s), solo)
+    new, rep = calibrate(ds, _reference(sim, rate_hz, offset_s=offset_s), solo)
     assert rep["tilt"].n >= 17
     gains = rep["axis_gains"]
     assert gains.k_x == pytest.approx(k.k_x, rel=0.1)
     assert gains.k_y == pytest.approx(k.k_y, rel=0.1)
+    # The models are calibrated now: the base's "calibrate first" warning is gone (finding 7).
+    assert solo.warning and new.warning is None
 
 
 def test_calibrate_skips_nans_in_the_reference(solo, hover):

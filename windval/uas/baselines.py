@@ -149,7 +149,8 @@ def tilt_method(
     Returns
     -------
     WindEstimate
-        ``qc`` is zero (the tilt method has no envelope); no standard errors.
+        ``qc`` is zero (the tilt method has no envelope); no standard errors; NaN where
+        the tilt is 90 deg or more (upside down).
     """
     if calibration is not None:
         curve, a, b = calibration.curve, calibration.a.si(), calibration.b.si()
@@ -161,6 +162,9 @@ def tilt_method(
         _as_array(k, v, n) for k, v in (("roll", roll), ("pitch", pitch), ("yaw", yaw))
     )
     tilt = np.arccos(np.clip(np.cos(roll) * np.cos(pitch), -1.0, 1.0))
+    # Beyond 90 deg of tilt (upside down: a crash, or attitude not yet aligned) the
+    # aircraft leans into no wind: no estimate there.
+    tilt = np.where(tilt < 0.5 * np.pi, tilt, np.nan)
     if curve == "sqrt_tan":
         speed = a * np.sqrt(np.tan(tilt)) + b
     elif curve == "linear":

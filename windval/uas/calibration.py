@@ -41,7 +41,7 @@ import pandas as pd
 import xarray as xr
 
 from windval.config.aircraft import Aircraft, Quantity, TiltCalibration
-from windval.errors import DataError
+from windval.errors import ConfigError, DataError
 
 __all__ = [
     "TiltFit",
@@ -60,7 +60,17 @@ __all__ = [
     "apply_attitude_trim",
     "calibration_transfer",
     "effective_sample_factor",
+    "slope_weakness",
+    "tilt_calibration_weakness",
+    "MIN_T_RATIO",
 ]
+
+#: A fitted slope (the tilt curve's ``a``, an axis gain ``k``) is significant when it is at
+#: least this many (autocorrelation-corrected) standard errors away from zero, with the
+#: physical sign: about the two-sided 95 % level.
+MIN_T_RATIO = 2.0
+
+_MODELS_NOT_CALIBRATED = "The models are not calibrated"
 
 Curve = Literal["sqrt_tan", "linear"]
 
@@ -102,6 +112,10 @@ class TiltFit:
     a_se_white: float = float("nan")
     b_se_white: float = float("nan")
     n_effective: float = float("nan")
+
+    def weakness(self) -> str | None:
+        """Why the fit is not significant (:func:`slope_weakness` of ``a``), else None."""
+        return slope_weakness("a", self.a, self.a_se, sign=1.0, r=self.r)
 
     @property
     def degrees_per_ms(self) -> float:
@@ -145,6 +159,58 @@ class AxisGains:
     phi_trim: float = 0.0
     theta_trim_se: float = float("nan")
     phi_trim_se: float = float("nan")
+
+
+def slope_weakness(
+    name: str, value: float, se: float | None, *, sign: float, r: float | None = None
+) -> str | None:
+    """Why a fitted slope is not significant, or None when it is.
+
+    A slope is significant when it has the physical ``sign`` and lies at least
+    :data:`MIN_T_RATIO` standard errors from zero (the standard errors of this module are
+    corrected for autocorrelated windows, so this is a test on the effective number of
+    independent windows).
+
+    Parameters
+    ----------
+    name : str
+        The slope's name in the message (``a``, ``k_x``).
+    value, se : float
+        The slope and its standard error (None or NaN: not testable, None returned).
+    sign : float
+        +1 or -1: the sign physics requires (more wind, more tilt).
+    r : float, optional
+        Correlation of the fit, quoted in the message.
+
+    Returns
+    -------
+    str or None
+
+    Examples
+    --------
+    >>> slope_weakness("a", 1.592, 1.951, sign=1.0, r=0.13)
+    'a = 1.592 ± 1.951 is within 2 standard errors of zero (r 0.13)'
+    >>> slope_weakness("a", -9.4, 4.1, sign=1.0)
+    'a = -9.4 ± 4.1 has the wrong sign (less tilt in more wind)'
+    >>> slope_weakness("a", 22.3, 1.5, sign=1.0) is None
+    True
+    """
+    if se is None or not np.isfinite(se) or not np.isfinite(value):
+        return None
+    corr = f" (r {r:.2f})" if r is not None and np.isfinite(r) else ""
+    if abs(value) < MIN_T_RATIO * se:
+        within = f"within {MIN_T_RATIO:g} standard errors of zero"
+        return f"{name} = {value:.4g} ± {se:.4g} is {within}{corr}"
+    if value * sign <= 0:
+        return f"{name} = {value:.4g} ± {se:.4g} has the wrong sign (less tilt in more wind){corr}"
+    return None
+
+
+def tilt_calibration_weakness(calibration: TiltCalibration | None) -> str | None:
+    """:func:`slope_weakness` of a descriptor's tilt calibration (None without one)."""
+    if calibration is None:
+        return None
+    return slope_weakness("a", calibration.a.value, calibration.a.se, sign=1.0)
 
 
 def tilt_angle(roll: np.ndarray, pitch: np.ndarray) -> np.ndarray:
@@ -640,12 +706,17 @@ def _on_uas_time(
     if degrees:
         y = np.degrees(np.unwrap(np.radians(y)))
     out = np.interp(ts, x, y, left=np.nan, right=np.nan)
-    step = np.diff(tr[np.isfinite(tr)])
-    step = step[step > 0]
-    max_gap = 3.0 * float(np.median(step)) if step.size else 0.0
+    max_gap = 3.0 * _median_step(tr)
     idx = np.clip(np.searchsorted(x, ts, side="right"), 1, x.size - 1)
     out[(x[idx] - x[idx - 1]) > max_gap] = np.nan
     return out
+
+
+def _median_step(t: np.ndarray) -> float:
+    """Median positive step of a time axis [s] (0 without one)."""
+    steps = np.diff(t[np.isfinite(t)])
+    steps = steps[steps > 0]
+    return float(np.median(steps)) if steps.size else 0.0
 
 
 def aligned_tilt_and_reference(
@@ -702,6 +773,7 @@ def calibrate(
     curve: Curve = "sqrt_tan",
     average_s: float = 10.0,
     name: str | None = None,
+    force: bool = False,
 ) -> tuple[Aircraft, dict[str, object]]:
     """Calibrate an aircraft from a hover beside a reference anemometer.
 
@@ -720,24 +792,62 @@ def calibrate(
         Averaging window [s].
     name : str, optional
         Name of the new descriptor (default ``<base>-calibrated``).
+    force : bool
+        Keep a tilt fit that is not significant (:meth:`TiltFit.weakness`): its source
+        then says so, and :func:`windval.uas.wind.estimate_wind` warns with every tilt
+        estimate made with it.
 
     Returns
     -------
     aircraft : Aircraft
         New descriptor with ``tilt_calibration`` (and scaled ``X_u``/``Y_v`` when
-        the per-axis gains could be fitted).
+        the per-axis gains could be fitted and are significant). The base descriptor's
+        ``warning`` (about its models) is dropped when the axis gains calibrated the
+        models, and kept, saying so, when only the tilt curve was fitted.
     report : dict
-        The fits and their statistics.
+        The fits and their statistics (``tilt``, ``axis_gains``, ``axis_gains_skipped``,
+        ``tilt_weakness``).
+
+    Raises
+    ------
+    ConfigError
+        An averaging window that is not finite and positive, or shorter than two samples
+        of the reference or the UAS state.
+    DataError
+        A tilt fit that is not significant (the slope ``a`` within 2 standard errors of
+        zero, or negative: the tilt does not follow the reference wind), unless ``force``.
     """
+    if not (np.isfinite(average_s) and average_s > 0):
+        raise ConfigError(
+            f"the averaging window must be a positive number of seconds, not {average_s}"
+        )
     ts, tr, ref_speed, tilt = aligned_tilt_and_reference(uas, reference)
+    steps = {what: _median_step(t) for what, t in (("reference", tr), ("UAS state", ts))}
+    coarser = max(steps, key=steps.__getitem__)
+    if average_s < 2.0 * steps[coarser]:
+        raise ConfigError(
+            f"the averaging window ({average_s:g} s) is shorter than two samples of the "
+            f"{coarser} (one every {steps[coarser]:.3g} s); average over "
+            f"{2.0 * steps[coarser]:.3g} s or more"
+        )
     roll = np.radians(uas["platform_roll"].values.astype(float))
     pitch = np.radians(uas["platform_pitch"].values.astype(float))
     fit = fit_tilt_curve(ts, tilt, ref_speed, curve=curve, average_s=average_s)
+    weak = fit.weakness()
+    if weak and not force:
+        raise DataError(
+            f"the tilt fit is not significant: {weak}, so the hover's tilt does not follow "
+            "the reference wind; hover longer, in stronger or more varied wind, or check the "
+            "reference's position and clock (force it with --force / force=True: written "
+            "with a warning)"
+        )
     source = (
         f"fitted by windval to {uas.attrs.get('raw_files', '?')} against "
         f"{reference.attrs.get('raw_files', '?')}: {fit.n} windows of {average_s:g} s, "
         f"RMSE {fit.rmse:.3f} m/s, r {fit.r:.3f}"
     )
+    if weak:
+        source = f"NOT SIGNIFICANT ({weak}), kept by force; {source}"
     tc = TiltCalibration(
         curve=fit.curve,
         a=Quantity(value=fit.a, se=fit.a_se, units="m/s" if curve == "sqrt_tan" else "m/s/rad"),
@@ -751,7 +861,7 @@ def calibrate(
             "history": [*aircraft.history, f"tilt calibration {source}"],
         }
     )
-    report: dict[str, object] = {"tilt": fit}
+    report: dict[str, object] = {"tilt": fit, "tilt_weakness": weak}
     have_axes = all(v in uas for v in ("platform_yaw", "velocity_north", "velocity_east")) and (
         "wind_from_direction" in reference
     )
@@ -774,11 +884,40 @@ def calibrate(
             report["axis_gains"] = None
             report["axis_gains_skipped"] = exc.message
         else:
-            new = apply_axis_gains(new, gains, note="axis gains fitted against the reference")
-            report["axis_gains"] = gains
+            hover = aircraft.parameters(min(aircraft.ascent_rates, key=abs))
+            tests = (
+                ("k_x", gains.k_x, gains.k_x_se, hover["X_theta"].value / hover["X_u"].value),
+                ("k_y", gains.k_y, gains.k_y_se, hover["Y_phi"].value / hover["Y_v"].value),
+            )
+            weak_gains = [
+                w for k, v, se, k0 in tests if (w := slope_weakness(k, v, se, sign=np.sign(k0)))
+            ]
+            if weak_gains:
+                report["axis_gains"] = None
+                report["axis_gains_skipped"] = (
+                    "the axis gains are not significant (" + "; ".join(weak_gains) + ")"
+                )
+            else:
+                new = apply_axis_gains(new, gains, note="axis gains fitted against the reference")
+                report["axis_gains"] = gains
     else:
         report["axis_gains"] = None
-    return new, report
+        report["axis_gains_skipped"] = (
+            "the log has no heading or velocity, or the reference no direction"
+        )
+    if report["axis_gains"] is not None:
+        warning = None  # the models' tilt-to-wind gains are calibrated now
+    elif aircraft.warning and aircraft.warning.startswith(_MODELS_NOT_CALIBRATED):
+        warning = aircraft.warning  # calibrated again, tilt only: the same models
+    elif aircraft.warning:
+        warning = (
+            f"{_MODELS_NOT_CALIBRATED}: this descriptor's calibration fitted the tilt "
+            f"curve only (for the tilt method; {report['axis_gains_skipped']}), so the "
+            f"model methods use {aircraft.name}'s gains. " + aircraft.warning
+        )
+    else:
+        warning = None
+    return new.model_copy(update={"warning": warning}), report
 
 
 def calibration_transfer(

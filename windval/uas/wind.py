@@ -9,6 +9,7 @@ side. It is a pure function of datasets and descriptors.
 from __future__ import annotations
 
 import itertools
+import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -17,11 +18,13 @@ import numpy as np
 import xarray as xr
 
 from windval import contract
+from windval.api import open_state
 from windval.config.aircraft import Aircraft, load_aircraft
 from windval.config.units import conversion_factor
 from windval.errors import ConfigError, DataError, ModelError, WindvalError
 from windval.io.common import OPTIONS_NOT_APPLIED
 from windval.uas.baselines import steady_inversion, tilt_method
+from windval.uas.calibration import tilt_calibration_weakness
 from windval.uas.drbwindpro import drbwindpro
 from windval.uas.result import QC_DESCRIPTIONS, QC_FLAGS, WindEstimate
 
@@ -286,6 +289,12 @@ def estimate_wind(
     """
     if method not in METHODS:
         raise ModelError(f"unknown method {method!r}; one of {', '.join(METHODS)}")
+    if wind_time_constant is not None and not (
+        np.isfinite(wind_time_constant) and wind_time_constant > 0
+    ):
+        raise ConfigError(
+            f"the wind time constant must be a positive number of seconds, not {wind_time_constant}"
+        )
     ac = aircraft if isinstance(aircraft, Aircraft) else load_aircraft(aircraft)
     arrays = state_arrays(ds, need_velocity=method not in ("tilt", "ekf"))
     runs = ["drbwindpro", "steady", "tilt", "ekf"] if method == "all" else [method]
@@ -335,8 +344,9 @@ def estimate_wind(
             f"{rate:g} m/s: x {tx:.2f}, y {ty:.2f}"
             for rate, (tx, ty) in sorted(primary.wind_time_constant.items())
         )
-    if ac.warning:
-        out.attrs["aircraft_warning"] = " ".join(ac.warning.split())
+    warning = _aircraft_warning(ac, primary.method)
+    if warning:
+        out.attrs["aircraft_warning"] = " ".join(warning.split())
     sys_notes = primary.info.get("systematic_notes") if primary.info else None
     if sys_notes:
         notes.extend(f"systematic error: {n}" for n in sys_notes)
@@ -351,13 +361,32 @@ def estimate_wind(
     return contract.trajectory_layout(out, trajectory_id=trajectory or Path(raw).stem or "flight")
 
 
+def _aircraft_warning(ac: Aircraft, method: str) -> str | None:
+    """The descriptor's warning that concerns an estimate by ``method``.
+
+    The descriptor's ``warning`` is about its models (DRBWindPro, steady inversion); the
+    tilt method rests on the tilt calibration alone, whose own significance is tested;
+    the autopilot's EKF wind uses neither.
+    """
+    if method.startswith(("drbwindpro", "steady")):
+        return ac.warning
+    if method == "tilt":
+        weak = tilt_calibration_weakness(ac.tilt_calibration)
+        if weak:
+            return (
+                f"Tilt calibration not significant: {weak}; the tilt-method speeds of "
+                f"{ac.name} are not calibrated (calibrate again against a reference wind)."
+            )
+    return None
+
+
 def _source_of(ds: xr.Dataset) -> str:
     """The file a dataset was read from (``encoding["source"]``), else its raw file names."""
     return str(ds.encoding.get("source") or ds.attrs.get("raw_files") or "the UAS dataset")
 
 
 def estimate_winds(
-    states: Iterable[xr.Dataset],
+    states: Iterable[xr.Dataset | str | os.PathLike[str]] | str | os.PathLike[str],
     aircraft: str | Aircraft = "3dr-solo-2018",
     method: Literal["drbwindpro", "steady", "tilt", "ekf", "all"] = "drbwindpro",
     **options: Any,
@@ -366,10 +395,11 @@ def estimate_winds(
 
     Parameters
     ----------
-    states : iterable of xarray.Dataset
+    states : iterable of xarray.Dataset or path-like, or one path
         UAS state datasets (from :func:`windval.open_dataset` or
-        :func:`windval.api.open_state`); consumed one at a time, so a generator that opens
-        each file keeps one log in memory.
+        :func:`windval.api.open_state`), or paths of flight logs or state NetCDF files
+        (opened with :func:`windval.api.open_state` and its defaults); consumed one at a
+        time, so a generator that opens each file keeps one log in memory.
     aircraft, method : see :func:`estimate_wind`
         The aircraft is loaded once for all flights.
     **options
@@ -392,10 +422,14 @@ def estimate_winds(
     >>> from windval.uas.wind import estimate_winds
     >>> logs = ["morning.bin", "noon.bin"]
     >>> wind = estimate_winds(windval.open_dataset(p) for p in logs)  # doctest: +SKIP
+    >>> same = estimate_winds(logs)  # doctest: +SKIP
     """
     ac = aircraft if isinstance(aircraft, Aircraft) else load_aircraft(aircraft)
+    if isinstance(states, str | os.PathLike):
+        states = [states]
     parts = []
-    for ds in states:
+    for item in states:
+        ds = item if isinstance(item, xr.Dataset) else open_state(item)
         try:
             part = estimate_wind(ds, ac, method, **options)
         except WindvalError as exc:
@@ -454,6 +488,7 @@ def concat_estimates(parts: Sequence[xr.Dataset]) -> xr.Dataset:
         data_vars="all",
         coords="minimal",
         compat="override",
+        join="outer",  # flights may differ in their error sources (NaN where one has none)
         combine_attrs="override",
     )
     # CF contiguous ragged array: the flights one after another on time, each named once.
