@@ -59,7 +59,7 @@ def test_estimate_on_a_ground_sensor_says_it_is_not_a_flight_log(samples, tmp_pa
 
 def test_estimate_errors_name_the_file_that_failed(samples, tmp_path, capsys):
     args = ["estimate", str(samples / BIN_344), str(samples / ULOG_NO_VXY), "-o", "x.nc"]
-    assert main(args) == 2
+    assert main([*args, "--force-vehicle"]) == 2  # the ULog is of a VTOL
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"windval: error: {samples / ULOG_NO_VXY}: ")
     assert "no valid horizontal velocity" in err[0] and "v_xy_valid" in err[0]
@@ -296,3 +296,107 @@ def test_calibrate_without_reference_columns_names_the_log(samples, tmp_path, ca
     assert main(["calibrate", str(samples / BIN_344), "-o", str(tmp_path / "c.yaml")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"windval: error: {samples / BIN_344}: the log has no reference wind")
+
+
+def test_estimate_summary_counts_every_sample_and_the_median_of_the_unflagged(
+    samples, tmp_path, capsys
+):
+    # Finding 12: "726 samples" counted the finite ones (of 7006) and the median was over
+    # flagged samples too (on the ground, outside the envelope ...).
+    out = tmp_path / "e.nc"
+    assert main(["estimate", str(samples / BIN_364), "-o", str(out)]) == 0
+    line = capsys.readouterr().out.strip()
+    ds = xr.open_dataset(out)  # plain xarray and CF flag attributes as the oracle
+    speed, qc = ds["wind_speed"].values, ds["qc_wind_speed"].values
+    finite = np.isfinite(speed)
+    good = finite & (qc == 0)
+    n_flagged = int((finite & (qc != 0)).sum())
+    assert f"{speed.size} samples, {int(finite.sum())} with an estimate" in line
+    assert f"{n_flagged} ({100 * n_flagged / finite.sum():.0f} %) flagged (" in line
+    attrs = ds["qc_wind_speed"].attrs
+    bit = dict(zip(attrs["flag_meanings"].split(), attrs["flag_masks"], strict=True))[
+        "not_airborne"
+    ]
+    assert f"not_airborne {int((finite & (qc & bit != 0)).sum())}" in line
+    assert line.endswith(f"median speed of the {int(good.sum())} unflagged: "
+                         f"{np.median(speed[good]):.2f} m/s")  # fmt: skip
+    assert speed.size == 7006 and finite.sum() == 726
+
+
+@pytest.mark.parametrize(
+    ("log", "why"),
+    [
+        ("uas/mavlink_tlog/quadplane-3.10dev_sitl_vtol_2018-08-08.tlog", "its MAVLink WIND "
+         "messages are all zero"),
+        (BIN_364, "its EKF wind states are all zero"),
+        ("uas/mavlink_tlog/copter-3.5.7_pixhawk_auto_2018-09-17.tlog", "none logged"),
+    ],
+)  # fmt: skip
+def test_ekf_method_says_which_autopilot_wind_is_missing(samples, tmp_path, capsys, log, why):
+    # Finding 12: a tlog with all-zero WIND messages was told "XKF2/NKF2 VWN/VWE all zero".
+    args = ["estimate", str(samples / log), "--method", "ekf", "-o", str(tmp_path / "e.nc")]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"no active autopilot EKF wind ({why}" in err[0]
+
+
+QUADPLANE = "uas/mavlink_tlog/quadplane-3.10dev_sitl_vtol_2018-08-08.tlog"
+PLANE = "uas/ardupilot_bin/plane-3.8.2dev_pixracer_truncated64k_2017-10-29.BIN"
+
+
+def _quadplane_modes_and_params(path):
+    """pymavlink as the oracle: the vehicle's mode names (HEARTBEAT) on the vehicle's UTC
+    (the host's reception time corrected by the median SYSTEM_TIME offset) and its
+    parameters."""
+    from pymavlink import mavutil
+
+    log = mavutil.mavlink_connection(str(path))
+    modes, params, offsets = [], {}, []
+    kinds = ["HEARTBEAT", "PARAM_VALUE", "SYSTEM_TIME"]
+    while (msg := log.recv_match(type=kinds)) is not None:
+        if (msg.get_srcSystem(), msg.get_srcComponent()) != (1, 1):
+            continue
+        if msg.get_type() == "PARAM_VALUE":
+            params[msg.param_id] = msg.param_value
+        elif msg.get_type() == "SYSTEM_TIME":
+            offsets.append(msg.time_unix_usec * 1e-6 - msg._timestamp)
+        else:
+            modes.append((msg._timestamp, mavutil.mode_string_v10(msg)))
+    shift = float(np.median(offsets))
+    return [(t + shift, m) for t, m in modes], params
+
+
+@pytest.mark.parametrize(("log", "kind"), [(QUADPLANE, "VTOL"), (PLANE, "fixed wing")])
+def test_non_multirotor_logs_are_refused_with_a_way_out(samples, tmp_path, capsys, log, kind):
+    # Finding 5: a QuadPlane estimated with the Solo models gave 3.71 m/s (95 %: 27.9) in
+    # a SITL wind of 0; the ArduPlane log was estimated too.
+    out = tmp_path / "e.nc"
+    assert main(["estimate", str(samples / log), "-o", str(out), "--method", "all"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"the log is of a {kind} (ArduPlane firmware with Q_ENABLE" in err[0]
+    assert "--force-vehicle" in err[0] and "--method ekf" in err[0] and not out.exists()
+
+
+def test_a_forced_quadplane_flags_its_forward_flight(samples, tmp_path, capsys):
+    modes, params = _quadplane_modes_and_params(samples / QUADPLANE)
+    assert params["Q_ENABLE"] == 1  # the oracle agrees: a QuadPlane
+    out = tmp_path / "e.nc"
+    args = ["estimate", str(samples / QUADPLANE), "-o", str(out), "--force-vehicle"]
+    assert main(args) == 0
+    capsys.readouterr()
+    ds = windval.open_dataset(out)
+    qc = ds["qc_wind_speed"]
+    bits = dict(zip(qc.attrs["flag_meanings"].split(), qc.attrs["flag_masks"], strict=True))
+    forward = (qc.values & bits["forward_flight"]) != 0
+    ground = (qc.values & bits["not_airborne"]) != 0
+    t = ds["time"].values.astype("datetime64[ns]").astype(np.int64) * 1e-9
+    stamps = np.array([m[0] for m in modes])
+    names = np.array([m[1] for m in modes])
+    now = names[np.clip(np.searchsorted(stamps, t) - 1, 0, None)]
+    changes = stamps[np.flatnonzero(names[1:] != names[:-1]) + 1]
+    settled = np.min(np.abs(t[:, None] - changes[None, :]), axis=1) > 5.0
+    wing = settled & ~ground & np.isin(now, ["GUIDED", "CIRCLE"])
+    assert wing.sum() > 300 and forward[wing].all()  # flying on its wing: flagged
+    hover = settled & ~ground & np.char.startswith(now.astype(str), "Q")
+    assert hover.sum() > 300
+    assert not forward[hover].any()  # in its VTOL modes it is rotor-borne

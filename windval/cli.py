@@ -445,6 +445,11 @@ def info(
 @click.option("--smooth", is_flag=True, help="Forward-backward (RTS) smoothed estimate.")
 @click.option("--vertical", is_flag=True, help="Also write the (poorly determined) vertical wind.")
 @click.option(
+    "--force-vehicle",
+    is_flag=True,
+    help="Estimate a VTOL or fixed-wing log with the multirotor methods (forward flight flagged).",
+)
+@click.option(
     "--rate-hz",
     type=_positive,
     default=None,
@@ -469,6 +474,7 @@ def estimate(
     method: str,
     smooth: bool,
     vertical: bool,
+    force_vehicle: bool,
     rate_hz: float | None,
     wind_time_constant: float | None,
     fmt: str | None,
@@ -483,7 +489,7 @@ def estimate(
     """
     from windval.api import open_state
     from windval.io import to_netcdf
-    from windval.uas.wind import estimate_winds
+    from windval.uas.wind import estimate_winds, summarise_estimate
 
     _output(output, logs)
     options = _reader_options(utc_offset, None, option)
@@ -503,13 +509,21 @@ def estimate(
         smooth=smooth,
         wind_time_constant=wind_time_constant,
         include_vertical=vertical,
+        force_vehicle=force_vehicle,
     )
     to_netcdf(ds, output, compress=not no_compress)
-    speed = ds["wind_speed"].values
-    median = f"{np.nanmedian(speed):.2f} m/s" if np.isfinite(speed).any() else "n/a"
+    s = summarise_estimate(ds)
+    median = f"{s['median']:.2f} m/s" if np.isfinite(s["median"]) else "n/a"
+    flags = ", ".join(f"{k} {v}" for k, v in s["flag_counts"].items())
+    flagged = (
+        f"{s['flagged']} ({100 * s['flagged_fraction']:.0f} %) flagged ({flags})"
+        if s["flagged"]
+        else "none flagged"
+    )
     _summary(
         f"wrote {output}: {ds.attrs['method']} with {ds.attrs['aircraft']}, "
-        f"{int(np.isfinite(speed).sum())} samples, median speed {median}"
+        f"{s['samples']} samples, {s['estimated']} with an estimate, {flagged}; "
+        f"median speed of the {s['estimated'] - s['flagged']} unflagged: {median}"
     )
     if "aircraft_warning" in ds.attrs and ds.attrs["method"] == "tilt":
         _note(

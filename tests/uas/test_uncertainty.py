@@ -173,7 +173,7 @@ def test_translation_is_flagged_on_every_fast_sample_of_real_auto_missions(sampl
         "quadplane-3.10dev_sitl_vtol_2018-08-08.tlog",
     ):
         ds = windval.open_dataset(samples / "uas/mavlink_tlog" / name)
-        w = estimate_wind(ds)
+        w = estimate_wind(ds, force_vehicle=name.startswith("quadplane"))  # a VTOL: refused
         speed = np.hypot(ds.velocity_north.values, ds.velocity_east.values)
         limit = load_aircraft("3dr-solo-2018").envelope.max_ground_speed_si()
         flagged = contract.qc_mask(w, "eastward_wind", ["translation"]).values.astype(bool)

@@ -255,7 +255,7 @@ def test_estimate_on_a_very_short_real_log(samples):
     ds = windval.open_dataset(
         samples / "uas/ardupilot_bin/plane-3.8.2dev_pixracer_truncated64k_2017-10-29.BIN"
     )
-    w = estimate_wind(ds, method="steady")
+    w = estimate_wind(ds, method="steady", force_vehicle=True)  # a fixed wing: forced
     assert w.sizes["time"] == ds.sizes["time"] == 10
 
 
@@ -306,3 +306,50 @@ def test_no_valid_horizontal_velocity_is_named(samples, solo):
     state["velocity_north"][:] = np.nan
     with pytest.raises(DataError, match="no valid horizontal velocity"):
         estimate_wind(state, solo)
+
+
+TLOG_0917 = "uas/mavlink_tlog/copter-3.5.7_pixhawk_auto_2018-09-17.tlog"
+
+
+def _autopilot_armed_and_height(path):
+    """pymavlink as the oracle: the autopilot's HEARTBEAT armed bit and its
+    GLOBAL_POSITION_INT height above home, on the log's host clock."""
+    from pymavlink import mavutil
+
+    log = mavutil.mavlink_connection(str(path))
+    beats, heights = [], []
+    while (msg := log.recv_match(type=["HEARTBEAT", "GLOBAL_POSITION_INT"])) is not None:
+        if (msg.get_srcSystem(), msg.get_srcComponent()) != (1, 1):
+            continue
+        if msg.get_type() == "HEARTBEAT":
+            beats.append((msg._timestamp, bool(msg.base_mode & 128)))  # MAV_MODE_FLAG_SAFETY_ARMED
+        else:
+            heights.append((msg._timestamp, msg.relative_alt / 1000.0))
+    return np.array(beats), np.array(heights)
+
+
+def test_samples_on_the_ground_are_flagged_not_airborne(samples):
+    # Finding 10: estimates on the ground were unflagged (tlogs have minutes on the ground).
+    path = samples / TLOG_0917
+    state = windval.open_dataset(path)
+    est = estimate_wind(state)
+    qc = est["qc_wind_speed"]
+    bit = qc.attrs["flag_masks"][qc.attrs["flag_meanings"].split().index("not_airborne")]
+    assert bit == 128  # the earlier bits keep their values
+    flagged = (qc.values & bit) != 0
+    beats, heights = _autopilot_armed_and_height(path)
+    t = state["time"].values.astype("datetime64[ns]").astype(np.int64) * 1e-9
+    last = np.searchsorted(beats[:, 0], t) - 1
+    armed = np.where(last >= 0, beats[np.clip(last, 0, None), 1], 0).astype(bool)
+    # away from an arming change (the host clock of the tlog is ~2 s off GPS time)
+    changes = beats[np.flatnonzero(np.diff(beats[:, 1])) + 1, 0]
+    settled = np.min(np.abs(t[:, None] - changes[None, :]), axis=1) > 5.0
+    height = np.interp(t, heights[:, 0], heights[:, 1])
+    assert (~armed & settled).sum() > 4000  # minutes on the ground, disarmed
+    assert flagged[~armed & settled].all()
+    assert not flagged[(height > 3.0) & settled].any()  # in the air: never this bit
+    low = armed & settled & (height < 0.3)
+    # armed on the ground: measured 135 of 156 flagged; the other 21 are the first 1-2 s of
+    # a climb-out (0.5-2.2 m up and climbing at 0.6-1.7 m/s in the GPS-timed state, while
+    # the host-timed GLOBAL_POSITION_INT still says < 0.3 m)
+    assert low.sum() > 100 and flagged[low].mean() > 0.8

@@ -10,6 +10,7 @@ flight's segment table. :func:`native_dataset` gives the native streams instead.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -23,7 +24,7 @@ from windval.errors import ConfigError, DataError
 from windval.io.logs.streams import UasStreams
 from windval.state.segments import segment_flight, segments_to_dataset
 
-__all__ = ["build_state", "native_dataset", "normalise_stick", "STATE_OPTIONS"]
+__all__ = ["build_state", "native_dataset", "normalise_stick", "vehicle_kind", "STATE_OPTIONS"]
 
 #: Options of the state dataset, accepted by :func:`windval.open_dataset` for every flight log.
 STATE_OPTIONS = {
@@ -377,12 +378,20 @@ def build_state(
 
 
 def _ekf_wind(grid: np.ndarray, streams: UasStreams) -> dict[str, xr.Variable]:
-    wind = streams.stream("ekf_wind")
+    wind, what = streams.stream("ekf_wind"), "EKF wind states"
     if wind is None or not {"vwn", "vwe"} <= set(wind.columns):
-        return {}
+        # A telemetry log has the autopilot's wind as MAVLink WIND (speed, from-direction).
+        reported = streams.stream("reported_wind")
+        if reported is None or not {"speed", "from_direction"} <= set(reported.columns):
+            return {}
+        north, east = contract.wind_components(
+            reported["speed"].to_numpy(), reported["from_direction"].to_numpy()
+        )
+        wind = pd.DataFrame({"vwn": north, "vwe": east}, index=reported.index)
+        what = "MAVLink WIND messages"
     active = (wind["vwn"].abs() + wind["vwe"].abs()) > 0
     if not active.any():
-        streams.report.notes.append("EKF wind states inactive (all zero); not reported")
+        streams.report.notes.append(f"{what} inactive (all zero); not reported")
         return {}
     wind = wind[active]
     vn, ve = _interp(grid, wind, "vwn"), _interp(grid, wind, "vwe")
@@ -414,7 +423,87 @@ def _state_attrs(streams: UasStreams, rate_hz: float) -> dict[str, object]:
     attrs["grid_rate_hz"] = float(rate_hz)
     if "ANGLE_MAX" in streams.params:
         attrs["angle_max_deg"] = float(streams.params["ANGLE_MAX"]) / 100.0
+    kind, evidence = vehicle_kind(streams.source, streams.params)
+    attrs["windval_vehicle_kind"] = kind
+    attrs["windval_vehicle_evidence"] = evidence
     return attrs
+
+
+#: MAVLink MAV_TYPE numbers by kind of vehicle (common.xml).
+_MAV_TYPES = {
+    "fixed_wing": {1},
+    "multirotor": {2, 3, 4, 13, 14, 15, 29, 35},  # coaxial, heli, quad, hexa, octo, tri ...
+    "vtol": set(range(19, 26)),
+}
+_MAV_TYPE_NAMES = {
+    "fixed_wing": ("FIXED_WING",),
+    "multirotor": (
+        "QUADROTOR",
+        "HEXAROTOR",
+        "OCTOROTOR",
+        "TRICOPTER",
+        "COAXIAL",
+        "HELICOPTER",
+        "DECAROTOR",
+        "DODECAROTOR",
+    ),
+    "vtol": ("VTOL",),
+}
+
+
+def vehicle_kind(source: str, params: Mapping[str, float]) -> tuple[str, str]:
+    """What kind of aircraft a log is from, and the evidence.
+
+    Parameters
+    ----------
+    source : str
+        The log's vehicle and firmware text (:attr:`UasStreams.source`), e.g.
+        ``"ArduPlane V3.10.0-dev (f2b4e06a)"``.
+    params : mapping
+        The autopilot parameters of the log.
+
+    Returns
+    -------
+    kind : str
+        ``multirotor``, ``vtol``, ``fixed_wing``, ``ground_or_water`` (ArduRover, ArduSub)
+        or ``unknown``.
+    evidence : str
+        What decided it (firmware name, ``Q_ENABLE``, ``MAV_TYPE``, ``VT_TYPE``, frame).
+
+    Examples
+    --------
+    >>> vehicle_kind("ArduPlane V3.10.0-dev (f2b4e06a)", {"Q_ENABLE": 1.0})
+    ('vtol', 'ArduPlane firmware with Q_ENABLE 1 (QuadPlane)')
+    >>> vehicle_kind("ArduCopter V3.6.4 (6c4da9e3), ChibiOS: ff603d11", {})[0]
+    'multirotor'
+    """
+    text = source or ""
+    if re.search(r"ArduPlane|APM:Plane|\bPlane V\d", text):
+        if params.get("Q_ENABLE", 0) >= 1:
+            return "vtol", f"ArduPlane firmware with Q_ENABLE {params['Q_ENABLE']:g} (QuadPlane)"
+        return "fixed_wing", "ArduPlane firmware" + (
+            f" with Q_ENABLE {params['Q_ENABLE']:g}" if "Q_ENABLE" in params else ""
+        )
+    if re.search(r"ArduCopter|APM:Copter|\bCopter V\d", text):
+        frame = next((f"{k} {params[k]:g}" for k in ("FRAME_CLASS", "FRAME") if k in params), "")
+        return "multirotor", "ArduCopter firmware" + (f" ({frame})" if frame else "")
+    if re.search(r"\b3DR Solo\b", text):
+        return "multirotor", "3DR Solo (quadrotor)"
+    if re.search(r"ArduRover|APM:Rover|ArduSub|\bRover V\d", text):
+        return "ground_or_water", "ArduRover/ArduSub firmware"
+    if re.search(r"\bVTOL\b", text):
+        return "vtol", "PX4 vehicle_status.is_vtol"
+    number = re.search(r"MAV_TYPE[ _](\d+)", text)
+    mav_type = int(number.group(1)) if number else params.get("MAV_TYPE")
+    if mav_type is not None:
+        for kind, types in _MAV_TYPES.items():
+            if int(mav_type) in types:
+                return kind, f"MAV_TYPE {int(mav_type)}"
+    for kind, names in _MAV_TYPE_NAMES.items():
+        for name in names:
+            if f"MAV_TYPE_{name}" in text:
+                return kind, f"MAV_TYPE_{name}"
+    return "unknown", "the log does not say (no firmware name, MAV_TYPE or frame)"
 
 
 def native_dataset(streams: UasStreams) -> xr.Dataset:

@@ -15,7 +15,7 @@ import xarray as xr
 
 from windval import contract
 
-__all__ = ["SegmentSettings", "segment_flight", "segments_to_dataset"]
+__all__ = ["SegmentSettings", "airborne_mask", "segment_flight", "segments_to_dataset"]
 
 _COLUMNS = {
     "kind": object,
@@ -215,6 +215,64 @@ def _excitations(
     return rows
 
 
+def airborne_mask(
+    ds: xr.Dataset,
+    settings: SegmentSettings | None = None,
+    *,
+    climb: np.ndarray | None = None,
+    unknown_height: bool = False,
+) -> np.ndarray:
+    """Which samples of a UAS state are in the air (True) and which on the ground.
+
+    In the air: height above ``settings.ground_height`` where the log has a height (else
+    armed, else a known climb rate), and never while the autopilot says it is disarmed.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        UAS state (``height``, ``armed``: 1 armed, 0 disarmed, -1 unknown).
+    settings : SegmentSettings, optional
+    climb : numpy.ndarray, optional
+        Climb rate on ``time`` (the fallback without height and armed state; without it,
+        every sample counts as in the air).
+    unknown_height : bool
+        What a sample without a height (a gap in a log that has one) is: False, on the
+        ground (the segmentation: a gap ends a flight segment); True, in the air unless
+        disarmed (QC: a gap is not a landing).
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        On ``time``.
+
+    Examples
+    --------
+    >>> import numpy as np, xarray as xr
+    >>> ds = xr.Dataset(
+    ...     {"armed": ("time", [0, 1, 1, 1, 0])},
+    ...     coords={"time": np.arange(5), "height": ("time", [0.0, 0.1, 5.0, 4.0, 5.0])},
+    ... )
+    >>> airborne_mask(ds)
+    array([False, False,  True,  True, False])
+    """
+    settings = settings or SegmentSettings()
+    n = ds.sizes["time"]
+    height = ds["height"].values.astype(float) if "height" in ds else None
+    if height is not None and np.isfinite(height).any():
+        airborne = np.nan_to_num(height, nan=np.inf if unknown_height else -np.inf) > (
+            settings.ground_height
+        )
+    elif "armed" in ds:
+        airborne = ds["armed"].values == 1
+    elif climb is not None:
+        airborne = np.isfinite(climb)
+    else:
+        airborne = np.ones(n, dtype=bool)
+    if "armed" in ds and (ds["armed"].values >= 0).any():
+        airborne &= ds["armed"].values != 0
+    return airborne
+
+
 def segment_flight(ds: xr.Dataset, settings: SegmentSettings | None = None) -> pd.DataFrame:
     """Find the segments of a flight in a UAS state dataset.
 
@@ -251,14 +309,7 @@ def segment_flight(ds: xr.Dataset, settings: SegmentSettings | None = None) -> p
     if raw_climb is None:
         return pd.DataFrame(rows, columns=list(_COLUMNS)) if rows else empty
     climb = _smooth(raw_climb, int(round(settings.smooth_s / dt)))
-    if height is not None and np.isfinite(height).any():
-        airborne = np.nan_to_num(height, nan=-np.inf) > settings.ground_height
-    elif "armed" in ds:
-        airborne = ds["armed"].values == 1
-    else:
-        airborne = np.isfinite(climb)
-    if "armed" in ds and (ds["armed"].values >= 0).any():
-        airborne &= ds["armed"].values != 0
+    airborne = airborne_mask(ds, settings, climb=climb)
     hspeed = None
     if "velocity_north" in ds and "velocity_east" in ds:
         hspeed = _smooth(

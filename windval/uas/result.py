@@ -26,6 +26,8 @@ QC_FLAGS: dict[str, int] = {
     "velocity_gap": 16,
     "heading_change": 32,
     "translation": 64,
+    "not_airborne": 128,
+    "forward_flight": 256,
 }
 
 
@@ -39,6 +41,11 @@ QC_DESCRIPTIONS = {
     "heading_change": "yaw rate above 5 deg/s (or shortly after): heading-frame wind lags",
     "translation": "ground speed above the envelope's max_ground_speed (or within a few wind "
     "time constants of it): the models are position-hold models, the estimate is not a wind",
+    "not_airborne": "on the ground (before take-off, after landing, or disarmed: height below "
+    "the segmentation's ground height, or the autopilot disarmed): no wind is sensed",
+    "forward_flight": "a VTOL or fixed wing estimated as a multirotor (forced) in wing-borne "
+    "flight: a fixed wing always, a VTOL outside its VTOL modes (or, where the log names no "
+    "modes, faster over ground than the envelope's max_ground_speed)",
 }
 
 
@@ -85,8 +92,9 @@ class WindEstimate:
         Ascent rate of the model used per sample (m/s; NaN where none).
     climb_rate : ndarray
         Smoothed climb rate used for scheduling (m/s).
-    qc : ndarray of uint8
-        Bit flags, see :data:`QC_FLAGS`.
+    qc : ndarray of unsigned int
+        Bit flags, see :data:`QC_FLAGS` (uint8 from the estimators; the dataset API adds
+        the bits above 128 and widens it).
     method : str
         ``"drbwindpro"``, ``"drbwindpro-smoothed"``, ``"steady_inversion"``,
         ``"tilt"`` or ``"ekf"``.

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import os
+import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -23,12 +24,21 @@ from windval.config.aircraft import Aircraft, load_aircraft
 from windval.config.units import conversion_factor
 from windval.errors import ConfigError, DataError, ModelError, WindvalError
 from windval.io.common import OPTIONS_NOT_APPLIED
+from windval.state.segments import airborne_mask
 from windval.uas.baselines import steady_inversion, tilt_method
 from windval.uas.calibration import tilt_calibration_weakness
 from windval.uas.drbwindpro import drbwindpro
 from windval.uas.result import QC_DESCRIPTIONS, QC_FLAGS, WindEstimate
+from windval.uas.schedule import _translation_flags
 
-__all__ = ["METHODS", "estimate_wind", "estimate_winds", "concat_estimates", "state_arrays"]
+__all__ = [
+    "METHODS",
+    "estimate_wind",
+    "estimate_winds",
+    "concat_estimates",
+    "state_arrays",
+    "summarise_estimate",
+]
 
 #: Methods of :func:`estimate_wind`.
 METHODS = ("drbwindpro", "steady", "tilt", "ekf", "all")
@@ -214,7 +224,15 @@ def _run(
         )
     if method == "ekf":
         if "eastward_wind_ekf" not in ds:
-            raise DataError("the log has no active autopilot EKF wind (XKF2/NKF2 VWN/VWE all zero)")
+            inactive = [
+                n for n in str(ds.attrs.get("windval_notes", "")).split(" | ") if "all zero" in n
+            ]
+            why = (
+                f"its {inactive[0].split(' inactive')[0]} are all zero"
+                if inactive
+                else "none logged: DataFlash XKF2/NKF2, MAVLink WIND or PX4 wind"
+            )
+            raise DataError(f"the log has no active autopilot EKF wind ({why})")
         return _ekf_result(ds, a["time"])
     raise ModelError(f"unknown method {method!r}; one of {', '.join(METHODS)}")
 
@@ -248,6 +266,7 @@ def estimate_wind(
     wind_time_constant: float | None = None,
     q_w: float | None = None,
     include_vertical: bool = False,
+    force_vehicle: bool = False,
 ) -> xr.Dataset:
     """Estimate the wind from a UAS state dataset.
 
@@ -277,6 +296,12 @@ def estimate_wind(
         determined (it rests on the throttle input, its trim and the plunge model, which
         was identified at hover only, and climb-rate controllers reject updrafts), so it
         stays inside the filter unless asked for.
+    force_vehicle : bool
+        Estimate with the multirotor methods although the log is of a VTOL or a fixed wing
+        (``windval_vehicle_kind`` of the state, :func:`windval.state.build.vehicle_kind`):
+        e.g. a QuadPlane's VTOL hovers. Samples outside a hover get the
+        ``forward_flight`` QC bit. Without it such a log is refused (the ``ekf`` method,
+        the autopilot's own wind, is never refused).
 
     Returns
     -------
@@ -295,11 +320,25 @@ def estimate_wind(
         raise ConfigError(
             f"the wind time constant must be a positive number of seconds, not {wind_time_constant}"
         )
+    kind = str(ds.attrs.get("windval_vehicle_kind", "unknown"))
+    not_multirotor = kind not in ("multirotor", "unknown") and method != "ekf"
+    if not_multirotor and not (force_vehicle and kind in ("vtol", "fixed_wing")):
+        evidence = ds.attrs.get("windval_vehicle_evidence", "")
+        label = {"vtol": "VTOL", "fixed_wing": "fixed wing"}.get(kind, "ground or water vehicle")
+        raise DataError(
+            f"the log is of a {label} ({evidence}), and the wind methods are "
+            "multirotor methods (a hovering, position-holding aircraft); estimate a VTOL's "
+            "hovers with --force-vehicle (force_vehicle=True: forward flight is flagged), or "
+            "use --method ekf (the autopilot's own wind)"
+            + ("" if kind in ("vtol", "fixed_wing") else "; a ground or water vehicle cannot")
+        )
     ac = aircraft if isinstance(aircraft, Aircraft) else load_aircraft(aircraft)
     arrays = state_arrays(ds, need_velocity=method not in ("tilt", "ekf"))
     runs = ["drbwindpro", "steady", "tilt", "ekf"] if method == "all" else [method]
     out = xr.Dataset(coords={"time": ds["time"]})
     notes = []
+    on_ground = ~airborne_mask(ds, unknown_height=True)
+    forward = _forward_flight(ds, arrays, ac, kind) & ~on_ground if not_multirotor else None
     for i, name in enumerate(runs):
         try:
             result = _run(name, arrays, ds, ac, smooth, wind_time_constant, q_w)
@@ -308,6 +347,9 @@ def estimate_wind(
                 raise
             notes.append(f"{name} baseline not computed: {exc.message}")
             continue
+        result.qc = result.qc.astype(np.uint16) | np.where(on_ground, QC_FLAGS["not_airborne"], 0)
+        if forward is not None and name != "ekf":
+            result.qc |= np.where(forward, QC_FLAGS["forward_flight"], 0).astype(np.uint16)
         suffix = "" if i == 0 else _SUFFIX[name]
         out = out.assign(_variables(result, suffix))
         _add_flags(out, result, suffix)
@@ -359,6 +401,36 @@ def estimate_wind(
     trajectory = str(ds["trajectory"].values) if "trajectory" in ds.variables else None
     raw = str(ds.attrs.get("raw_files", "")).split("; ")[0]
     return contract.trajectory_layout(out, trajectory_id=trajectory or Path(raw).stem or "flight")
+
+
+#: ArduPlane's VTOL (QuadPlane) flight modes: QSTABILIZE, QHOVER, QLOITER, QLAND, QRTL,
+#: QAUTOTUNE, QACRO; every other mode of a plane flies on its wing.
+_VTOL_HOVER_MODE = re.compile(r"^Q[A-Z]+$")
+
+
+def _forward_flight(
+    ds: xr.Dataset, arrays: dict[str, np.ndarray], ac: Aircraft, kind: str
+) -> np.ndarray:
+    """Samples of a VTOL or fixed wing that are not rotor-borne: a fixed wing always; a
+    VTOL outside its VTOL flight modes where the log names them (ArduPlane's Q modes; a
+    slow drift in those is the ``translation`` bit's business), else wherever it is faster
+    over ground than the envelope's ``max_ground_speed``."""
+    n = ds.sizes["time"]
+    if kind == "fixed_wing":
+        return np.ones(n, dtype=bool)
+    mode = ds.get("flight_mode")
+    if mode is not None and "flag_meanings" in mode.attrs:
+        names = dict(
+            zip(np.atleast_1d(mode.attrs["flag_values"]).tolist(),
+                mode.attrs["flag_meanings"].split(), strict=True)
+        )  # fmt: skip
+        hover_modes = [k for k, v in names.items() if _VTOL_HOVER_MODE.match(v)]
+        if hover_modes:
+            known = np.isin(mode.values, list(names))
+            return known & ~np.isin(mode.values, hover_modes)
+    if "vn" in arrays and "ve" in arrays:
+        return _translation_flags(ac, arrays["vn"], arrays["ve"], 0)
+    return np.zeros(n, dtype=bool)
 
 
 def _aircraft_warning(ac: Aircraft, method: str) -> str | None:
@@ -500,3 +572,59 @@ def concat_estimates(parts: Sequence[xr.Dataset]) -> xr.Dataset:
     out.attrs["raw_files"] = "; ".join(str(p.attrs.get("raw_files", "")) for p in parts)
     contract.append_history(out, f"concatenated the estimates of {len(parts)} flights along time")
     return out
+
+
+def summarise_estimate(ds: xr.Dataset, var: str = "wind_speed") -> dict[str, Any]:
+    """Counts and the median of an estimate, over its unflagged samples.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A wind estimate (:func:`estimate_wind`, :func:`estimate_winds`).
+    var : str
+        The variable summarised.
+
+    Returns
+    -------
+    dict
+        ``samples`` (all samples on ``time``), ``estimated`` (with a finite value),
+        ``flagged`` (finite, with a QC bit set), ``flagged_fraction`` (of the estimated
+        ones; NaN without any), ``median`` over the unflagged samples (NaN without any),
+        ``flag_counts`` (samples per QC meaning, among the estimated ones) and ``units``.
+
+    Examples
+    --------
+    >>> import numpy as np, xarray as xr
+    >>> from windval import contract
+    >>> speed = ("time", [1.0, 2.0, 9.0, np.nan])
+    >>> ds = xr.Dataset({"wind_speed": speed}, coords={"time": range(4)})
+    >>> ground = np.array([0, 0, 1, 1], dtype=bool)
+    >>> ds = contract.add_qc(ds, "wind_speed", {"not_airborne": (ground, "on the ground")})
+    >>> s = summarise_estimate(ds)
+    >>> s["samples"], s["estimated"], s["flagged"], s["median"]
+    (4, 3, 1, 1.5)
+    """
+    values = np.asarray(ds[var].values, dtype=np.float64)
+    finite = np.isfinite(values)
+    flagged = contract.qc_mask(ds, var).values & finite
+    good = finite & ~flagged
+    counts = {}
+    qc_name = f"qc_{var}"
+    if qc_name in ds:
+        qc = ds[qc_name].values
+        meanings = ds[qc_name].attrs["flag_meanings"].split()
+        for meaning, mask in zip(
+            meanings, np.atleast_1d(ds[qc_name].attrs["flag_masks"]), strict=True
+        ):
+            n = int((((qc & int(mask)) != 0) & finite).sum())
+            if n:
+                counts[meaning] = n
+    return {
+        "samples": int(values.size),
+        "estimated": int(finite.sum()),
+        "flagged": int(flagged.sum()),
+        "flagged_fraction": float(flagged.sum() / finite.sum()) if finite.any() else float("nan"),
+        "median": float(np.median(values[good])) if good.any() else float("nan"),
+        "flag_counts": counts,
+        "units": str(ds[var].attrs.get("units", "")),
+    }
