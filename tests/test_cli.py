@@ -288,3 +288,25 @@ def test_a_not_applied_offset_is_recorded_once_however_often_the_file_is_read(
     ds = windval.open_dataset(again)
     assert ds.attrs["windval_options_not_applied"].count("utc_offset not used") == 1
     assert ds.attrs["history"].count("utc_offset not used") == 1
+
+
+@pytest.mark.parametrize(
+    ("option", "value"),
+    [("--height", "nan"), ("--height", "-5"), ("--min-coverage", "nan"), ("--min-coverage", "2")],
+)
+def test_compare_refuses_heights_and_coverages_that_are_not_numbers(samples, capsys, option, value):
+    # Finding 12: --height nan ran, printed "nan m" and silently used the 30 m gate.
+    assert main(["compare", str(samples / MCRAE), str(samples / MCRAE), option, value]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"windval: error: Invalid value for '{option}'")
+    assert "is not a finite number" in err[0]
+
+
+def test_compare_json_over_an_input_names_the_json_option(samples, tmp_path, capsys):
+    # Finding 12: "choose another -o" for an option called --json.
+    copy = tmp_path / "mcrae.sdr"
+    copy.write_bytes((samples / MCRAE).read_bytes())
+    assert main(["compare", str(copy), str(copy), "--json", str(copy)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].endswith("choose another --json")
+    assert copy.read_bytes() == (samples / MCRAE).read_bytes()

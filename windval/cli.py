@@ -166,14 +166,16 @@ def _reader_options(
     return options
 
 
-def _output(output: str, inputs: Iterable[str]) -> None:
+def _output(output: str, inputs: Iterable[str], option: str = "-o") -> None:
     """Refuse an output that is an input or cannot be written, before any work is done."""
     from windval.io.atomic import check_output
 
     out = Path(output).resolve()
     for path in inputs:
         if path and Path(path).resolve() == out:
-            raise ConfigError("the output would overwrite an input file; choose another -o", path)
+            raise ConfigError(
+                f"the output would overwrite an input file; choose another {option}", path
+            )
     check_output(output)
 
 
@@ -234,10 +236,13 @@ _option_opt = click.option(
 )
 
 
-class _PositiveFinite(click.ParamType):
-    """A finite number greater than zero (``nan`` and ``inf`` are refused)."""
+class _Finite(click.ParamType):
+    """A finite number (``nan`` and ``inf`` are refused) in a range."""
 
     name = "float"
+
+    def __init__(self, low: float = -math.inf, high: float = math.inf, *, open_low: bool = False):
+        self.low, self.high, self.open_low = low, high, open_low
 
     def convert(
         self, value: Any, param: click.Parameter | None, ctx: click.Context | None
@@ -246,12 +251,15 @@ class _PositiveFinite(click.ParamType):
             x = float(value)
         except (TypeError, ValueError):
             self.fail(f"{value!r} is not a number", param, ctx)
-        if not math.isfinite(x) or x <= 0:
-            self.fail(f"{value!r} is not a finite number greater than 0", param, ctx)
+        below = x <= self.low if self.open_low else x < self.low
+        if not math.isfinite(x) or below or x > self.high:
+            what = f"greater than {self.low:g}" if self.open_low else f"at least {self.low:g}"
+            upto = f" and at most {self.high:g}" if math.isfinite(self.high) else ""
+            self.fail(f"{value!r} is not a finite number {what}{upto}", param, ctx)
         return x
 
 
-_positive = _PositiveFinite()
+_positive = _Finite(0.0, open_low=True)
 _compress_opt = click.option(
     "--no-compress",
     "no_compress",
@@ -994,13 +1002,15 @@ def _compare_table(result: Any, ref: str, cand: str) -> list[str]:
 @click.option(
     "--period", default="300s", show_default=True, help="Block length (must divide 24 h)."
 )
-@click.option("--height", type=float, default=None, help="Comparison height [m above ground].")
+@click.option(
+    "--height", type=_Finite(0.0), default=None, help="Comparison height [m above ground]."
+)
 @click.option(
     "--json", "json_out", type=click.Path(dir_okay=False), default=None, help="Write JSON here."
 )
 @click.option(
     "--min-coverage",
-    type=float,
+    type=_Finite(0.0, 1.0),
     default=0.75,
     show_default=True,
     help="Minimum fraction of a block covered by valid samples.",
@@ -1048,7 +1058,7 @@ def compare(
     from windval.validation.compare import compare as run_compare
 
     if json_out:
-        _output(json_out, (reference, candidate))
+        _output(json_out, (reference, candidate), "--json")
     opened = []
     for path, extra in ((reference, ref_option), (candidate, cand_option)):
         options = dict(_parse_option(o) for o in extra)
