@@ -217,6 +217,24 @@ def test_info_json_matches_the_text(samples, capsys):
     assert d["records"]["read"] == 24
 
 
+def test_info_on_a_flight_log_says_aircraft_not_levels(samples, capsys):
+    # Finding 11: heights "levels 1506 / step null" and "(1506 levels)" for a flight log.
+    import json
+
+    assert main(["info", str(samples / BIN_344), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    state = windval.open_dataset(samples / BIN_344)
+    h = state["height"].values
+    assert d["heights"] == {
+        "min_m": float(np.nanmin(h)),
+        "max_m": float(np.nanmax(h)),
+        "aircraft": True,
+    }
+    assert main(["info", str(samples / BIN_344)]) == 0
+    text = capsys.readouterr().out
+    assert "m above ground (aircraft)" in text and "levels" not in text
+
+
 def test_info_on_a_windval_netcdf_shows_its_format_and_content(samples, tmp_path, capsys):
     out = tmp_path / "sdr.nc"
     assert main(["convert", str(samples / SDR), "-o", str(out)]) == 0

@@ -435,7 +435,7 @@ def _height_range(ds: xr.Dataset) -> dict[str, Any] | None:
     if h.size == 0:
         return None
     out: dict[str, Any] = {"min_m": float(h.min()), "max_m": float(h.max())}
-    if "height" in ds.coords:
+    if ds["height"].dims == ("height",):  # a profiler's levels (a flight's height is on time)
         steps = np.unique(np.round(np.diff(np.sort(h)), 3)) if h.size > 1 else np.array([])
         out["levels"] = int(h.size)
         out["step_m"] = float(steps[0]) if steps.size == 1 else None

@@ -6,6 +6,7 @@ folder with a plain ``open(path, "w")`` under the same umask.
 
 from __future__ import annotations
 
+import json
 import os
 import stat
 import subprocess
@@ -150,21 +151,48 @@ def test_an_os_error_while_writing_names_the_path_and_cause(tmp_path):
     assert not target.exists() and not list(tmp_path.glob(".*.tmp"))
 
 
-@pytest.mark.skipif(not hasattr(os, "setsid"), reason="POSIX resource limits")
-def test_the_file_size_limit_is_a_one_line_error_naming_the_path(samples, tmp_path):
-    # The NetCDF library hides the OS error (RuntimeError "NetCDF: HDF error"); the cause is
-    # found from the file-size limit. The command line runs in a child with a 16 kB limit.
-    target = tmp_path / "big.nc"
-    sdr = samples / "asc_sodar/valcex_mcrae_20120101_first24records.sdr"
+def _convert_under_a_file_size_limit(limit: int, sample: Path, *targets: Path):
+    """``windval convert`` of one sample to each target in a child with ``ulimit -f``;
+    the stderr lines of each run, as (exit status, lines)."""
     code = (
-        "import resource, sys\n"
+        "import contextlib, io, json, resource, sys\n"
         "from windval.cli import main\n"
-        "resource.setrlimit(resource.RLIMIT_FSIZE, (16384, resource.RLIM_INFINITY))\n"
-        f"sys.exit(main(['convert', {str(sdr)!r}, '-o', {str(target)!r}]))\n"
+        f"resource.setrlimit(resource.RLIMIT_FSIZE, ({limit}, resource.RLIM_INFINITY))\n"
+        f"for target in {[str(t) for t in targets]!r}:\n"
+        "    err = io.StringIO()\n"
+        "    with contextlib.redirect_stderr(err):\n"
+        f"        rc = main(['convert', {str(sample)!r}, '-o', target])\n"
+        "    print(rc, json.dumps(err.getvalue()))\n"
     )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert run.returncode == 2, run.stderr
-    err = run.stderr.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith(f"windval: error: {target}: cannot write: ")
-    assert "File too large: the file-size limit of 16384 bytes was reached" in err[0]
-    assert not target.exists() and not list(tmp_path.glob(".*.tmp"))
+    assert run.returncode == 0, run.stderr
+    out = []
+    for line in run.stdout.strip().splitlines():
+        rc, text = line.split(" ", 1)
+        out.append((int(rc), json.loads(text).strip().splitlines()))
+    return out
+
+
+@pytest.mark.skipif(not hasattr(os, "setsid"), reason="POSIX resource limits")
+@pytest.mark.parametrize(
+    ("sample", "limit"),
+    [
+        ("asc_sodar/valcex_mcrae_20120101_first24records.sdr", 16384),
+        # Finding 13: the Gill sample under 'ulimit -f 64' stops at 65090 bytes, short of
+        # the limit, and the error said only "RuntimeError: NetCDF: HDF error"
+        ("gill_windsonic/ncas_cvao_sonic_2017-08-30.txt", 65536),
+    ],
+)
+def test_the_file_size_limit_is_a_one_line_error_naming_the_path(samples, tmp_path, sample, limit):
+    # The NetCDF library hides the OS error (RuntimeError "NetCDF: HDF error"); the cause is
+    # found from the file-size limit, for a new output and one that is replaced.
+    new, old = tmp_path / "new.nc", tmp_path / "old.nc"
+    old.write_bytes(b"old")
+    for target, (rc, err) in zip(
+        (new, old), _convert_under_a_file_size_limit(limit, samples / sample, new, old), strict=True
+    ):
+        assert rc == 2
+        assert len(err) == 1 and err[0].startswith(f"windval: error: {target}: cannot write: ")
+        assert f"File too large: the file-size limit of {limit} bytes was reached" in err[0]
+    assert not new.exists() and old.read_bytes() == b"old"
+    assert not list(tmp_path.glob(".*.tmp"))

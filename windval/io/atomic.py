@@ -132,6 +132,11 @@ def _create_temporary(final: Path, given: Path) -> Path:
     raise OutputError("cannot create a temporary file beside it", path=given)  # pragma: no cover
 
 
+#: The largest single write a writing library is assumed to make (an HDF5 chunk of a few
+#: MiB): a file that fails within this of the file-size limit failed at the limit.
+_LARGEST_WRITE_BYTES = 8 * 2**20
+
+
 def _cause(exc: BaseException, tmp: Path) -> str:
     """The cause of a write failure, also when a library hides the OS error code."""
     if isinstance(exc, OSError) and exc.errno is not None:
@@ -149,7 +154,9 @@ def _cause(exc: BaseException, tmp: Path) -> str:
         import resource  # POSIX only
 
         soft, _hard = resource.getrlimit(resource.RLIMIT_FSIZE)
-        if soft != resource.RLIM_INFINITY and size >= soft:
+        # The write that failed was refused whole, so the file stops short of the limit
+        # by up to one write of the library (measured: 65090 bytes under a 65536 limit).
+        if soft != resource.RLIM_INFINITY and size >= soft - _LARGEST_WRITE_BYTES:
             return (
                 f"File too large: the file-size limit of {soft} bytes was reached "
                 f"(see 'ulimit -f'; the writer reported {library})"
