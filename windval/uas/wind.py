@@ -590,7 +590,8 @@ def summarise_estimate(ds: xr.Dataset, var: str = "wind_speed") -> dict[str, Any
         ``samples`` (all samples on ``time``), ``estimated`` (with a finite value),
         ``flagged`` (finite, with a QC bit set), ``flagged_fraction`` (of the estimated
         ones; NaN without any), ``median`` over the unflagged samples (NaN without any),
-        ``flag_counts`` (samples per QC meaning, among the estimated ones) and ``units``.
+        and ``flag_counts`` (samples per QC meaning, among the estimated ones); the
+        median is in the variable's own units.
 
     Examples
     --------
@@ -626,5 +627,4 @@ def summarise_estimate(ds: xr.Dataset, var: str = "wind_speed") -> dict[str, Any
         "flagged_fraction": float(flagged.sum() / finite.sum()) if finite.any() else float("nan"),
         "median": float(np.median(values[good])) if good.any() else float("nan"),
         "flag_counts": counts,
-        "units": str(ds[var].attrs.get("units", "")),
     }
