@@ -354,3 +354,22 @@ def test_damaged_logs_give_a_state_or_our_error(bin_head, tmp_path_factory, cuts
 @given(st.binary(max_size=3000))
 def test_arbitrary_bytes_as_dataflash(tmp_path_factory, data):
     _open_bytes(tmp_path_factory, b"\xa3\x95\x80" + data)
+
+
+@pytest.mark.parametrize(
+    ("sample", "kind"),
+    [  # the kinds the samples' provenance (SOURCES.md, file names) gives
+        ("ardupilot_bin/copter-3.4.4rc1_pixhawk1_althold_2016-12-23.bin", "multirotor"),
+        ("ardupilot_bin/copter-3.6.4_fmuv5_shorthovers_2019-03-27.bin", "multirotor"),
+        ("ardupilot_bin/plane-3.8.2dev_pixracer_truncated64k_2017-10-29.BIN", "fixed_wing"),
+        ("mavlink_tlog/copter-3.5.7_pixhawk_auto_2018-09-17.tlog", "multirotor"),
+        ("mavlink_tlog/quadplane-3.10dev_sitl_vtol_2018-08-08.tlog", "vtol"),
+        ("px4_ulog/px4_cubeorange_vtol_sample_log_small.ulg", "vtol"),
+        ("crowe2020_solo_sonic/data_032620-concat-solo.csv", "multirotor"),
+        ("crowe2020_solo_sonic/data_032620-concat-mav.csv", "multirotor"),
+    ],
+)
+def test_the_state_says_what_kind_of_vehicle_flew(samples, sample, kind):
+    # Finding 5: fixed-wing and VTOL logs were estimated as if a Solo had flown them.
+    ds = windval.open_dataset(samples / "uas" / sample)
+    assert ds.attrs["windval_vehicle_kind"] == kind, ds.attrs["windval_vehicle_evidence"]

@@ -489,6 +489,8 @@ def vehicle_kind(source: str, params: Mapping[str, float]) -> tuple[str, str]:
         return "multirotor", "ArduCopter firmware" + (f" ({frame})" if frame else "")
     if re.search(r"\b3DR Solo\b", text):
         return "multirotor", "3DR Solo (quadrotor)"
+    if re.search(r"\bmultirotor\b", text, re.IGNORECASE):
+        return "multirotor", f"the log's source: {text}"
     if re.search(r"ArduRover|APM:Rover|ArduSub|\bRover V\d", text):
         return "ground_or_water", "ArduRover/ArduSub firmware"
     if re.search(r"\bVTOL\b", text):
