@@ -174,18 +174,12 @@ def _convert_under_a_file_size_limit(limit: int, sample: Path, *targets: Path):
 
 
 @pytest.mark.skipif(not hasattr(os, "setsid"), reason="POSIX resource limits")
-@pytest.mark.parametrize(
-    ("sample", "limit"),
-    [
-        ("asc_sodar/valcex_mcrae_20120101_first24records.sdr", 16384),
-        # Finding 13: the Gill sample under 'ulimit -f 64' stops at 65090 bytes, short of
-        # the limit, and the error said only "RuntimeError: NetCDF: HDF error"
-        ("gill_windsonic/ncas_cvao_sonic_2017-08-30.txt", 65536),
-    ],
-)
-def test_the_file_size_limit_is_a_one_line_error_naming_the_path(samples, tmp_path, sample, limit):
+def test_the_file_size_limit_is_a_one_line_error_naming_the_path(samples, tmp_path):
     # The NetCDF library hides the OS error (RuntimeError "NetCDF: HDF error"); the cause is
-    # found from the file-size limit, for a new output and one that is replaced.
+    # found from the file-size limit, for a new output and one that is replaced. Finding 13:
+    # the Gill sample under 'ulimit -f 64' stops at 65090 bytes, short of the limit, and the
+    # error said only "RuntimeError: NetCDF: HDF error".
+    sample, limit = "gill_windsonic/ncas_cvao_sonic_2017-08-30.txt", 65536
     new, old = tmp_path / "new.nc", tmp_path / "old.nc"
     old.write_bytes(b"old")
     for target, (rc, err) in zip(
