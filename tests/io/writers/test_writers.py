@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from windval.io.ground.asc_sdr import read_asc_sdr
@@ -215,6 +215,7 @@ def test_asc_header_keys_are_six_character_fields(samples):
     max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(values=st.lists(st.one_of(st.none(), st.floats(-99.99, 999.99)), min_size=6, max_size=6))
+@example(values=[0.005, -0.005, 0.015, None, 999.99, -99.99])
 def test_asc_fields_round_trip_property(tmp_path, values):
     heights = np.array([30.0, 35.0, 40.0, 45.0, 50.0, 55.0])
     arr = np.array([[np.nan if v is None else v for v in values]])
@@ -229,6 +230,7 @@ def test_asc_fields_round_trip_property(tmp_path, values):
     )
     ds = read_asc_sdr(path)
     got = ds["eastward_wind"].values[0]
-    want = np.round(arr[0], 2)
+    # the file holds two decimals, correctly rounded (np.round(0.005, 2) is 0.0, the text 0.01)
+    want = np.array([float(f"{v:.2f}") for v in arr[0]])
     assert np.array_equal(np.isnan(got), np.isnan(want))
     assert np.allclose(got[~np.isnan(got)], want[~np.isnan(want)], atol=1e-9)
