@@ -69,6 +69,11 @@ def test_height_rules(samples):
         compare(sonic, sodar, height=95.0)
     with pytest.raises(DataError, match="do not overlap"):
         compare(sonic, sodar, height=10.0, height_tolerance=100.0)
+    for bad in (float("nan"), float("inf"), -5.0):
+        with pytest.raises(ConfigError, match="finite number >= 0"):
+            compare(sodar, sodar, height=bad)
+        with pytest.raises(ConfigError, match="finite number >= 0"):
+            compare(sodar, sodar, height=70.0, height_tolerance=bad)
 
 
 def test_foreign_cf_netcdf_by_standard_name(tmp_path, samples):

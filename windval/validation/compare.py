@@ -67,6 +67,9 @@ def at_height(
     note : str
         What was selected, for reports.
     """
+    for name, value in (("height", height), ("height tolerance", tolerance)):
+        if value is not None and not (np.isfinite(value) and value >= 0):
+            raise ConfigError(f"the comparison {name} must be a finite number >= 0, not {value!r}")
     if "height" in ds.dims:
         gates = np.asarray(ds["height"].values, dtype=np.float64)
         if height is None:
