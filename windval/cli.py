@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import signal
 import sys
@@ -165,14 +166,16 @@ def _reader_options(
     return options
 
 
-def _output(output: str, inputs: Iterable[str]) -> None:
+def _output(output: str, inputs: Iterable[str], option: str = "-o") -> None:
     """Refuse an output that is an input or cannot be written, before any work is done."""
     from windval.io.atomic import check_output
 
     out = Path(output).resolve()
     for path in inputs:
         if path and Path(path).resolve() == out:
-            raise ConfigError("the output would overwrite an input file; choose another -o", path)
+            raise ConfigError(
+                f"the output would overwrite an input file; choose another {option}", path
+            )
     check_output(output)
 
 
@@ -231,7 +234,32 @@ _option_opt = click.option(
     metavar="KEY=VALUE",
     help="Further reader option (repeatable), e.g. start_time=2018-06-05T13:00:00Z.",
 )
-_positive = click.FloatRange(min=0.0, min_open=True)
+
+
+class _Finite(click.ParamType):
+    """A finite number (``nan`` and ``inf`` are refused) in a range."""
+
+    name = "float"
+
+    def __init__(self, low: float = -math.inf, high: float = math.inf, *, open_low: bool = False):
+        self.low, self.high, self.open_low = low, high, open_low
+
+    def convert(
+        self, value: Any, param: click.Parameter | None, ctx: click.Context | None
+    ) -> float:
+        try:
+            x = float(value)
+        except (TypeError, ValueError):
+            self.fail(f"{value!r} is not a number", param, ctx)
+        below = x <= self.low if self.open_low else x < self.low
+        if not math.isfinite(x) or below or x > self.high:
+            what = f"greater than {self.low:g}" if self.open_low else f"at least {self.low:g}"
+            upto = f" and at most {self.high:g}" if math.isfinite(self.high) else ""
+            self.fail(f"{value!r} is not a finite number {what}{upto}", param, ctx)
+        return x
+
+
+_positive = _Finite(0.0, open_low=True)
 _compress_opt = click.option(
     "--no-compress",
     "no_compress",
@@ -425,6 +453,11 @@ def info(
 @click.option("--smooth", is_flag=True, help="Forward-backward (RTS) smoothed estimate.")
 @click.option("--vertical", is_flag=True, help="Also write the (poorly determined) vertical wind.")
 @click.option(
+    "--force-vehicle",
+    is_flag=True,
+    help="Estimate a VTOL or fixed-wing log with the multirotor methods (forward flight flagged).",
+)
+@click.option(
     "--rate-hz",
     type=_positive,
     default=None,
@@ -449,6 +482,7 @@ def estimate(
     method: str,
     smooth: bool,
     vertical: bool,
+    force_vehicle: bool,
     rate_hz: float | None,
     wind_time_constant: float | None,
     fmt: str | None,
@@ -463,7 +497,7 @@ def estimate(
     """
     from windval.api import open_state
     from windval.io import to_netcdf
-    from windval.uas.wind import estimate_winds
+    from windval.uas.wind import estimate_winds, summarise_estimate
 
     _output(output, logs)
     options = _reader_options(utc_offset, None, option)
@@ -483,15 +517,29 @@ def estimate(
         smooth=smooth,
         wind_time_constant=wind_time_constant,
         include_vertical=vertical,
+        force_vehicle=force_vehicle,
     )
     to_netcdf(ds, output, compress=not no_compress)
-    speed = ds["wind_speed"].values
-    median = f"{np.nanmedian(speed):.2f} m/s" if np.isfinite(speed).any() else "n/a"
+    s = summarise_estimate(ds)
+    median = f"{s['median']:.2f} m/s" if np.isfinite(s["median"]) else "n/a"
+    flags = ", ".join(f"{k} {v}" for k, v in s["flag_counts"].items())
+    flagged = (
+        f"{s['flagged']} ({100 * s['flagged_fraction']:.0f} %) flagged ({flags})"
+        if s["flagged"]
+        else "none flagged"
+    )
     _summary(
         f"wrote {output}: {ds.attrs['method']} with {ds.attrs['aircraft']}, "
-        f"{int(np.isfinite(speed).sum())} samples, median speed {median}"
+        f"{s['samples']} samples, {s['estimated']} with an estimate, {flagged}; "
+        f"median speed of the {s['estimated'] - s['flagged']} unflagged: {median}"
     )
-    if "aircraft_warning" in ds.attrs:
+    if "aircraft_warning" in ds.attrs and ds.attrs["method"] == "tilt":
+        _note(
+            f"the tilt calibration of {ds.attrs['aircraft']} is not significant, so its "
+            "tilt-method speeds are not calibrated (details in the output's aircraft_warning "
+            "attribute)"
+        )
+    elif "aircraft_warning" in ds.attrs:
         _note(
             f"aircraft {ds.attrs['aircraft']} carries a plausibility warning, so its absolute "
             "wind speeds are suspect until you calibrate or identify your aircraft (details "
@@ -571,6 +619,11 @@ def _anemometer(path: str, options: dict[str, Any]) -> None:
 )
 @click.option("--name", default=None, help="Name of the new aircraft descriptor.")
 @click.option(
+    "--force",
+    is_flag=True,
+    help="Write a tilt fit that is not significant (with a warning in the descriptor).",
+)
+@click.option(
     "--check",
     "checks",
     multiple=True,
@@ -589,6 +642,7 @@ def calibrate(
     curve: str,
     average: float,
     name: str | None,
+    force: bool,
     checks: tuple[str, ...],
     fmt: str | None,
     utc_offset: str | None,
@@ -599,7 +653,9 @@ def calibrate(
     Fits the tilt-to-speed curve (and, when heading and velocity are logged, the
     per-axis tilt-to-wind gains) and writes a new aircraft descriptor with the fit
     and its standard errors. Every input (the --check logs included) is read and
-    checked before anything is written.
+    checked before anything is written. A fit that is not significant (slope within
+    2 standard errors of zero) is refused unless --force; axis gains that are not
+    significant are left out.
     """
     from windval.api import open_dataset, open_state
     from windval.config.aircraft import load_aircraft, save_aircraft
@@ -632,7 +688,15 @@ def calibrate(
     else:
         state, ref = own_reference(log)
     _report(state)
-    new, report = run_calibration(state, ref, base, curve=curve, average_s=average, name=name)  # type: ignore[arg-type]
+    new, report = run_calibration(
+        state,
+        ref,
+        base,
+        curve=curve,  # type: ignore[arg-type]
+        average_s=average,
+        name=name,
+        force=force,
+    )
     fit = report["tilt"]
     evaluations = []
     for other in checks:
@@ -660,6 +724,16 @@ def calibrate(
             f"({ev['n']} windows, mean reference {ev['mean_reference']:.2f} m/s)"
         )
     _summary(f"wrote {output}")
+    if report.get("tilt_weakness"):
+        _note(
+            f"WARNING: the tilt fit is not significant ({report['tilt_weakness']}); written "
+            f"because of --force, and every tilt estimate with {new.name} will say so"
+        )
+    if report.get("axis_gains") is None and report.get("axis_gains_skipped"):
+        _note(
+            f"{report['axis_gains_skipped']}: the models of {new.name} keep the gains of "
+            f"{base.name}" + (" (and its plausibility warning)" if new.warning else "")
+        )
 
 
 # -- windval sysid ------------------------------------------------------------------------
@@ -816,7 +890,13 @@ def _window_option(window: str | None) -> tuple[str, str] | None:
     type=click.Path(file_okay=False),
     help="Output folder: raw files in the campaign's layout, truth in truth/.",
 )
-@click.option("--seed", type=int, default=0, show_default=True, help="Same seed, same files.")
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Same seed, same files (a whole number, 0 or more).",
+)
 @click.option(
     "--only",
     "only",
@@ -876,6 +956,13 @@ def simulate(campaign: str, out: str, seed: int, only: tuple[str, ...], window: 
 
         result = simulate_campaign(
             camp, target, seed=seed, only=selection, window=span, progress=progress
+        )
+    if window is not None and not result.raw and not result.truth:
+        raise ConfigError(
+            f"nothing to simulate in --window {window}: no flight and no instrument record of "
+            "the campaign falls inside it (local time of the campaign's site); choose a "
+            "window inside the campaign's day",
+            camp.path,
         )
     _summary(
         f"wrote {len(result.raw)} raw files and {len(result.truth)} truth files to {out} "
@@ -1020,13 +1107,15 @@ def _compare_table(result: Any, ref: str, cand: str) -> list[str]:
 @click.option(
     "--period", default="300s", show_default=True, help="Block length (must divide 24 h)."
 )
-@click.option("--height", type=float, default=None, help="Comparison height [m above ground].")
+@click.option(
+    "--height", type=_Finite(0.0), default=None, help="Comparison height [m above ground]."
+)
 @click.option(
     "--json", "json_out", type=click.Path(dir_okay=False), default=None, help="Write JSON here."
 )
 @click.option(
     "--min-coverage",
-    type=float,
+    type=_Finite(0.0, 1.0),
     default=0.75,
     show_default=True,
     help="Minimum fraction of a block covered by valid samples.",
@@ -1074,7 +1163,7 @@ def compare(
     from windval.validation.compare import compare as run_compare
 
     if json_out:
-        _output(json_out, (reference, candidate))
+        _output(json_out, (reference, candidate), "--json")
     opened = []
     for path, extra in ((reference, ref_option), (candidate, cand_option)):
         options = dict(_parse_option(o) for o in extra)

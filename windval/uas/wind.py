@@ -9,6 +9,8 @@ side. It is a pure function of datasets and descriptors.
 from __future__ import annotations
 
 import itertools
+import os
+import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -17,15 +19,26 @@ import numpy as np
 import xarray as xr
 
 from windval import contract
+from windval.api import open_state
 from windval.config.aircraft import Aircraft, load_aircraft
 from windval.config.units import conversion_factor
 from windval.errors import ConfigError, DataError, ModelError, WindvalError
 from windval.io.common import OPTIONS_NOT_APPLIED
+from windval.state.segments import airborne_mask
 from windval.uas.baselines import steady_inversion, tilt_method
+from windval.uas.calibration import tilt_calibration_weakness
 from windval.uas.drbwindpro import drbwindpro
 from windval.uas.result import QC_DESCRIPTIONS, QC_FLAGS, WindEstimate
+from windval.uas.schedule import _translation_flags
 
-__all__ = ["METHODS", "estimate_wind", "estimate_winds", "concat_estimates", "state_arrays"]
+__all__ = [
+    "METHODS",
+    "estimate_wind",
+    "estimate_winds",
+    "concat_estimates",
+    "state_arrays",
+    "summarise_estimate",
+]
 
 #: Methods of :func:`estimate_wind`.
 METHODS = ("drbwindpro", "steady", "tilt", "ekf", "all")
@@ -211,7 +224,15 @@ def _run(
         )
     if method == "ekf":
         if "eastward_wind_ekf" not in ds:
-            raise DataError("the log has no active autopilot EKF wind (XKF2/NKF2 VWN/VWE all zero)")
+            inactive = [
+                n for n in str(ds.attrs.get("windval_notes", "")).split(" | ") if "all zero" in n
+            ]
+            why = (
+                f"its {inactive[0].split(' inactive')[0]} are all zero"
+                if inactive
+                else "none logged: DataFlash XKF2/NKF2, MAVLink WIND or PX4 wind"
+            )
+            raise DataError(f"the log has no active autopilot EKF wind ({why})")
         return _ekf_result(ds, a["time"])
     raise ModelError(f"unknown method {method!r}; one of {', '.join(METHODS)}")
 
@@ -245,6 +266,7 @@ def estimate_wind(
     wind_time_constant: float | None = None,
     q_w: float | None = None,
     include_vertical: bool = False,
+    force_vehicle: bool = False,
 ) -> xr.Dataset:
     """Estimate the wind from a UAS state dataset.
 
@@ -274,6 +296,12 @@ def estimate_wind(
         determined (it rests on the throttle input, its trim and the plunge model, which
         was identified at hover only, and climb-rate controllers reject updrafts), so it
         stays inside the filter unless asked for.
+    force_vehicle : bool
+        Estimate with the multirotor methods although the log is of a VTOL or a fixed wing
+        (``windval_vehicle_kind`` of the state, :func:`windval.state.build.vehicle_kind`):
+        e.g. a QuadPlane's VTOL hovers. Samples outside a hover get the
+        ``forward_flight`` QC bit. Without it such a log is refused (the ``ekf`` method,
+        the autopilot's own wind, is never refused).
 
     Returns
     -------
@@ -286,11 +314,31 @@ def estimate_wind(
     """
     if method not in METHODS:
         raise ModelError(f"unknown method {method!r}; one of {', '.join(METHODS)}")
+    if wind_time_constant is not None and not (
+        np.isfinite(wind_time_constant) and wind_time_constant > 0
+    ):
+        raise ConfigError(
+            f"the wind time constant must be a positive number of seconds, not {wind_time_constant}"
+        )
+    kind = str(ds.attrs.get("windval_vehicle_kind", "unknown"))
+    not_multirotor = kind not in ("multirotor", "unknown") and method != "ekf"
+    if not_multirotor and not (force_vehicle and kind in ("vtol", "fixed_wing")):
+        evidence = ds.attrs.get("windval_vehicle_evidence", "")
+        label = {"vtol": "VTOL", "fixed_wing": "fixed wing"}.get(kind, "ground or water vehicle")
+        raise DataError(
+            f"the log is of a {label} ({evidence}), and the wind methods are "
+            "multirotor methods (a hovering, position-holding aircraft); estimate a VTOL's "
+            "hovers with --force-vehicle (force_vehicle=True: forward flight is flagged), or "
+            "use --method ekf (the autopilot's own wind)"
+            + ("" if kind in ("vtol", "fixed_wing") else "; a ground or water vehicle cannot")
+        )
     ac = aircraft if isinstance(aircraft, Aircraft) else load_aircraft(aircraft)
     arrays = state_arrays(ds, need_velocity=method not in ("tilt", "ekf"))
     runs = ["drbwindpro", "steady", "tilt", "ekf"] if method == "all" else [method]
     out = xr.Dataset(coords={"time": ds["time"]})
     notes = []
+    on_ground = ~airborne_mask(ds, unknown_height=True)
+    forward = _forward_flight(ds, arrays, ac, kind) & ~on_ground if not_multirotor else None
     for i, name in enumerate(runs):
         try:
             result = _run(name, arrays, ds, ac, smooth, wind_time_constant, q_w)
@@ -299,6 +347,9 @@ def estimate_wind(
                 raise
             notes.append(f"{name} baseline not computed: {exc.message}")
             continue
+        result.qc = result.qc.astype(np.uint16) | np.where(on_ground, QC_FLAGS["not_airborne"], 0)
+        if forward is not None and name != "ekf":
+            result.qc |= np.where(forward, QC_FLAGS["forward_flight"], 0).astype(np.uint16)
         suffix = "" if i == 0 else _SUFFIX[name]
         out = out.assign(_variables(result, suffix))
         _add_flags(out, result, suffix)
@@ -335,8 +386,9 @@ def estimate_wind(
             f"{rate:g} m/s: x {tx:.2f}, y {ty:.2f}"
             for rate, (tx, ty) in sorted(primary.wind_time_constant.items())
         )
-    if ac.warning:
-        out.attrs["aircraft_warning"] = " ".join(ac.warning.split())
+    warning = _aircraft_warning(ac, primary.method)
+    if warning:
+        out.attrs["aircraft_warning"] = " ".join(warning.split())
     sys_notes = primary.info.get("systematic_notes") if primary.info else None
     if sys_notes:
         notes.extend(f"systematic error: {n}" for n in sys_notes)
@@ -351,13 +403,62 @@ def estimate_wind(
     return contract.trajectory_layout(out, trajectory_id=trajectory or Path(raw).stem or "flight")
 
 
+#: ArduPlane's VTOL (QuadPlane) flight modes: QSTABILIZE, QHOVER, QLOITER, QLAND, QRTL,
+#: QAUTOTUNE, QACRO; every other mode of a plane flies on its wing.
+_VTOL_HOVER_MODE = re.compile(r"^Q[A-Z]+$")
+
+
+def _forward_flight(
+    ds: xr.Dataset, arrays: dict[str, np.ndarray], ac: Aircraft, kind: str
+) -> np.ndarray:
+    """Samples of a VTOL or fixed wing that are not rotor-borne: a fixed wing always; a
+    VTOL outside its VTOL flight modes where the log names them (ArduPlane's Q modes; a
+    slow drift in those is the ``translation`` bit's business), else wherever it is faster
+    over ground than the envelope's ``max_ground_speed``."""
+    n = ds.sizes["time"]
+    if kind == "fixed_wing":
+        return np.ones(n, dtype=bool)
+    mode = ds.get("flight_mode")
+    if mode is not None and "flag_meanings" in mode.attrs:
+        names = dict(
+            zip(np.atleast_1d(mode.attrs["flag_values"]).tolist(),
+                mode.attrs["flag_meanings"].split(), strict=True)
+        )  # fmt: skip
+        hover_modes = [k for k, v in names.items() if _VTOL_HOVER_MODE.match(v)]
+        if hover_modes:
+            known = np.isin(mode.values, list(names))
+            return known & ~np.isin(mode.values, hover_modes)
+    if "vn" in arrays and "ve" in arrays:
+        return _translation_flags(ac, arrays["vn"], arrays["ve"], 0)
+    return np.zeros(n, dtype=bool)
+
+
+def _aircraft_warning(ac: Aircraft, method: str) -> str | None:
+    """The descriptor's warning that concerns an estimate by ``method``.
+
+    The descriptor's ``warning`` is about its models (DRBWindPro, steady inversion); the
+    tilt method rests on the tilt calibration alone, whose own significance is tested;
+    the autopilot's EKF wind uses neither.
+    """
+    if method.startswith(("drbwindpro", "steady")):
+        return ac.warning
+    if method == "tilt":
+        weak = tilt_calibration_weakness(ac.tilt_calibration)
+        if weak:
+            return (
+                f"Tilt calibration not significant: {weak}; the tilt-method speeds of "
+                f"{ac.name} are not calibrated (calibrate again against a reference wind)."
+            )
+    return None
+
+
 def _source_of(ds: xr.Dataset) -> str:
     """The file a dataset was read from (``encoding["source"]``), else its raw file names."""
     return str(ds.encoding.get("source") or ds.attrs.get("raw_files") or "the UAS dataset")
 
 
 def estimate_winds(
-    states: Iterable[xr.Dataset],
+    states: Iterable[xr.Dataset | str | os.PathLike[str]] | str | os.PathLike[str],
     aircraft: str | Aircraft = "3dr-solo-2018",
     method: Literal["drbwindpro", "steady", "tilt", "ekf", "all"] = "drbwindpro",
     **options: Any,
@@ -366,10 +467,11 @@ def estimate_winds(
 
     Parameters
     ----------
-    states : iterable of xarray.Dataset
+    states : iterable of xarray.Dataset or path-like, or one path
         UAS state datasets (from :func:`windval.open_dataset` or
-        :func:`windval.api.open_state`); consumed one at a time, so a generator that opens
-        each file keeps one log in memory.
+        :func:`windval.api.open_state`), or paths of flight logs or state NetCDF files
+        (opened with :func:`windval.api.open_state` and its defaults); consumed one at a
+        time, so a generator that opens each file keeps one log in memory.
     aircraft, method : see :func:`estimate_wind`
         The aircraft is loaded once for all flights.
     **options
@@ -392,10 +494,14 @@ def estimate_winds(
     >>> from windval.uas.wind import estimate_winds
     >>> logs = ["morning.bin", "noon.bin"]
     >>> wind = estimate_winds(windval.open_dataset(p) for p in logs)  # doctest: +SKIP
+    >>> same = estimate_winds(logs)  # doctest: +SKIP
     """
     ac = aircraft if isinstance(aircraft, Aircraft) else load_aircraft(aircraft)
+    if isinstance(states, str | os.PathLike):
+        states = [states]
     parts = []
-    for ds in states:
+    for item in states:
+        ds = item if isinstance(item, xr.Dataset) else open_state(item)
         try:
             part = estimate_wind(ds, ac, method, **options)
         except WindvalError as exc:
@@ -454,6 +560,7 @@ def concat_estimates(parts: Sequence[xr.Dataset]) -> xr.Dataset:
         data_vars="all",
         coords="minimal",
         compat="override",
+        join="outer",  # flights may differ in their error sources (NaN where one has none)
         combine_attrs="override",
     )
     # CF contiguous ragged array: the flights one after another on time, each named once.
@@ -465,3 +572,59 @@ def concat_estimates(parts: Sequence[xr.Dataset]) -> xr.Dataset:
     out.attrs["raw_files"] = "; ".join(str(p.attrs.get("raw_files", "")) for p in parts)
     contract.append_history(out, f"concatenated the estimates of {len(parts)} flights along time")
     return out
+
+
+def summarise_estimate(ds: xr.Dataset, var: str = "wind_speed") -> dict[str, Any]:
+    """Counts and the median of an estimate, over its unflagged samples.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A wind estimate (:func:`estimate_wind`, :func:`estimate_winds`).
+    var : str
+        The variable summarised.
+
+    Returns
+    -------
+    dict
+        ``samples`` (all samples on ``time``), ``estimated`` (with a finite value),
+        ``flagged`` (finite, with a QC bit set), ``flagged_fraction`` (of the estimated
+        ones; NaN without any), ``median`` over the unflagged samples (NaN without any),
+        and ``flag_counts`` (samples per QC meaning, among the estimated ones); the
+        median is in the variable's own units.
+
+    Examples
+    --------
+    >>> import numpy as np, xarray as xr
+    >>> from windval import contract
+    >>> speed = ("time", [1.0, 2.0, 9.0, np.nan])
+    >>> ds = xr.Dataset({"wind_speed": speed}, coords={"time": range(4)})
+    >>> ground = np.array([0, 0, 1, 1], dtype=bool)
+    >>> ds = contract.add_qc(ds, "wind_speed", {"not_airborne": (ground, "on the ground")})
+    >>> s = summarise_estimate(ds)
+    >>> s["samples"], s["estimated"], s["flagged"], s["median"]
+    (4, 3, 1, 1.5)
+    """
+    values = np.asarray(ds[var].values, dtype=np.float64)
+    finite = np.isfinite(values)
+    flagged = contract.qc_mask(ds, var).values & finite
+    good = finite & ~flagged
+    counts = {}
+    qc_name = f"qc_{var}"
+    if qc_name in ds:
+        qc = ds[qc_name].values
+        meanings = ds[qc_name].attrs["flag_meanings"].split()
+        for meaning, mask in zip(
+            meanings, np.atleast_1d(ds[qc_name].attrs["flag_masks"]), strict=True
+        ):
+            n = int((((qc & int(mask)) != 0) & finite).sum())
+            if n:
+                counts[meaning] = n
+    return {
+        "samples": int(values.size),
+        "estimated": int(finite.sum()),
+        "flagged": int(flagged.sum()),
+        "flagged_fraction": float(flagged.sum() / finite.sum()) if finite.any() else float("nan"),
+        "median": float(np.median(values[good])) if good.any() else float("nan"),
+        "flag_counts": counts,
+    }
