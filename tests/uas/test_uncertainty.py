@@ -15,7 +15,7 @@ from windval.uas.drbwindpro import _q_w, drbwindpro
 from windval.uas.kalman import ObserverNoise, estimation_system, kalman_filter
 from windval.uas.models import augmented_model, linear_model, steady_tilt_gains
 from windval.uas.result import QC_FLAGS
-from windval.uas.uncertainty import average_uncertainty, error_model
+from windval.uas.uncertainty import average_uncertainty, error_model, smoother_error_covariance
 from windval.uas.wind import estimate_wind
 
 
@@ -208,3 +208,81 @@ def test_attitude_trim_is_applied(solo):
     trimmed.conventions.attitude_trim["theta"] = Quantity(value=1.0, units="deg")
     fixed = drbwindpro(trimmed, *args, d_roll=0 * one, d_pitch=0 * one)
     assert abs(fixed.northward_wind[-1]) < 1e-3
+
+
+def _brute_force_smoother_error(f, h, r, q_filter, q_true, avail, p0, p0_true):
+    """Exact smoothed-error covariance from the joint Gaussian (no recursion at all).
+
+    The RTS smoother is the conditional mean of the states given every measurement under
+    the filter's model: ``x_hat = S_xz S_zz^-1 z`` with ``S`` the joint covariance of
+    the stacked states and the available measurements that model implies.  The truth has
+    the other process noise, so the error ``(L H - I) x + L v`` has the covariance
+    ``(L H - I) S_xx_true (L H - I)' + L R L'``.
+    """
+    n_t, n = len(f), p0.shape[0]
+
+    def state_cov(q, p_init):
+        # x_k = Phi_k0 x_0 + sum_j Phi_k(j+1) w_j: the map from [x_0, w_0 .. w_{N-2}]
+        t = np.zeros((n_t * n, n_t * n))
+        for k in range(n_t):
+            phi = np.eye(n)
+            for j in range(k - 1, -1, -1):
+                t[k * n : (k + 1) * n, (j + 1) * n : (j + 2) * n] = phi
+                phi = phi @ f[j]
+            t[k * n : (k + 1) * n, :n] = phi
+        src = np.zeros((n_t * n, n_t * n))
+        src[:n, :n] = p_init
+        for j in range(n_t - 1):
+            src[(j + 1) * n : (j + 2) * n, (j + 1) * n : (j + 2) * n] = q[j]
+        return t @ src @ t.T
+
+    rows = [(k, i) for k in range(n_t) for i in range(h[k].shape[0]) if avail[k, i]]
+    big_h = np.zeros((len(rows), n_t * n))
+    big_r = np.zeros((len(rows), len(rows)))
+    for a, (k, i) in enumerate(rows):
+        big_h[a, k * n : (k + 1) * n] = h[k][i]
+        for b, (k2, i2) in enumerate(rows):
+            if k2 == k:
+                big_r[a, b] = r[k][i, i2]
+    sxx = state_cov(q_filter, p0)
+    gain = np.linalg.solve(big_h @ sxx @ big_h.T + big_r, big_h @ sxx).T
+    m = gain @ big_h - np.eye(n_t * n)
+    cov = m @ state_cov(q_true, p0_true) @ m.T + gain @ big_r @ gain.T
+    return np.stack([cov[k * n : (k + 1) * n, k * n : (k + 1) * n] for k in range(n_t)])
+
+
+def test_smoother_error_covariance_equals_the_joint_gaussian_of_a_time_varying_system():
+    """Two models switching, a measurement missing on most samples, a mistuned filter
+    (its wind noise 4x too small) and a wrong initial covariance: the recursion of
+    windval must equal the brute-force covariance at every sample, ends included."""
+    rng = np.random.default_rng(3)
+    n_t, n = 36, 3
+    models = []
+    for _ in range(2):
+        a = np.eye(n) + 0.1 * rng.standard_normal((n, n))
+        a[2] = [0.0, 0.0, 1.0]  # a random-walk state, like the wind
+        models.append(a)
+    which = (np.arange(n_t) // 9) % 2
+    f = np.stack([models[i] for i in which])
+    h = np.stack([np.array([[1.0, 0.0, 0.0], [0.3, 1.0, 0.5]])] * n_t)
+    r = np.stack([np.diag([0.2, 0.5])] * n_t)
+    avail = np.ones((n_t, 2), bool)
+    avail[np.arange(n_t) % 3 != 0, 1] = False  # "GPS" every third sample
+    avail[20:24] = False  # a gap: prediction only
+    base = np.diag([0.01, 0.02, 0.0])
+    unit = np.diag([0.0, 0.0, 1.0])
+    q_filter = np.stack([base + 0.05 * unit] * n_t)
+    q_true = np.stack([base + (0.2 if k < 18 else 0.0) * unit for k in range(n_t)])
+    p0 = np.diag([0.3, 0.3, 1.0])
+    p0_true = np.diag([0.5, 0.1, 2.0])
+    got = smoother_error_covariance(f, h, r, q_filter, q_true, avail, p0, p0_true)
+    want = _brute_force_smoother_error(f, h, r, q_filter, q_true, avail, p0, p0_true)
+    np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-7)  # the stacked solve: ~1e-8
+    # the smoother's own covariance is the special case q_true = q (and a right P0)
+    own = smoother_error_covariance(f, h, r, q_filter, q_filter, avail, p0)
+    np.testing.assert_allclose(
+        own, _brute_force_smoother_error(f, h, r, q_filter, q_filter, avail, p0, p0), atol=1e-7
+    )
+    # and the stationary formula of the old error model would have missed: the truth's
+    # wind is 4x the filter's in the first half, the variance there is far from its own
+    assert np.all(got[2:16, 2, 2] > 1.5 * own[2:16, 2, 2])

@@ -60,6 +60,7 @@ from windval.uas.schedule import (
 from windval.uas.uncertainty import (
     adaptive_random_error,
     error_model,
+    smoother_random_error,
     systematic_components,
     velocity_period,
 )
@@ -294,7 +295,7 @@ def drbwindpro(
     t63_max = max(max(v) for v in t63.values())
     lag = int(np.ceil(_STRUCTURE_LAG * t63_max / dt))
     models = [
-        error_model(sysd, aug, noise, period, lag=lag, smoother=smooth)
+        error_model(sysd, aug, noise, period, lag=lag)
         for sysd, aug in zip(systems, augs, strict=True)
     ]
     last = np.maximum.accumulate(np.where(have_v, np.arange(n), -1))
@@ -308,7 +309,11 @@ def drbwindpro(
     var_xy[gap_now] = np.maximum(var_xy[gap_now], model_var[gap_now])
     if smooth:
         assert res.var_smooth is not None
-        smoothed = np.stack([rnd["smoothed"]["x"], rnd["smoothed"]["y"]], axis=-1)
+        exact = smoother_random_error(
+            systems, augs, noise, mi, np.isfinite(z), rnd["q"],
+            initial_covariance(systems, z, mi) if p0 is None else p0,
+        )  # fmt: skip
+        smoothed = np.stack([exact["x"], exact["y"]], axis=-1)
         # in gaps the smoother's own covariance (it interpolates across them)
         smooth_model = np.stack([res.var_smooth[:, wx_i], res.var_smooth[:, wy_i]], -1)
         var_xy = np.where(gap_now[:, None], np.maximum(smoothed, smooth_model), smoothed)

@@ -55,7 +55,7 @@ import xarray as xr
 from windval import contract
 from windval.config.aircraft import Aircraft
 from windval.errors import DataError
-from windval.uas.kalman import DiscreteSystem, ObserverNoise, estimation_system, kalman_filter
+from windval.uas.kalman import DiscreteSystem, ObserverNoise, estimation_system
 from windval.uas.models import linear_model, steady_tilt_gains
 from windval.uas.result import QC_FLAGS, _speed_direction_se
 
@@ -63,6 +63,8 @@ __all__ = [
     "ErrorModel",
     "error_model",
     "adaptive_random_error",
+    "smoother_error_covariance",
+    "smoother_random_error",
     "systematic_components",
     "average_uncertainty",
     "DEFAULT_EXCLUDE",
@@ -108,9 +110,6 @@ class ErrorModel:
         ``E[(W_{k+L} - W_k)^2] = structure_r + q structure_u``), phase-averaged.
     lag : int
         That lag (samples).
-    smoother_r, smoother_u : dict of str to float or None
-        The RTS smoother's actual wind-error variance, noise part and per unit PSD
-        (phase-averaged; by a seeded simulation of the model, see :func:`error_model`).
     """
 
     period: int
@@ -122,8 +121,6 @@ class ErrorModel:
     structure_r: dict[str, float]
     structure_u: dict[str, float]
     lag: int
-    smoother_r: dict[str, float] | None = None
-    smoother_u: dict[str, float] | None = None
 
 
 def velocity_period(have_velocity: np.ndarray) -> int:
@@ -146,7 +143,6 @@ def error_model(
     *,
     lag: int = 1,
     max_steps: int = 20000,
-    smoother: bool = False,
 ) -> ErrorModel:
     """The actual-error recursions of the filter of one model (see the module docstring).
 
@@ -162,11 +158,6 @@ def error_model(
         Samples per velocity fix.
     lag : int
         Lag of the structure function of :func:`adaptive_random_error` (samples).
-    smoother : bool
-        Also give the RTS smoother's actual error variances.  They have no simple
-        recursion with a mistuned model, so they are measured: the model itself is
-        simulated (seeded, 6000 samples) once with measurement noise only and once with a
-        unit random-walk wind only, and smoothed with the filter's gains.
 
     Returns
     -------
@@ -253,10 +244,7 @@ def error_model(
         out["tu"][axis] = np.maximum(tu, 1.0)
         out["sr"][axis] = float(np.mean(s_r))
         out["su"][axis] = float(np.mean(s_u))
-    smoothed = _smoother_variances(system, q_unit, period) if smoother else (None, None)
     return ErrorModel(
-        smoother_r=smoothed[0],
-        smoother_u=smoothed[1],
         period=period,
         wind_r=out["wr"],  # type: ignore[arg-type]
         wind_u=out["wu"],  # type: ignore[arg-type]
@@ -269,31 +257,186 @@ def error_model(
     )
 
 
-def _smoother_variances(
-    system: DiscreteSystem, q_unit: np.ndarray, period: int, n: int = 6000
-) -> tuple[dict[str, float], dict[str, float]]:
-    rng = np.random.default_rng(20240601)
-    m = system.F.shape[0]
-    r_sd = np.sqrt(np.diag(system.R))
-    chol = np.linalg.cholesky(q_unit + 1e-14 * np.eye(m))
-    out_r: dict[str, float] = {}
-    out_u: dict[str, float] = {}
-    for part, dest in (("r", out_r), ("u", out_u)):
-        x = np.zeros(m)
-        xs = np.empty((n, m))
-        zs = np.empty((n, system.H.shape[0]))
-        for k in range(n):
-            xs[k] = x
-            zs[k] = system.H @ x + (r_sd * rng.standard_normal(r_sd.size) if part == "r" else 0.0)
-            if k % period:
-                zs[k, 3:6] = np.nan
-            x = system.F @ x + (chol @ rng.standard_normal(m) if part == "u" else 0.0)
-        est = kalman_filter(system, zs, x0=xs[0], smooth=True)
-        assert est.x_smooth is not None
-        for axis, i in (("x", 9), ("y", 10)):
-            err = est.x_smooth[n // 10 : -n // 10, i] - xs[n // 10 : -n // 10, i]
-            dest[axis] = float(np.mean(err**2))
-    return out_r, out_u
+def smoother_error_covariance(
+    f: np.ndarray,
+    h: np.ndarray,
+    r: np.ndarray,
+    q: np.ndarray,
+    q_true: np.ndarray,
+    avail: np.ndarray,
+    p0: np.ndarray,
+    p0_true: np.ndarray | None = None,
+    *,
+    states: Sequence[int] | None = None,
+) -> np.ndarray:
+    """Actual error covariance of the RTS smoother of a time-varying, mistuned model.
+
+    The filter and smoother run with the model's own process noise ``q`` (their gains);
+    the truth has the process noise ``q_true`` (and the same measurement noise ``r``).
+    With the estimate minus the truth as the error, the filter's a-posteriori error obeys
+    ``e_{k+1} = A_{k+1} (F_k e_k - w_k) + K_{k+1} v_{k+1}`` (``A = I - K h``) and the
+    smoother's ``s_k = (I - C_k F_k) e_k + C_k w_k + C_k s_{k+1}`` (``C_k`` the RTS gain).
+    Writing ``s_k = G_k e_k + eta_k`` with ``eta_k`` a function of the noise after ``k``
+    only (so independent of ``e_k``) gives the exact backward recursions
+
+        G_k = I - C_k (I - G_{k+1} A_{k+1}) F_k,
+        N_k = C_k [M q_true,k M' + G_{k+1} K_{k+1} R_{k+1} K_{k+1}' G_{k+1}' + N_{k+1}] C_k',
+
+    ``M = I - G_{k+1} A_{k+1}``, ``G_{N-1} = I``, ``N_{N-1} = 0``, and
+    ``Cov(s_k) = G_k P_k G_k' + N_k`` with ``P_k`` the filter's actual a-posteriori error
+    covariance (its forward Lyapunov recursion).  With ``q_true = q`` this is the
+    smoother's own covariance.  Model switches, missing measurements and the first and
+    last samples are exact: nothing is assumed stationary.
+
+    Parameters
+    ----------
+    f : ndarray, shape (N, n, n) or (n, n)
+        Transition from sample ``k`` to ``k + 1``.
+    h : ndarray, shape (N, p, n) or (p, n)
+    r : ndarray, shape (N, p, p) or (p, p)
+    q : ndarray, shape (N, n, n) or (n, n)
+        The filter's process noise of the transition ``k -> k + 1``.
+    q_true : ndarray, shape (N, n, n) or (n, n)
+        The truth's process noise.
+    avail : ndarray of bool, shape (N, p)
+        Which measurements sample ``k`` has.
+    p0 : ndarray, shape (n, n)
+        The filter's a-priori covariance of the first sample.
+    p0_true : ndarray, optional
+        The actual a-priori error covariance of the first sample (default ``p0``).
+    states : sequence of int, optional
+        Return only these states' block (default all).
+
+    Returns
+    -------
+    ndarray, shape (N, m, m)
+        The smoothed error covariance per sample.
+
+    Examples
+    --------
+    A random walk seen with unit noise, the filter tuned for ``q = 0.1``, the truth at
+    ``q = 0.4``:
+
+    >>> import numpy as np
+    >>> n = 50
+    >>> cov = smoother_error_covariance(
+    ...     np.eye(1), np.eye(1), np.eye(1), 0.1 * np.eye(1), 0.4 * np.eye(1),
+    ...     np.ones((n, 1), bool), np.eye(1))
+    >>> cov.shape
+    (50, 1, 1)
+    """
+    avail = np.asarray(avail, bool)
+    big_n, p = avail.shape
+
+    def seq(a: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+        a = np.asarray(a, float)
+        return np.broadcast_to(a, (big_n, *shape)) if a.ndim == len(shape) else a
+
+    n = np.asarray(p0).shape[0]
+    f, q, qt = seq(f, (n, n)), seq(q, (n, n)), seq(q_true, (n, n))
+    h, r = seq(h, (p, n)), seq(r, (p, p))
+    keep = np.arange(n) if states is None else np.asarray(states, int)
+    eye = np.eye(n)
+    a_seq = np.empty((big_n, n, n))
+    krk = np.empty((big_n, n, n))
+    pf = np.empty((big_n, n, n))  # filter's own a-posteriori covariance
+    pa = np.empty((big_n, n, n))  # actual a-posteriori error covariance
+    pm, pam = np.asarray(p0, float), np.asarray(p0 if p0_true is None else p0_true, float)
+    for k in range(big_n):
+        rows = np.flatnonzero(avail[k])
+        if rows.size:
+            hk, rk = h[k][rows], r[k][np.ix_(rows, rows)]
+            gain = np.linalg.solve(hk @ pm @ hk.T + rk, hk @ pm).T
+            a = eye - gain @ hk
+            kr = gain @ rk @ gain.T
+        else:
+            a, kr = eye, np.zeros((n, n))
+        a_seq[k], krk[k] = a, kr
+        pf[k] = a @ pm
+        pa[k] = a @ pam @ a.T + kr
+        pm = f[k] @ pf[k] @ f[k].T + q[k]
+        pam = f[k] @ pa[k] @ f[k].T + qt[k]
+    out = np.empty((big_n, keep.size, keep.size))
+    g, acc = eye, np.zeros((n, n))
+    out[-1] = pa[-1][np.ix_(keep, keep)]
+    for k in range(big_n - 2, -1, -1):
+        fp = f[k] @ pf[k]
+        pm_next = fp @ f[k].T + q[k]
+        c = np.linalg.solve(pm_next, fp).T  # P+ f' (P-_{k+1})^-1
+        m = eye - g @ a_seq[k + 1]
+        acc = c @ (m @ qt[k] @ m.T + g @ krk[k + 1] @ g.T + acc) @ c.T
+        g = eye - c @ m @ f[k]
+        cov = g @ pa[k] @ g.T + acc
+        out[k] = cov[np.ix_(keep, keep)]
+    return out
+
+
+def smoother_random_error(
+    systems: Sequence[DiscreteSystem],
+    augs: Sequence[object],
+    noise: ObserverNoise,
+    model_index: np.ndarray,
+    avail: np.ndarray,
+    q: dict[str, np.ndarray],
+    p0: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """Per-sample random-error variance of the RTS-smoothed heading-frame wind (x, y).
+
+    :func:`smoother_error_covariance` on each horizontal channel of the scheduled models,
+    with the filter's gains (its own ``Q``) and a truth whose wind is a random walk of the
+    local intensity ``q`` of :func:`adaptive_random_error`, sample by sample.
+
+    Parameters
+    ----------
+    systems : sequence of DiscreteSystem
+        The filter's discretised models (reduced form), indexed by ``model_index``.
+    augs : sequence of windval.uas.models.AugmentedModel
+        Their augmented models (for the unit wind noise).
+    noise : ObserverNoise
+        Measurement noise (the actual one is assumed to be the descriptor's).
+    model_index : ndarray of int, shape (N,)
+    avail : ndarray of bool, shape (N, 9)
+        Which outputs ``[phi theta psi Vx Vy Vz p q r]`` each sample has.
+    q : dict
+        ``"x"``, ``"y"``: local wind random-walk PSD per sample ((m/s)^2/s).
+    p0 : ndarray, shape (12, 12)
+        The filter's initial a-priori covariance
+        (:func:`windval.uas.kalman.initial_covariance` unless the caller gave one).
+
+    Returns
+    -------
+    dict
+        ``"x"``, ``"y"``: variance per sample ((m/s)^2).
+    """
+    zero = ObserverNoise(
+        measurement_sigma=noise.measurement_sigma,
+        process_psd={"position": 0.0, "attitude": 0.0, "velocity": 0.0, "rates": 0.0},
+        wind_vertical_ratio=noise.wind_vertical_ratio,
+    )
+    mi = np.asarray(model_index, np.int64)
+    q_unit = np.stack(
+        [
+            estimation_system(aug, zero, 1.0).discretize(s.dt).Q
+            for s, aug in zip(systems, augs, strict=True)
+        ]
+    )
+    f_all = np.stack([s.F for s in systems])
+    h_all = np.stack([s.H for s in systems])
+    r_all = np.stack([s.R for s in systems])
+    qf_all = np.stack([s.Q for s in systems])
+    out: dict[str, np.ndarray] = {}
+    for axis, (si, oi, wi, _) in _CHANNELS.items():
+        ix = np.ix_(si, si)
+        f = f_all[:, si][:, :, si][mi]
+        h = h_all[:, oi][:, :, si][mi]
+        r = r_all[:, oi][:, :, oi][mi]
+        qf = qf_all[:, si][:, :, si][mi]
+        qt = np.asarray(q[axis], float)[:, None, None] * q_unit[:, si][:, :, si][mi]
+        cov = smoother_error_covariance(
+            f, h, r, qf, qt, avail[:, oi], np.asarray(p0, float)[ix], states=[wi]
+        )
+        out[axis] = cov[:, 0, 0]
+    return out
 
 
 def _centred_mean(x: np.ndarray, n: int) -> np.ndarray:
@@ -340,8 +483,8 @@ def adaptive_random_error(
     -------
     dict
         ``var`` (per axis: variance), ``tau`` (per axis: correlation time in samples),
-        ``q`` (per axis: local wind random-walk PSD estimate, (m/s)^2/s) and, when the
-        models carry them, ``smoothed`` (per axis: the RTS smoother's variance).
+        ``q`` (per axis: local wind random-walk PSD estimate, (m/s)^2/s; the input of
+        :func:`smoother_random_error`).
     """
     n = model_index.size
     out: dict[str, dict[str, np.ndarray]] = {"var": {}, "tau": {}, "q": {}}
@@ -365,12 +508,6 @@ def adaptive_random_error(
         q = pd.Series(q).ffill().bfill().fillna(0.0).to_numpy()
         var = var_r + q * var_u
         out["var"][axis] = var
-        if all(m.smoother_r is not None for m in models):
-            s_var = np.empty(n)
-            for j, m in enumerate(models):
-                sel = model_index == j
-                s_var[sel] = m.smoother_r[axis] + q[sel] * m.smoother_u[axis]  # type: ignore[index]
-            out.setdefault("smoothed", {})[axis] = s_var
         with np.errstate(invalid="ignore", divide="ignore"):
             out["tau"][axis] = np.where(var > 0, (var_r * tau_r + q * var_u * tau_u) / var, 1.0)
         out["q"][axis] = q
