@@ -60,6 +60,7 @@ from windval.uas.schedule import (
 from windval.uas.uncertainty import (
     adaptive_random_error,
     error_model,
+    heading_noise_covariance,
     smoother_random_error,
     systematic_components,
     velocity_period,
@@ -320,11 +321,18 @@ def drbwindpro(
     cov_xy = np.zeros((n, 2, 2))
     cov_xy[:, 0, 0], cov_xy[:, 1, 1] = var_xy[:, 0], var_xy[:, 1]
     cov_ne = rot @ cov_xy @ rot.transpose(0, 2, 1)
+    cov_psi = heading_noise_covariance(wn, we, noise.measurement_sigma["psi"])
+    cov_ne = cov_ne + cov_psi
     se_speed, se_dir = _speed_direction_se(wn, we, cov_ne)
     tau_x, tau_y = rnd["tau"]["x"] * dt, rnd["tau"]["y"] * dt
     with np.errstate(invalid="ignore", divide="ignore"):
-        tau_n = (c**2 * var_xy[:, 0] * tau_x + s**2 * var_xy[:, 1] * tau_y) / cov_ne[:, 0, 0]
-        tau_e = (s**2 * var_xy[:, 0] * tau_x + c**2 * var_xy[:, 1] * tau_y) / cov_ne[:, 1, 1]
+        # the heading noise is white: correlation time one sample
+        tau_n = (
+            c**2 * var_xy[:, 0] * tau_x + s**2 * var_xy[:, 1] * tau_y + cov_psi[:, 0, 0] * dt
+        ) / cov_ne[:, 0, 0]
+        tau_e = (
+            s**2 * var_xy[:, 0] * tau_x + c**2 * var_xy[:, 1] * tau_y + cov_psi[:, 1, 1] * dt
+        ) / cov_ne[:, 1, 1]
     sources, comps, sys_notes = systematic_components(ac, rates[used], mi, xs[:, 1], xs[:, 0], psi)
     sys_n = np.sqrt(np.sum(comps[:, :, 0] ** 2, axis=1))
     sys_e = np.sqrt(np.sum(comps[:, :, 1] ** 2, axis=1))

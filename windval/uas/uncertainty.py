@@ -65,6 +65,7 @@ __all__ = [
     "adaptive_random_error",
     "smoother_error_covariance",
     "smoother_random_error",
+    "heading_noise_covariance",
     "systematic_components",
     "average_uncertainty",
     "DEFAULT_EXCLUDE",
@@ -437,6 +438,41 @@ def smoother_random_error(
         )
         out[axis] = cov[:, 0, 0]
     return out
+
+
+def heading_noise_covariance(
+    northward: np.ndarray, eastward: np.ndarray, sigma_psi: float
+) -> np.ndarray:
+    """North/east covariance the heading noise adds when the wind is rotated to the Earth.
+
+    The estimate is made in the heading frame and rotated back with the *measured*
+    heading, ``W_N = cos(psi) W_x - sin(psi) W_y``, ``W_E = sin(psi) W_x + cos(psi) W_y``;
+    a heading error ``d psi`` turns it by ``d(W_N, W_E)/d psi = (-W_E, W_N)``, so a white
+    heading noise of ``sigma_psi`` adds ``sigma_psi^2 (-W_E, W_N)(-W_E, W_N)'`` to each
+    sample's covariance: an error across the wind, sample to sample (3 m/s and 1 deg:
+    0.05 m/s, the size of the smoothed estimate's own random error).
+
+    Parameters
+    ----------
+    northward, eastward : ndarray
+        The wind estimate (m/s).
+    sigma_psi : float
+        Heading measurement noise (rad; the descriptor's ``measurement_sigma.psi``).
+
+    Returns
+    -------
+    ndarray, shape (N, 2, 2)
+        Covariance, ``[north, east]`` order ((m/s)^2).
+
+    Examples
+    --------
+    >>> cov = heading_noise_covariance(np.array([0.0]), np.array([3.0]), np.radians(1.0))
+    >>> round(float(np.sqrt(cov[0, 0, 0])), 4)  # m/s across a 3 m/s eastward wind
+    0.0524
+    """
+    d = np.stack([-np.asarray(eastward, float), np.asarray(northward, float)], axis=-1)
+    d = np.where(np.isfinite(d), d, 0.0)
+    return sigma_psi**2 * d[:, :, None] * d[:, None, :]
 
 
 def _centred_mean(x: np.ndarray, n: int) -> np.ndarray:
