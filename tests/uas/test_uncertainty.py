@@ -15,7 +15,12 @@ from windval.uas.drbwindpro import _q_w, drbwindpro
 from windval.uas.kalman import ObserverNoise, estimation_system, kalman_filter
 from windval.uas.models import augmented_model, linear_model, steady_tilt_gains
 from windval.uas.result import QC_FLAGS
-from windval.uas.uncertainty import average_uncertainty, error_model, smoother_error_covariance
+from windval.uas.uncertainty import (
+    average_uncertainty,
+    error_model,
+    heading_noise_covariance,
+    smoother_error_covariance,
+)
 from windval.uas.wind import estimate_wind
 
 
@@ -286,3 +291,51 @@ def test_smoother_error_covariance_equals_the_joint_gaussian_of_a_time_varying_s
     # and the stationary formula of the old error model would have missed: the truth's
     # wind is 4x the filter's in the first half, the variance there is far from its own
     assert np.all(got[2:16, 2, 2] > 1.5 * own[2:16, 2, 2])
+
+
+def test_heading_noise_covariance_is_the_scatter_of_a_wind_turned_by_noisy_headings():
+    """Oracle: the heading-frame wind rotated with many noisy headings (numpy)."""
+    rng = np.random.default_rng(5)
+    wx, wy, psi, sigma = 1.0, -2.5, 0.7, np.radians(1.0)
+    headings = psi + sigma * rng.standard_normal(400_000)
+    wn = np.cos(headings) * wx - np.sin(headings) * wy
+    we = np.sin(headings) * wx + np.cos(headings) * wy
+    scatter = np.cov(np.stack([wn, we]))
+    n0, e0 = np.cos(psi) * wx - np.sin(psi) * wy, np.sin(psi) * wx + np.cos(psi) * wy
+    got = heading_noise_covariance(np.array([n0]), np.array([e0]), sigma)[0]
+    np.testing.assert_allclose(got, scatter, rtol=0.01, atol=0.01 * scatter.max())
+
+
+def test_smoothed_random_error_is_honest_in_climbs(solo):
+    """The miss of issue 9: the smoothed north component in climbs was within 1 SE
+    0.49-0.55 of the time and within 2 SE 0.81-0.87 (the heading noise of the rotation to
+    north/east was left out).  Truth: the linear simulator with a plausible translational
+    part (1.9 deg of tilt per m/s, as in bench_uncertainty.py), a 3 m/s wind from 290 deg,
+    calm and turbulent, 10 -> 80 m at 1 m/s."""
+    plausible = solo
+    for rate in solo.ascent_rates:
+        for name, value in {"X_theta": -9.0, "X_u": -0.3, "Y_phi": 9.0, "Y_v": -0.3}.items():
+            plausible = plausible.with_parameter(rate, name, value)
+    plan = FlightPlan(hover_time=30.0, climb_rate=1.0, top_height=80.0, final_hover=10.0)
+    for seed, turbulence in ((0, False), (1, True)):
+        sim = simulate_flight(
+            plausible,
+            plan,
+            seed=seed,
+            turbulence=turbulence,
+            wind=lambda h: power_law_wind(h, speed_ref=3.0),
+        )
+        est = drbwindpro(
+            plausible, sim.time, sim.roll, sim.pitch, sim.yaw, sim.p, sim.q, sim.r,
+            sim.vn, sim.ve, sim.vd, d_roll=sim.d_roll, d_pitch=sim.d_pitch,
+            throttle=sim.throttle, smooth=True,
+        )  # fmt: skip
+        keep = (sim.time >= 30.0) & ((est.qc & ~np.uint8(QC_FLAGS["input_unknown"])) == 0)
+        assert keep.sum() > 500
+        for truth, value, se in (
+            (sim.wind_east, est.eastward_wind, est.eastward_wind_standard_error),
+            (sim.wind_north, est.northward_wind, est.northward_wind_standard_error),
+        ):
+            z = np.abs(value - truth)[keep] / se[keep]
+            assert 0.58 <= np.mean(z < 1) <= 0.78
+            assert np.mean(z < 2) >= 0.9

@@ -24,6 +24,17 @@ estimate as well and so raise the reported error: it errs towards caution.  The
 random error of an average is smaller by the errors' correlation time, which follows from
 the same recursion (``1 + 2 sum of the autocorrelation`` in samples).
 
+The RTS smoother's random error is the exact error covariance of the smoother with the
+filter's gains when the truth's wind is a random walk of the local intensity ``q``
+(:func:`smoother_error_covariance`: a forward Lyapunov and a backward recursion over the
+flight's own sequence of models and measurement patterns, so model switches, gaps and
+the two ends of the record are exact), :func:`smoother_random_error`.
+
+The estimate is rotated back to north/east with the measured heading, whose noise turns
+it across the wind: :func:`heading_noise_covariance` adds that part (white, one sample
+correlation time) to both the filter's and the smoother's random error.  It is small
+beside the filter's error but about the size of the smoother's at 3 m/s.
+
 Systematic error
 ----------------
 Parameter uncertainty makes a bias shared by a whole segment, not noise.  In a steady
