@@ -339,47 +339,79 @@ def smoother_error_covariance(
     """
     avail = np.asarray(avail, bool)
     big_n, p = avail.shape
+    n = np.asarray(p0).shape[0]
 
     def seq(a: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
         a = np.asarray(a, float)
-        return np.broadcast_to(a, (big_n, *shape)) if a.ndim == len(shape) else a
+        return (np.broadcast_to(a, (big_n, *shape)) if a.ndim == len(shape) else a)[:, None]
 
-    n = np.asarray(p0).shape[0]
-    f, q, qt = seq(f, (n, n)), seq(q, (n, n)), seq(q_true, (n, n))
-    h, r = seq(h, (p, n)), seq(r, (p, p))
+    p0 = np.asarray(p0, float)
+    cov = _smoother_error_batch(
+        seq(f, (n, n)),
+        seq(h, (p, n)),
+        seq(r, (p, p)),
+        seq(q, (n, n)),
+        seq(q_true, (n, n)),
+        avail[:, None],
+        p0[None],
+        (p0 if p0_true is None else np.asarray(p0_true, float))[None],
+    )[:, 0]
     keep = np.arange(n) if states is None else np.asarray(states, int)
+    return cov[:, keep][:, :, keep]
+
+
+def _smoother_error_batch(
+    f: np.ndarray,
+    h: np.ndarray,
+    r: np.ndarray,
+    q: np.ndarray,
+    qt: np.ndarray,
+    avail: np.ndarray,
+    p0: np.ndarray,
+    p0t: np.ndarray,
+) -> np.ndarray:
+    """:func:`smoother_error_covariance` of ``B`` systems at once, shapes ``(N, B, ...)``.
+
+    A missing measurement is a zero row of ``h`` with unit, uncorrelated noise: its gain
+    column is then exactly zero, so every sample has the same shapes (no row selection).
+    """
+    big_n, nb, p, n = h.shape
+    mask = avail[..., None].astype(float)
+    h = h * mask
+    both = mask * np.swapaxes(mask, -1, -2)
+    r = r * both + (1.0 - both) * np.eye(p)
+    tr = np.swapaxes
     eye = np.eye(n)
-    a_seq = np.empty((big_n, n, n))
-    krk = np.empty((big_n, n, n))
-    pf = np.empty((big_n, n, n))  # filter's own a-posteriori covariance
-    pa = np.empty((big_n, n, n))  # actual a-posteriori error covariance
-    pm, pam = np.asarray(p0, float), np.asarray(p0 if p0_true is None else p0_true, float)
+    a_seq = np.empty((big_n, nb, n, n))
+    krk = np.empty((big_n, nb, n, n))
+    pf = np.empty((big_n, nb, n, n))  # filter's own a-posteriori covariance
+    pa = np.empty((big_n, nb, n, n))  # actual a-posteriori error covariance
+    pm_next = np.empty((big_n, nb, n, n))
+    pm, pam = p0, p0t
     for k in range(big_n):
-        rows = np.flatnonzero(avail[k])
-        if rows.size:
-            hk, rk = h[k][rows], r[k][np.ix_(rows, rows)]
-            gain = np.linalg.solve(hk @ pm @ hk.T + rk, hk @ pm).T
-            a = eye - gain @ hk
-            kr = gain @ rk @ gain.T
-        else:
-            a, kr = eye, np.zeros((n, n))
-        a_seq[k], krk[k] = a, kr
+        hk, ft = h[k], tr(f[k], -1, -2)
+        hp = hk @ pm
+        gain = tr(np.linalg.solve(hp @ tr(hk, -1, -2) + r[k], hp), -1, -2)
+        a = eye - gain @ hk
+        a_seq[k], krk[k] = a, gain @ r[k] @ tr(gain, -1, -2)
         pf[k] = a @ pm
-        pa[k] = a @ pam @ a.T + kr
-        pm = f[k] @ pf[k] @ f[k].T + q[k]
-        pam = f[k] @ pa[k] @ f[k].T + qt[k]
-    out = np.empty((big_n, keep.size, keep.size))
-    g, acc = eye, np.zeros((n, n))
-    out[-1] = pa[-1][np.ix_(keep, keep)]
+        pa[k] = a @ pam @ tr(a, -1, -2) + krk[k]
+        pm = pm_next[k] = f[k] @ pf[k] @ ft + q[k]
+        pam = f[k] @ pa[k] @ ft + qt[k]
+    # RTS gains C_k = P+_k F_k' (P-_{k+1})^-1, all at once
+    fp = f @ pf
+    c = tr(np.linalg.solve(pm_next, fp), -1, -2)
+    out = np.empty((big_n, nb, n, n))
+    out[-1] = pa[-1]
+    g, acc = np.broadcast_to(eye, (nb, n, n)), np.zeros((nb, n, n))
     for k in range(big_n - 2, -1, -1):
-        fp = f[k] @ pf[k]
-        pm_next = fp @ f[k].T + q[k]
-        c = np.linalg.solve(pm_next, fp).T  # P+ f' (P-_{k+1})^-1
+        ck = c[k]
         m = eye - g @ a_seq[k + 1]
-        acc = c @ (m @ qt[k] @ m.T + g @ krk[k + 1] @ g.T + acc) @ c.T
-        g = eye - c @ m @ f[k]
-        cov = g @ pa[k] @ g.T + acc
-        out[k] = cov[np.ix_(keep, keep)]
+        acc = (
+            ck @ (m @ qt[k] @ tr(m, -1, -2) + g @ krk[k + 1] @ tr(g, -1, -2) + acc) @ tr(ck, -1, -2)
+        )
+        g = eye - ck @ m @ f[k]
+        out[k] = g @ pa[k] @ tr(g, -1, -2) + acc
     return out
 
 
@@ -436,19 +468,24 @@ def smoother_random_error(
     h_all = np.stack([s.H for s in systems])
     r_all = np.stack([s.R for s in systems])
     qf_all = np.stack([s.Q for s in systems])
-    out: dict[str, np.ndarray] = {}
-    for axis, (si, oi, wi, _) in _CHANNELS.items():
-        ix = np.ix_(si, si)
-        f = f_all[:, si][:, :, si][mi]
-        h = h_all[:, oi][:, :, si][mi]
-        r = r_all[:, oi][:, :, oi][mi]
-        qf = qf_all[:, si][:, :, si][mi]
-        qt = np.asarray(q[axis], float)[:, None, None] * q_unit[:, si][:, :, si][mi]
-        cov = smoother_error_covariance(
-            f, h, r, qf, qt, avail[:, oi], np.asarray(p0, float)[ix], states=[wi]
+    parts: list[tuple[np.ndarray, ...]] = []
+    for axis, (si, oi, _, _) in _CHANNELS.items():
+        parts.append(
+            (
+                f_all[:, si][:, :, si][mi],
+                h_all[:, oi][:, :, si][mi],
+                r_all[:, oi][:, :, oi][mi],
+                qf_all[:, si][:, :, si][mi],
+                np.asarray(q[axis], float)[:, None, None] * q_unit[:, si][:, :, si][mi],
+                np.asarray(avail, bool)[:, oi],
+                np.asarray(p0, float)[np.ix_(si, si)],
+            )
         )
-        out[axis] = cov[:, 0, 0]
-    return out
+    cols = list(zip(*parts, strict=True))
+    f, h, r, qf, qt, av = (np.stack(x, axis=1) for x in cols[:6])
+    pm0 = np.stack(cols[6])
+    cov = _smoother_error_batch(f, h, r, qf, qt, av, pm0, pm0)
+    return {axis: cov[:, b, wi, wi] for b, (axis, (_, _, wi, _)) in enumerate(_CHANNELS.items())}
 
 
 def heading_noise_covariance(
