@@ -16,6 +16,7 @@ from windval.uas.kalman import ObserverNoise, estimation_system, kalman_filter
 from windval.uas.models import augmented_model, linear_model, steady_tilt_gains
 from windval.uas.result import QC_FLAGS
 from windval.uas.uncertainty import (
+    DEFAULT_EXCLUDE,
     average_uncertainty,
     error_model,
     heading_noise_covariance,
@@ -167,6 +168,17 @@ def test_average_uncertainty_separates_random_and_systematic(solo, tmp_path):
     assert np.all(err[full] < 2 * means.eastward_wind_standard_error.values[full])
     assert means["wind_speed_standard_error"].attrs["units"] == "m s-1"
     assert contract.validate(means) == []
+    # samples on the ground sense no wind: 60-80 s marked not_airborne leave the second
+    # window's mean to the airborne 80-120 s
+    secs = (w.time.values - w.time.values[0]) / np.timedelta64(1, "s")
+    grounded = w.copy()
+    qc = grounded["qc_eastward_wind"].values.copy()
+    qc[(secs >= 60) & (secs < 80)] |= QC_FLAGS["not_airborne"]
+    grounded["qc_eastward_wind"].values = qc
+    before = contract.qc_mask(w, "eastward_wind", list(DEFAULT_EXCLUDE)).values
+    sel = (secs >= 80) & (secs < 120) & ~before
+    got = average_uncertainty(grounded, 60.0).eastward_wind.values[1]
+    assert got == pytest.approx(float(np.mean(w.eastward_wind.values[sel])), rel=1e-12)
     with pytest.raises(DataError, match="lacks"):
         average_uncertainty(estimate_wind(ds, method="steady"), 60.0)
 

@@ -89,6 +89,8 @@ DEFAULT_EXCLUDE: tuple[str, ...] = (
     "model_switch_transient",
     "velocity_gap",
     "translation",
+    "not_airborne",
+    "forward_flight",
 )
 
 # channel of each horizontal axis in the reduced 12-state model:
