@@ -15,7 +15,13 @@ from windval.uas.drbwindpro import _q_w, drbwindpro
 from windval.uas.kalman import ObserverNoise, estimation_system, kalman_filter
 from windval.uas.models import augmented_model, linear_model, steady_tilt_gains
 from windval.uas.result import QC_FLAGS
-from windval.uas.uncertainty import average_uncertainty, error_model
+from windval.uas.uncertainty import (
+    DEFAULT_EXCLUDE,
+    average_uncertainty,
+    error_model,
+    heading_noise_covariance,
+    smoother_error_covariance,
+)
 from windval.uas.wind import estimate_wind
 
 
@@ -162,6 +168,17 @@ def test_average_uncertainty_separates_random_and_systematic(solo, tmp_path):
     assert np.all(err[full] < 2 * means.eastward_wind_standard_error.values[full])
     assert means["wind_speed_standard_error"].attrs["units"] == "m s-1"
     assert contract.validate(means) == []
+    # samples on the ground sense no wind: 60-80 s marked not_airborne leave the second
+    # window's mean to the airborne 80-120 s
+    secs = (w.time.values - w.time.values[0]) / np.timedelta64(1, "s")
+    grounded = w.copy()
+    qc = grounded["qc_eastward_wind"].values.copy()
+    qc[(secs >= 60) & (secs < 80)] |= QC_FLAGS["not_airborne"]
+    grounded["qc_eastward_wind"].values = qc
+    before = contract.qc_mask(w, "eastward_wind", list(DEFAULT_EXCLUDE)).values
+    sel = (secs >= 80) & (secs < 120) & ~before
+    got = average_uncertainty(grounded, 60.0).eastward_wind.values[1]
+    assert got == pytest.approx(float(np.mean(w.eastward_wind.values[sel])), rel=1e-12)
     with pytest.raises(DataError, match="lacks"):
         average_uncertainty(estimate_wind(ds, method="steady"), 60.0)
 
@@ -208,3 +225,129 @@ def test_attitude_trim_is_applied(solo):
     trimmed.conventions.attitude_trim["theta"] = Quantity(value=1.0, units="deg")
     fixed = drbwindpro(trimmed, *args, d_roll=0 * one, d_pitch=0 * one)
     assert abs(fixed.northward_wind[-1]) < 1e-3
+
+
+def _brute_force_smoother_error(f, h, r, q_filter, q_true, avail, p0, p0_true):
+    """Exact smoothed-error covariance from the joint Gaussian (no recursion at all).
+
+    The RTS smoother is the conditional mean of the states given every measurement under
+    the filter's model: ``x_hat = S_xz S_zz^-1 z`` with ``S`` the joint covariance of
+    the stacked states and the available measurements that model implies.  The truth has
+    the other process noise, so the error ``(L H - I) x + L v`` has the covariance
+    ``(L H - I) S_xx_true (L H - I)' + L R L'``.
+    """
+    n_t, n = len(f), p0.shape[0]
+
+    def state_cov(q, p_init):
+        # x_k = Phi_k0 x_0 + sum_j Phi_k(j+1) w_j: the map from [x_0, w_0 .. w_{N-2}]
+        t = np.zeros((n_t * n, n_t * n))
+        for k in range(n_t):
+            phi = np.eye(n)
+            for j in range(k - 1, -1, -1):
+                t[k * n : (k + 1) * n, (j + 1) * n : (j + 2) * n] = phi
+                phi = phi @ f[j]
+            t[k * n : (k + 1) * n, :n] = phi
+        src = np.zeros((n_t * n, n_t * n))
+        src[:n, :n] = p_init
+        for j in range(n_t - 1):
+            src[(j + 1) * n : (j + 2) * n, (j + 1) * n : (j + 2) * n] = q[j]
+        return t @ src @ t.T
+
+    rows = [(k, i) for k in range(n_t) for i in range(h[k].shape[0]) if avail[k, i]]
+    big_h = np.zeros((len(rows), n_t * n))
+    big_r = np.zeros((len(rows), len(rows)))
+    for a, (k, i) in enumerate(rows):
+        big_h[a, k * n : (k + 1) * n] = h[k][i]
+        for b, (k2, i2) in enumerate(rows):
+            if k2 == k:
+                big_r[a, b] = r[k][i, i2]
+    sxx = state_cov(q_filter, p0)
+    gain = np.linalg.solve(big_h @ sxx @ big_h.T + big_r, big_h @ sxx).T
+    m = gain @ big_h - np.eye(n_t * n)
+    cov = m @ state_cov(q_true, p0_true) @ m.T + gain @ big_r @ gain.T
+    return np.stack([cov[k * n : (k + 1) * n, k * n : (k + 1) * n] for k in range(n_t)])
+
+
+def test_smoother_error_covariance_equals_the_joint_gaussian_of_a_time_varying_system():
+    """Two models switching, a measurement missing on most samples, a mistuned filter
+    (its wind noise 4x too small) and a wrong initial covariance: the recursion of
+    windval must equal the brute-force covariance at every sample, ends included."""
+    rng = np.random.default_rng(3)
+    n_t, n = 36, 3
+    models = []
+    for _ in range(2):
+        a = np.eye(n) + 0.1 * rng.standard_normal((n, n))
+        a[2] = [0.0, 0.0, 1.0]  # a random-walk state, like the wind
+        models.append(a)
+    which = (np.arange(n_t) // 9) % 2
+    f = np.stack([models[i] for i in which])
+    h = np.stack([np.array([[1.0, 0.0, 0.0], [0.3, 1.0, 0.5]])] * n_t)
+    r = np.stack([np.diag([0.2, 0.5])] * n_t)
+    avail = np.ones((n_t, 2), bool)
+    avail[np.arange(n_t) % 3 != 0, 1] = False  # "GPS" every third sample
+    avail[20:24] = False  # a gap: prediction only
+    base = np.diag([0.01, 0.02, 0.0])
+    unit = np.diag([0.0, 0.0, 1.0])
+    q_filter = np.stack([base + 0.05 * unit] * n_t)
+    q_true = np.stack([base + (0.2 if k < 18 else 0.0) * unit for k in range(n_t)])
+    p0 = np.diag([0.3, 0.3, 1.0])
+    p0_true = np.diag([0.5, 0.1, 2.0])
+    got = smoother_error_covariance(f, h, r, q_filter, q_true, avail, p0, p0_true)
+    want = _brute_force_smoother_error(f, h, r, q_filter, q_true, avail, p0, p0_true)
+    np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-7)  # the stacked solve: ~1e-8
+    # the smoother's own covariance is the special case q_true = q (and a right P0)
+    own = smoother_error_covariance(f, h, r, q_filter, q_filter, avail, p0)
+    np.testing.assert_allclose(
+        own, _brute_force_smoother_error(f, h, r, q_filter, q_filter, avail, p0, p0), atol=1e-7
+    )
+    # and the stationary formula of the old error model would have missed: the truth's
+    # wind is 4x the filter's in the first half, the variance there is far from its own
+    assert np.all(got[2:16, 2, 2] > 1.5 * own[2:16, 2, 2])
+
+
+def test_heading_noise_covariance_is_the_scatter_of_a_wind_turned_by_noisy_headings():
+    """Oracle: the heading-frame wind rotated with many noisy headings (numpy)."""
+    rng = np.random.default_rng(5)
+    wx, wy, psi, sigma = 1.0, -2.5, 0.7, np.radians(1.0)
+    headings = psi + sigma * rng.standard_normal(400_000)
+    wn = np.cos(headings) * wx - np.sin(headings) * wy
+    we = np.sin(headings) * wx + np.cos(headings) * wy
+    scatter = np.cov(np.stack([wn, we]))
+    n0, e0 = np.cos(psi) * wx - np.sin(psi) * wy, np.sin(psi) * wx + np.cos(psi) * wy
+    got = heading_noise_covariance(np.array([n0]), np.array([e0]), sigma)[0]
+    np.testing.assert_allclose(got, scatter, rtol=0.01, atol=0.01 * scatter.max())
+
+
+def test_smoothed_random_error_is_honest_in_climbs(solo):
+    """The miss of issue 9: the smoothed north component in climbs was within 1 SE
+    0.49-0.55 of the time and within 2 SE 0.81-0.87 (the heading noise of the rotation to
+    north/east was left out).  Truth: the linear simulator with a plausible translational
+    part (1.9 deg of tilt per m/s, as in bench_uncertainty.py), a 3 m/s wind from 290 deg,
+    calm and turbulent, 10 -> 80 m at 1 m/s."""
+    plausible = solo
+    for rate in solo.ascent_rates:
+        for name, value in {"X_theta": -9.0, "X_u": -0.3, "Y_phi": 9.0, "Y_v": -0.3}.items():
+            plausible = plausible.with_parameter(rate, name, value)
+    plan = FlightPlan(hover_time=30.0, climb_rate=1.0, top_height=80.0, final_hover=10.0)
+    for seed, turbulence in ((0, False), (1, True)):
+        sim = simulate_flight(
+            plausible,
+            plan,
+            seed=seed,
+            turbulence=turbulence,
+            wind=lambda h: power_law_wind(h, speed_ref=3.0),
+        )
+        est = drbwindpro(
+            plausible, sim.time, sim.roll, sim.pitch, sim.yaw, sim.p, sim.q, sim.r,
+            sim.vn, sim.ve, sim.vd, d_roll=sim.d_roll, d_pitch=sim.d_pitch,
+            throttle=sim.throttle, smooth=True,
+        )  # fmt: skip
+        keep = (sim.time >= 30.0) & ((est.qc & ~np.uint8(QC_FLAGS["input_unknown"])) == 0)
+        assert keep.sum() > 500
+        for truth, value, se in (
+            (sim.wind_east, est.eastward_wind, est.eastward_wind_standard_error),
+            (sim.wind_north, est.northward_wind, est.northward_wind_standard_error),
+        ):
+            z = np.abs(value - truth)[keep] / se[keep]
+            assert 0.58 <= np.mean(z < 1) <= 0.78
+            assert np.mean(z < 2) >= 0.9

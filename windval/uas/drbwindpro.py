@@ -60,6 +60,8 @@ from windval.uas.schedule import (
 from windval.uas.uncertainty import (
     adaptive_random_error,
     error_model,
+    heading_noise_covariance,
+    smoother_random_error,
     systematic_components,
     velocity_period,
 )
@@ -294,7 +296,7 @@ def drbwindpro(
     t63_max = max(max(v) for v in t63.values())
     lag = int(np.ceil(_STRUCTURE_LAG * t63_max / dt))
     models = [
-        error_model(sysd, aug, noise, period, lag=lag, smoother=smooth)
+        error_model(sysd, aug, noise, period, lag=lag)
         for sysd, aug in zip(systems, augs, strict=True)
     ]
     last = np.maximum.accumulate(np.where(have_v, np.arange(n), -1))
@@ -308,18 +310,29 @@ def drbwindpro(
     var_xy[gap_now] = np.maximum(var_xy[gap_now], model_var[gap_now])
     if smooth:
         assert res.var_smooth is not None
-        smoothed = np.stack([rnd["smoothed"]["x"], rnd["smoothed"]["y"]], axis=-1)
+        exact = smoother_random_error(
+            systems, augs, noise, mi, np.isfinite(z), rnd["q"],
+            initial_covariance(systems, z, mi) if p0 is None else p0,
+        )  # fmt: skip
+        smoothed = np.stack([exact["x"], exact["y"]], axis=-1)
         # in gaps the smoother's own covariance (it interpolates across them)
         smooth_model = np.stack([res.var_smooth[:, wx_i], res.var_smooth[:, wy_i]], -1)
         var_xy = np.where(gap_now[:, None], np.maximum(smoothed, smooth_model), smoothed)
     cov_xy = np.zeros((n, 2, 2))
     cov_xy[:, 0, 0], cov_xy[:, 1, 1] = var_xy[:, 0], var_xy[:, 1]
     cov_ne = rot @ cov_xy @ rot.transpose(0, 2, 1)
+    cov_psi = heading_noise_covariance(wn, we, noise.measurement_sigma["psi"])
+    cov_ne = cov_ne + cov_psi
     se_speed, se_dir = _speed_direction_se(wn, we, cov_ne)
     tau_x, tau_y = rnd["tau"]["x"] * dt, rnd["tau"]["y"] * dt
     with np.errstate(invalid="ignore", divide="ignore"):
-        tau_n = (c**2 * var_xy[:, 0] * tau_x + s**2 * var_xy[:, 1] * tau_y) / cov_ne[:, 0, 0]
-        tau_e = (s**2 * var_xy[:, 0] * tau_x + c**2 * var_xy[:, 1] * tau_y) / cov_ne[:, 1, 1]
+        # the heading noise is white: correlation time one sample
+        tau_n = (
+            c**2 * var_xy[:, 0] * tau_x + s**2 * var_xy[:, 1] * tau_y + cov_psi[:, 0, 0] * dt
+        ) / cov_ne[:, 0, 0]
+        tau_e = (
+            s**2 * var_xy[:, 0] * tau_x + c**2 * var_xy[:, 1] * tau_y + cov_psi[:, 1, 1] * dt
+        ) / cov_ne[:, 1, 1]
     sources, comps, sys_notes = systematic_components(ac, rates[used], mi, xs[:, 1], xs[:, 0], psi)
     sys_n = np.sqrt(np.sum(comps[:, :, 0] ** 2, axis=1))
     sys_e = np.sqrt(np.sum(comps[:, :, 1] ** 2, axis=1))

@@ -24,6 +24,17 @@ estimate as well and so raise the reported error: it errs towards caution.  The
 random error of an average is smaller by the errors' correlation time, which follows from
 the same recursion (``1 + 2 sum of the autocorrelation`` in samples).
 
+The RTS smoother's random error is the exact error covariance of the smoother with the
+filter's gains when the truth's wind is a random walk of the local intensity ``q``
+(:func:`smoother_error_covariance`: a forward Lyapunov and a backward recursion over the
+flight's own sequence of models and measurement patterns, so model switches, gaps and
+the two ends of the record are exact), :func:`smoother_random_error`.
+
+The estimate is rotated back to north/east with the measured heading, whose noise turns
+it across the wind: :func:`heading_noise_covariance` adds that part (white, one sample
+correlation time) to both the filter's and the smoother's random error.  It is small
+beside the filter's error but about the size of the smoother's at 3 m/s.
+
 Systematic error
 ----------------
 Parameter uncertainty makes a bias shared by a whole segment, not noise.  In a steady
@@ -55,7 +66,7 @@ import xarray as xr
 from windval import contract
 from windval.config.aircraft import Aircraft
 from windval.errors import DataError
-from windval.uas.kalman import DiscreteSystem, ObserverNoise, estimation_system, kalman_filter
+from windval.uas.kalman import DiscreteSystem, ObserverNoise, estimation_system
 from windval.uas.models import linear_model, steady_tilt_gains
 from windval.uas.result import QC_FLAGS, _speed_direction_se
 
@@ -63,6 +74,9 @@ __all__ = [
     "ErrorModel",
     "error_model",
     "adaptive_random_error",
+    "smoother_error_covariance",
+    "smoother_random_error",
+    "heading_noise_covariance",
     "systematic_components",
     "average_uncertainty",
     "DEFAULT_EXCLUDE",
@@ -75,6 +89,8 @@ DEFAULT_EXCLUDE: tuple[str, ...] = (
     "model_switch_transient",
     "velocity_gap",
     "translation",
+    "not_airborne",
+    "forward_flight",
 )
 
 # channel of each horizontal axis in the reduced 12-state model:
@@ -108,9 +124,6 @@ class ErrorModel:
         ``E[(W_{k+L} - W_k)^2] = structure_r + q structure_u``), phase-averaged.
     lag : int
         That lag (samples).
-    smoother_r, smoother_u : dict of str to float or None
-        The RTS smoother's actual wind-error variance, noise part and per unit PSD
-        (phase-averaged; by a seeded simulation of the model, see :func:`error_model`).
     """
 
     period: int
@@ -122,8 +135,6 @@ class ErrorModel:
     structure_r: dict[str, float]
     structure_u: dict[str, float]
     lag: int
-    smoother_r: dict[str, float] | None = None
-    smoother_u: dict[str, float] | None = None
 
 
 def velocity_period(have_velocity: np.ndarray) -> int:
@@ -146,7 +157,6 @@ def error_model(
     *,
     lag: int = 1,
     max_steps: int = 20000,
-    smoother: bool = False,
 ) -> ErrorModel:
     """The actual-error recursions of the filter of one model (see the module docstring).
 
@@ -162,11 +172,6 @@ def error_model(
         Samples per velocity fix.
     lag : int
         Lag of the structure function of :func:`adaptive_random_error` (samples).
-    smoother : bool
-        Also give the RTS smoother's actual error variances.  They have no simple
-        recursion with a mistuned model, so they are measured: the model itself is
-        simulated (seeded, 6000 samples) once with measurement noise only and once with a
-        unit random-walk wind only, and smoothed with the filter's gains.
 
     Returns
     -------
@@ -253,10 +258,7 @@ def error_model(
         out["tu"][axis] = np.maximum(tu, 1.0)
         out["sr"][axis] = float(np.mean(s_r))
         out["su"][axis] = float(np.mean(s_u))
-    smoothed = _smoother_variances(system, q_unit, period) if smoother else (None, None)
     return ErrorModel(
-        smoother_r=smoothed[0],
-        smoother_u=smoothed[1],
         period=period,
         wind_r=out["wr"],  # type: ignore[arg-type]
         wind_u=out["wu"],  # type: ignore[arg-type]
@@ -269,31 +271,258 @@ def error_model(
     )
 
 
-def _smoother_variances(
-    system: DiscreteSystem, q_unit: np.ndarray, period: int, n: int = 6000
-) -> tuple[dict[str, float], dict[str, float]]:
-    rng = np.random.default_rng(20240601)
-    m = system.F.shape[0]
-    r_sd = np.sqrt(np.diag(system.R))
-    chol = np.linalg.cholesky(q_unit + 1e-14 * np.eye(m))
-    out_r: dict[str, float] = {}
-    out_u: dict[str, float] = {}
-    for part, dest in (("r", out_r), ("u", out_u)):
-        x = np.zeros(m)
-        xs = np.empty((n, m))
-        zs = np.empty((n, system.H.shape[0]))
-        for k in range(n):
-            xs[k] = x
-            zs[k] = system.H @ x + (r_sd * rng.standard_normal(r_sd.size) if part == "r" else 0.0)
-            if k % period:
-                zs[k, 3:6] = np.nan
-            x = system.F @ x + (chol @ rng.standard_normal(m) if part == "u" else 0.0)
-        est = kalman_filter(system, zs, x0=xs[0], smooth=True)
-        assert est.x_smooth is not None
-        for axis, i in (("x", 9), ("y", 10)):
-            err = est.x_smooth[n // 10 : -n // 10, i] - xs[n // 10 : -n // 10, i]
-            dest[axis] = float(np.mean(err**2))
-    return out_r, out_u
+def smoother_error_covariance(
+    f: np.ndarray,
+    h: np.ndarray,
+    r: np.ndarray,
+    q: np.ndarray,
+    q_true: np.ndarray,
+    avail: np.ndarray,
+    p0: np.ndarray,
+    p0_true: np.ndarray | None = None,
+    *,
+    states: Sequence[int] | None = None,
+) -> np.ndarray:
+    """Actual error covariance of the RTS smoother of a time-varying, mistuned model.
+
+    The filter and smoother run with the model's own process noise ``q`` (their gains);
+    the truth has the process noise ``q_true`` (and the same measurement noise ``r``).
+    With the estimate minus the truth as the error, the filter's a-posteriori error obeys
+    ``e_{k+1} = A_{k+1} (F_k e_k - w_k) + K_{k+1} v_{k+1}`` (``A = I - K h``) and the
+    smoother's ``s_k = (I - C_k F_k) e_k + C_k w_k + C_k s_{k+1}`` (``C_k`` the RTS gain).
+    Writing ``s_k = G_k e_k + eta_k`` with ``eta_k`` a function of the noise after ``k``
+    only (so independent of ``e_k``) gives the exact backward recursions
+
+        G_k = I - C_k (I - G_{k+1} A_{k+1}) F_k,
+        N_k = C_k [M q_true,k M' + G_{k+1} K_{k+1} R_{k+1} K_{k+1}' G_{k+1}' + N_{k+1}] C_k',
+
+    ``M = I - G_{k+1} A_{k+1}``, ``G_{N-1} = I``, ``N_{N-1} = 0``, and
+    ``Cov(s_k) = G_k P_k G_k' + N_k`` with ``P_k`` the filter's actual a-posteriori error
+    covariance (its forward Lyapunov recursion).  With ``q_true = q`` this is the
+    smoother's own covariance.  Model switches, missing measurements and the first and
+    last samples are exact: nothing is assumed stationary.
+
+    Parameters
+    ----------
+    f : ndarray, shape (N, n, n) or (n, n)
+        Transition from sample ``k`` to ``k + 1``.
+    h : ndarray, shape (N, p, n) or (p, n)
+    r : ndarray, shape (N, p, p) or (p, p)
+    q : ndarray, shape (N, n, n) or (n, n)
+        The filter's process noise of the transition ``k -> k + 1``.
+    q_true : ndarray, shape (N, n, n) or (n, n)
+        The truth's process noise.
+    avail : ndarray of bool, shape (N, p)
+        Which measurements sample ``k`` has.
+    p0 : ndarray, shape (n, n)
+        The filter's a-priori covariance of the first sample.
+    p0_true : ndarray, optional
+        The actual a-priori error covariance of the first sample (default ``p0``).
+    states : sequence of int, optional
+        Return only these states' block (default all).
+
+    Returns
+    -------
+    ndarray, shape (N, m, m)
+        The smoothed error covariance per sample.
+
+    Examples
+    --------
+    A random walk seen with unit noise, the filter tuned for ``q = 0.1``, the truth at
+    ``q = 0.4``:
+
+    >>> import numpy as np
+    >>> n = 50
+    >>> cov = smoother_error_covariance(
+    ...     np.eye(1), np.eye(1), np.eye(1), 0.1 * np.eye(1), 0.4 * np.eye(1),
+    ...     np.ones((n, 1), bool), np.eye(1))
+    >>> cov.shape
+    (50, 1, 1)
+    """
+    avail = np.asarray(avail, bool)
+    big_n, p = avail.shape
+    n = np.asarray(p0).shape[0]
+
+    def seq(a: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+        a = np.asarray(a, float)
+        return (np.broadcast_to(a, (big_n, *shape)) if a.ndim == len(shape) else a)[:, None]
+
+    p0 = np.asarray(p0, float)
+    cov = _smoother_error_batch(
+        seq(f, (n, n)),
+        seq(h, (p, n)),
+        seq(r, (p, p)),
+        seq(q, (n, n)),
+        seq(q_true, (n, n)),
+        avail[:, None],
+        p0[None],
+        (p0 if p0_true is None else np.asarray(p0_true, float))[None],
+    )[:, 0]
+    keep = np.arange(n) if states is None else np.asarray(states, int)
+    return cov[:, keep][:, :, keep]
+
+
+def _smoother_error_batch(
+    f: np.ndarray,
+    h: np.ndarray,
+    r: np.ndarray,
+    q: np.ndarray,
+    qt: np.ndarray,
+    avail: np.ndarray,
+    p0: np.ndarray,
+    p0t: np.ndarray,
+) -> np.ndarray:
+    """:func:`smoother_error_covariance` of ``B`` systems at once, shapes ``(N, B, ...)``.
+
+    A missing measurement is a zero row of ``h`` with unit, uncorrelated noise: its gain
+    column is then exactly zero, so every sample has the same shapes (no row selection).
+    """
+    big_n, nb, p, n = h.shape
+    mask = avail[..., None].astype(float)
+    h = h * mask
+    both = mask * np.swapaxes(mask, -1, -2)
+    r = r * both + (1.0 - both) * np.eye(p)
+    tr = np.swapaxes
+    eye = np.eye(n)
+    a_seq = np.empty((big_n, nb, n, n))
+    krk = np.empty((big_n, nb, n, n))
+    pf = np.empty((big_n, nb, n, n))  # filter's own a-posteriori covariance
+    pa = np.empty((big_n, nb, n, n))  # actual a-posteriori error covariance
+    pm_next = np.empty((big_n, nb, n, n))
+    pm, pam = p0, p0t
+    for k in range(big_n):
+        hk, ft = h[k], tr(f[k], -1, -2)
+        hp = hk @ pm
+        gain = tr(np.linalg.solve(hp @ tr(hk, -1, -2) + r[k], hp), -1, -2)
+        a = eye - gain @ hk
+        a_seq[k], krk[k] = a, gain @ r[k] @ tr(gain, -1, -2)
+        pf[k] = a @ pm
+        pa[k] = a @ pam @ tr(a, -1, -2) + krk[k]
+        pm = pm_next[k] = f[k] @ pf[k] @ ft + q[k]
+        pam = f[k] @ pa[k] @ ft + qt[k]
+    # RTS gains C_k = P+_k F_k' (P-_{k+1})^-1, all at once
+    fp = f @ pf
+    c = tr(np.linalg.solve(pm_next, fp), -1, -2)
+    out = np.empty((big_n, nb, n, n))
+    out[-1] = pa[-1]
+    g, acc = np.broadcast_to(eye, (nb, n, n)), np.zeros((nb, n, n))
+    for k in range(big_n - 2, -1, -1):
+        ck = c[k]
+        m = eye - g @ a_seq[k + 1]
+        acc = (
+            ck @ (m @ qt[k] @ tr(m, -1, -2) + g @ krk[k + 1] @ tr(g, -1, -2) + acc) @ tr(ck, -1, -2)
+        )
+        g = eye - ck @ m @ f[k]
+        out[k] = g @ pa[k] @ tr(g, -1, -2) + acc
+    return out
+
+
+def smoother_random_error(
+    systems: Sequence[DiscreteSystem],
+    augs: Sequence[object],
+    noise: ObserverNoise,
+    model_index: np.ndarray,
+    avail: np.ndarray,
+    q: dict[str, np.ndarray],
+    p0: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """Per-sample random-error variance of the RTS-smoothed heading-frame wind (x, y).
+
+    :func:`smoother_error_covariance` on each horizontal channel of the scheduled models,
+    with the filter's gains (its own ``Q``) and a truth whose wind is a random walk of the
+    local intensity ``q`` of :func:`adaptive_random_error`, sample by sample.
+
+    Parameters
+    ----------
+    systems : sequence of DiscreteSystem
+        The filter's discretised models (reduced form), indexed by ``model_index``.
+    augs : sequence of windval.uas.models.AugmentedModel
+        Their augmented models (for the unit wind noise).
+    noise : ObserverNoise
+        Measurement noise (the actual one is assumed to be the descriptor's).
+    model_index : ndarray of int, shape (N,)
+    avail : ndarray of bool, shape (N, 9)
+        Which outputs ``[phi theta psi Vx Vy Vz p q r]`` each sample has.
+    q : dict
+        ``"x"``, ``"y"``: local wind random-walk PSD per sample ((m/s)^2/s).
+    p0 : ndarray, shape (12, 12)
+        The filter's initial a-priori covariance
+        (:func:`windval.uas.kalman.initial_covariance` unless the caller gave one).
+
+    Returns
+    -------
+    dict
+        ``"x"``, ``"y"``: variance per sample ((m/s)^2).
+    """
+    zero = ObserverNoise(
+        measurement_sigma=noise.measurement_sigma,
+        process_psd={"position": 0.0, "attitude": 0.0, "velocity": 0.0, "rates": 0.0},
+        wind_vertical_ratio=noise.wind_vertical_ratio,
+    )
+    mi = np.asarray(model_index, np.int64)
+    q_unit = np.stack(
+        [
+            estimation_system(aug, zero, 1.0).discretize(s.dt).Q
+            for s, aug in zip(systems, augs, strict=True)
+        ]
+    )
+    f_all = np.stack([s.F for s in systems])
+    h_all = np.stack([s.H for s in systems])
+    r_all = np.stack([s.R for s in systems])
+    qf_all = np.stack([s.Q for s in systems])
+    parts: list[tuple[np.ndarray, ...]] = []
+    for axis, (si, oi, _, _) in _CHANNELS.items():
+        parts.append(
+            (
+                f_all[:, si][:, :, si][mi],
+                h_all[:, oi][:, :, si][mi],
+                r_all[:, oi][:, :, oi][mi],
+                qf_all[:, si][:, :, si][mi],
+                np.asarray(q[axis], float)[:, None, None] * q_unit[:, si][:, :, si][mi],
+                np.asarray(avail, bool)[:, oi],
+                np.asarray(p0, float)[np.ix_(si, si)],
+            )
+        )
+    cols = list(zip(*parts, strict=True))
+    f, h, r, qf, qt, av = (np.stack(x, axis=1) for x in cols[:6])
+    pm0 = np.stack(cols[6])
+    cov = _smoother_error_batch(f, h, r, qf, qt, av, pm0, pm0)
+    return {axis: cov[:, b, wi, wi] for b, (axis, (_, _, wi, _)) in enumerate(_CHANNELS.items())}
+
+
+def heading_noise_covariance(
+    northward: np.ndarray, eastward: np.ndarray, sigma_psi: float
+) -> np.ndarray:
+    """North/east covariance the heading noise adds when the wind is rotated to the Earth.
+
+    The estimate is made in the heading frame and rotated back with the *measured*
+    heading, ``W_N = cos(psi) W_x - sin(psi) W_y``, ``W_E = sin(psi) W_x + cos(psi) W_y``;
+    a heading error ``d psi`` turns it by ``d(W_N, W_E)/d psi = (-W_E, W_N)``, so a white
+    heading noise of ``sigma_psi`` adds ``sigma_psi^2 (-W_E, W_N)(-W_E, W_N)'`` to each
+    sample's covariance: an error across the wind, sample to sample (3 m/s and 1 deg:
+    0.05 m/s, the size of the smoothed estimate's own random error).
+
+    Parameters
+    ----------
+    northward, eastward : ndarray
+        The wind estimate (m/s).
+    sigma_psi : float
+        Heading measurement noise (rad; the descriptor's ``measurement_sigma.psi``).
+
+    Returns
+    -------
+    ndarray, shape (N, 2, 2)
+        Covariance, ``[north, east]`` order ((m/s)^2).
+
+    Examples
+    --------
+    >>> cov = heading_noise_covariance(np.array([0.0]), np.array([3.0]), np.radians(1.0))
+    >>> round(float(np.sqrt(cov[0, 0, 0])), 4)  # m/s across a 3 m/s eastward wind
+    0.0524
+    """
+    d = np.stack([-np.asarray(eastward, float), np.asarray(northward, float)], axis=-1)
+    d = np.where(np.isfinite(d), d, 0.0)
+    return sigma_psi**2 * d[:, :, None] * d[:, None, :]
 
 
 def _centred_mean(x: np.ndarray, n: int) -> np.ndarray:
@@ -340,8 +569,8 @@ def adaptive_random_error(
     -------
     dict
         ``var`` (per axis: variance), ``tau`` (per axis: correlation time in samples),
-        ``q`` (per axis: local wind random-walk PSD estimate, (m/s)^2/s) and, when the
-        models carry them, ``smoothed`` (per axis: the RTS smoother's variance).
+        ``q`` (per axis: local wind random-walk PSD estimate, (m/s)^2/s; the input of
+        :func:`smoother_random_error`).
     """
     n = model_index.size
     out: dict[str, dict[str, np.ndarray]] = {"var": {}, "tau": {}, "q": {}}
@@ -365,12 +594,6 @@ def adaptive_random_error(
         q = pd.Series(q).ffill().bfill().fillna(0.0).to_numpy()
         var = var_r + q * var_u
         out["var"][axis] = var
-        if all(m.smoother_r is not None for m in models):
-            s_var = np.empty(n)
-            for j, m in enumerate(models):
-                sel = model_index == j
-                s_var[sel] = m.smoother_r[axis] + q[sel] * m.smoother_u[axis]  # type: ignore[index]
-            out.setdefault("smoothed", {})[axis] = s_var
         with np.errstate(invalid="ignore", divide="ignore"):
             out["tau"][axis] = np.where(var > 0, (var_r * tau_r + q * var_u * tau_u) / var, 1.0)
         out["q"][axis] = q
