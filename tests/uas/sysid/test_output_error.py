@@ -114,3 +114,46 @@ def test_input_interpolations_recover_a_smooth_input_model(kind):
 def test_a_zero_order_hold_cannot_fit_a_dead_time():
     with pytest.raises(ModelError, match="zero-order hold"):
         output_error(ATTITUDE, [_flight(8)], START, interpolation="previous")
+
+
+# u' = X_u u + X_theta theta + f(t): a drifting aircraft's velocity equation, with the
+# steady force -X_u W(t) of a wind that grows from 0.3 to 0.8 m/s as it climbs
+DRAG = {"X_u": -0.17, "X_theta": -9.8}
+VELOCITY = LinearSubmodel(
+    name="velocity",
+    states=("u",),
+    inputs=(),
+    external=("theta",),
+    outputs=("u",),
+    kinematics=(),
+    terms=(("u", "u", "X_u"), ("u", "theta", "X_theta")),
+)
+
+
+def _climb(seed, seconds=200.0):
+    """10 Hz samples of the velocity simulated at 1 kHz by scipy.signal.lsim."""
+    tf = np.arange(0.0, seconds, 0.001)
+    theta = np.radians(3) * scipy.signal.chirp(tf, 0.05, seconds, 0.5, phi=-90)
+    wind = 0.3 + 0.5 * tf / seconds
+    force = -DRAG["X_u"] * wind
+    sys = (np.array([[DRAG["X_u"]]]), np.array([[DRAG["X_theta"], 1.0]]), [[1.0]], [[0.0, 0.0]])
+    _, y, _ = scipy.signal.lsim(sys, np.column_stack([theta, force]), tf)
+    k = slice(None, None, 100)
+    z = y[k] + 0.05 * np.random.default_rng(seed).standard_normal(y[k].size)
+    return Segment(tf[k], {"u": z, "theta": theta[k]}, label=f"climb {seed}")
+
+
+def test_a_bias_trend_keeps_a_growing_wind_out_of_the_drag_derivative():
+    seg = _climb(11)
+    start = {"X_u": -0.1, "X_theta": -9.0}
+    plain = output_error(VELOCITY, [seg], start)
+    trend = output_error(VELOCITY, [seg], start, trend=True)
+    # a constant bias cannot hold the growing force: the drag derivative takes it
+    assert abs(plain.values["X_u"] - DRAG["X_u"]) > 3 * plain.standard_errors["X_u"]
+    for name, value in DRAG.items():
+        assert abs(trend.values[name] - value) < 2 * trend.standard_errors[name], name
+    # bias -X_u W at the middle (W = 0.55 m/s), changing by -X_u * 0.25 m/s to the end
+    assert trend.nuisance[0]["b_u"] == pytest.approx(0.17 * 0.55, abs=0.01)
+    assert trend.nuisance[0]["d_u"] == pytest.approx(0.17 * 0.25, abs=0.01)
+    sim = simulate(VELOCITY, trend.values, seg, trend.nuisance[0])
+    np.testing.assert_allclose(sim["u"], trend.simulated[0]["u"])

@@ -11,7 +11,11 @@ with ``R`` (diagonal) re-estimated from the residuals until it settles (the rela
 form of the Gauss-Newton method).  The minimisation is a Levenberg-Marquardt / trust
 region least-squares fit (:func:`scipy.optimize.least_squares`) with finite-difference
 output sensitivities; each flight segment gets its own initial state and equation bias
-(nuisance parameters), so several manoeuvres of one flight share the model.
+(nuisance parameters), so several manoeuvres of one flight share the model.  With
+``trend=True`` each equation bias may also change linearly over its segment (one more
+nuisance per dynamic state): the steady forcing of a wind that the aircraft climbs
+through during the manoeuvre (a wind that grows with height, seen by a drifting aircraft
+in ALT_HOLD) is then not fitted into the drag derivatives (docs/sysid.md).
 
 Inputs between samples: the measured signals are interpolated (cubic spline by default,
 ``"linear"`` = first-order hold, ``"previous"`` = zero-order hold) onto a grid
@@ -168,7 +172,8 @@ class OutputErrorResult:
     correlation : ndarray
         Its correlation matrix.
     nuisance : list of dict
-        Per segment: initial states ``x0_<state>`` and equation biases ``b_<state>``.
+        Per segment: initial states ``x0_<state>``, equation biases ``b_<state>`` and,
+        with ``trend``, their change from the segment's middle to its end ``d_<state>``.
     r : dict
         Re-estimated measurement-noise variance per output (the final ``R``).
     rmse : dict
@@ -242,7 +247,9 @@ def _lti_run(phi, gam, x0, w, m, n_out):  # pragma: no cover - compiled
 class _Prepared:
     """A segment's fine grid and input interpolants (built once per fit)."""
 
-    def __init__(self, model: LinearSubmodel, seg: Segment, upsample: int, interp: str):
+    def __init__(
+        self, model: LinearSubmodel, seg: Segment, upsample: int, interp: str, trend: bool = False
+    ):
         t = np.asarray(seg.time, float)
         if t.size < 4:
             raise DataError(f"segment {seg.label or '?'} has fewer than 4 samples")
@@ -266,6 +273,7 @@ class _Prepared:
         )
         self._inputs_cache: tuple[float, np.ndarray] | None = None
         self.model = model
+        self.trend = bool(trend)
 
     def inputs(self, lag: float) -> np.ndarray:
         if self._inputs_cache is not None and self._inputs_cache[0] == lag:
@@ -276,7 +284,13 @@ class _Prepared:
             if self.model.inputs
             else np.zeros((self.fine.size, 0))
         )
-        w = np.hstack([u, self.ext, np.ones((self.fine.size, len(self.model.dynamic)))])
+        nd = len(self.model.dynamic)
+        cols = [u, self.ext, np.ones((self.fine.size, nd))]
+        if self.trend:  # -1 at the segment's start, +1 at its end
+            half = 0.5 * (self.t[-1] - self.t[0])
+            ramp = (self.fine - 0.5 * (self.t[0] + self.t[-1])) / half
+            cols.append(np.repeat(ramp[:, None], nd, axis=1))
+        w = np.hstack(cols)
         self._inputs_cache = (lag, w)
         return w
 
@@ -299,9 +313,12 @@ def _run(
     bias: np.ndarray,
 ) -> np.ndarray:
     a, b = model.matrices(values)
-    n_cmd = len(model.inputs) + len(model.external)
-    b = b.copy()
-    b[:, n_cmd:] = b[:, n_cmd:] * bias[None, :]
+    n_cmd, nd = len(model.inputs) + len(model.external), len(model.dynamic)
+    unit = b[:, n_cmd:]
+    cols = [b[:, :n_cmd], unit * bias[None, :nd]]
+    if prep.trend:
+        cols.append(unit * bias[None, nd:])
+    b = np.hstack(cols)
     phi, gam = zoh(a, b, prep.dt / prep.m)
     lag = float(values[model.lag]) if model.lag else 0.0
     return _lti_run(phi, gam, np.asarray(x0, float), prep.inputs(lag), prep.m, prep.n)
@@ -325,8 +342,8 @@ def simulate(
         Model parameters (SI).
     segment : Segment
     nuisance : mapping, optional
-        ``x0_<state>`` and ``b_<state>``; default: the first measured sample (0 where not
-        measured) and no bias.
+        ``x0_<state>``, ``b_<state>`` and (a bias trend) ``d_<state>``; default: the first
+        measured sample (0 where not measured), no bias and no trend.
     upsample, interpolation
         As for :func:`output_error`.
 
@@ -335,18 +352,23 @@ def simulate(
     dict of str to ndarray
         Every state on ``segment.time``.
     """
-    prep = _Prepared(model, segment, upsample, interpolation)
-    x0, bias = _nuisance_vectors(model, segment, nuisance)
+    trend = any(k.startswith("d_") for k in (nuisance or {}))
+    prep = _Prepared(model, segment, upsample, interpolation, trend)
+    x0, bias = _nuisance_vectors(model, segment, nuisance, trend)
     xs = _run(model, values, prep, x0, bias)
     return {s: xs[:, i] for i, s in enumerate(model.states)}
 
 
 def _nuisance_vectors(
-    model: LinearSubmodel, segment: Segment, nuisance: Mapping[str, float] | None
+    model: LinearSubmodel,
+    segment: Segment,
+    nuisance: Mapping[str, float] | None,
+    trend: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     nuisance = nuisance or {}
     x0 = np.array([nuisance.get(f"x0_{s}", _first(segment.signals.get(s))) for s in model.states])
-    bias = np.array([nuisance.get(f"b_{s}", 0.0) for s in model.dynamic])
+    keys = ("b_", "d_") if trend else ("b_",)
+    bias = np.array([nuisance.get(f"{k}{s}", 0.0) for k in keys for s in model.dynamic])
     return x0, bias
 
 
@@ -392,6 +414,7 @@ def output_error(
     r_tolerance: float = 0.01,
     colour_correction: bool = True,
     fixed: Mapping[str, float] | None = None,
+    trend: bool = False,
 ) -> OutputErrorResult:
     """Estimate a sub-model's parameters by output error over several segments.
 
@@ -417,6 +440,11 @@ def output_error(
     fixed : mapping, optional
         Model parameters held at these values (not estimated); with all of them fixed
         only the initial states and biases are fitted (model validation).
+    trend : bool, default False
+        Let each segment's equation biases change linearly over the segment
+        (``d_<state>``: the change from the middle to the end); for manoeuvres flown
+        through a slowly changing steady forcing, such as a climb through a wind that
+        grows with height.
 
     Returns
     -------
@@ -438,7 +466,7 @@ def output_error(
             f"{model.name}: a dead time cannot be fitted with a zero-order hold of the input "
             "(use interpolation 'cubic' or 'linear')"
         )
-    preps = [_Prepared(model, s, upsample, interpolation) for s in segments]
+    preps = [_Prepared(model, s, upsample, interpolation, trend) for s in segments]
     fixed = dict(fixed or {})
     names = tuple(p for p in model.parameters if p not in fixed)
     missing = [p for p in names if p not in initial and p != model.lag]
@@ -446,13 +474,15 @@ def output_error(
         raise ModelError(f"{model.name}: no starting value for {missing}")
     n_par = len(names)
     ns, nd = len(model.states), len(model.dynamic)
-    n_nui = ns + nd
+    n_nui = ns + nd * (2 if trend else 1)
     theta0 = [float(initial.get(p, 0.0)) for p in names]
     start_values = {**fixed, **dict(zip(names, theta0, strict=True))}
     for seg in segments:
         x0, _ = _nuisance_vectors(model, seg, None)
         theta0.extend(x0)
         theta0.extend(_initial_bias(model, start_values, seg))
+        if trend:
+            theta0.extend([0.0] * nd)
     theta = np.array(theta0, float)
     n_out = len(model.outputs)
     rows = [int(p.ok.sum()) for p in preps]
@@ -580,7 +610,9 @@ def output_error(
     nuisance = []
     for x0, b in nui:
         entry = {f"x0_{s}": float(v) for s, v in zip(model.states, x0, strict=True)}
-        entry.update({f"b_{s}": float(v) for s, v in zip(model.dynamic, b, strict=True)})
+        entry.update({f"b_{s}": float(v) for s, v in zip(model.dynamic, b[:nd], strict=True)})
+        if trend:
+            entry.update({f"d_{s}": float(v) for s, v in zip(model.dynamic, b[nd:], strict=True)})
         nuisance.append(entry)
     simulated = []
     for p, (x0, b) in zip(preps, nui, strict=True):

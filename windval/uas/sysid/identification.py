@@ -131,6 +131,13 @@ class SysidSettings:
         Fit a dead time of the command in each sub-model (``tau_roll`` ...): the autopilot
         samples and holds, filters and delays the command; without it the fit bends the
         other parameters.
+    bias_trend : bool
+        Let each manoeuvre's output-error equation biases change linearly over the
+        manoeuvre: a climbing aircraft drifting in ALT_HOLD through a wind that grows with
+        height feels a slowly growing steady force, which a constant bias cannot hold and
+        the drag derivatives would otherwise absorb (on the twin's identification day the
+        0.5 and 1.0 m/s climbs gave 1.2-1.6 deg per m/s without it and 0.91-1.08 with it;
+        the same flights in still air 0.90-1.02 either way; docs/sysid.md).
     interpolation : {"cubic", "linear", "previous"}
         Input interpolation between samples in the simulation.
     upsample : int
@@ -157,6 +164,7 @@ class SysidSettings:
     prune: bool = True
     two_step: bool = True
     command_lag: bool = True
+    bias_trend: bool = True
     interpolation: str = "cubic"
     upsample: int = 4
     derivative_window: float = 0.7
@@ -395,6 +403,7 @@ def _fit_flight(
                 interpolation=settings.interpolation,
                 colour_correction=settings.colour_correction,
                 fixed=fixed,
+                trend=settings.bias_trend,
             )
         )
     return fits
