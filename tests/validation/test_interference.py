@@ -118,6 +118,24 @@ def test_noise_snr_jump_statistic_by_hand():
     assert out["beam_noise_interference"].values.tolist() == [0, 0]  # no change at all
 
 
+def test_the_study_detects_a_shift_too_small_to_flag_single_records():
+    # the paper's finding (noise up during flights) is a shift of the whole distribution:
+    # outside 10 11 9 12 8 13 7.5 10.5 (median 10.25, MAD 1.5, robust sd 1.4826 * 1.5);
+    # during 12.6 13.1 13.6 14.1 (median 13.35): z = 3.1 / 2.2239 = 1.394
+    ds, flight = _snr_dataset()
+    noise = np.array([10, 11, 9, 12, 8, 13, 7.5, 10.5, 12.6, 13.1, 13.6, 14.1])
+    ds["beam_noise"] = (("beam", "time"), np.array([noise, noise]))
+    out = noise_snr_jumps(ds, [flight])
+    assert out["beam_noise_statistic"].values == pytest.approx([3.1 / (1.4826 * 1.5)] * 2)
+    # U = 1 (only 12.6 < 13 of the 32 pairs): two-sided exact p = 2 * 2 / C(12, 4)
+    assert out["beam_noise_p_value"].values == pytest.approx([4 / 495] * 2)
+    assert out["beam_noise_interference"].values.tolist() == [1, 1]
+    assert noise_snr_jumps(ds, [flight], threshold=3.0)["beam_noise_interference"].sum() == 0
+    # no single record is 3 robust sd away: none is flagged by the record test
+    flagged = flag_noise_jumps(ds, [flight], indicators={"beam_noise": "increase"})
+    assert not flagged["qc_wind_speed"].values.any()
+
+
 def test_during_flights_excludes_touching_records_and_flags_jumps():
     ds, flight = _snr_dataset()
     assert during_flights(ds, [flight]).values.tolist() == [False] * 8 + [True] * 4

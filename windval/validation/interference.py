@@ -44,8 +44,11 @@ from windval.validation.averages import sample_period
 from windval.validation.qc import HORIZONTAL_WIND, flag
 
 __all__ = [
+    "ALPHA",
     "DEFAULT_INDICATORS",
+    "STUDY_Z_THRESHOLD",
     "SodarGeometry",
+    "Z_THRESHOLD",
     "beam_volume_test",
     "flag_noise_jumps",
     "flight_periods",
@@ -56,9 +59,15 @@ __all__ = [
     "record_intervals",
 ]
 
-#: Default threshold on the robust shift |z| and significance level of the U test.
-Z_THRESHOLD = 3.0
+#: The reliability study (:func:`noise_snr_jumps`): least adverse shift of the median during
+#: flights, in robust standard deviations of the values outside them (1 = a large effect:
+#: the typical record during flights sits one undisturbed standard deviation away), and the
+#: significance level of the U test.
+STUDY_Z_THRESHOLD = 1.0
 ALPHA = 0.01
+#: One record (:func:`flag_noise_jumps`): least adverse robust z of the record itself (an
+#: outlier rule: 3 robust standard deviations).
+Z_THRESHOLD = 3.0
 _MAD_TO_SIGMA = 1.4826
 
 #: Interference indicators per variable: the adverse direction of a change.
@@ -333,7 +342,7 @@ def noise_snr_jumps(
     flights: Iterable[xr.Dataset | tuple[Any, Any]],
     indicators: Mapping[str, str] | None = None,
     *,
-    threshold: float = Z_THRESHOLD,
+    threshold: float = STUDY_Z_THRESHOLD,
     alpha: float = ALPHA,
     min_samples: int = 3,
 ) -> xr.Dataset:
@@ -349,7 +358,8 @@ def noise_snr_jumps(
         ``variable -> "decrease" | "increase"`` (the adverse direction); default: those of
         :data:`DEFAULT_INDICATORS` the dataset has.
     threshold : float
-        Minimum adverse robust shift ``|z|``.
+        Minimum adverse robust shift ``|z|`` of the median (default 1: a large effect;
+        the U test says whether it is significant).
     alpha : float
         Significance level of the Mann-Whitney U test.
     min_samples : int
