@@ -8,6 +8,8 @@ The notebook-facing API (imported on first use, so ``import windval`` is quick):
 * :func:`open_mfdataset` - the same, lazily (dask): archives of months of files in bounded
   memory.
 * :func:`open_state` - a flight log, or a windval UAS state NetCDF, as the UAS state.
+* :func:`open_reference` - a reference anemometer's wind (a sonic file, or a flight log's
+  time-matched reference columns) as one time series.
 * :func:`to_netcdf` - write a dataset as CF NetCDF, atomically.
 * :func:`sniff_format` - tell which reader a file needs.
 * :func:`estimate_wind` - wind from a UAS state dataset (DRBWindPro and baselines).
@@ -35,6 +37,7 @@ _LAZY: dict[str, str] = {
     "open_datasets": "windval.api",
     "open_mfdataset": "windval.api",
     "open_state": "windval.api",
+    "open_reference": "windval.api",
     "to_netcdf": "windval.io.netcdf",
     "sniff_format": "windval.io.registry",
     "estimate_wind": "windval.uas.wind",

@@ -29,6 +29,7 @@ import dask
 import numpy as np
 import xarray as xr
 
+from windval import contract
 from windval.backend import open_lazy
 from windval.contract import append_history
 from windval.errors import ConfigError, DataError, WindvalError
@@ -43,6 +44,7 @@ __all__ = [
     "open_dataset",
     "open_datasets",
     "open_state",
+    "open_reference",
     "is_uas_state",
     "describe",
     "open_mfdataset",
@@ -262,6 +264,127 @@ def open_state(
     if not is_uas_state(ds) and not options.get("raw"):
         raise DataError(_not_a_log(reader, ds, ()), path=path)
     return ds
+
+
+def open_reference(
+    path: str | os.PathLike[str],
+    format: str | None = None,  # noqa: A002 (public API name)
+    *,
+    source: str = "auto",
+    **options: Any,
+) -> xr.Dataset:
+    """Read the wind of a reference anemometer as one time series.
+
+    The reference is either a point anemometer's file (a Gill WindSonic, a Campbell TOA5,
+    a NetCDF with a ``wind_speed`` on ``time`` ...) or the reference columns of a flight
+    log whose authors time-matched one (``reference.wind_speed`` and
+    ``reference.wind_from_direction`` of a tabular log, docs/uas-logs.md).
+
+    Parameters
+    ----------
+    path : path-like
+    format : str, optional
+        Format name; recognised from the content when omitted.
+    source : {"auto", "anemometer", "log"}
+        What the file must be: a point anemometer, a flight log with reference columns,
+        or either (decided by its format).
+    **options
+        Reader options (e.g. ``utc_offset``, ``start_time``).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``wind_speed`` on ``time`` and, where the reference has a direction,
+        ``wind_from_direction``, ``eastward_wind`` and ``northward_wind``; CF attributes,
+        ``raw_files`` naming the file.
+
+    Raises
+    ------
+    ConfigError
+        When the file is a flight log and ``source="anemometer"``, an instrument file and
+        ``source="log"``, or when it holds no wind of one point over time (a SoDAR).
+    DataError
+        When a flight log has no reference columns (a UAS state NetCDF keeps none).
+
+    Examples
+    --------
+    >>> import windval
+    >>> ref = windval.open_reference("sonic.txt")  # doctest: +SKIP
+    >>> ref = windval.open_reference("solo_sonic.csv", source="log")  # doctest: +SKIP
+    """
+    if source not in ("auto", "anemometer", "log"):
+        raise ConfigError(f"source must be 'auto', 'anemometer' or 'log', not {source!r}")
+    reader = get_reader(path, format)
+    as_log = reader.kind == "log" or (reader.name == "netcdf" and source == "log")
+    if as_log and source == "anemometer":
+        raise ConfigError(
+            f"is a flight log ({reader.name}), not a reference anemometer; give a sonic "
+            "anemometer file (or a NetCDF of one)",
+            path,
+        )
+    if not as_log and source == "log":
+        raise ConfigError(
+            f"is a file of format {reader.name}, not a flight log with reference columns", path
+        )
+    if as_log and reader.name == "netcdf":
+        raise DataError(
+            "a UAS state NetCDF keeps no reference wind columns; give the raw log or a "
+            "reference anemometer's file instead",
+            path,
+        )
+    if as_log:
+        raw = open_dataset(path, format=reader.name, raw=True, **options)
+        if "reference_wind_speed" not in raw:
+            raise DataError("the log has no reference wind columns (reference.wind_speed)", path)
+        time = raw["time_reference"].values
+        speed = raw["reference_wind_speed"].values.astype(np.float64)
+        direction = (
+            raw["reference_wind_from_direction"].values.astype(np.float64)
+            if "reference_wind_from_direction" in raw
+            else None
+        )
+        what = f"reference columns of {Path(path).name}"
+        attrs = raw.attrs
+    else:
+        ds = open_dataset(path, format=reader.name, **options)
+        spd, dirn = (_point_series(ds, n) for n in ("wind_speed", "wind_from_direction"))
+        if spd is None or spd.dims != ("time",):
+            held = (
+                f"wind speed on ({', '.join(map(str, spd.dims))})" if spd is not None else "no wind"
+            )
+            raise ConfigError(
+                f"holds {held}, not the wind of one point anemometer over time; give a sonic "
+                "anemometer file",
+                path,
+            )
+        time = ds["time"].values
+        speed = spd.values.astype(np.float64)
+        direction = (
+            dirn.values.astype(np.float64) if dirn is not None and dirn.dims == ("time",) else None
+        )
+        what = f"reference anemometer {Path(path).name}"
+        attrs = ds.attrs
+    data = {"wind_speed": ("time", speed, contract.cf_attrs("wind_speed"))}
+    if direction is not None:
+        north, east = contract.wind_components(speed, direction)
+        data["wind_from_direction"] = ("time", direction, contract.cf_attrs("wind_from_direction"))
+        data["eastward_wind"] = ("time", east, contract.cf_attrs("eastward_wind"))
+        data["northward_wind"] = ("time", north, contract.cf_attrs("northward_wind"))
+    out = xr.Dataset(data, coords={"time": ("time", time, contract.cf_attrs("time"))})
+    out.attrs = contract.global_attrs(
+        title=f"Reference wind: {what}",
+        source=str(attrs.get("source", "unknown")),
+        raw_files=[str(attrs.get("raw_files", Path(path).name))],
+        history=f"windval.open_reference ({what})",
+    )
+    return out
+
+
+def _point_series(ds: xr.Dataset, standard_name: str) -> xr.DataArray | None:
+    try:
+        return contract.by_standard_name(ds, standard_name)
+    except KeyError:
+        return None
 
 
 def open_datasets(

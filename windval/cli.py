@@ -547,60 +547,6 @@ def estimate(
         )
 
 
-def _reference_of(path: str, own: Any, options: dict[str, Any]) -> Any:
-    """Reference wind: from a reference file, or from the log's own reference columns."""
-    import xarray as xr
-
-    from windval.api import open_dataset
-    from windval.contract import by_standard_name
-
-    if path:
-        ref = open_dataset(
-            path, **({"utc_offset": options["utc_offset"]} if "utc_offset" in options else {})
-        )
-        out = {"wind_speed": by_standard_name(ref, "wind_speed")}
-        if any(
-            v.attrs.get("standard_name") == "wind_from_direction" for v in ref.data_vars.values()
-        ):
-            out["wind_from_direction"] = by_standard_name(ref, "wind_from_direction")
-        return xr.Dataset(out).assign_attrs(raw_files=ref.attrs.get("raw_files", path))
-    raw = own
-    if "reference_wind_speed" not in raw:
-        raise ConfigError(
-            "the log has no reference wind columns; give --reference FILE (e.g. a sonic file)"
-        )
-    data = {"wind_speed": ("time", raw["reference_wind_speed"].values)}
-    if "reference_wind_from_direction" in raw:
-        data["wind_from_direction"] = ("time", raw["reference_wind_from_direction"].values)
-    return xr.Dataset(data, coords={"time": raw["time_reference"].values}).assign_attrs(
-        raw_files=f"reference columns of {raw.attrs.get('raw_files', '?')}"
-    )
-
-
-def _anemometer(path: str, options: dict[str, Any]) -> None:
-    """Refuse a --reference that is not a point anemometer, before it is read."""
-    from windval.api import open_dataset
-    from windval.io import get_reader
-
-    reader = get_reader(path)
-    if reader.kind == "log":
-        raise ConfigError(
-            f"is a flight log ({reader.name}), not a reference anemometer; give a sonic "
-            "anemometer file (or a NetCDF of one) as --reference",
-            path,
-        )
-    offset = {"utc_offset": options["utc_offset"]} if "utc_offset" in options else {}
-    ds = open_dataset(path, **offset)
-    speeds = [v for v in ds.data_vars.values() if v.attrs.get("standard_name") == "wind_speed"]
-    if not speeds or speeds[0].dims != ("time",):
-        what = f"wind speed on ({', '.join(map(str, speeds[0].dims))})" if speeds else "no wind"
-        raise ConfigError(
-            f"holds {what}, not the wind of one point anemometer over time; give a sonic "
-            "anemometer file as --reference",
-            path,
-        )
-
-
 @cli.command()
 @click.argument("log", type=click.Path(dir_okay=False))
 @_output_opt
@@ -657,7 +603,7 @@ def calibrate(
     2 standard errors of zero) is refused unless --force; axis gains that are not
     significant are left out.
     """
-    from windval.api import open_dataset, open_state
+    from windval.api import open_reference, open_state
     from windval.config.aircraft import load_aircraft, save_aircraft
     from windval.uas.calibration import aligned_tilt_and_reference, evaluate_tilt
     from windval.uas.calibration import calibrate as run_calibration
@@ -665,26 +611,15 @@ def calibrate(
     _output(output, (log, reference, *checks))
     options = _reader_options(utc_offset, None, option)
     base = load_aircraft(aircraft)
-    if reference:
-        _anemometer(reference, options)
 
     def own_reference(path: str) -> Any:
         state = open_state(path, format=fmt, rate_hz=1.0, **options)
-        if state.encoding.get("windval_reader") == "netcdf":
-            raise ConfigError(
-                "a UAS state NetCDF keeps no reference wind columns; give --reference FILE "
-                "(and use the raw log for --check)",
-                path,
-            )
-        raw = open_dataset(path, format=fmt, raw=True, **options)
-        try:
-            return state, _reference_of("", raw, {})
-        except WindvalError as exc:
-            raise exc.with_path(path) from None
+        return state, open_reference(path, format=fmt, source="log", **options)
 
     if reference:
+        offset = {"utc_offset": options["utc_offset"]} if "utc_offset" in options else {}
+        ref = open_reference(reference, source="anemometer", **offset)
         state = open_state(log, format=fmt, rate_hz=1.0, **options)
-        ref = _reference_of(reference, None, options)
     else:
         state, ref = own_reference(log)
     _report(state)

@@ -26,7 +26,7 @@ import xarray as xr
 
 from windval import contract
 from windval._version import __version__
-from windval.api import open_dataset, open_datasets
+from windval.api import open_dataset, open_datasets, open_reference
 from windval.campaign.plan import FlightPlan, InstrumentPlan, Plan
 from windval.campaign.products import Record, config_hash, relative, stamps, up_to_date
 from windval.config.aircraft import load_aircraft, save_aircraft
@@ -188,35 +188,10 @@ def read_reference(logs: Sequence[str], readers: Sequence[dict[str, Any]]) -> xr
     """
     parts = []
     for log, options in zip(logs, readers, strict=True):
-        raw = open_dataset(log, raw=True, **options)
-        if "reference_wind_speed" not in raw:
-            raise DataError("the log has no reference wind columns (reference.wind_speed)", log)
-        t = raw["time_reference"].values
-        speed = raw["reference_wind_speed"].values.astype(np.float64)
-        if "reference_wind_from_direction" in raw:
-            direction = raw["reference_wind_from_direction"].values.astype(np.float64)
-        else:
-            direction = np.full(t.size, np.nan)
-        north, east = contract.wind_components(speed, direction)
-        ds = xr.Dataset(
-            {
-                "eastward_wind": ("time", east, contract.cf_attrs("eastward_wind")),
-                "northward_wind": ("time", north, contract.cf_attrs("northward_wind")),
-                "wind_speed": ("time", speed, contract.cf_attrs("wind_speed")),
-                "wind_from_direction": (
-                    "time",
-                    direction,
-                    contract.cf_attrs("wind_from_direction"),
-                ),
-            },
-            coords={"time": ("time", t, contract.cf_attrs("time"))},
-        )
-        ds.attrs = contract.global_attrs(
-            title=f"Reference anemometer columns of {Path(log).name}",
-            source=str(raw.attrs.get("source", "unknown")),
-            raw_files=[Path(log).name],
-            history="reference columns of a flight log (windval campaign)",
-        )
+        ds = open_reference(log, source="log", **options)
+        for name in ("wind_from_direction", "eastward_wind", "northward_wind"):
+            if name not in ds:  # a reference without direction: the series stay aligned
+                ds[name] = ("time", np.full(ds.sizes["time"], np.nan), contract.cf_attrs(name))
         parts.append(ds)
     out = parts[0] if len(parts) == 1 else concat_along_time(parts)
     return out

@@ -1,0 +1,65 @@
+"""windval.api: open_reference, the reference anemometer as one wind time series."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import windval
+from windval.errors import ConfigError, DataError
+
+MARCH = "uas/crowe2020_solo_sonic/data_032620-concat-solo.csv"
+BIN_344 = "uas/ardupilot_bin/copter-3.4.4rc1_pixhawk1_althold_2016-12-23.bin"
+SDR = "asc_sodar/valcex_mcrae_20120101_first24records.sdr"
+GILL = "gill_windsonic/ncas_cvao_sonic_2017-08-30.txt"
+
+
+def test_the_reference_columns_of_a_tabular_log(samples):
+    ref = windval.open_reference(samples / MARCH, source="log")
+    # oracle: the CSV read by pandas (the sonic's columns, one row per second)
+    csv = pd.read_csv(samples / MARCH)
+    np.testing.assert_allclose(ref["wind_speed"].values, csv["sonic_wind"].to_numpy())
+    np.testing.assert_allclose(ref["wind_from_direction"].values, csv["sonic_wind_dir"].to_numpy())
+    t = pd.to_datetime(csv["datetime"], utc=True).dt.tz_localize(None).to_numpy("M8[ns]")
+    np.testing.assert_array_equal(ref["time"].values.astype("M8[ns]"), t)
+    # components of a wind from 90 degrees (east) at 1 m/s point west: u = -1, v = 0 (by hand)
+    k = np.argmin(np.abs(csv["sonic_wind_dir"].to_numpy() - 90.0))
+    s, d = csv["sonic_wind"].iloc[k], np.radians(csv["sonic_wind_dir"].iloc[k])
+    assert ref["eastward_wind"].values[k] == pytest.approx(-s * np.sin(d))
+    assert ref["northward_wind"].values[k] == pytest.approx(-s * np.cos(d))
+    assert ref["wind_speed"].attrs["units"] == "m s-1"
+    # "auto" decides by the format: the same for a log
+    auto = windval.open_reference(samples / MARCH)
+    np.testing.assert_array_equal(auto["wind_speed"].values, ref["wind_speed"].values)
+
+
+def test_a_point_anemometer_file(samples):
+    ref = windval.open_reference(samples / GILL, source="anemometer")
+    sonic = windval.open_dataset(samples / GILL)
+    np.testing.assert_array_equal(ref["time"].values, sonic["time"].values)
+    np.testing.assert_array_equal(ref["wind_speed"].values, sonic["wind_speed"].values)
+    assert set(ref.data_vars) == {
+        "wind_speed",
+        "wind_from_direction",
+        "eastward_wind",
+        "northward_wind",
+    }
+    assert "ncas_cvao_sonic_2017-08-30.txt" in ref.attrs["raw_files"]
+
+
+@pytest.mark.parametrize(
+    ("path", "source", "error", "message"),
+    [
+        (SDR, "auto", ConfigError, "holds wind speed on (time, height)"),
+        (BIN_344, "anemometer", ConfigError, "is a flight log (dataflash)"),
+        (GILL, "log", ConfigError, "not a flight log with reference columns"),
+        (BIN_344, "log", DataError, "the log has no reference wind columns"),
+    ],
+)
+def test_what_is_not_a_reference_is_a_clear_error(samples, path, source, error, message):
+    with pytest.raises(error, match=message.replace("(", r"\(").replace(")", r"\)")) as info:
+        windval.open_reference(samples / path, source=source)
+    assert str(samples / path) in str(info.value)
+    with pytest.raises(ConfigError, match="source must be"):
+        windval.open_reference(samples / path, source="sonic")
