@@ -1150,10 +1150,10 @@ def compare(
     """Compare CANDIDATE wind with REFERENCE wind: MBE and RMSE of block averages.
 
     REFERENCE and CANDIDATE are any files windval reads (raw formats, windval NetCDF, CF
-    NetCDF with the wind standard names). Blocks are aligned to 00:00 UTC; speed difference
-    = |vector mean of candidate| - |vector mean of reference|, direction difference wrapped
-    to [-180, 180). --utc-offset applies to both files (a --ref-option or --cand-option
-    utc_offset=... overrides it for one).
+    NetCDF with the wind standard names and units, converted to m/s and degrees). Blocks are
+    aligned to 00:00 UTC; speed difference = |vector mean of candidate| - |vector mean of
+    reference|, direction difference wrapped to [-180, 180). --utc-offset applies to both
+    files (a --ref-option or --cand-option utc_offset=... overrides it for one).
     """
     import json
 

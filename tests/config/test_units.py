@@ -3,7 +3,7 @@
 import pint
 import pytest
 
-from windval.config.units import conversion_factor, is_convertible, parse_units
+from windval.config.units import conversion_factor, is_angle, is_convertible, parse_units
 
 
 @pytest.mark.parametrize(
@@ -31,3 +31,12 @@ def test_wrong_dimension_is_an_error():
     with pytest.raises(ValueError, match="cannot be converted"):
         conversion_factor("m", "m s-1")
     assert parse_units("m2 s-3") == (1.0, {"m": 2, "s": -3})
+
+
+def test_angles_are_told_from_other_dimensionless_units():
+    for angle in ("degree", "degrees", "deg", "rad", "radian", "arcminute", "degrees_north"):
+        assert is_angle(angle), angle
+    # pint (like UDUNITS) makes angles dimensionless: is_convertible alone would take these
+    for other in ("1", "percent", "count", "m s-1", "K", "", "furlongs per fortnight"):
+        assert not is_angle(other), other
+    assert is_convertible("1", "degree")

@@ -120,15 +120,23 @@ def test_time_bounds_midpoint_places_end_stamped_averages():
     assert out["sample_coverage"].values[0] == 1.0
 
 
+def _errors(name: str, values: list[float], units: str | None = None) -> tuple:
+    attrs = contract.cf_attrs(name)
+    if units is not None:
+        attrs["units"] = units
+    return ("time", values, attrs)
+
+
 def test_standard_errors_propagated_by_hand():
     ds = wind_dataset(["2018-06-05 12:00:00", "2018-06-05 12:00:30"], [1.0, 2.0], [0.0, 0.0])
-    ds["eastward_wind_standard_error"] = ("time", [0.2, 0.4])
-    ds["northward_wind_standard_error"] = ("time", [0.1, 0.1])
+    ds["eastward_wind_standard_error"] = _errors("eastward_wind_standard_error", [0.2, 0.4])
+    ds["northward_wind_standard_error"] = _errors("northward_wind_standard_error", [0.1, 0.1])
     out = block_average(ds, "60s")
     # no correlation time: fully correlated bound sqrt(mean(se^2)) = sqrt((0.04 + 0.16) / 2)
     assert out["eastward_wind_standard_error"].values[0] == pytest.approx(np.sqrt(0.1))
     # errors correlated over one sample (tau = dt = 30 s): independent, sqrt(0.2) / 2
-    ds["eastward_wind_error_correlation_time"] = ("time", [30.0, 30.0])
+    tau = "eastward_wind_error_correlation_time"
+    ds[tau] = _errors(tau, [30.0, 30.0])
     out = block_average(ds, "60s")
     assert out["eastward_wind_standard_error"].values[0] == pytest.approx(np.sqrt(0.2) / 2)
     # speed along east (1.5 m/s): its error is the eastward one; direction: north error / S
@@ -137,9 +145,41 @@ def test_standard_errors_propagated_by_hand():
         np.degrees(0.1 / 1.5)
     )
     # over tau = 3 samples the variance triples, capped by the fully correlated bound
-    ds["eastward_wind_error_correlation_time"] = ("time", [90.0, 90.0])
+    ds[tau] = _errors(tau, [90.0, 90.0])
     out = block_average(ds, "60s")
     assert out["eastward_wind_standard_error"].values[0] == pytest.approx(np.sqrt(0.1))
+
+
+def test_errors_and_wind_in_other_units_are_converted_on_entry():
+    """Wind in cm s-1 with errors in knots and a correlation time in minutes: as in SI."""
+    times = ["2018-06-05 12:00:00", "2018-06-05 12:00:30"]
+    si = wind_dataset(times, [1.0, 2.0], [0.0, 0.0])
+    si["eastward_wind_standard_error"] = _errors("eastward_wind_standard_error", [0.2, 0.4])
+    si["eastward_wind_error_correlation_time"] = _errors(
+        "eastward_wind_error_correlation_time", [30.0, 30.0]
+    )
+    si["northward_wind_standard_error"] = _errors("northward_wind_standard_error", [0.1, 0.1])
+    knot = 1852.0 / 3600.0  # m/s: one nautical mile (1852 m, exact) per hour
+    other = wind_dataset(times, [100.0, 200.0], [0.0, 0.0])  # cm s-1
+    for name in ("eastward_wind", "northward_wind"):
+        other[name].attrs["units"] = "cm s-1"
+    other["eastward_wind_standard_error"] = _errors(
+        "eastward_wind_standard_error", [0.2 / knot, 0.4 / knot], "knot"
+    )
+    other["eastward_wind_error_correlation_time"] = _errors(
+        "eastward_wind_error_correlation_time", [0.5, 0.5], "min"
+    )
+    other["northward_wind_standard_error"] = _errors(
+        "northward_wind_standard_error", [10.0, 10.0], "cm/s"
+    )
+    a, b = block_average(si, "60s"), block_average(other, "60s")
+    assert b["eastward_wind_standard_error"].values[0] == pytest.approx(np.sqrt(0.2) / 2)
+    for name in ("eastward_wind", "wind_speed", "eastward_wind_standard_error"):
+        assert b[name].values == pytest.approx(a[name].values, rel=1e-12), name
+        assert b[name].attrs["units"] == "m s-1"
+    other["northward_wind_standard_error"].attrs["units"] = "degree"
+    with pytest.raises(DataError, match=r"northward_wind_standard_error.*'degree'.*not a speed"):
+        block_average(other, "60s")
 
 
 def test_speed_and_direction_only_inputs():

@@ -178,3 +178,108 @@ def test_cli_compare_options_and_a_flight_log(samples, capsys):
     assert main(["compare", str(samples / GILL), str(log)]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"windval: error: {log}: the dataset has no wind") and "estimate" in err
+
+
+# --- units of a foreign CF NetCDF --------------------------------------------------------------
+
+#: One knot in m/s, by definition: one nautical mile (1852 m exactly) per hour (3600 s).
+KNOT = 1852.0 / 3600.0  # 0.514444... m/s
+
+
+def _foreign_wind(tmp_path, sonic, name, factor, units, *, polar=False, direction_units=None):
+    """A plain xarray CF NetCDF of the sonic turned by 10 deg and 10 % faster, in ``units``.
+
+    The values are the m/s ones divided by ``factor`` (the unit's size in m/s, worked by
+    hand); with ``polar`` the file holds speed and from-direction instead of the components.
+    """
+    turned = rotated(sonic, 10.0, scale=1.1)
+    if polar:
+        direction = turned["wind_from_direction"].values
+        if direction_units == "rad":
+            direction = np.radians(direction)
+        data = {
+            "ff": ("time", turned["wind_speed"].values / factor, {"units": units}),
+            "dd": ("time", direction, {"units": direction_units}),
+        }
+        data["ff"][2]["standard_name"] = "wind_speed"
+        data["dd"][2]["standard_name"] = "wind_from_direction"
+    else:
+        data = {
+            c: ("time", turned[f"{c}ward_wind"].values / factor, {"units": units})
+            for c in ("east", "north")
+        }
+        for c in data:
+            data[c][2]["standard_name"] = f"{c}ward_wind"
+    foreign = xr.Dataset(data, coords={"time": ("time", sonic["time"].values)})
+    for var in foreign.data_vars.values():
+        if var.attrs["units"] is None:
+            del var.attrs["units"]
+    path = tmp_path / f"{name}.nc"
+    foreign.to_netcdf(path)
+    return path
+
+
+def _cli_metrics(tmp_path, ref, cand):
+    out = tmp_path / f"{cand.stem}.json"
+    assert main(["compare", str(ref), str(cand), "--min-coverage", "0", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    return {k: data[k] for k in ("n", "speed_mbe", "speed_rmse", "direction_mbe", "direction_rmse")}
+
+
+def test_foreign_wind_in_cm_per_s_and_knots_gives_the_m_per_s_metrics(tmp_path, samples):
+    """The audit's bug: cm s-1 gave speed_mbe +99 where m s-1 gave +1; now all agree."""
+    ref = samples / GILL
+    sonic = windval.open_dataset(ref)
+    files = {
+        "m s-1": _foreign_wind(tmp_path, sonic, "si", 1.0, "m s-1"),
+        "cm s-1": _foreign_wind(tmp_path, sonic, "cm", 0.01, "cm s-1"),
+        "knot": _foreign_wind(tmp_path, sonic, "kn", KNOT, "knot"),
+        "knot, rad": _foreign_wind(
+            tmp_path, sonic, "kn_rad", KNOT, "knot", polar=True, direction_units="rad"
+        ),
+        "km/h, degree": _foreign_wind(
+            tmp_path, sonic, "kmh", 1000.0 / 3600.0, "km/h", polar=True, direction_units="degree"
+        ),
+    }
+    speeds = _pandas_block_speeds(sonic)  # the oracle: +10 % speed, +10 deg direction
+    api = {
+        u: compare(sonic, windval.open_dataset(p), "300s", min_coverage=0.0).to_dict()
+        for u, p in files.items()
+    }
+    cli = {u: _cli_metrics(tmp_path, ref, p) for u, p in files.items()}
+    for units in files:
+        got = api[units]
+        assert got["n"] == len(speeds) == cli[units]["n"], units
+        assert got["speed_mbe"] == pytest.approx(0.1 * speeds.mean(), rel=1e-9), units
+        assert got["speed_rmse"] == pytest.approx(0.1 * np.sqrt((speeds**2).mean()), rel=1e-9)
+        assert got["direction_mbe"] == pytest.approx(10.0, abs=1e-6), units
+        assert got["direction_rmse"] == pytest.approx(10.0, abs=1e-6), units
+        for key, value in cli[units].items():
+            assert value == pytest.approx(api["m s-1"][key], rel=1e-9, abs=1e-9), (units, key)
+
+
+@pytest.mark.parametrize(
+    ("units", "direction_units", "variable", "said"),
+    [
+        ("K", None, "east", "units 'K', which are not a speed"),
+        (None, None, "east", "has no units attribute"),
+        ("m s-1", "1", "dd", "units '1', which are not an angle"),
+        ("m s-1", None, "dd", "has no units attribute"),
+    ],
+)
+def test_foreign_wind_in_units_that_are_not_a_speed_is_refused(
+    tmp_path, samples, capsys, units, direction_units, variable, said
+):
+    sonic = windval.open_dataset(samples / GILL)
+    polar = variable == "dd"
+    bad = _foreign_wind(
+        tmp_path, sonic, "bad", 1.0, units, polar=polar, direction_units=direction_units
+    )
+    assert main(["compare", str(samples / GILL), str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert err[0].startswith(f"windval: error: {bad}: variable '{variable}'"), err[0]
+    assert said in err[0]
+    with pytest.raises(DataError, match=said) as caught:
+        compare(sonic, windval.open_dataset(bad), "300s")
+    assert caught.value.path == str(bad)

@@ -90,3 +90,24 @@ def test_fuse_refuses_sources_years_apart():
     late = src["SA"].assign_coords(time=src["SA"]["time"].values + np.timedelta64(3650, "D"))
     with pytest.raises(DataError, match="span"):
         fuse({"a": src["SR-SoDAR"], "b": late}, "1s")
+
+
+def test_fuse_converts_each_source_by_its_units():
+    """A SoDAR in knots and a sonic in cm s-1 fuse to the m/s values; a source in K is refused."""
+    src = _sources()
+    knot = 1852.0 / 3600.0  # m/s: one nautical mile per hour, by definition
+    other = dict(src)
+    other["SR-SoDAR"] = src["SR-SoDAR"].copy()
+    other["SA"] = src["SA"].copy()
+    for name, units, size in (("SR-SoDAR", "knot", knot), ("SA", "cm s-1", 0.01)):
+        for var in ("eastward_wind", "northward_wind"):
+            other[name][var] = (src[name][var] / size).assign_attrs(src[name][var].attrs)
+            other[name][var].attrs["units"] = units
+    heights = [10.0, 20.0, 30.0]
+    a, b = fuse(src, "300s", heights=heights), fuse(other, "300s", heights=heights)
+    for var in ("eastward_wind", "wind_speed", "wind_from_direction"):
+        assert np.allclose(a[var].values, b[var].values, rtol=1e-12, equal_nan=True), var
+    assert b["eastward_wind"].sel(source_name="SR-SoDAR").values[0, 0] == pytest.approx(2.0)
+    other["SA"]["northward_wind"].attrs["units"] = "K"
+    with pytest.raises(DataError, match=r"'northward_wind' .*units 'K'"):
+        fuse(other, "300s", heights=heights)

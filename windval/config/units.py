@@ -24,7 +24,7 @@ from functools import lru_cache
 
 import pint
 
-__all__ = ["UREG", "parse", "conversion_factor", "parse_units", "is_convertible"]
+__all__ = ["UREG", "parse", "conversion_factor", "parse_units", "is_convertible", "is_angle"]
 
 _POWER = re.compile(r"(?<=[A-Za-z_)])(-?\d+)(?=$|[\s*/.()])")
 _HZ = re.compile(r"\bhz\b", re.IGNORECASE)
@@ -67,6 +67,24 @@ def is_convertible(units: str, to: str) -> bool:
         return parse(units).dimensionality == parse(to).dimensionality
     except ValueError:
         return False
+
+
+def is_angle(units: str) -> bool:
+    """True when ``units`` is an angle (``degree``, ``rad``, ``arcminute`` ...).
+
+    Angles are dimensionless in pint, so :func:`is_convertible` would also accept ``1``,
+    ``percent`` or ``count`` for an angle; this asks for radians at the root instead.
+
+    Examples
+    --------
+    >>> is_angle("rad"), is_angle("degree"), is_angle("1"), is_angle("m s-1")
+    (True, True, False, False)
+    """
+    try:
+        root = UREG.Quantity(1.0, parse(units)).to_root_units()
+    except ValueError:
+        return False
+    return dict(root.unit_items()) == {"radian": 1}
 
 
 @lru_cache(maxsize=256)

@@ -26,7 +26,7 @@ from windval.contract.catalogue import (
     cf_attrs,
     in_catalogue,
 )
-from windval.contract.checks import by_standard_name, validate
+from windval.contract.checks import by_standard_name, in_units, validate
 from windval.contract.coords import height_coord, time_coord, to_utc_datetime64
 from windval.contract.dsg import station_layout, trajectory_layout
 from windval.contract.qc import add_qc, qc_mask
@@ -46,6 +46,7 @@ __all__ = [
     "add_qc",
     "qc_mask",
     "by_standard_name",
+    "in_units",
     "global_attrs",
     "append_history",
     "validate",

@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from windval.config.units import conversion_factor, is_angle, is_convertible
 from windval.contract.catalogue import VARIABLES
+from windval.errors import DataError
+
+#: What a target unit measures, for the errors of :func:`in_units`.
+_KIND = {"m s-1": "a speed", "degree": "an angle", "s": "a time"}
 
 
 def by_standard_name(ds: xr.Dataset, standard_name: str) -> xr.DataArray:
@@ -41,6 +46,61 @@ def by_standard_name(ds: xr.Dataset, standard_name: str) -> xr.DataArray:
     if not found:
         raise KeyError(f"no variable with standard_name {standard_name!r}")
     raise KeyError(f"several variables with standard_name {standard_name!r}: {found}")
+
+
+def in_units(da: xr.DataArray, to: str, *, source: str | None = None) -> xr.DataArray:
+    """A variable converted by its ``units`` attribute to ``to`` (checked where data enter).
+
+    A foreign CF NetCDF may hold wind in ``cm s-1``, ``knot`` or a direction in ``rad``;
+    this converts it with pint (:mod:`windval.config.units`). A variable already in ``to``
+    comes back unchanged (the same object), as every reader's output and windval's own files
+    do. An angle (``to = "degree"``) must be in an angle unit, not merely dimensionless.
+
+    Parameters
+    ----------
+    da : xarray.DataArray
+        A named variable; numpy- or dask-backed.
+    to : str
+        The units wanted (``"m s-1"``, ``"degree"``, ``"s"`` ...).
+    source : str, optional
+        The file the variable came from, for the error.
+
+    Returns
+    -------
+    xarray.DataArray
+        In ``to``, with ``units = to`` and its other attributes kept.
+
+    Raises
+    ------
+    DataError
+        When the variable has no ``units``, units pint does not know, or units of another
+        kind (e.g. ``K`` for a wind component); the message names the variable and its units.
+
+    Examples
+    --------
+    >>> u = xr.DataArray([150.0, -20.0], dims="time", name="u", attrs={"units": "cm s-1"})
+    >>> in_units(u, "m s-1").values.tolist()
+    [1.5, -0.2]
+    """
+    units = da.attrs.get("units")
+    standard_name = da.attrs.get("standard_name")
+    what = f"variable {da.name!r}" + (f" ({standard_name})" if standard_name else "")
+    kind = _KIND.get(to, f"in units convertible to {to!r}")
+    if units is None or not str(units).strip():
+        raise DataError(
+            f"{what} has no units attribute; windval needs {kind} (e.g. units = {to!r})",
+            path=source,
+        )
+    units = str(units)
+    if not (is_angle(units) if to == "degree" else is_convertible(units, to)):
+        raise DataError(
+            f"{what} has units {units!r}, which are not {kind} (convertible to {to!r})",
+            path=source,
+        )
+    factor = conversion_factor(units, to)
+    if factor == 1.0:
+        return da
+    return da.copy(data=da.data * factor).assign_attrs(units=to)
 
 
 def validate(ds: xr.Dataset) -> list[str]:

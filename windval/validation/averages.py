@@ -164,10 +164,25 @@ def _seconds(td: np.timedelta64) -> float:
     return float(td / np.timedelta64(1, "s"))
 
 
-def wind_vector(ds: xr.Dataset) -> tuple[xr.DataArray, xr.DataArray]:
-    """The eastward and northward wind of a dataset, found by CF standard name.
+#: The units validation computes in: wind entering it is converted to these.
+SPEED_UNITS = "m s-1"
+DIRECTION_UNITS = "degree"
 
-    Where a dataset has only speed and from-direction, the components are derived with
+
+def _source(ds: xr.Dataset) -> str | None:
+    """The file a dataset was read from (``open_dataset`` records it), for errors."""
+    source = ds.encoding.get("source")
+    return None if source is None else str(source)
+
+
+def wind_vector(ds: xr.Dataset) -> tuple[xr.DataArray, xr.DataArray]:
+    """The eastward and northward wind of a dataset [m s-1], found by CF standard name.
+
+    This is where wind enters validation (block and profile averages, ``compare``, ``fuse``,
+    the campaign's comparisons): the variables are converted by their ``units`` with
+    :func:`windval.contract.in_units` (speeds and components to m s-1, directions to
+    degrees), and a variable without units or with units of another kind is refused. Where a
+    dataset has only speed and from-direction, the components are derived with
     :func:`windval.contract.wind_components` (named ``eastward_wind``/``northward_wind``,
     with the QC of speed and direction combined later by :func:`wind_flags`).
 
@@ -178,20 +193,25 @@ def wind_vector(ds: xr.Dataset) -> tuple[xr.DataArray, xr.DataArray]:
     Returns
     -------
     eastward, northward : xarray.DataArray
-        Named like the dataset's variables (so their QC variables can be found).
+        In m s-1, named like the dataset's variables (so their QC variables can be found).
 
     Raises
     ------
     DataError
-        If the dataset has neither the components nor speed and direction.
+        If the dataset has neither the components nor speed and direction, or their units
+        are missing or not a speed (an angle for the direction).
     """
+    source = _source(ds)
     try:
-        return (
-            contract.by_standard_name(ds, "eastward_wind"),
-            contract.by_standard_name(ds, "northward_wind"),
-        )
+        east = contract.by_standard_name(ds, "eastward_wind")
+        north = contract.by_standard_name(ds, "northward_wind")
     except KeyError:
         pass
+    else:
+        return (
+            contract.in_units(east, SPEED_UNITS, source=source),
+            contract.in_units(north, SPEED_UNITS, source=source),
+        )
     try:
         speed = contract.by_standard_name(ds, "wind_speed")
         direction = contract.by_standard_name(ds, "wind_from_direction")
@@ -201,6 +221,8 @@ def wind_vector(ds: xr.Dataset) -> tuple[xr.DataArray, xr.DataArray]:
             "northward_wind, nor wind_speed and wind_from_direction (for a flight log, "
             "estimate its wind first: windval estimate)"
         ) from None
+    speed = contract.in_units(speed, SPEED_UNITS, source=source)
+    direction = contract.in_units(direction, DIRECTION_UNITS, source=source)
     north, east = xr.apply_ufunc(
         contract.wind_components,
         speed,
@@ -342,15 +364,27 @@ def _work(ds: xr.Dataset, *, exclude_flagged: bool) -> tuple[xr.Dataset, dict[st
         work[f"flag_{meaning}"] = mask.astype(np.float64)
     step = sample_period(ds) if "time" in ds.dims else None
     dt = step / np.timedelta64(1, "s") if step is not None else None
-    for key, name in (("east", east.name), ("north", north.name)):
-        se = ds.get(f"{name}_standard_error")
+    source = _source(ds)
+
+    def entering(name: str, to: str = SPEED_UNITS) -> xr.DataArray | None:
+        """An uncertainty variable of the wind, in the units validation works in."""
+        da = ds.get(name)
+        return None if da is None else contract.in_units(da, to, source=source)
+
+    for key, name, standard_name in (
+        ("east", east.name, "eastward_wind"),
+        ("north", north.name, "northward_wind"),
+    ):
+        if ds[name].attrs.get("standard_name") != standard_name:
+            continue  # components derived from speed and direction: no component errors
+        se = entering(f"{name}_standard_error")
         if se is not None and se.dims == east.dims:
             work[f"{key}_var"] = (se**2).where(valid, 0.0)
-            tau = ds.get(f"{name}_error_correlation_time")
+            tau = entering(f"{name}_error_correlation_time", "s")
             if tau is not None and dt:
                 work[f"{key}_var_tau"] = (se**2 * np.maximum(tau / dt, 1.0)).where(valid, 0.0)
-        comp = ds.get(f"{name}_systematic_component")
-        bias = ds.get(f"{name}_systematic_error")
+        comp = entering(f"{name}_systematic_component")
+        bias = entering(f"{name}_systematic_error")
         if comp is not None and set(east.dims) <= set(comp.dims):
             work[f"{key}_sys_comp"] = comp.where(valid, 0.0)
         elif bias is not None and bias.dims == east.dims:
@@ -552,8 +586,8 @@ def block_average(
     ...     {"eastward_wind": ("time", [1.0, 3.0, 2.0, 2.0]),
     ...      "northward_wind": ("time", [0.0, 0.0, 2.0, 2.0])},
     ...     coords={"time": t})
-    >>> ds["eastward_wind"].attrs["standard_name"] = "eastward_wind"
-    >>> ds["northward_wind"].attrs["standard_name"] = "northward_wind"
+    >>> for name in ("eastward_wind", "northward_wind"):
+    ...     ds[name].attrs.update(contract.cf_attrs(name))  # standard_name, units m s-1
     >>> out = block_average(ds, "300s", min_coverage=0.5)
     >>> out["wind_speed"].values.round(3).tolist()
     [1.0, 2.693, 2.828]

@@ -125,7 +125,7 @@ def compare(
     ----------
     reference, candidate : xarray.Dataset
         Any wind datasets windval reads (sonic, SoDAR, UAS estimate, CF NetCDF with the wind
-        standard names); dask-backed data work.
+        standard names, converted by their ``units``); dask-backed data work.
     period : str or float
         Block length (``"300s"``; must divide 24 h).
     height : float, optional
@@ -144,6 +144,12 @@ def compare(
     Comparison
         ``n``, ``speed_mbe``, ``speed_rmse``, ``direction_mbe``, ``direction_rmse`` and the
         per-block values (``blocks``).
+
+    Raises
+    ------
+    DataError
+        When a dataset has no wind, or a wind variable has no units or units that are not a
+        speed (an angle for a direction), see :func:`~windval.validation.averages.wind_vector`.
 
     Examples
     --------
