@@ -47,7 +47,7 @@ it from several threads races, and can leave the process at one thread); set
 ``OPENBLAS_NUM_THREADS=1`` for a threaded pool of estimates. ``LIMIT_BLAS = False`` in this
 module turns the limit off.
 
-The plain per-sample loop the fast filter is tested against is ``tests/uas/kalman_reference.py``.
+The plain per-sample loop the fast filter is tested against is ``tests/uas/kalman/reference.py``.
 """
 
 from __future__ import annotations
