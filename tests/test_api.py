@@ -63,3 +63,29 @@ def test_what_is_not_a_reference_is_a_clear_error(samples, path, source, error, 
     assert str(samples / path) in str(info.value)
     with pytest.raises(ConfigError, match="source must be"):
         windval.open_reference(samples / path, source="sonic")
+
+
+def test_a_foreign_anemometer_in_knots_is_converted(tmp_path):
+    import xarray as xr
+
+    t = np.array(["2018-06-05T13:00", "2018-06-05T13:00:01"], "M8[ns]")
+    ds = xr.Dataset(
+        {
+            "ff": ("time", [10.0, 20.0], {"standard_name": "wind_speed", "units": "knot"}),
+            "dd": (
+                "time",
+                [0.5 * np.pi, np.pi],
+                {"standard_name": "wind_from_direction", "units": "rad"},
+            ),
+        },
+        coords={"time": t},
+    )
+    ds.to_netcdf(tmp_path / "kn.nc")
+    ref = windval.open_reference(tmp_path / "kn.nc", source="anemometer")
+    # 1 knot = 1852 m / 3600 s exactly; pi/2 rad = 90 degrees
+    np.testing.assert_allclose(ref["wind_speed"].values, [10 * 1852 / 3600, 20 * 1852 / 3600])
+    np.testing.assert_allclose(ref["wind_from_direction"].values, [90.0, 180.0])
+    ds["ff"].attrs["units"] = "K"
+    ds.to_netcdf(tmp_path / "k.nc")
+    with pytest.raises(DataError, match="not a speed"):
+        windval.open_reference(tmp_path / "k.nc", source="anemometer")

@@ -358,9 +358,12 @@ def open_reference(
                 path,
             )
         time = ds["time"].values
-        speed = spd.values.astype(np.float64)
+        src = os.fspath(path)
+        speed = contract.in_units(spd, "m s-1", source=src).values.astype(np.float64)
         direction = (
-            dirn.values.astype(np.float64) if dirn is not None and dirn.dims == ("time",) else None
+            contract.in_units(dirn, "degree", source=src).values.astype(np.float64)
+            if dirn is not None and dirn.dims == ("time",)
+            else None
         )
         what = f"reference anemometer {Path(path).name}"
         attrs = ds.attrs
