@@ -533,6 +533,11 @@ def estimate(
         f"{s['samples']} samples, {s['estimated']} with an estimate, {flagged}; "
         f"median speed of the {s['estimated'] - s['flagged']} unflagged: {median}"
     )
+    unchecked = [
+        n for n in str(ds.attrs.get("windval_notes", "")).split(" | ") if "translation not" in n
+    ]
+    if unchecked:
+        _note("; ".join(unchecked) + " (in the output's windval_notes)")
     if "aircraft_warning" in ds.attrs and ds.attrs["method"] == "tilt":
         _note(
             f"the tilt calibration of {ds.attrs['aircraft']} is not significant, so its "

@@ -329,6 +329,37 @@ def test_tilt_method_curves() -> None:
         tilt_method(t, roll, pitch, np.zeros(3))
 
 
+def test_tilt_method_flags_translation_like_the_models(solo: Aircraft) -> None:
+    # Finding: the tilt method's qc was all zero, a 5 m/s mission leg read as wind unflagged.
+    n = 480
+    t = np.arange(n) * 0.125  # 8 Hz: exact in binary
+    roll, pitch, yaw = np.zeros(n), np.full(n, -0.1), np.zeros(n)
+    vn = np.where((t >= 20.0) & (t < 30.0), 3.0, 0.5)  # a 10-s dash at 3 m/s
+    vn[320:336] = np.nan  # 2 s without a velocity
+    ve = np.zeros(n)
+    res = tilt_method(t, roll, pitch, yaw, curve="linear", a=6.0, aircraft=solo, vn=vn, ve=ve)
+    assert res.qc.dtype == np.uint16
+    # the one translation flag of every method: the fast samples and 1 s on both sides
+    assert np.flatnonzero(res.flag("translation")).tolist() == list(range(152, 248))
+    steady = steady_inversion(solo, t, roll, pitch, yaw, vn, ve, np.zeros(n))
+    np.testing.assert_array_equal(res.flag("translation"), steady.flag("translation"))
+    # more than 1 s after the last velocity, translation is not known: flagged, not passed
+    assert np.flatnonzero(res.flag("translation_unchecked")).tolist() == list(range(328, 336))
+    assert QC_FLAGS["translation_unchecked"] == 512
+    assert "translation_note" not in res.info
+    # without a velocity or an envelope nothing is checked, and the result says so once
+    nan = np.full(n, np.nan)
+    for kwargs in (
+        {},
+        {"aircraft": solo},
+        {"vn": vn, "ve": ve},
+        {"aircraft": solo, "vn": nan, "ve": nan},
+    ):
+        bare = tilt_method(t, roll, pitch, yaw, curve="linear", a=6.0, **kwargs)
+        assert not bare.qc.any()
+        assert bare.info["translation_note"].startswith("translation not checked on any sample")
+
+
 def test_ekf_wind_conversion() -> None:
     out = ekf_wind(np.array([-2.0, 0.0, 1.0]), np.array([0.0, -3.0, 1.0]))
     np.testing.assert_allclose(out["northward_wind"], [-2.0, 0.0, 1.0])

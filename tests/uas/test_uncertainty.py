@@ -8,7 +8,7 @@ import pytest
 
 import windval
 from windval import contract
-from windval.config.aircraft import Quantity, load_aircraft
+from windval.config.aircraft import Quantity, TiltCalibration, load_aircraft
 from windval.errors import DataError
 from windval.simulate.linear import FlightPlan, power_law_wind, simulate_flight
 from windval.uas.drbwindpro import _q_w, drbwindpro
@@ -183,16 +183,56 @@ def test_average_uncertainty_separates_random_and_systematic(solo, tmp_path):
         average_uncertainty(estimate_wind(ds, method="steady"), 60.0)
 
 
+def _autopilot_ground_speed(path):
+    """pymavlink as the oracle: the autopilot's ground speed (GLOBAL_POSITION_INT vx, vy),
+    whether it is airborne (armed, HEARTBEAT, and more than 1 m above home) at each
+    message, on UTC from the SYSTEM_TIME of the same boot."""
+    from pymavlink import mavutil
+
+    log = mavutil.mavlink_connection(str(path))
+    boot, last, rows, offsets, armed = 0, -1.0, [], {}, False
+    kinds = ["GLOBAL_POSITION_INT", "SYSTEM_TIME", "HEARTBEAT"]
+    while (msg := log.recv_match(type=kinds)) is not None:
+        if (msg.get_srcSystem(), msg.get_srcComponent()) != (1, 1):
+            continue
+        if msg.get_type() == "HEARTBEAT":
+            armed = bool(msg.base_mode & 128)  # MAV_MODE_FLAG_SAFETY_ARMED
+            continue
+        t_boot = msg.time_boot_ms / 1000.0
+        boot += t_boot < last - 5.0  # the autopilot rebooted (the 09-17 and quadplane logs)
+        last = t_boot
+        if msg.get_type() == "SYSTEM_TIME":
+            if msg.time_unix_usec > 0:
+                offsets.setdefault(boot, []).append(msg.time_unix_usec / 1e6 - t_boot)
+        else:
+            speed = np.hypot(msg.vx, msg.vy) / 100.0
+            rows.append((boot, t_boot, speed, armed and msg.relative_alt > 1000))
+    rows = [(t + np.median(offsets[b]), v, h) for b, t, v, h in rows if b in offsets]
+    return np.array(rows).T
+
+
+#: A tilt calibration for the tilt method (the one ``windval calibrate`` fits on the March
+#: Crowe Solo data); the translation flag does not depend on it.
+_TILT = TiltCalibration(
+    curve="sqrt_tan", a={"value": 30.0, "units": "m s-1"}, b={"value": -4.1, "units": "m s-1"}
+)
+
+
 def test_translation_is_flagged_on_every_fast_sample_of_real_auto_missions(samples):
+    aircraft = load_aircraft("3dr-solo-2018").model_copy(update={"tilt_calibration": _TILT})
+    limit = aircraft.envelope.max_ground_speed_si()
     for name in (
         "copter-3.5.7_pixhawk_auto_2018-09-17.tlog",
         "copter-3.5.7_pixhawk_auto_2018-09-25.tlog",
         "quadplane-3.10dev_sitl_vtol_2018-08-08.tlog",
     ):
-        ds = windval.open_dataset(samples / "uas/mavlink_tlog" / name)
-        w = estimate_wind(ds, force_vehicle=name.startswith("quadplane"))  # a VTOL: refused
+        path = samples / "uas/mavlink_tlog" / name
+        ds = windval.open_dataset(path)
+        force = name.startswith("quadplane")  # a VTOL: refused unless forced
+        w = estimate_wind(ds, aircraft, method="all", force_vehicle=force)
+        tilt = estimate_wind(ds, aircraft, method="tilt", force_vehicle=force)
+        assert {"wind_speed_steady", "wind_speed_tilt"} <= set(w.data_vars), name
         speed = np.hypot(ds.velocity_north.values, ds.velocity_east.values)
-        limit = load_aircraft("3dr-solo-2018").envelope.max_ground_speed_si()
         flagged = contract.qc_mask(w, "eastward_wind", ["translation"]).values.astype(bool)
         fast = speed > limit
         assert fast.sum() > 100, name
@@ -200,6 +240,33 @@ def test_translation_is_flagged_on_every_fast_sample_of_real_auto_missions(sampl
         # the estimate there is mostly the aircraft's own ground velocity
         ratio = np.hypot(w.eastward_wind, w.northward_wind).values[fast] / speed[fast]
         assert np.nanmedian(ratio) > 0.5
+
+        # every method, checked against the log's own ground speed read by pymavlink, at
+        # the state sample nearest each GLOBAL_POSITION_INT message
+        utc, gps_speed, airborne = _autopilot_ground_speed(path)
+        t = ds["time"].values.astype("datetime64[ns]").astype(np.int64) * 1e-9
+        inside = (utc >= t[0]) & (utc <= t[-1])
+        k = np.clip(np.searchsorted(t, utc), 1, t.size - 1)
+        k = np.where(np.abs(t[k - 1] - utc) < np.abs(t[k] - utc), k - 1, k)
+        gps_fast = inside & (gps_speed > limit)
+        assert gps_fast.sum() > 100, name
+        for est, var in (
+            (w, "wind_speed"),
+            (w, "wind_speed_steady"),
+            (w, "wind_speed_tilt"),
+            (tilt, "wind_speed"),
+        ):
+            estimated = np.isfinite(est[var].values)[k]
+            translation = contract.qc_mask(est, var, ["translation"]).values.astype(bool)[k]
+            ground = contract.qc_mask(est, var, ["not_airborne"]).values.astype(bool)[k]
+            checked = gps_fast & estimated
+            assert checked.sum() > 100, (name, est.attrs["method"], var)
+            # no airborne sample faster than the envelope leaves without the flag
+            assert not (checked & ~ground & ~translation).any(), (name, est.attrs["method"], var)
+            flying = checked & (airborne > 0)
+            assert flying.sum() > 50, (name, var)
+            assert not (flying & ~translation).any(), (name, var)
+        assert "translation_unchecked" in tilt["qc_wind_speed"].attrs["flag_meanings"]
 
 
 def test_a_hover_has_no_translation_flag(solo):

@@ -245,9 +245,37 @@ def test_tilt_method_with_a_calibrated_aircraft_on_a_log_without_heading(samples
     state = windval.open_dataset(csv, rate_hz=1.0)
     w = estimate_wind(state, aircraft=str(out), method="tilt")
     assert np.isnan(w["wind_from_direction"]).all()
+    # no ground velocity in the log: translation cannot be checked, and the output says so
+    # once (a bit on every sample would leave this hover nothing to compare with the sonic)
+    assert "velocity_north" not in state
+    nowhere = "tilt: translation not checked on any sample (no ground (GPS) velocity)"
+    assert nowhere in w.attrs["windval_notes"]
+    assert not contract.qc_mask(w, "wind_speed").values.any()
     raw = windval.open_dataset(csv, raw=True)
     ref_mean = float(np.mean(raw["reference_wind_speed"]))
     assert float(np.nanmean(w["wind_speed"])) == pytest.approx(ref_mean, abs=0.3)
+
+
+def test_each_flights_translation_note_survives_concatenation(samples, tmp_path, capsys):
+    from windval.uas.wind import estimate_winds
+
+    cal = tmp_path / "cal.yaml"
+    csv = samples / CROWE / "data_032620-concat-solo.csv"
+    assert main(["calibrate", str(csv), "-o", str(cal)]) == 0
+    tlogs = samples / "uas/mavlink_tlog"
+    blind = windval.open_dataset(tlogs / "copter-3.5.7_pixhawk_auto_2018-09-17.tlog")
+    blind = blind.drop_vars(["velocity_north", "velocity_east", "velocity_down"])
+    seeing = windval.open_dataset(tlogs / "copter-3.5.7_pixhawk_auto_2018-09-25.tlog")
+    both = estimate_winds([seeing, blind], str(cal), "tilt")
+    notes = both.attrs["windval_notes"].split(" | ")
+    # one flight has a velocity (its gaps > 1 s flagged), the other none: each said, named
+    assert any("2018-09-25: tilt: translation not checked on 188 of 13938" in n for n in notes)
+    assert any("2018-09-17: tilt: translation not checked on any sample" in n for n in notes)
+    capsys.readouterr()
+    out = tmp_path / "w.nc"
+    args = ["estimate", str(csv), "--aircraft", str(cal), "--method", "tilt", "-o", str(out)]
+    assert main(args) == 0
+    assert "translation not checked on any sample" in capsys.readouterr().err
 
 
 def test_estimate_on_a_very_short_real_log(samples):

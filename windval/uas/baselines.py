@@ -25,7 +25,13 @@ from windval.uas.result import (
     _rotate_to_ned,
     _trimmed,
 )
-from windval.uas.schedule import _envelope_flags, _grid_interval, _schedule, _translation_flags
+from windval.uas.schedule import (
+    _envelope_flags,
+    _grid_interval,
+    _schedule,
+    _translation_flags,
+    _velocity_gaps,
+)
 
 __all__ = ["steady_inversion", "tilt_method", "ekf_wind"]
 
@@ -100,7 +106,7 @@ def steady_inversion(
     wn, we = _rotate_to_ned(wx, wy, yaw)
     speed, direction = wind_speed_direction(wn, we)
     qc = _envelope_flags(ac, climb_s, roll, pitch)
-    qc[_translation_flags(ac, vn, ve, 0)] |= QC_FLAGS["translation"]
+    qc[_translation_flags(ac, vn, ve, 0, dt)] |= QC_FLAGS["translation"]
     return WindEstimate(
         time=time,
         eastward_wind=we,
@@ -124,6 +130,9 @@ def tilt_method(
     curve: Literal["sqrt_tan", "linear"] | None = None,
     a: float | None = None,
     b: float = 0.0,
+    aircraft: Aircraft | str | None = None,
+    vn: np.ndarray | None = None,
+    ve: np.ndarray | None = None,
 ) -> WindEstimate:
     """Tilt method: speed from the tilt angle, direction from the tilt azimuth.
 
@@ -132,6 +141,15 @@ def tilt_method(
     -cos(phi) sin(theta))``.  The speed follows a calibration curve of the tilt
     ``tilt = arccos(cos(phi) cos(theta))`` (radians): ``a*sqrt(tan(tilt)) + b``
     (``"sqrt_tan"``) or ``a*tilt + b`` (``"linear"``).
+
+    Like the models, the curve holds for a position-holding aircraft only: a translating
+    one leans to accelerate and against its own drag, and that tilt is no wind.  So the
+    samples faster over ground than the aircraft's ``envelope.max_ground_speed`` get the
+    same ``translation`` bit as DRBWindPro and the steady inversion.  Where that cannot be
+    checked it is said, never passed silently: samples more than 1 s from a GPS velocity
+    get ``translation_unchecked``; without any velocity (or without ``aircraft``) nothing
+    can be checked, and ``info["translation_note"]`` says so (``estimate_wind`` puts it
+    in ``windval_notes``).
 
     Parameters
     ----------
@@ -145,12 +163,18 @@ def tilt_method(
         Used with ``a`` and ``b`` when no calibration is given.
     a, b : float
         Coefficients (m/s; for "linear" ``a`` is m/s per radian).
+    aircraft : Aircraft or str, optional
+        Whose ``envelope.max_ground_speed`` bounds the position hold.
+    vn, ve : array_like, optional
+        Inertial velocity (m/s; NaN where missing) for the translation check; ``time``
+        must then be a uniform grid.
 
     Returns
     -------
     WindEstimate
-        ``qc`` is zero (the tilt method has no envelope); no standard errors; NaN where
-        the tilt is 90 deg or more (upside down).
+        ``qc`` (uint16) has the ``translation`` and ``translation_unchecked`` bits, ``info``
+        the ``translation_note`` when nothing could be checked; no standard errors; NaN
+        where the tilt is 90 deg or more (upside down).
     """
     if calibration is not None:
         curve, a, b = calibration.curve, calibration.a.si(), calibration.b.si()
@@ -176,6 +200,24 @@ def tilt_method(
     frm = yaw + azimuth
     wn, we = -speed * np.cos(frm), -speed * np.sin(frm)
     _, direction = wind_speed_direction(wn, we)  # NaN without a heading; the speed is not
+    qc = np.zeros(n, dtype=np.uint16)
+    info = {}
+    have_v = None
+    if vn is not None and ve is not None:
+        vn, ve = _as_array("vn", vn, n), _as_array("ve", ve, n)
+        have_v = np.isfinite(vn) & np.isfinite(ve)
+    if aircraft is None or have_v is None or not have_v.any():
+        # a property of the whole input, said once (every sample flagged would leave a hover
+        # log without a velocity, such as a Solo beside a sonic, nothing to compare)
+        why = "no aircraft envelope" if aircraft is None else "no ground (GPS) velocity"
+        info["translation_note"] = (
+            f"translation not checked on any sample ({why}): a translating aircraft's lean "
+            "reads as wind, and no QC bit marks it"
+        )
+    else:
+        dt = _grid_interval(time)
+        qc[_translation_flags(_resolve(aircraft), vn, ve, 0, dt)] |= QC_FLAGS["translation"]
+        qc[_velocity_gaps(have_v, dt)] |= QC_FLAGS["translation_unchecked"]
     return WindEstimate(
         time=time,
         eastward_wind=we,
@@ -184,8 +226,9 @@ def tilt_method(
         wind_from_direction=direction,
         ascent_rate_model=np.full(n, np.nan),
         climb_rate=np.full(n, np.nan),
-        qc=np.zeros(n, dtype=np.uint8),
+        qc=qc,
         method="tilt",
+        info=info,
     )
 
 

@@ -56,6 +56,7 @@ from windval.uas.schedule import (
     _moving_average,
     _schedule,
     _translation_flags,
+    _velocity_gaps,
 )
 from windval.uas.uncertainty import (
     adaptive_random_error,
@@ -70,9 +71,6 @@ __all__ = ["drbwindpro"]
 
 
 _YAW_RATE_LIMIT = np.radians(5.0)
-
-
-_VELOCITY_GAP_S = 1.0
 
 #: Lag of the structure function that measures the wind variability, in wind time
 #: constants (t63): long enough for the estimate's errors to decorrelate, short enough
@@ -355,14 +353,11 @@ def drbwindpro(
         trans[k : k + span] = True
     qc[trans] |= QC_FLAGS["model_switch_transient"]
     qc[unknown] |= QC_FLAGS["input_unknown"]
-    have_v = np.isfinite(vx) & np.isfinite(vy)
-    last = np.maximum.accumulate(np.where(have_v, np.arange(n), -1))
-    gap = (last < 0) | ((np.arange(n) - last) * dt > _VELOCITY_GAP_S)
-    qc[gap] |= QC_FLAGS["velocity_gap"]
+    qc[_velocity_gaps(np.isfinite(vx) & np.isfinite(vy), dt)] |= QC_FLAGS["velocity_gap"]
     yaw_rate = np.abs(_moving_average(arrays["r"], max(1, int(round(1.0 / dt))) | 1))
     span = int(np.ceil(factor * max(max(v) for v in t63.values()) / dt))
     qc[_dilate(np.nan_to_num(yaw_rate) > _YAW_RATE_LIMIT, span)] |= QC_FLAGS["heading_change"]
-    qc[_translation_flags(ac, arrays["vn"], arrays["ve"], span)] |= QC_FLAGS["translation"]
+    qc[_translation_flags(ac, arrays["vn"], arrays["ve"], span, dt)] |= QC_FLAGS["translation"]
     bad_heading = ~yaw_ok
     wn[bad_heading] = we[bad_heading] = np.nan
 

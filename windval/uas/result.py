@@ -28,6 +28,7 @@ QC_FLAGS: dict[str, int] = {
     "translation": 64,
     "not_airborne": 128,
     "forward_flight": 256,
+    "translation_unchecked": 512,
 }
 
 
@@ -40,12 +41,16 @@ QC_DESCRIPTIONS = {
     "velocity_gap": "no GPS velocity for more than one second: wind is predicted only",
     "heading_change": "yaw rate above 5 deg/s (or shortly after): heading-frame wind lags",
     "translation": "ground speed above the envelope's max_ground_speed (or within a few wind "
-    "time constants of it): the models are position-hold models, the estimate is not a wind",
+    "time constants, at least 1 s, of it): the models and the tilt calibration are "
+    "position-hold models, the estimate is not a wind",
     "not_airborne": "on the ground (before take-off, after landing, or disarmed: height below "
     "the segmentation's ground height, or the autopilot disarmed): no wind is sensed",
     "forward_flight": "a VTOL or fixed wing estimated as a multirotor (forced) in wing-borne "
     "flight: a fixed wing always, a VTOL outside its VTOL modes (or, where the log names no "
     "modes, faster over ground than the envelope's max_ground_speed)",
+    "translation_unchecked": "tilt method, no GPS velocity for more than one second: "
+    "translation (and, for a forced VTOL whose log names no flight modes, forward flight) "
+    "could not be checked (a log with no velocity at all says so in windval_notes)",
 }
 
 
@@ -93,8 +98,9 @@ class WindEstimate:
     climb_rate : ndarray
         Smoothed climb rate used for scheduling (m/s).
     qc : ndarray of unsigned int
-        Bit flags, see :data:`QC_FLAGS` (uint8 from the estimators; the dataset API adds
-        the bits above 128 and widens it).
+        Bit flags, see :data:`QC_FLAGS` (uint8 from the model estimators, uint16 from the tilt
+        method, whose ``translation_unchecked`` is bit 512; the dataset API adds
+        ``not_airborne`` and ``forward_flight`` and widens it).
     method : str
         ``"drbwindpro"``, ``"drbwindpro-smoothed"``, ``"steady_inversion"``,
         ``"tilt"`` or ``"ekf"``.

@@ -10,6 +10,18 @@ from windval.uas.result import QC_FLAGS
 
 __all__ = ["smooth_climb_rate", "schedule_models"]
 
+#: A velocity older than this (s) is no velocity: the ``velocity_gap`` bit of DRBWindPro, the
+#: ``translation_unchecked`` bit of the tilt method.
+_VELOCITY_GAP_S = 1.0
+
+#: Least widening of the translation flag (s), on both sides: a telemetry log's velocity fixes
+#: come a second apart and are interpolated in between, so the ground speed crosses the
+#: envelope up to a fix interval away from where the interpolated speed does (on the real
+#: 2018 tlogs the autopilot's GLOBAL_POSITION_INT speed is above 1.5 m/s at samples where
+#: the interpolated speed is 1.39-1.50 m/s); and a tilt-based estimate reads the lean that
+#: accelerates and brakes the aircraft as wind.
+_TRANSLATION_MARGIN_S = 1.0
+
 
 def _moving_average(x: np.ndarray, n: int) -> np.ndarray:
     """Centred NaN-aware moving average over n samples (odd)."""
@@ -150,9 +162,12 @@ def _envelope_flags(
     return qc
 
 
-def _translation_flags(aircraft: Aircraft, vn: np.ndarray, ve: np.ndarray, span: int) -> np.ndarray:
+def _translation_flags(
+    aircraft: Aircraft, vn: np.ndarray, ve: np.ndarray, span: int, dt: float
+) -> np.ndarray:
     """Samples with a ground speed above the envelope (raw or held over gaps), widened by
-    ``span`` samples on both sides (the acceleration before, the estimate's lag after)."""
+    ``span`` samples on both sides (the acceleration before, the estimate's lag after), and
+    by at least :data:`_TRANSLATION_MARGIN_S`: the one translation flag of every method."""
     speed = np.hypot(vn, ve)
     ok = np.isfinite(speed)
     if not ok.any():
@@ -163,4 +178,12 @@ def _translation_flags(aircraft: Aircraft, vn: np.ndarray, ve: np.ndarray, span:
     first = int(np.flatnonzero(ok)[0])
     held[:first] = speed[first]
     fast = held > aircraft.envelope.max_ground_speed_si()
+    span = max(span, int(round(_TRANSLATION_MARGIN_S / dt)))
     return _dilate(fast, span) | _dilate(fast[::-1], span)[::-1]
+
+
+def _velocity_gaps(have_velocity: np.ndarray, dt: float) -> np.ndarray:
+    """Samples before the first velocity, or more than :data:`_VELOCITY_GAP_S` after the last."""
+    n = have_velocity.size
+    last = np.maximum.accumulate(np.where(have_velocity, np.arange(n), -1))
+    return (last < 0) | ((np.arange(n) - last) * dt > _VELOCITY_GAP_S)

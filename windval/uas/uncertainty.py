@@ -91,6 +91,7 @@ DEFAULT_EXCLUDE: tuple[str, ...] = (
     "translation",
     "not_airborne",
     "forward_flight",
+    "translation_unchecked",
 )
 
 # channel of each horizontal axis in the reduced 12-state model:

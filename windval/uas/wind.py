@@ -29,7 +29,7 @@ from windval.uas.baselines import steady_inversion, tilt_method
 from windval.uas.calibration import tilt_calibration_weakness
 from windval.uas.drbwindpro import drbwindpro
 from windval.uas.result import QC_DESCRIPTIONS, QC_FLAGS, WindEstimate
-from windval.uas.schedule import _translation_flags
+from windval.uas.schedule import _grid_interval, _translation_flags
 
 __all__ = [
     "METHODS",
@@ -68,7 +68,8 @@ def state_arrays(ds: xr.Dataset, *, need_velocity: bool = True) -> dict[str, np.
         UAS state (``platform_roll`` ... in degrees, ``velocity_*`` in m/s).
     need_velocity : bool
         Require the inertial velocity and the heading (the tilt method needs neither; without
-        a heading its direction is NaN).
+        a heading its direction is NaN). Without it the velocity is still read where the
+        dataset has it (the tilt method's translation flag), else it is NaN.
 
     Returns
     -------
@@ -83,9 +84,10 @@ def state_arrays(ds: xr.Dataset, *, need_velocity: bool = True) -> dict[str, np.
         When a required variable is missing or its units are missing or wrong.
     """
     required = dict(_REQUIRED)
+    velocity = {}
     if not need_velocity:
         for name in ("velocity_north", "velocity_east", "velocity_down"):
-            required.pop(name)
+            velocity[name] = required.pop(name)
         if "platform_yaw" not in ds:  # tilt speed needs no heading; direction is then NaN
             required.pop("platform_yaw")
     missing = [name for name in required if name not in ds]
@@ -110,6 +112,8 @@ def state_arrays(ds: xr.Dataset, *, need_velocity: bool = True) -> dict[str, np.
     }
     for name, key in required.items():
         out[key] = _in_units(ds, name, "rad" if name.startswith("platform_") else "m s-1")
+    for name, key in velocity.items():  # optional: read where present
+        out[key] = _in_units(ds, name, "m s-1") if name in ds else np.full(t.size, np.nan)
     if "yaw" not in out:
         out["yaw"] = np.full(t.size, np.nan)
     for name, key in _RATES.items():
@@ -220,7 +224,14 @@ def _run(
                 "'windval calibrate' against a reference anemometer"
             )
         return tilt_method(
-            a["time"], a["roll"], a["pitch"], a["yaw"], calibration=aircraft.tilt_calibration
+            a["time"],
+            a["roll"],
+            a["pitch"],
+            a["yaw"],
+            calibration=aircraft.tilt_calibration,
+            aircraft=aircraft,
+            vn=a["vn"],
+            ve=a["ve"],
         )
     if method == "ekf":
         if "eastward_wind_ekf" not in ds:
@@ -350,6 +361,14 @@ def estimate_wind(
         result.qc = result.qc.astype(np.uint16) | np.where(on_ground, QC_FLAGS["not_airborne"], 0)
         if forward is not None and name != "ekf":
             result.qc |= np.where(forward, QC_FLAGS["forward_flight"], 0).astype(np.uint16)
+        unchecked = int(result.flag("translation_unchecked").sum())
+        if unchecked:
+            notes.append(
+                f"{name}: translation not checked on {unchecked} of {result.qc.size} samples "
+                "(no GPS velocity for more than 1 s): QC bit translation_unchecked"
+            )
+        if result.info.get("translation_note"):
+            notes.append(f"{name}: {result.info['translation_note']}")
         suffix = "" if i == 0 else _SUFFIX[name]
         out = out.assign(_variables(result, suffix))
         _add_flags(out, result, suffix)
@@ -429,7 +448,7 @@ def _forward_flight(
             known = np.isin(mode.values, list(names))
             return known & ~np.isin(mode.values, hover_modes)
     if "vn" in arrays and "ve" in arrays:
-        return _translation_flags(ac, arrays["vn"], arrays["ve"], 0)
+        return _translation_flags(ac, arrays["vn"], arrays["ve"], 0, _grid_interval(arrays["time"]))
     return np.zeros(n, dtype=bool)
 
 
@@ -525,7 +544,8 @@ def concat_estimates(parts: Sequence[xr.Dataset]) -> xr.Dataset:
         Sorted by time, in the CF contiguous ragged-array layout of trajectories: the
         flights' samples one after another on ``time``, ``trajectory(trajectory)`` naming
         each flight and ``row_size(trajectory)`` counting its samples; ``raw_files`` lists
-        every flight's files and ``history`` says how many were joined. One part is
+        every flight's files, ``windval_notes`` every flight's notes (those not shared by
+        all under the flight's name) and ``history`` says how many were joined. One part is
         returned unchanged.
 
     Raises
@@ -570,6 +590,19 @@ def concat_estimates(parts: Sequence[xr.Dataset]) -> xr.Dataset:
     counts = np.array([p.sizes["time"] for p in parts], dtype=np.int32)
     out["row_size"] = xr.Variable("trajectory", counts, contract.cf_attrs("row_size"))
     out.attrs["raw_files"] = "; ".join(str(p.attrs.get("raw_files", "")) for p in parts)
+    # every flight's notes (the first flight's attributes are the rest's): a note all flights
+    # share once, the others under their flight
+    notes = [[n for n in str(p.attrs.get("windval_notes", "")).split(" | ") if n] for p in parts]
+    common = set(notes[0]).intersection(*notes[1:])
+    joined: list[str] = []
+    for flight, flight_notes in zip(ids, notes, strict=True):
+        for note in flight_notes:
+            text = note if note in common else f"{flight or 'flight'}: {note}"
+            if text not in joined:
+                joined.append(text)
+    out.attrs.pop("windval_notes", None)
+    if joined:
+        out.attrs["windval_notes"] = " | ".join(joined)
     contract.append_history(out, f"concatenated the estimates of {len(parts)} flights along time")
     return out
 
