@@ -204,6 +204,22 @@ def test_debug_anywhere_on_the_line_shows_the_traceback(samples, capsys, where):
     assert "Traceback" in err and err.rstrip().splitlines()[-1].startswith("windval: error: ")
 
 
+def test_every_command_takes_quiet_verbose_and_debug_anywhere(capsys):
+    from windval.cli import cli
+
+    assert main(["--help"]) == 0
+    listed = capsys.readouterr().out.split("Commands:")[1].split()
+    names = sorted(cli.commands)
+    assert "sysid" in names and set(names) <= set(listed)  # every command 'windval --help' lists
+    for name in names:
+        for flag in ("-q", "--quiet", "-v", "--verbose", "--debug"):
+            assert main([flag, name, "--help"]) == 0, (flag, name)
+            assert main([name, flag, "--help"]) == 0, (name, flag)
+        shown = capsys.readouterr()
+        assert "-q, --quiet" in shown.out and "-v, --verbose" in shown.out, name
+        assert "--debug" in shown.out and shown.err == "", name
+
+
 def test_info_json_matches_the_text(samples, capsys):
     import json
 

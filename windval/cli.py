@@ -55,28 +55,37 @@ def _on_sigterm(signum: int, frame: Any) -> None:
     raise _Terminated
 
 
-def _flag(name: str, *decls: str, help: str) -> Callable[[Any], Any]:  # noqa: A002
+def _remember(name: str) -> Callable[[click.Context, click.Parameter, bool], None]:
     def remember(ctx: click.Context, param: click.Parameter, value: bool) -> None:
         if value:
             _STATE[name] = True
 
-    return click.option(
-        *decls, is_flag=True, expose_value=False, is_eager=True, callback=remember, help=help
-    )
+    return remember
 
 
+#: The flags every command (and the group) accepts: (state key, option names, help).
 _GLOBAL_FLAGS = (
-    _flag("debug", "--debug", help="Show the full traceback of an error."),
-    _flag("quiet", "-q", "--quiet", help="Print nothing but errors (and what info shows)."),
-    _flag("verbose", "-v", "--verbose", help="Also print each input's read report and notes."),
+    ("debug", ("--debug",), "Show the full traceback of an error."),
+    ("quiet", ("-q", "--quiet"), "Print nothing but errors (and what info shows)."),
+    ("verbose", ("-v", "--verbose"), "Also print each input's read report and notes."),
 )
 
 
-def _anywhere(func: Callable[..., Any]) -> Callable[..., Any]:
-    """Accept the global flags on the group and on every command."""
-    for flag in reversed(_GLOBAL_FLAGS):
-        func = flag(func)
-    return func
+def _add_global_flags(command: click.Command) -> None:
+    """Give ``command`` the flags that may stand anywhere on the line (once)."""
+    have = {p.name for p in command.params}
+    for name, decls, text in _GLOBAL_FLAGS:
+        if name not in have:
+            command.params.append(
+                click.Option(
+                    decls,
+                    is_flag=True,
+                    expose_value=False,
+                    is_eager=True,
+                    callback=_remember(name),
+                    help=text,
+                )
+            )
 
 
 def _out(text: str = "") -> None:
@@ -269,7 +278,16 @@ _compress_opt = click.option(
 
 
 class _Group(click.Group):
-    """Bare ``windval`` prints a short usage on stdout (exit 0)."""
+    """Bare ``windval`` prints a short usage on stdout (exit 0); the group and every command
+    added to it accept the global flags (:data:`_GLOBAL_FLAGS`), so no command can miss them."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        _add_global_flags(self)
+
+    def add_command(self, cmd: click.Command, name: str | None = None) -> None:
+        _add_global_flags(cmd)
+        super().add_command(cmd, name)
 
     def format_short_usage(self, ctx: click.Context) -> str:
         formatter = ctx.make_formatter()
@@ -291,7 +309,6 @@ class _Group(click.Group):
     no_args_is_help=False,
 )
 @click.version_option(__version__, "--version", prog_name="windval")
-@_anywhere
 @click.pass_context
 def cli(ctx: click.Context) -> None:
     """windval: wind from multirotor drone motion, validated against ground sensors.
@@ -314,7 +331,6 @@ def cli(ctx: click.Context) -> None:
 @_instr_opt
 @_option_opt
 @_compress_opt
-@_anywhere
 def convert(
     inputs: tuple[str, ...],
     output: str,
@@ -412,7 +428,6 @@ def _info_text(d: dict[str, Any]) -> Iterator[str]:
 @_utc_opt
 @_instr_opt
 @_option_opt
-@_anywhere
 def info(
     input_: str,
     as_json: bool,
@@ -474,7 +489,6 @@ def info(
 @_utc_opt
 @_option_opt
 @_compress_opt
-@_anywhere
 def estimate(
     logs: tuple[str, ...],
     output: str,
@@ -633,7 +647,6 @@ def _anemometer(path: str, options: dict[str, Any]) -> None:
 @_format_opt
 @_utc_opt
 @_option_opt
-@_anywhere
 def calibrate(
     log: str,
     output: str,
@@ -820,12 +833,14 @@ def sysid(
     from windval.config.aircraft import load_aircraft, save_aircraft
     from windval.uas.sysid import SysidSettings, identify, merge_descriptors, write_report
 
-    out = Path(output).resolve()
-    if out in {Path(p).resolve() for p in (*logs, *validation)}:
-        raise ConfigError("the output would overwrite an input file; choose another -o")
+    _output(output, (*logs, *validation))
     options = dict(_parse_option(o) for o in option)
-    flights = [open_dataset(p, format=fmt, **options) for p in logs]
-    held = [open_dataset(p, format=fmt, **options) for p in validation]
+    flights, held = [], []
+    for paths, opened in ((logs, flights), (validation, held)):
+        for path in _tracked(paths, "reading"):
+            ds = open_dataset(path, format=fmt, **options)
+            _report(ds)
+            opened.append(ds)
     settings = SysidSettings(f_in=f_in, f_out=f_out, structure=structure, two_step=not coupled)
     chosen = tuple(a.strip() for a in axes.split(",")) if axes else None
     result = identify(
@@ -842,31 +857,31 @@ def sysid(
         descriptor = merge_descriptors([load_aircraft(merge_into), descriptor], name=name)
     save_aircraft(descriptor, output)
     for axis, r in result.axes.items():
-        click.echo(f"{axis}: {len(r.segments)} manoeuvre(s), {r.seconds:.1f} s")
+        _summary(f"{axis}: {len(r.segments)} manoeuvre(s), {r.seconds:.1f} s")
         for label in r.segments:
-            click.echo(f"  {label}")
-        click.echo(
+            _summary(f"  {label}")
+        _summary(
             "  structure: "
             + "; ".join(f"d{eq}/dt ~ {', '.join(v)}" for eq, v in r.structure.items())
             + ("" if r.matches_paper else "  (differs from the paper's)")
         )
         for p in r.parameters.values():
-            click.echo(f"  {p.name:<10} {p.value:>10.4g} ± {p.standard_error:<9.3g} {p.units}")
-        click.echo(
+            _summary(f"  {p.name:<10} {p.value:>10.4g} ± {p.standard_error:<9.3g} {p.units}")
+        _summary(
             f"  validation RMSE ({r.validation_kind}): "
             + ", ".join(f"{o} {v:.3g}" for o, v in r.validation_rmse.items())
         )
     for c in result.tilt.values():
-        click.echo(
+        _summary(
             f"tilt per wind ({c.axis}): {c.deg_per_mps:.2f} deg per m/s (k = {c.gain:.3g} "
             f"± {c.gain_se:.2g} m/s/rad){'' if c.plausible else '  OUTSIDE the plausible range'}"
         )
     for note in result.notes:
-        click.echo(f"note: {note}", err=True)
+        _note(note)
     if report_dir:
         files = write_report(result, report_dir)
-        click.echo(f"report: {files[0]} and {len(files) - 1} figure(s)")
-    click.echo(f"wrote {output}")
+        _summary(f"report: {files[0]} and {len(files) - 1} figure(s)")
+    _summary(f"wrote {output}")
 
 
 # --------------------------------------------------------------------------- simulate
@@ -911,7 +926,6 @@ def _window_option(window: str | None) -> tuple[str, str] | None:
     default=None,
     help="A reduced day: instruments and flights inside this local-time window only.",
 )
-@_anywhere
 def simulate(campaign: str, out: str, seed: int, only: tuple[str, ...], window: str | None) -> None:
     """Simulate a campaign's day with its digital twin: raw files plus truth.
 
@@ -1010,7 +1024,6 @@ def simulate(campaign: str, out: str, seed: int, only: tuple[str, ...], window: 
     help="Run the tasks on a local dask cluster of N worker processes.",
 )
 @click.option("--force", is_flag=True, help="Make every product again, up to date or not.")
-@_anywhere
 def campaign(
     campaign_file: str,
     out: str | None,
@@ -1135,7 +1148,6 @@ def _compare_table(result: Any, ref: str, cand: str) -> list[str]:
     metavar="KEY=VALUE",
     help="Reader option for CANDIDATE (repeatable).",
 )
-@_anywhere
 def compare(
     reference: str,
     candidate: str,
@@ -1196,7 +1208,6 @@ def compare(
 
 
 @cli.command()
-@_anywhere
 def formats() -> None:
     """List the file formats windval reads."""
     from windval.io import READERS

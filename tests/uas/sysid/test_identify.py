@@ -190,3 +190,23 @@ def test_public_names_are_the_functions_in_any_import_order():
         "assert callable(identify) and callable(output_error), (identify, output_error)\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_sysid_takes_quiet_verbose_and_debug_anywhere(flights, tmp_path, capsys):
+    out = tmp_path / "mine.yaml"
+    f0, f1 = map(str, flights[:2])
+    assert (
+        main(["sysid", f0, "-q", f1, "--ascent-rate", "0", "--axes", "roll", "-o", str(out)]) == 0
+    )
+    printed = capsys.readouterr()
+    assert (printed.out, printed.err) == ("", "") and out.exists()
+    assert (
+        main(["sysid", f0, f1, "--ascent-rate", "0", "--axes", "roll", "-o", str(out), "-v"]) == 0
+    )
+    printed = capsys.readouterr()
+    assert f"read {f0}: dataflash" in printed.err and "note: " in printed.err
+    assert printed.out.rstrip().endswith(f"wrote {out}")
+    assert (
+        main(["sysid", f0, "--ascent-rate", "0", "--axes", "bogus", "-o", str(out), "--debug"]) == 2
+    )
+    assert "Traceback" in capsys.readouterr().err
