@@ -804,6 +804,15 @@ def calibrate(
     help="Output error on the structure found or on the paper's.",
 )
 @click.option("--coupled", is_flag=True, help="Coupled output error instead of two steps.")
+@click.option(
+    "--segments",
+    "segments",
+    default=None,
+    type=click.Path(dir_okay=False),
+    metavar="FILE",
+    help="Manoeuvres to use instead of the detected ones: CSV flight,axis,start,end "
+    "(seconds from the log's start; docs/sysid.md).",
+)
 @_format_opt
 @_option_opt
 def sysid(
@@ -820,6 +829,7 @@ def sysid(
     f_out: float,
     structure: str,
     coupled: bool,
+    segments: str | None,
     fmt: str | None,
     option: tuple[str, ...],
 ) -> None:
@@ -833,7 +843,7 @@ def sysid(
     from windval.config.aircraft import load_aircraft, save_aircraft
     from windval.uas.sysid import SysidSettings, identify, merge_descriptors, write_report
 
-    _output(output, (*logs, *validation))
+    _output(output, (*logs, *validation, *([segments] if segments else [])))
     options = dict(_parse_option(o) for o in option)
     flights, held = [], []
     for paths, opened in ((logs, flights), (validation, held)):
@@ -851,6 +861,7 @@ def sysid(
         base=base,
         name=name,
         settings=settings,
+        segments=segments,
     )
     descriptor = result.aircraft
     if merge_into:

@@ -66,6 +66,11 @@ def _broken(tmp_path, edit) -> Path:
     return path
 
 
+def _seg(**change):
+    """An identification manoeuvre entry (the yaw sweep of the first hover flight)."""
+    return {"flight": "ident-0.0-1", "axis": "yaw", "start": 200.0, "end": 260.0, **change}
+
+
 def _line_of(path: Path, needle: str) -> int:
     return next(i for i, line in enumerate(path.read_text().splitlines(), 1) if needle in line)
 
@@ -223,6 +228,31 @@ def test_crowe_campaign_calibrates_on_the_other_day():
             "figure_format: gif",
             r"outputs\.figure_format",
         ),
+        (
+            lambda d: d["identification"].update(segments=[_seg(flight="ident-0.0-9")]),
+            "flight: ident-0.0-9",
+            r"identification\.segments\.0\.flight: 'ident-0.0-9' is none of the identification",
+        ),
+        (
+            lambda d: d["identification"].update(segments=[_seg(), _seg(start=50.0, end=40.0)]),
+            "end: 40.0",
+            r"identification\.segments\.1\.end: 40 s is not after the start",
+        ),
+        (
+            lambda d: d["identification"].update(segments=[_seg(axis="rol")]),
+            "axis: rol",
+            r"identification\.segments\.0\.axis: Input should be 'plunge'",
+        ),
+        (
+            lambda d: d["identification"].update(segments=[_seg(start=-1.0)]),
+            "start: -1.0",
+            r"identification\.segments\.0\.start: Input should be greater than or equal to 0",
+        ),
+        (
+            lambda d: d["identification"].update(segments=[_seg(stop=3.0)]),
+            "stop: 3.0",
+            r"identification\.segments\.0\.stop: Extra inputs",
+        ),
     ],
 )
 def test_runner_sections_errors_name_line_and_field(tmp_path, edit, needle, message):
@@ -233,6 +263,19 @@ def test_runner_sections_errors_name_line_and_field(tmp_path, edit, needle, mess
     lines = [i for i, line in enumerate(path.read_text().splitlines(), 1) if text in line]
     assert err.value.line == lines[which]
     assert err.value.path == str(path)
+
+
+def test_identification_segments_are_read_with_their_lines(tmp_path):
+    segs = [_seg(), _seg(flight="ident-1.5-2.bin", axis="pitch", start=5.5, end=60.0)]
+    path = _broken(tmp_path, lambda d: d["identification"].update(segments=segs))
+    ident = load_campaign(path).identification
+    assert [(s.stem, s.axis, s.start, s.end) for s in ident.segments] == [
+        ("ident-0.0-1", "yaw", 200.0, 260.0),
+        ("ident-1.5-2", "pitch", 5.5, 60.0),
+    ]
+    lines = [i for i, line in enumerate(path.read_text().splitlines(), 1) if "- flight:" in line]
+    assert [ident.segment_line(0), ident.segment_line(1)] == lines
+    assert load_campaign(CAMPAIGN).identification.segments == []  # optional
 
 
 def test_older_campaign_files_stay_valid(tmp_path):

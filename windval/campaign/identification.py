@@ -11,7 +11,8 @@ parameter tables: value and SE per rate; the validation RMSE; the tilt per m/s o
 At hover the four sub-models are identified; when the manoeuvres do not determine one of
 them (sysid names it), the task falls back to roll, pitch and plunge, then to roll and pitch
 (plunge and yaw then come from the base descriptor, and the summary says so). At a climb only
-roll and pitch are identified (the paper's assumption).
+roll and pitch are identified (the paper's assumption). The manoeuvres the campaign file gives
+(``identification.segments``) replace the detected ones of the flights they name.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from windval.uas.sysid import (
     write_report,
 )
 from windval.uas.sysid.ascent import plot_ascent_rate_dependence
+from windval.uas.sysid.data import Manoeuvre
 
 __all__ = ["identification_jobs", "merge_job", "HOVER_FALLBACKS"]
 
@@ -60,6 +62,28 @@ def _rate_descriptor(layout: Layout, rate: float) -> Path:
     return layout.aircraft / f"identified-{rate:.1f}.yaml"
 
 
+def _manoeuvres(plan: Plan, logs: list[str]) -> list[Manoeuvre]:
+    """The campaign's hand-given manoeuvres (``identification.segments``) of these logs,
+    each with its line in the campaign file for errors."""
+    ident = plan.campaign.identification
+    assert ident is not None
+    stems = {Path(log).stem for log in logs}
+    path = plan.campaign.path
+    return [
+        Manoeuvre(
+            flight=seg.stem,
+            axis=seg.axis,
+            start=seg.start,
+            end=seg.end,
+            source=None if path is None else os.fspath(path),
+            line=ident.segment_line(i),
+            field=f"identification.segments.{i}.",
+        )
+        for i, seg in enumerate(ident.segments)
+        if seg.stem in stems
+    ]
+
+
 def _identify(job: Job) -> tuple[list[str], dict[str, Any]]:
     plan, layout = job.plan, job.layout
     ident = plan.campaign.identification
@@ -67,6 +91,7 @@ def _identify(job: Job) -> tuple[list[str], dict[str, Any]]:
     rate = float(job.params["rate"])
     logs = job.params["logs"]
     states = [open_dataset(log) for log in logs]
+    manoeuvres = _manoeuvres(plan, logs)
     base = load_aircraft(plan.campaign.aircraft.descriptor)
     hover = abs(rate) < 1e-9
     options: tuple[tuple[str, ...] | None, ...] = (None,)
@@ -82,6 +107,7 @@ def _identify(job: Job) -> tuple[list[str], dict[str, Any]]:
                 axes=None if axes is None else list(axes),
                 base=base,
                 name=f"{base.name}-identified",
+                segments=manoeuvres or None,
             )
         except (DataError, ModelError) as exc:
             tried.append(f"{'all sub-models' if axes is None else ', '.join(axes)}: {exc.message}")
@@ -144,9 +170,10 @@ def identification_jobs(plan: Plan, layout: Layout) -> list[Job]:
     base = os.fspath(find_descriptor(plan.campaign.aircraft.descriptor))
     jobs = []
     for rate, logs in sorted(by_rate.items()):
-        config = config_hash(
-            "identification", ident.model_dump(mode="json"), rate, plan.campaign.aircraft.descriptor
-        )
+        settings = ident.model_dump(mode="json")
+        if not settings["segments"]:  # campaigns without segments keep their fingerprint
+            del settings["segments"]
+        config = config_hash("identification", settings, rate, plan.campaign.aircraft.descriptor)
         jobs.append(
             Job(
                 key=f"identification/{rate:.1f}",

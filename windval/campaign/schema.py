@@ -45,6 +45,7 @@ __all__ = [
     "AircraftEntry",
     "FlightEntry",
     "IdentificationEntry",
+    "ManoeuvreEntry",
     "Stationarity",
     "ComparisonEntry",
     "EstimationEntry",
@@ -262,6 +263,30 @@ class FlightEntry(_Model):
         return value
 
 
+class ManoeuvreEntry(_Model):
+    """One identification manoeuvre given by hand, instead of the detected ones.
+
+    Attributes
+    ----------
+    flight : str
+        The identification flight's log, ``ident-<rate>-<n>`` (with or without ``.bin``).
+    axis : {"plunge", "yaw", "roll", "pitch"}
+        The sub-model the manoeuvre excites.
+    start, end : float
+        Seconds from the log's start (its first sample).
+    """
+
+    flight: str
+    axis: Literal["plunge", "yaw", "roll", "pitch"]
+    start: float = Field(ge=0.0, allow_inf_nan=False)
+    end: float = Field(gt=0.0, allow_inf_nan=False)
+
+    @property
+    def stem(self) -> str:
+        """The flight's log stem (``ident-0.0-1``)."""
+        return self.flight[:-4] if self.flight.lower().endswith(".bin") else self.flight
+
+
 class IdentificationEntry(_Model):
     """The system-identification flights (calm air, a day before the campaign).
 
@@ -283,6 +308,10 @@ class IdentificationEntry(_Model):
         Sub-models identified at hover (default: all four, falling back to the roll, pitch
         and plunge models, then roll and pitch, when the manoeuvres do not determine one;
         the report says which and why). At a climb only roll and pitch are identified.
+    segments : list of ManoeuvreEntry, optional
+        The manoeuvres to use instead of the detected ones: a flight named here uses only
+        the manoeuvres listed for it (of every sub-model), the others keep their detected
+        ones (``windval.uas.sysid.identify(segments=...)``).
     """
 
     date: _dt.date
@@ -292,8 +321,14 @@ class IdentificationEntry(_Model):
     repeats: int = Field(default=3, ge=1, le=20)
     folder: str = "identification"
     hover_axes: list[Literal["plunge", "yaw", "roll", "pitch"]] | None = None
+    segments: list[ManoeuvreEntry] = Field(default_factory=list)
 
     _start = field_validator("start")(_clock)
+    _lines: list[int | None] = PrivateAttr(default_factory=list)
+
+    def segment_line(self, index: int) -> int | None:
+        """The campaign file's line of ``segments[index]`` (None if not read from a file)."""
+        return self._lines[index] if index < len(self._lines) else None
 
     def flights(self) -> list[tuple[str, float, float]]:
         """(log stem, ascent rate, start [s after local midnight]) of every flight."""
@@ -679,6 +714,22 @@ def _cross_checks(campaign: Campaign) -> list[tuple[tuple[str | int, ...], str]]
                 problems.append((("instruments", name, "period", "end"), "ends before it starts"))
     if campaign.identification is not None and campaign.identification.date >= campaign.date:
         problems.append((("identification", "date"), "identification flights precede the campaign"))
+    if campaign.identification is not None:
+        stems = [stem for stem, _, _ in campaign.identification.flights()]
+        for i, seg in enumerate(campaign.identification.segments):
+            at = ("identification", "segments", i)
+            if seg.stem not in stems:
+                problems.append(
+                    (
+                        (*at, "flight"),
+                        f"{seg.flight!r} is none of the identification flights "
+                        f"({stems[0]} .. {stems[-1]})"
+                        if stems
+                        else f"{seg.flight!r}: the identification section has no flights",
+                    )
+                )
+            if seg.end <= seg.start:
+                problems.append(((*at, "end"), f"{seg.end:g} s is not after the start"))
     problems.extend(_comparison_checks(campaign, kinds))
     models = campaign.estimation.models
     if "identified" in models and campaign.identification is None:
@@ -812,6 +863,11 @@ def load_campaign(path: str | os.PathLike[str]) -> Campaign:
     except ValidationError as exc:
         raise validation_error(exc, p, node) from None
     campaign._path = p.resolve()
+    if campaign.identification is not None:
+        campaign.identification._lines = [
+            _line_of(node, ("identification", "segments", i))
+            for i in range(len(campaign.identification.segments))
+        ]
     problems = _cross_checks(campaign)
     if problems:
         loc, msg = problems[0]

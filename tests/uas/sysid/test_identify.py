@@ -16,12 +16,13 @@ at 2.3 SE).  How the standard errors are calibrated over many seeds is measured 
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import windval
 from windval.cli import main
 from windval.config.aircraft import load_aircraft, save_aircraft
-from windval.errors import DataError
+from windval.errors import ConfigError, DataError
 from windval.simulate import write_dataflash_log
 from windval.simulate.linear import (
     FlightPlan,
@@ -31,6 +32,7 @@ from windval.simulate.linear import (
 )
 from windval.uas.sysid import (
     AXES,
+    SysidSettings,
     ascent_rate_dependence,
     identify,
     merge_descriptors,
@@ -192,6 +194,132 @@ def test_public_names_are_the_functions_in_any_import_order():
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
+def test_output_error_pruning_is_written_into_the_descriptor_history(flights):
+    # without the R^2-gain rule the stepwise regression admits the spurious couplings L_v and
+    # M_u (partial F 7.6 and 11.8); output error finds them within 2 SE of zero and drops them
+    res = identify(flights[:2], 0.0, axes=["roll", "pitch"], settings=SysidSettings(min_r2_gain=0))
+    assert "v" in res.axes["roll"].found["p"] and "u" in res.axes["pitch"].found["q"]
+    assert [p.split(" =")[0] for p in res.axes["roll"].pruned] == ["L_v"]
+    assert [p.split(" =")[0] for p in res.axes["pitch"].pruned] == ["M_u"]
+    history = res.aircraft.history
+    for note in res.notes:
+        assert f"note: {note}" in history
+    dropped = [h for h in history if "output error dropped" in h]
+    assert len(dropped) == 2 and "L_v = " in dropped[0] and "M_u = " in dropped[1]
+
+
+def _excitation_seconds(path, axis):
+    """The detected manoeuvres of one axis, in seconds from the log's start."""
+    ds = windval.open_dataset(path)
+    t0 = ds["time"].values[0]
+    rows = zip(
+        ds["segment_kind"].values.astype(str),
+        ds["segment_start"].values,
+        ds["segment_end"].values,
+        strict=True,
+    )
+    return [
+        (float((a - t0) / np.timedelta64(1, "s")), float((b - t0) / np.timedelta64(1, "s")))
+        for kind, a, b in rows
+        if kind == f"excitation_{axis}"
+    ]
+
+
+def test_a_manoeuvre_file_replaces_the_detected_manoeuvres(flights, tmp_path, capsys):
+    ((start, _),) = _excitation_seconds(flights[0], "roll")
+    end = start + 40.0  # the first 40 s of flight 0's 60-s roll sweep
+    csv = tmp_path / "segments.csv"
+    csv.write_text(f"# marked by hand\nflight,axis,start,end\n\nflight0,roll,{start!r},{end!r}\n")
+    from_file = identify(flights[:2], 0.0, axes=["roll"], segments=csv)
+    t0 = windval.open_dataset(flights[0])["time"].values[0]
+    at = [t0 + np.timedelta64(round(x * 1e9), "ns") for x in (start, end)]
+    table = pd.DataFrame({"kind": ["excitation_roll"], "start": [at[0]], "end": [at[1]]})
+    from_table = identify(flights[:2], 0.0, axes=["roll"], segments={"flight0.bin": table})
+    detected = identify(flights[:2], 0.0, axes=["roll"])
+    r, same, auto = (x.axes["roll"] for x in (from_file, from_table, detected))
+    assert r.segments == same.segments
+    assert {n: p.value for n, p in r.parameters.items()} == {
+        n: p.value for n, p in same.parameters.items()
+    }
+    # flight 0: the 40 s given; flight 1 (not in the file): its detected sweep
+    assert r.segments[0].startswith("flight0.bin") and r.segments[0].endswith("+40 s")
+    assert r.segments[1] == auto.segments[1] and r.segments[0] != auto.segments[0]
+    assert r.parameters["L_delta"].value != auto.parameters["L_delta"].value
+    note = f"{csv} names no manoeuvre of flight1.bin: the detected manoeuvres"
+    assert any(n.startswith(note) for n in from_file.notes)
+    assert any(h.startswith(f"note: {note}") for h in from_file.aircraft.history)
+    out = tmp_path / "mine.yaml"
+    args = ["sysid", str(flights[0]), str(flights[1]), "--ascent-rate", "0", "--axes", "roll"]
+    assert main([*args, "--segments", str(csv), "-o", str(out)]) == 0
+    assert r.segments[0] in capsys.readouterr().out
+    written = load_aircraft(out).rate_entry(0.0).parameters["L_delta"].value
+    assert written == pytest.approx(r.parameters["L_delta"].value, rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "message"),
+    [
+        ("flight,axis,begin,end\nflight0,roll,10,50\n", 1, "the first line .* is the header"),
+        ("flight,axis,start,end\nflight0,roll,10\n", 2, "3 fields; a manoeuvre is"),
+        ("# c\nflight,axis,start,end\nflight0,rol,10,50\n", 3, "axis: 'rol' is not a sub"),
+        ("flight,axis,start,end\nflight0,roll,ten,50\n", 2, "start: 'ten' is not a number"),
+        ("flight,axis,start,end\n\nflight0,roll,50,10\n", 3, "end: 10 s is not after"),
+        ("flight,axis,start,end\nflight0,roll,-5,10\n", 2, "start: '-5' is not a finite"),
+        ("flight,axis,start,end\n,roll,5,10\n", 2, "flight: empty"),
+        ("flight,axis,start,end\n", 1, "no manoeuvre in the file"),
+        ("flight,axis,start,end\nflight9,roll,10,50\n", 2, "flight: 'flight9' names none"),
+        ("flight,axis,start,end\nflight0.bin,roll,10,5000\n", 2, "end: 5000 s is after the end"),
+    ],
+)
+def test_a_bad_manoeuvre_file_is_one_line_naming_its_line(
+    flights, tmp_path, capsys, text, line, message
+):
+    csv = tmp_path / "bad.csv"
+    csv.write_text(text)
+    out = tmp_path / "x.yaml"
+    args = ["sysid", str(flights[0]), "--ascent-rate", "0", "--segments", str(csv), "-o", str(out)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"windval: error: {csv}:{line}: ")
+    assert __import__("re").search(message, err), err
+    assert not out.exists()
+    with pytest.raises(ConfigError, match=message) as exc:
+        identify([flights[0]], 0.0, segments=csv)
+    assert (exc.value.path, exc.value.line) == (str(csv), line)
+
+
+def test_a_barely_excited_yaw_stops_with_an_error_naming_its_command_term(truth, tmp_path, capsys):
+    # a normal roll sweep, then a yaw sweep of +-0.003 stick (1.5 us of RC pulse: too timid for
+    # the manoeuvre detector, so both are marked by hand): the yaw rate it causes is below the
+    # gyro noise and the data cannot determine N_delta (here 0.44 +- 1.1, truth 2.41; four seed
+    # pairs in five stop so, the fifth finds 2.0 +- 0.7 in a model without N_psi and N_r)
+    plan = identification_plan(("roll", "yaw"), duration=40.0, gap=8.0, stick=0.003)
+    logs = [_log(truth, plan, 1000 + k, tmp_path / f"timid{k}.bin") for k in range(2)]
+    rows = [
+        f"timid{k},{e.axis},{e.start},{e.start + e.duration}"
+        for k in range(2)
+        for e in plan.excitations
+    ]
+    csv = tmp_path / "timid.csv"
+    csv.write_text("flight,axis,start,end\n" + "\n".join(rows) + "\n")
+    with pytest.raises(DataError) as exc:
+        identify(logs, 0.0, axes=["roll", "yaw"], segments=csv)
+    msg = exc.value.message
+    assert msg.startswith("yaw: the command term N_delta is not determined by these flights (")
+    assert msg.endswith("or leave yaw out with --axes roll")
+    value, se = (float(x) for x in msg.split("N_delta = ")[1].split(" in output")[0].split(" ± "))
+    assert abs(value) < 2 * se
+    out = tmp_path / "timid.yaml"
+    args = ["sysid", *map(str, logs), "--ascent-rate", "0", "--segments", str(csv), "-o", str(out)]
+    assert main([*args, "--axes", "roll,yaw"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "yaw: the command term N_delta is not determined" in err
+    assert not out.exists()
+    # as the message says: without yaw the identification goes through
+    assert main([*args, "--axes", "roll", "-q"]) == 0
+    assert out.exists() and capsys.readouterr().out == ""
+
+
 def test_sysid_takes_quiet_verbose_and_debug_anywhere(flights, tmp_path, capsys):
     out = tmp_path / "mine.yaml"
     f0, f1 = map(str, flights[:2])
@@ -210,3 +338,60 @@ def test_sysid_takes_quiet_verbose_and_debug_anywhere(flights, tmp_path, capsys)
         main(["sysid", f0, "--ascent-rate", "0", "--axes", "bogus", "-o", str(out), "--debug"]) == 2
     )
     assert "Traceback" in capsys.readouterr().err
+
+
+def test_a_campaign_file_passes_its_manoeuvres_on(flights, tmp_path):
+    import shutil
+    from pathlib import Path
+    from types import SimpleNamespace
+
+    import yaml
+
+    from windval.campaign.identification import _identify
+    from windval.campaign.schema import load_campaign
+    from windval.campaign.tasks import Job, Layout
+    from windval.uas.sysid import Manoeuvre
+
+    folder = tmp_path / "data" / "identification"
+    folder.mkdir(parents=True)
+    logs = [str(shutil.copy(flights[k], folder / f"ident-0.0-{k + 1}.bin")) for k in range(2)]
+    ((start, _),) = _excitation_seconds(flights[0], "roll")
+    shipped = Path(__file__).resolve().parents[3] / "campaigns" / "kentland-2018.yaml"
+
+    def campaign(end):
+        data = yaml.safe_load(shipped.read_text())
+        seg = {"flight": "ident-0.0-1", "axis": "roll", "start": start, "end": end}
+        data["identification"].update(hover_axes=["roll"], segments=[seg])
+        path = tmp_path / "campaign.yaml"
+        path.write_text(yaml.safe_dump(data, sort_keys=False))
+        return load_campaign(path), path
+
+    def job(camp):
+        layout = Layout(tmp_path / "out")
+        layout.make()
+        plan = SimpleNamespace(campaign=camp)
+        params = {"rate": 0.0, "logs": logs}
+        return Job("identification/0.0", _identify, plan, layout, (), "", params)  # type: ignore[arg-type]
+
+    camp, _ = campaign(start + 40.0)
+    _, info = _identify(job(camp))
+    given = identify(
+        logs, 0.0, axes=["roll"], segments=[Manoeuvre("ident-0.0-1", "roll", start, start + 40.0)]
+    )
+    assert info["axes"] == ["roll"]
+    # the same as identify with that manoeuvre (which differs from the detected ones' result,
+    # test_a_manoeuvre_file_replaces_the_detected_manoeuvres)
+    assert info["parameters"]["L_delta"]["value"] == given.axes["roll"].parameters["L_delta"].value
+    assert any("names no manoeuvre of ident-0.0-2.bin" in n for n in info["notes"])
+    # a manoeuvre past the end of its log: the campaign file, the manoeuvre's line, the field
+    camp, path = campaign(5000.0)
+    with pytest.raises(
+        ConfigError, match=r"identification\.segments\.0\.end: 5000 s is after"
+    ) as exc:
+        _identify(job(camp))
+    assert exc.value.path == str(path.resolve())
+    assert exc.value.line == next(
+        i
+        for i, line in enumerate(path.read_text().splitlines(), 1)
+        if "- flight: ident-0.0-1" in line
+    )

@@ -17,6 +17,7 @@ import pytest
 
 from tests.simulate.twin.hover import hover as _hover
 from windval.campaign.twin import identification_flights
+from windval.cli import main
 from windval.uas.sysid import identify
 
 #: Steady wind of the hover checks [m/s]: small enough for the linear model's range.
@@ -24,10 +25,15 @@ WIND = 2.0
 
 
 @pytest.fixture(scope="module")
-def hover_identification(tmp_path_factory):
+def hover_logs(tmp_path_factory):
     logs = identification_flights(out=tmp_path_factory.mktemp("twin-id"), ascent_rates=[0.0])
     assert len(logs) == 3
-    return identify(logs[:2], 0.0, validation=logs[2:], axes=["roll", "pitch"])
+    return logs
+
+
+@pytest.fixture(scope="module")
+def hover_identification(hover_logs):
+    return identify(hover_logs[:2], 0.0, validation=hover_logs[2:], axes=["roll", "pitch"])
 
 
 def test_identified_tilt_per_wind_is_the_twins_steady_tilt(hover_identification):
@@ -65,3 +71,22 @@ def test_identified_model_follows_a_held_out_flight(hover_identification):
         assert result.validation_rmse[angle] < 0.35 * np.nanstd(
             np.concatenate([t[angle] for t in traces])
         )
+
+
+def test_a_yaw_the_flights_do_not_determine_stops_before_anything_is_written(
+    hover_logs, tmp_path, capsys
+):
+    # the twin's yaw is a rate command whose rate loop is faster than the data resolve: on one
+    # of the two flights output error runs off towards a static gain (N_r and N_delta 1e6 and
+    # more, their ratio about -4), so the command term is undetermined. sysid used to prune
+    # its way to a yaw model that wrote here: dr/dt ~ psi alone, or ~ d_yaw with a dead time
+    # of -1.7 s (which term went first depended on the machine); yaw-rate RMSE 0.94 rad/s
+    out = tmp_path / "x.yaml"
+    first, second, held = map(str, hover_logs)
+    args = ["sysid", first, second, "--validate", held, "--ascent-rate", "0", "-o", str(out)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert err.startswith("windval: error: yaw: the command term N_delta is not determined")
+    assert err.rstrip().endswith("or leave yaw out with --axes plunge,roll,pitch")
+    assert not out.exists()

@@ -89,6 +89,32 @@ def test_a_regressor_that_loses_significance_is_removed():
     assert res.coefficients["b"] == pytest.approx(1.0, abs=0.02)
 
 
+def test_a_forced_regressor_is_in_from_the_start_and_never_leaves():
+    # x2 explains nothing (it would never enter); forced, it is in the model at step 0 and
+    # stays, and x1 is still selected around it with the coefficients of the joint fit
+    res = stepwise_regression({"x1": X1, "x2": X2}, Z, colour_correction=False, force=("x2",))
+    assert res.steps[0].selected == ("x2",) and res.steps[0].action == "start"
+    assert res.selected == ("x1", "x2")
+    assert res.steps[-1].partial_f["x2"] < 4.0  # below F_out, kept all the same
+    two = np.column_stack([X1, X2, np.ones(6)])
+    coef = np.linalg.lstsq(two, Z, rcond=None)[0]
+    assert res.coefficients["x1"] == pytest.approx(coef[0], rel=1e-10)
+    assert res.coefficients["x2"] == pytest.approx(coef[1], rel=1e-10)
+    # the regressor that loses significance still leaves; the forced one does not
+    rng = np.random.default_rng(3)
+    b, c, e, h, g = rng.standard_normal((5, 400))
+    z = b + c + 0.1 * e
+    res = stepwise_regression(
+        {"a": b + c + 0.7 * h, "b": b, "c": c, "g": g}, z, colour_correction=False, force=("g",)
+    )
+    assert ("remove", "a") in [(s.action, s.regressor) for s in res.steps]
+    assert res.selected == ("b", "c", "g")
+    with pytest.raises(DataError, match="x3 does not vary in the data"):
+        stepwise_regression({"x1": X1, "x3": np.full(6, 2.0)}, Z, force=("x3",))
+    with pytest.raises(DataError, match="not among the candidates"):
+        stepwise_regression({"x1": X1}, Z, force=("x9",))
+
+
 def test_colour_correction_inflates_the_variance_by_the_residual_correlation():
     # residuals in blocks of 10 equal values: the variance of a mean is 10x the white one
     rng = np.random.default_rng(0)

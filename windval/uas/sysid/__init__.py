@@ -33,6 +33,8 @@ _EXPORTS: dict[str, str] = {
     "AXES": "windval.uas.sysid.submodels",
     "flight_signals": "windval.uas.sysid.data",
     "axis_segments": "windval.uas.sysid.data",
+    "Manoeuvre": "windval.uas.sysid.data",
+    "read_manoeuvres": "windval.uas.sysid.data",
     "ascent_rate_dependence": "windval.uas.sysid.ascent",
     "merge_descriptors": "windval.uas.sysid.ascent",
     "write_report": "windval.uas.sysid.report",

@@ -4,21 +4,37 @@
 log) into the sub-models' signals; :func:`axis_segments` picks the excitation manoeuvres of
 one axis from the dataset's segment table (``state.segments`` marks ``excitation_<axis>``
 segments) or from a table the caller gives (e.g. a campaign file), and checks that there
-is enough of them; :func:`equation_error_data` gives the smoothed derivatives and
-regressors of the stepwise regression.
+is enough of them; :func:`read_manoeuvres` reads such a table from a small CSV file and
+:func:`manoeuvre_tables` places its manoeuvres on the flights' clocks;
+:func:`equation_error_data` gives the smoothed derivatives and regressors of the stepwise
+regression.
+
+The manoeuvre file (``windval sysid --segments FILE``) is CSV with the header
+``flight,axis,start,end`` and one manoeuvre a line: the flight log's file name (with or
+without its suffix), the sub-model (``roll``, ``pitch``, ``yaw`` or ``plunge``) and the
+start and end in seconds from the log's start (its first sample: the start of the time
+span ``windval info LOG`` prints).  Blank lines and lines starting with ``#`` are skipped::
+
+    # the yaw sweeps, marked by hand
+    flight,axis,start,end
+    ident-0.0-1.bin,yaw,201.1,258.9
+    ident-0.0-2,yaw,201.2,258.9
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import csv
+import os
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import scipy.signal
 import xarray as xr
 
-from windval.errors import DataError
+from windval.errors import ConfigError, DataError
 from windval.uas.sysid.estimation import Segment
 
 __all__ = [
@@ -28,6 +44,10 @@ __all__ = [
     "equation_error_data",
     "frequency_domain_data",
     "INPUT_SOURCES",
+    "Manoeuvre",
+    "MANOEUVRE_AXES",
+    "read_manoeuvres",
+    "manoeuvre_tables",
 ]
 
 #: Where each input comes from, in order of preference: (variable, scale to the input).
@@ -171,6 +191,189 @@ def flight_signals(ds: xr.Dataset, ascent_rate: float) -> FlightSignals:
         segments=table,
         ground_speed=np.hypot(vn, ve),
     )
+
+
+#: Sub-models a manoeuvre can belong to.
+MANOEUVRE_AXES = ("plunge", "yaw", "roll", "pitch")
+_MANOEUVRE_HEADER = ("flight", "axis", "start", "end")
+
+
+@dataclass(frozen=True)
+class Manoeuvre:
+    """One excitation manoeuvre given by the user (a row of a manoeuvre file).
+
+    Attributes
+    ----------
+    flight : str
+        The flight log's file name, with or without its suffix (``ident-0.0-1.bin`` or
+        ``ident-0.0-1``).
+    axis : {"plunge", "yaw", "roll", "pitch"}
+    start, end : float
+        Seconds from the log's start (its first sample).
+    source : str, optional
+        The file it was read from, for errors.
+    line : int, optional
+        Its line in that file.
+    field : str
+        Prefix of the field names in errors (``identification.segments.2.`` for a campaign
+        file; empty for a manoeuvre file).
+    """
+
+    flight: str
+    axis: str
+    start: float
+    end: float
+    source: str | None = None
+    line: int | None = None
+    field: str = ""
+
+    def error(self, key: str, message: str) -> ConfigError:
+        """A :class:`ConfigError` at this manoeuvre's file and line naming ``key``."""
+        return ConfigError(f"{self.field}{key}: {message}", path=self.source, line=self.line)
+
+
+def _bad(source: str, line: int, key: str, message: str) -> ConfigError:
+    return ConfigError(f"{key}: {message}", path=source, line=line)
+
+
+def _seconds(text: str, key: str, source: str, line: int) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = None
+    if value is None:
+        message = f"{text!r} is not a number of seconds from the log's start"
+    elif not np.isfinite(value) or value < 0:
+        message = f"{text!r} is not a finite number of seconds of 0 or more"
+    else:
+        return value
+    raise _bad(source, line, key, message)
+
+
+def read_manoeuvres(path: str | os.PathLike[str]) -> list[Manoeuvre]:
+    """Read a manoeuvre file (see the module documentation for the format).
+
+    Parameters
+    ----------
+    path : path-like
+        A CSV file with the header ``flight,axis,start,end``.
+
+    Returns
+    -------
+    list of Manoeuvre
+
+    Raises
+    ------
+    ConfigError
+        With the file, the line and the field of the first problem.
+    OSError
+        When the file cannot be read.
+    """
+    source = os.fspath(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError:
+        raise ConfigError("a manoeuvre file is UTF-8 text (CSV)", path=source) from None
+    header_seen = False
+    out: list[Manoeuvre] = []
+    for number, raw in enumerate(text.splitlines(), start=1):
+        if not raw.strip() or raw.lstrip().startswith("#"):
+            continue
+        fields = [f.strip() for f in next(csv.reader([raw]))]
+        if not header_seen:
+            if tuple(f.lower() for f in fields) != _MANOEUVRE_HEADER:
+                raise ConfigError(
+                    f"the first line of a manoeuvre file is the header "
+                    f"{','.join(_MANOEUVRE_HEADER)}, not {raw.strip()!r}",
+                    path=source,
+                    line=number,
+                )
+            header_seen = True
+            continue
+        if len(fields) != len(_MANOEUVRE_HEADER):
+            raise ConfigError(
+                f"{len(fields)} fields; a manoeuvre is {','.join(_MANOEUVRE_HEADER)}",
+                path=source,
+                line=number,
+            )
+        flight, axis, start, end = fields
+        if not flight:
+            raise _bad(source, number, "flight", "empty; give the flight log's file name")
+        if axis.lower() not in MANOEUVRE_AXES:
+            choose = ", ".join(MANOEUVRE_AXES)
+            raise _bad(source, number, "axis", f"{axis!r} is not a sub-model; choose from {choose}")
+        a, b = (_seconds(v, k, source, number) for v, k in ((start, "start"), (end, "end")))
+        if b <= a:
+            raise _bad(source, number, "end", f"{end} s is not after the start ({start} s)")
+        out.append(Manoeuvre(flight, axis.lower(), a, b, source=source, line=number))
+    if not out:
+        raise ConfigError(
+            "no manoeuvre in the file (header flight,axis,start,end, then one a line)",
+            path=source,
+            line=1,
+        )
+    return out
+
+
+def _names(label: str) -> set[str]:
+    """The names a manoeuvre may call a flight by: its log's file name, with or without
+    the suffix."""
+    name = Path(label).name
+    return {name, Path(name).stem}
+
+
+def manoeuvre_tables(
+    manoeuvres: Iterable[Manoeuvre], flights: Sequence[FlightSignals]
+) -> dict[str, pd.DataFrame]:
+    """Segment tables (as :func:`axis_segments` takes them) of the flights the manoeuvres
+    name, on each flight's own clock.
+
+    Parameters
+    ----------
+    manoeuvres : iterable of Manoeuvre
+    flights : sequence of FlightSignals
+
+    Returns
+    -------
+    dict of str to pandas.DataFrame
+        Per flight label, the manoeuvres given for it (``kind`` = ``excitation_<axis>``,
+        ``start``, ``end`` in UTC). Flights no manoeuvre names are absent.
+
+    Raises
+    ------
+    ConfigError
+        A manoeuvre of no sub-model, naming no flight (or several), or lying outside its
+        flight's log.
+    """
+    rows: dict[str, list[dict[str, object]]] = {}
+    for m in manoeuvres:
+        if m.axis not in MANOEUVRE_AXES:
+            choose = ", ".join(MANOEUVRE_AXES)
+            raise m.error("axis", f"{m.axis!r} is not a sub-model; choose from {choose}")
+        if not (np.isfinite(m.start) and np.isfinite(m.end) and 0 <= m.start < m.end):
+            raise m.error("end", f"{m.start:g}-{m.end:g} s is not a span from the log's start")
+        name = Path(m.flight).name
+        match = [f for f in flights if name in _names(f.label)]
+        if len(match) != 1:
+            known = ", ".join(f.label for f in flights)
+            what = "none" if not match else "more than one"
+            raise m.error("flight", f"{m.flight!r} names {what} of the flights given ({known})")
+        f = match[0]
+        length = float(f.seconds[-1]) if f.seconds.size else 0.0
+        if m.end > length:
+            raise m.error(
+                "end",
+                f"{m.end:g} s is after the end of {f.label} ({length:.1f} s from its start)",
+            )
+        t0 = f.time[0]
+        rows.setdefault(f.label, []).append(
+            {
+                "kind": f"excitation_{m.axis}",
+                "start": t0 + np.timedelta64(int(round(m.start * 1e9)), "ns"),
+                "end": t0 + np.timedelta64(int(round(m.end * 1e9)), "ns"),
+            }
+        )
+    return {label: pd.DataFrame(r) for label, r in rows.items()}
 
 
 def _contiguous(ok: np.ndarray, a: int, b: int, min_len: int) -> list[tuple[int, int]]:

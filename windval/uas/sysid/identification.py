@@ -56,10 +56,13 @@ from windval.uas.kalman import one_blas_thread
 from windval.uas.sysid.data import (
     INPUT_SOURCES,
     FlightSignals,
+    Manoeuvre,
     axis_segments,
     equation_error_data,
     flight_signals,
     frequency_domain_data,
+    manoeuvre_tables,
+    read_manoeuvres,
 )
 from windval.uas.sysid.estimation import (
     LinearSubmodel,
@@ -478,8 +481,19 @@ def _identify_axis(
     ascent_rate: float,
     settings: SysidSettings,
     tables: Mapping[str, pd.DataFrame] | None,
+    requested: Sequence[str] = AXIS_NAMES,
 ) -> AxisResult:
     t0 = _time.perf_counter()
+    # the command term of the attitude-rate equation (the plunge's only equation): never
+    # left out by the stepwise regression nor pruned by output error
+    cmd_eq = spec.equations[0]
+    cmd_name = parameter_name(spec, cmd_eq, spec.input)
+    others = [a for a in AXIS_NAMES if a in requested and a != spec.name]
+    leave_out = (
+        f"leave {spec.name} out with --axes {','.join(others)}"
+        if others
+        else f"do not identify {spec.name}"
+    )
     cands = spec.candidates
     signals = _needed_signals(spec, cands)
     per_flight: list[list[Segment]] = []
@@ -512,6 +526,14 @@ def _identify_axis(
     found: dict[str, tuple[str, ...]] = {}
     for eq in spec.equations:
         regs = [r for r in cands[eq] if all(r in s.signals for s in all_segs)]
+        force = (spec.input,) if eq == cmd_eq else ()
+        if force and spec.input not in regs:
+            lacking = [f.label for f in est if spec.input not in f.signals]
+            raise DataError(
+                f"{spec.name}: the command {spec.input} "
+                f"({' or '.join(INPUT_SOURCES[spec.input])}) is missing in "
+                f"{', '.join(lacking)}; the command term {cmd_name} cannot be estimated"
+            )
         if settings.equation_error == "frequency":
             band = settings.bands.get(spec.name, BANDS[spec.name])
             z, x, _ = frequency_domain_data(all_segs, eq, regs, band=band)
@@ -521,17 +543,23 @@ def _identify_axis(
                 all_segs, eq, regs, window_s=settings.derivative_window
             )
             intercept, colour = True, settings.colour_correction
-        res = stepwise_regression(
-            x,
-            z,
-            response=f"d{eq}/dt",
-            f_in=settings.f_in,
-            f_out=settings.f_out,
-            min_r2_gain=settings.min_r2_gain,
-            colour_correction=colour,
-            groups=groups,
-            intercept=intercept,
-        )
+        try:
+            res = stepwise_regression(
+                x,
+                z,
+                response=f"d{eq}/dt",
+                f_in=settings.f_in,
+                f_out=settings.f_out,
+                min_r2_gain=settings.min_r2_gain,
+                colour_correction=colour,
+                groups=groups,
+                intercept=intercept,
+                force=force,
+            )
+        except DataError as exc:
+            raise DataError(
+                f"{spec.name}: {exc.message}; excite the axis more or {leave_out}"
+            ) from None
         stepwise[eq] = res
         found[eq] = res.selected
     paper = {eq: tuple(r for r in cands[eq] if r in spec.paper[eq]) for eq in spec.equations}
@@ -567,6 +595,18 @@ def _identify_axis(
         ]
         if not weak:
             break
+        if cmd_name in {n for _, n in weak}:
+            p = params[cmd_name]
+            after = (
+                f" after dropping {', '.join(q.split(' =')[0] for q in pruned)}" if pruned else ""
+            )
+            raise DataError(
+                f"{spec.name}: the command term {cmd_name} is not determined by these flights "
+                f"({cmd_name} = {p.value:.3g} ± {p.standard_error:.2g} in output error{after}, "
+                f"within {np.sqrt(settings.f_out):.3g} standard errors of zero; per flight "
+                f"{', '.join(f'{v:.3g}' for v in p.per_flight)}): excite the {spec.name} axis "
+                f"more ({_stick(spec)} sweeps or sinusoids), or {leave_out}"
+            )
         _, drop = min(weak)
         eq, reg = next(
             (e, r)
@@ -575,7 +615,6 @@ def _identify_axis(
             if parameter_name(spec, e, r) == drop
         )
         if len(structure[eq]) == 1:
-            others = [a for a in AXIS_NAMES if a != spec.name]
             raise DataError(
                 f"the {spec.name} manoeuvres do not determine d{eq}/dt: "
                 + (
@@ -586,7 +625,7 @@ def _identify_axis(
                 + f"its only term {drop} is {params[drop].value:.3g} ± "
                 f"{params[drop].standard_error:.2g} (stepwise R^2 {100 * stepwise[eq].r2:.0f} %): "
                 f"the paper's {spec.name} structure does not fit these manoeuvres or they are too "
-                f"weak; excite the axis more or leave it out (--axes {','.join(others)})"
+                f"weak; excite the axis more or {leave_out}"
             )
         structure[eq] = tuple(r for r in structure[eq] if r != reg)
         pruned.append(f"{drop} = {params[drop].value:.3g} ± {params[drop].standard_error:.2g}")
@@ -736,7 +775,11 @@ def identify(
     base: Aircraft | str = "3dr-solo-2018",
     name: str | None = None,
     settings: SysidSettings | None = None,
-    segments: Mapping[str, pd.DataFrame] | None = None,
+    segments: Mapping[str, pd.DataFrame]
+    | Sequence[Manoeuvre]
+    | str
+    | os.PathLike[str]
+    | None = None,
 ) -> SysidResult:
     """Identify the closed-loop linear models of an aircraft from excitation flights.
 
@@ -761,9 +804,13 @@ def identify(
     name : str, optional
         Name of the new descriptor (default ``<base>-identified``).
     settings : SysidSettings, optional
-    segments : mapping of str to DataFrame, optional
-        Per flight label (its ``raw_files``), the manoeuvres to use instead of the
-        detected ones (columns ``kind`` = ``excitation_<axis>``, ``start``, ``end``).
+    segments : path, sequence of Manoeuvre, or mapping of str to DataFrame, optional
+        The manoeuvres to use instead of the detected ones: a manoeuvre file (CSV,
+        :func:`~windval.uas.sysid.data.read_manoeuvres`: flight, axis, start and end in
+        seconds from the log's start), its rows, or per flight label (its ``raw_files``) a
+        table (columns ``kind`` = ``excitation_<axis>``, ``start``, ``end`` in UTC).  A
+        flight that is named uses only the manoeuvres given for it (of every sub-model); the
+        others keep their detected ones (a note says which).
 
     Returns
     -------
@@ -772,7 +819,10 @@ def identify(
     Raises
     ------
     DataError
-        Missing variables, no or too little excitation of a requested axis.
+        Missing variables, no or too little excitation of a requested axis, a command
+        term the data do not determine.
+    ConfigError
+        A manoeuvre file or manoeuvre that is invalid or names no flight (with its line).
     ModelError
         Parameters the data do not determine.
     """
@@ -785,9 +835,22 @@ def identify(
         )
     if not flights:
         raise DataError("no flight to identify from")
+    source = "the manoeuvres given"
+    if isinstance(segments, str | os.PathLike):  # read first: a bad file fails at once
+        source = os.fspath(segments)
+        segments = read_manoeuvres(segments)
     base_ac = base if isinstance(base, Aircraft) else load_aircraft(base)
     est = [flight_signals(_as_dataset(f), ascent_rate) for f in flights]
     val = [flight_signals(_as_dataset(f), ascent_rate) for f in (validation or [])]
+    notes: list[str] = []
+    if segments is not None and not isinstance(segments, Mapping):
+        segments = manoeuvre_tables(segments, [*est, *val])
+        kept = [f.label for f in (*est, *val) if f.label not in segments]
+        if kept:
+            notes.append(
+                f"{source} names no manoeuvre of {', '.join(kept)}: "
+                "the detected manoeuvres of those flights are used"
+            )
     if axes is None:
         axes = AXIS_NAMES if abs(ascent_rate) < 1e-9 else ("roll", "pitch")
     unknown = [a for a in axes if a not in AXES]
@@ -795,12 +858,13 @@ def identify(
         raise ModelError(f"unknown axes {unknown}; choose from {list(AXIS_NAMES)}")
     results = {}
     for axis in [a for a in AXIS_NAMES if a in axes]:
-        results[axis] = _identify_axis(AXES[axis], est, val, ascent_rate, settings, segments)
+        results[axis] = _identify_axis(
+            AXES[axis], est, val, ascent_rate, settings, segments, requested=axes
+        )
     params: dict[str, ParameterEstimate] = {}
     for r in results.values():
         params.update(r.parameters)
     tilt = {}
-    notes: list[str] = []
     for ax_name, axis in (("x", "pitch"), ("y", "roll")):
         if axis in results:
             chk = _tilt_check(
@@ -829,8 +893,7 @@ def identify(
                 )
                 + " (the paper's structure differs)"
             )
-    aircraft, more = _descriptor(base_ac, results, tilt, est, ascent_rate, name, settings)
-    notes.extend(more)
+    aircraft, notes = _descriptor(base_ac, results, tilt, est, ascent_rate, name, settings, notes)
     return SysidResult(
         ascent_rate=float(ascent_rate),
         axes=results,
@@ -867,8 +930,12 @@ def _descriptor(
     ascent_rate: float,
     name: str | None,
     settings: SysidSettings,
+    earlier: Sequence[str] = (),
 ) -> tuple[Aircraft, list[str]]:
-    notes: list[str] = []
+    """The descriptor of a result, and every note (``earlier`` ones first): all of them go
+    into its history, so the file says what was pruned, differs from the paper or is
+    implausible."""
+    notes: list[str] = list(earlier)
     hover = abs(ascent_rate) < 1e-9
     rate_params: dict[str, Quantity] = {}
     shared_params: dict[str, Quantity] = {}

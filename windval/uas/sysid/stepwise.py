@@ -8,7 +8,9 @@ recorded with R^2, the predicted squared error
 
     PSE = SSE/N + sigma_max^2 * p/N,    sigma_max^2 = sum (z - mean z)^2 / N,
 
-(``p`` terms including the bias) and the partial F ratio of every regressor.
+(``p`` terms including the bias) and the partial F ratio of every regressor.  Forced
+regressors (``force``; the identification forces each sub-model's command into its
+attitude-rate equation) are in the model from step 0 and never leave it.
 
 The partial F ratio of a regressor in the model is ``a_j^2 / Var(a_j)``.  With
 ``colour_correction=False`` the variance is the textbook one, ``s^2 (X'X)^-1`` (then the
@@ -22,7 +24,7 @@ equation-error counterpart of the correction Morelli & Klein give for output err
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -46,7 +48,7 @@ class StepwiseStep:
     Attributes
     ----------
     number : int
-        Step number (0 = bias only).
+        Step number (0 = the bias and the forced regressors only).
     action : {"start", "enter", "remove"}
     regressor : str or None
         Regressor that entered or left.
@@ -235,6 +237,7 @@ def stepwise_regression(
     colour_correction: bool = True,
     groups: np.ndarray | None = None,
     intercept: bool = True,
+    force: Sequence[str] = (),
     max_steps: int = 50,
 ) -> StepwiseResult:
     """Forward-backward stepwise regression with partial F ratios.
@@ -265,6 +268,10 @@ def stepwise_regression(
         Fit a bias (per group).  False for frequency-domain data (a constant has no
         transform on the natural frequencies of a record); R^2 and PSE are then about
         zero instead of the mean.
+    force : sequence of str, optional
+        Regressors that are in the model from the start and never leave it (e.g. the
+        command of a sub-model's attitude-rate equation); the others are selected around
+        them.
     max_steps : int
         Upper bound on the number of steps (a guard against cycling).
 
@@ -275,7 +282,8 @@ def stepwise_regression(
     Raises
     ------
     DataError
-        With fewer samples than candidates + 3, or non-finite data.
+        With fewer samples than candidates + 3, non-finite data, or a forced regressor
+        that is not a candidate or does not vary.
 
     Examples
     --------
@@ -313,6 +321,16 @@ def stepwise_regression(
     usable = [
         j for j in range(len(names)) if np.std(xc[:, j]) > 1e-12 * (1 + np.abs(cols[j]).max())
     ]
+    unknown = [f for f in force if f not in names]
+    if unknown:
+        raise DataError(f"forced regressor(s) {', '.join(unknown)} not among the candidates")
+    forced = [names.index(f) for f in dict.fromkeys(force)]
+    flat = [names[j] for j in forced if j not in usable]
+    if flat:
+        raise DataError(
+            f"{', '.join(flat)} does not vary in the data, so it cannot stay in the model "
+            f"of {response}"
+        )
     sst = float(zc @ zc)
     sigma2_max = sst / n
     z_mean = float(z.mean())
@@ -351,7 +369,7 @@ def stepwise_regression(
             fit_error=float(np.sqrt(sse / max(n - p_terms, 1))),
         )
 
-    selected: list[int] = []
+    selected: list[int] = list(forced)
     steps = [record(0, "start", None, float("nan"), selected)]
     for number in range(1, max_steps + 1):
         last = steps[-1]
@@ -371,7 +389,9 @@ def stepwise_regression(
                 changed = True
         # backward: remove the weakest regressor if it fell below F_out
         while selected:
-            pf = steps[-1].partial_f
+            pf = {k: v for k, v in steps[-1].partial_f.items() if k not in force}
+            if not pf:
+                break
             weakest = min(pf, key=pf.get)
             if pf[weakest] >= f_out:
                 break
