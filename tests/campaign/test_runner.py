@@ -361,6 +361,21 @@ def test_the_whole_kentland_day(tmp_path):
         "inconclusive",
     }
 
+    # against the twin's truth (pooled over the 300-s blocks; docs/campaigns.md measured
+    # 0.32 m/s and 4.5 deg for the hovers, 0.48 m/s for the profiles with the identified
+    # model; the published model 1.75 and 2.75 m/s, a fraction of the wind)
+    def pooled(model, kind, key):
+        rows = [r for r in summary["truth"] if r["model"] == model and r["kind"] == kind]
+        n = sum(r["n"] for r in rows)
+        return math.sqrt(sum(r["n"] * r[key] ** 2 for r in rows) / n)
+
+    assert pooled("identified", "hover", "speed_rmse") < 0.45
+    assert pooled("identified", "hover", "direction_rmse") < 8.0
+    assert pooled("identified", "profile", "speed_rmse") < 0.7
+    for kind in ("hover", "profile"):
+        identified = pooled("identified", kind, "speed_rmse")
+        assert pooled("published", kind, "speed_rmse") > 3 * identified
+
 
 # --------------------------------------------------------------------------- the notebook
 
