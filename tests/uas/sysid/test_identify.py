@@ -395,3 +395,35 @@ def test_a_campaign_file_passes_its_manoeuvres_on(flights, tmp_path):
         for i, line in enumerate(path.read_text().splitlines(), 1)
         if "- flight: ident-0.0-1" in line
     )
+
+
+def test_the_level_scatter_of_hover_flights_becomes_the_trims_standard_error(truth, tmp_path):
+    # each flight's attitude reads a constant offset off level (an EKF's level error): in
+    # the velocity equation it is a bias -g_att * offset, and its scatter over the flights is
+    # the standard error of the level the estimator assumes
+    import dataclasses
+
+    plan = identification_plan(duration=60.0, gap=8.0)
+    offsets = [(0.3, -0.25), (-0.2, 0.15), (0.1, 0.05)]  # roll, pitch (deg) per flight
+    logs = []
+    for k, (d_roll, d_pitch) in enumerate(offsets):
+        sim = simulate_flight(
+            truth, plan, wind=None, seed=300 + k, dt=SIM_DT, noise=SensorNoise(gps_interval=0.1)
+        )
+        sim = dataclasses.replace(
+            sim, roll=sim.roll + np.radians(d_roll), pitch=sim.pitch + np.radians(d_pitch)
+        )
+        logs.append(write_dataflash_log(sim, tmp_path / f"level{k}.bin"))
+    res = identify(logs, 0.0, axes=["roll", "pitch"])
+    trim = res.aircraft.conventions.attitude_trim
+    # RMS by hand: roll sqrt((0.09 + 0.04 + 0.01) / 3) = 0.2160, pitch
+    # sqrt((0.0625 + 0.0225 + 0.0025) / 3) = 0.1708 degrees
+    assert np.degrees(trim["phi"].se) == pytest.approx(0.216, abs=0.04)
+    assert np.degrees(trim["theta"].se) == pytest.approx(0.171, abs=0.04)
+    assert trim["phi"].value == 0.0 and trim["theta"].value == 0.0  # the level is not moved
+    assert "scatter (RMS) of the level" in trim["phi"].note
+    # the estimator carries it as a systematic source of its own
+    w = estimate_wind(windval.open_dataset(logs[0]), aircraft=res.aircraft)
+    assert {"phi_trim", "theta_trim"} <= set(w["wind_error_source"].values.tolist())
+    merged = merge_descriptors([res.aircraft.model_copy(update={"name": "x"})])
+    assert merged.conventions.attitude_trim["phi"].se == trim["phi"].se

@@ -193,8 +193,9 @@ def merge_descriptors(descriptors: Sequence[Aircraft], *, name: str | None = Non
     Returns
     -------
     Aircraft
-        Rates sorted; ``shared`` from the descriptor identified at hover (else the
-        first with one); envelope spanning all rates; histories concatenated.
+        Rates sorted; ``shared`` and the conventions (with the attitude level's
+        standard error) from the descriptor identified at hover (else the first with
+        one); envelope spanning all rates; histories concatenated.
 
     Raises
     ------
@@ -234,6 +235,8 @@ def merge_descriptors(descriptors: Sequence[Aircraft], *, name: str | None = Non
     return first.model_copy(
         update={
             "name": name or first.name,
+            # the attitude level's scatter comes from the hover flights (sysid)
+            "conventions": (hover[0] if hover else first).conventions,
             "rates": [rates[k] for k in keys],
             "shared": shared,
             "envelope": env,

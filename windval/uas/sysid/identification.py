@@ -922,6 +922,61 @@ def _quantity(p: ParameterEstimate) -> Quantity:
     return Quantity(value=p.value, se=p.standard_error, units=p.units, note=note)
 
 
+def _level_scatter(
+    base: Aircraft, results: Mapping[str, AxisResult]
+) -> tuple[dict[str, Quantity], list[str]]:
+    """Per-flight level error of the attitude from the hover manoeuvres' equation biases.
+
+    In a hover the velocity equation's bias of each manoeuvre is ``-g_att * delta`` for an
+    attitude that reads ``delta`` off level (``g_att`` = ``Y_phi`` or ``X_theta``); its root
+    mean square over the manoeuvres of two or more flights is the standard error of the
+    level the estimator assumes (the trim's value is kept: a residual wind of the
+    identification flights is in the biases too, so their mean is not the level, and the
+    scatter errs on the large side).
+    """
+    out: dict[str, Quantity] = {}
+    notes: list[str] = []
+    for axis in ("roll", "pitch"):
+        r = results.get(axis)
+        spec = AXES[axis]
+        if r is None or spec.velocity is None:
+            continue
+        angle = spec.attitude[0]
+        gain_name = spec.paper[spec.velocity][angle]
+        gain = r.parameters.get(gain_name)
+        key = f"b_{spec.velocity}"
+        per_flight = (
+            [
+                [-n[key] / gain.value for f in flight for n in f.nuisance if key in n]
+                for flight in r.fits
+            ]
+            if gain is not None and gain.value
+            else []
+        )
+        per_flight = [v for v in per_flight if v]
+        if len(per_flight) < 2:
+            notes.append(
+                f"attitude level scatter of {angle} not estimated (needs the hover manoeuvres "
+                "of two or more flights)"
+            )
+            continue
+        deltas = np.concatenate(per_flight)
+        rms = float(np.sqrt(np.mean(np.square(deltas))))
+        old = base.conventions.attitude_trim.get(angle)
+        value = old.si() if old is not None else 0.0
+        out[angle] = Quantity(
+            value=value,
+            se=rms,
+            units="rad",
+            note=(
+                f"se: scatter (RMS) of the level between the {len(per_flight)} hover "
+                f"identification flights' {deltas.size} manoeuvres, from their {spec.velocity} "
+                "equation biases (windval sysid); includes their residual wind"
+            ),
+        )
+    return out, notes
+
+
 def _descriptor(
     base: Aircraft,
     results: Mapping[str, AxisResult],
@@ -1033,6 +1088,14 @@ def _descriptor(
             f"{settings.tilt_per_wind_bounds[1]:g} deg per m/s. Calibrate against a reference "
             "anemometer before trusting absolute wind speeds."
         )
+    conventions = base.conventions
+    if hover:
+        trims, level_notes = _level_scatter(base, results)
+        notes.extend(level_notes)
+        if trims:
+            conventions = base.conventions.model_copy(
+                update={"attitude_trim": {**base.conventions.attitude_trim, **trims}}
+            )
     stamp = np.datetime_as_string(np.datetime64("now", "s"))
     new = Aircraft(
         name=name or f"{base.name}-identified",
@@ -1045,7 +1108,7 @@ def _descriptor(
             f"Closed-loop linear models identified by windval sysid (stepwise regression and "
             f"output error) from {flights} at {ascent_rate:g} m/s."
         ),
-        conventions=base.conventions,
+        conventions=conventions,
         shared=shared if (shared.parameters or shared.validation_rmse) else None,
         rates=[entry],
         observer=base.observer,
