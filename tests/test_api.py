@@ -89,3 +89,44 @@ def test_a_foreign_anemometer_in_knots_is_converted(tmp_path):
     ds.to_netcdf(tmp_path / "k.nc")
     with pytest.raises(DataError, match="not a speed"):
         windval.open_reference(tmp_path / "k.nc", source="anemometer")
+
+
+def test_components_only_several_speeds_and_a_sonic_netcdf_as_a_log(tmp_path):
+    import xarray as xr
+
+    t = np.array(["2018-06-05T13:00", "2018-06-05T13:00:01"], "M8[ns]")
+    attrs = {"units": "m s-1"}
+    uv = xr.Dataset(
+        {
+            "u": ("time", [-3.0, 0.0], {**attrs, "standard_name": "eastward_wind"}),
+            "v": ("time", [0.0, 4.0], {**attrs, "standard_name": "northward_wind"}),
+        },
+        coords={"time": t},
+    )
+    uv.to_netcdf(tmp_path / "uv.nc")
+    ref = windval.open_reference(tmp_path / "uv.nc")
+    # towards the west at 3 m/s comes from the east (90); towards the north from 180
+    np.testing.assert_allclose(ref["wind_speed"].values, [3.0, 4.0])
+    np.testing.assert_allclose(ref["wind_from_direction"].values, [90.0, 180.0])
+    two = xr.Dataset(
+        {n: ("time", [1.0, 2.0], {**attrs, "standard_name": "wind_speed"}) for n in ("a", "b")},
+        coords={"time": t},
+    )
+    two.to_netcdf(tmp_path / "two.nc")
+    with pytest.raises(ConfigError, match="several wind_speed variables"):
+        windval.open_reference(tmp_path / "two.nc")
+    with pytest.raises(ConfigError, match="is a NetCDF file, not a flight log"):
+        windval.open_reference(tmp_path / "uv.nc", source="log")
+    # directions are wrapped to [0, 360)
+    neg = uv.assign(
+        d=(
+            "time",
+            [-0.5 * np.pi, 3 * np.pi],
+            {"standard_name": "wind_from_direction", "units": "rad"},
+        )
+    )
+    neg = neg.assign(s=("time", [1.0, 1.0], {**attrs, "standard_name": "wind_speed"}))
+    neg.to_netcdf(tmp_path / "neg.nc")
+    np.testing.assert_allclose(
+        windval.open_reference(tmp_path / "neg.nc")["wind_from_direction"].values, [270.0, 180.0]
+    )

@@ -327,11 +327,13 @@ def open_reference(
             f"is a file of format {reader.name}, not a flight log with reference columns", path
         )
     if as_log and reader.name == "netcdf":
-        raise DataError(
-            "a UAS state NetCDF keeps no reference wind columns; give the raw log or a "
-            "reference anemometer's file instead",
-            path,
-        )
+        if is_uas_state(open_dataset(path, format=reader.name)):
+            raise DataError(
+                "a UAS state NetCDF keeps no reference wind columns; give the raw log or a "
+                "reference anemometer's file instead",
+                path,
+            )
+        raise ConfigError("is a NetCDF file, not a flight log with reference columns", path)
     if as_log:
         raw = open_dataset(path, format=reader.name, raw=True, **options)
         if "reference_wind_speed" not in raw:
@@ -347,24 +349,8 @@ def open_reference(
         attrs = raw.attrs
     else:
         ds = open_dataset(path, format=reader.name, **options)
-        spd, dirn = (_point_series(ds, n) for n in ("wind_speed", "wind_from_direction"))
-        if spd is None or spd.dims != ("time",):
-            held = (
-                f"wind speed on ({', '.join(map(str, spd.dims))})" if spd is not None else "no wind"
-            )
-            raise ConfigError(
-                f"holds {held}, not the wind of one point anemometer over time; give a sonic "
-                "anemometer file",
-                path,
-            )
         time = ds["time"].values
-        src = os.fspath(path)
-        speed = contract.in_units(spd, "m s-1", source=src).values.astype(np.float64)
-        direction = (
-            contract.in_units(dirn, "degree", source=src).values.astype(np.float64)
-            if dirn is not None and dirn.dims == ("time",)
-            else None
-        )
+        speed, direction = _point_wind(ds, os.fspath(path))
         what = f"reference anemometer {Path(path).name}"
         attrs = ds.attrs
     data = {"wind_speed": ("time", speed, contract.cf_attrs("wind_speed"))}
@@ -383,11 +369,53 @@ def open_reference(
     return out
 
 
-def _point_series(ds: xr.Dataset, standard_name: str) -> xr.DataArray | None:
-    try:
-        return contract.by_standard_name(ds, standard_name)
-    except KeyError:
+def _point_series(ds: xr.Dataset, standard_name: str, source: str) -> xr.DataArray | None:
+    """The variable of a standard name on ``time`` alone, None if there is none."""
+    found = [
+        n
+        for n, v in ds.data_vars.items()
+        if v.attrs.get("standard_name") == standard_name and v.dims == ("time",)
+    ]
+    if not found:
         return None
+    if len(found) > 1 and standard_name not in found:
+        raise ConfigError(
+            f"holds several {standard_name} variables ({', '.join(map(str, found))}); keep the "
+            "reference's in a file of its own",
+            source,
+        )
+    return ds[standard_name if standard_name in found else found[0]]
+
+
+def _point_wind(ds: xr.Dataset, source: str) -> tuple[np.ndarray, np.ndarray | None]:
+    """Speed [m/s] and from-direction [degree, 0-360) of a point anemometer's dataset."""
+    spd, dirn, east, north = (
+        _point_series(ds, n, source)
+        for n in ("wind_speed", "wind_from_direction", "eastward_wind", "northward_wind")
+    )
+    if spd is None and east is not None and north is not None:
+        return contract.wind_speed_direction(
+            contract.in_units(north, "m s-1", source=source).values,
+            contract.in_units(east, "m s-1", source=source).values,
+        )
+    if spd is None:
+        profile = [
+            f"{name.replace('_', ' ')} on ({', '.join(map(str, v.dims))})"
+            for name in ("wind_speed", "eastward_wind")
+            for v in ds.data_vars.values()
+            if v.attrs.get("standard_name") == name
+        ]
+        held = profile[0] if profile else "no wind"
+        raise ConfigError(
+            f"holds {held}, not the wind of one point anemometer over time; give a sonic "
+            "anemometer file",
+            source,
+        )
+    speed = contract.in_units(spd, "m s-1", source=source).values.astype(np.float64)
+    if dirn is None:
+        return speed, None
+    direction = contract.in_units(dirn, "degree", source=source).values.astype(np.float64)
+    return speed, np.mod(direction, 360.0)
 
 
 def open_datasets(

@@ -808,7 +808,7 @@ def sysid(
         descriptor = merge_descriptors([load_aircraft(merge_into), descriptor], name=name)
     save_aircraft(descriptor, output)
     for axis, r in result.axes.items():
-        _summary(f"{axis}: {len(r.segments)} manoeuvre(s), {r.seconds:.1f} s")
+        _summary(f"{axis}: {len(r.segments)} manoeuvre(s), identified in {r.seconds:.1f} s")
         for label in r.segments:
             _summary(f"  {label}")
         _summary(

@@ -227,7 +227,7 @@ def test_estimator_checks_units_where_data_enter(samples):
     np.testing.assert_allclose(state_arrays(knots)["vn"], ref["vn"], rtol=1e-6)
     bad = state.copy()
     bad["velocity_north"].attrs = dict(state["velocity_north"].attrs, units="degree")
-    with pytest.raises(windval.errors.DataError, match="velocity_north has units 'degree'"):
+    with pytest.raises(windval.errors.DataError, match=r"'velocity_north'.* has units 'degree'"):
         windval.estimate_wind(bad)
 
 

@@ -10,7 +10,7 @@ from windval.contract.catalogue import VARIABLES
 from windval.errors import DataError
 
 #: What a target unit measures, for the errors of :func:`in_units`.
-_KIND = {"m s-1": "a speed", "degree": "an angle", "s": "a time"}
+_KIND = {"m s-1": "a speed", "degree": "an angle", "rad": "an angle", "s": "a time"}
 
 
 def by_standard_name(ds: xr.Dataset, standard_name: str) -> xr.DataArray:
@@ -54,7 +54,8 @@ def in_units(da: xr.DataArray, to: str, *, source: str | None = None) -> xr.Data
     A foreign CF NetCDF may hold wind in ``cm s-1``, ``knot`` or a direction in ``rad``;
     this converts it with pint (:mod:`windval.config.units`). A variable already in ``to``
     comes back unchanged (the same object), as every reader's output and windval's own files
-    do. An angle (``to = "degree"``) must be in an angle unit, not merely dimensionless.
+    do. An angle (``to = "degree"`` or ``"rad"``) must be in an angle unit, not merely
+    dimensionless.
 
     Parameters
     ----------
@@ -92,7 +93,7 @@ def in_units(da: xr.DataArray, to: str, *, source: str | None = None) -> xr.Data
             path=source,
         )
     units = str(units)
-    if not (is_angle(units) if to == "degree" else is_convertible(units, to)):
+    if not (is_angle(units) if to in ("degree", "rad") else is_convertible(units, to)):
         raise DataError(
             f"{what} has units {units!r}, which are not {kind} (convertible to {to!r})",
             path=source,

@@ -21,7 +21,6 @@ import xarray as xr
 from windval import contract
 from windval.api import open_state
 from windval.config.aircraft import Aircraft, load_aircraft
-from windval.config.units import conversion_factor
 from windval.errors import ConfigError, DataError, ModelError, WindvalError
 from windval.io.common import OPTIONS_NOT_APPLIED
 from windval.state.segments import airborne_mask
@@ -129,23 +128,9 @@ def state_arrays(ds: xr.Dataset, *, need_velocity: bool = True) -> dict[str, np.
 
 
 def _in_units(ds: xr.Dataset, name: str, to: str) -> np.ndarray:
-    """``ds[name]`` converted from its ``units`` attribute to ``to`` (checked where data enter).
-
-    Raises
-    ------
-    DataError
-        When the variable has no ``units`` or units of another dimension.
-    """
-    units = ds[name].attrs.get("units")
-    if units is None:
-        raise DataError(f"{name} has no units attribute; the estimator needs one ({to!r} or alike)")
-    try:
-        factor = conversion_factor(str(units), to)
-    except ValueError:
-        raise DataError(
-            f"{name} has units {units!r}, which cannot be converted to {to!r}"
-        ) from None
-    return ds[name].values.astype(np.float64) * factor
+    """``ds[name]`` in ``to`` (:func:`windval.contract.in_units`: checked where data enter)."""
+    source = ds.encoding.get("source")
+    return contract.in_units(ds[name], to, source=source).values.astype(np.float64)
 
 
 def _variables(result: WindEstimate, suffix: str) -> dict[str, xr.Variable]:

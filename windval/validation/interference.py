@@ -21,10 +21,11 @@ have them), the values of records during flight operations are compared with tho
   the median in robust standard deviations of the undisturbed data;
 * the two-sided Mann-Whitney U test of the two samples (:func:`scipy.stats.mannwhitneyu`).
 
-Interference is detected where the shift is adverse (SNR down, noise up), ``|z| >= 3`` and
-``p < 0.01``. Record by record, :func:`flag_noise_jumps` flags records during flights whose
-own robust z (against the outside median and MAD) is adverse beyond the same threshold
-(``snr_noise_jump_during_flight``).
+Interference is detected where the shift is adverse (SNR down, noise up), ``|z| >= 1``
+(:data:`STUDY_Z_THRESHOLD`: a large shift of the median) and ``p < 0.01``. Record by record,
+:func:`flag_noise_jumps` flags records during flights whose own robust z (against the
+outside median and MAD) is adverse beyond 3 (:data:`Z_THRESHOLD`, an outlier rule;
+``snr_noise_jump_during_flight``).
 """
 
 from __future__ import annotations

@@ -269,6 +269,7 @@ def test_a_manoeuvre_file_replaces_the_detected_manoeuvres(flights, tmp_path, ca
         ("flight,axis,start,end\n", 1, "no manoeuvre in the file"),
         ("flight,axis,start,end\nflight9,roll,10,50\n", 2, "flight: 'flight9' names none"),
         ("flight,axis,start,end\nflight0.bin,roll,10,5000\n", 2, "end: 5000 s is after the end"),
+        ("flight,axis,start,end\nflight0,roll,10,12\n", 2, "end: 10-12 s holds 2. samples of"),
     ],
 )
 def test_a_bad_manoeuvre_file_is_one_line_naming_its_line(

@@ -50,6 +50,9 @@ __all__ = [
     "manoeuvre_tables",
 ]
 
+#: Shortest manoeuvre used (samples of the flight's grid).
+MIN_SEGMENT_SAMPLES = 40
+
 #: Where each input comes from, in order of preference: (variable, scale to the input).
 INPUT_SOURCES: dict[str, tuple[str, ...]] = {
     "d_roll": ("commanded_roll", "stick_roll"),
@@ -365,6 +368,13 @@ def manoeuvre_tables(
                 "end",
                 f"{m.end:g} s is after the end of {f.label} ({length:.1f} s from its start)",
             )
+        n = int(np.count_nonzero((f.seconds >= m.start) & (f.seconds <= m.end)))
+        if n < MIN_SEGMENT_SAMPLES:
+            raise m.error(
+                "end",
+                f"{m.start:g}-{m.end:g} s holds {n} samples of {f.label}; a manoeuvre needs "
+                f"at least {MIN_SEGMENT_SAMPLES}",
+            )
         t0 = f.time[0]
         rows.setdefault(f.label, []).append(
             {
@@ -397,7 +407,7 @@ def axis_segments(
     ascent_rate: float,
     tolerance: float = 0.3,
     table: pd.DataFrame | None = None,
-    min_samples: int = 40,
+    min_samples: int = MIN_SEGMENT_SAMPLES,
 ) -> list[Segment]:
     """The excitation manoeuvres of one axis as :class:`Segment` objects.
 
