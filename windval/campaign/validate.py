@@ -128,20 +128,8 @@ def _has_direction(ds: xr.Dataset) -> bool:
 
 
 def _row(c: Comparison, **extra: Any) -> dict[str, Any]:
-    d = c.to_dict()
-    row = {k: _clean(d.get(k)) for k in ROW_KEYS if k != "name"}
-    row = {"name": extra.pop("name"), **row}
-    for k in (
-        "n_direction",
-        "reference_mean_speed",
-        "candidate_mean_speed",
-        "reference_mean_direction",
-        "candidate_mean_direction",
-    ):
-        row[k] = _clean(d.get(k))
-    row["notes"] = list(d.get("notes", []))
-    row.update({k: _clean(v) for k, v in extra.items()})
-    return row
+    name = extra.pop("name")
+    return {"name": name, **_clean(c.to_dict()), **_clean(extra)}
 
 
 def _num(x: Any, digits: int) -> Any:
