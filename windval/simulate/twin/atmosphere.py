@@ -35,8 +35,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
 
+from windval._numba import njit, prange
 from windval.contract import wind_components
 from windval.simulate.twin.spec import AtmosphereSpec
 

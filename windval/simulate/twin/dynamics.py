@@ -19,8 +19,8 @@ microseconds, two to three orders of magnitude below a ``solve_ivp`` step.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from windval._numba import njit
 from windval.simulate.twin.airframe import Airframe
 
 __all__ = ["N_STATE", "RigidBody", "hover_state", "quaternion_from_euler", "euler_from_quaternion"]

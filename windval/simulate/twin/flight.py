@@ -23,8 +23,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from windval._numba import njit
 from windval.simulate.twin.airframe import Airframe
 from windval.simulate.twin.atmosphere import Atmosphere, wind_point
 from windval.simulate.twin.controller import GAIN_INDEX, Gains

@@ -35,11 +35,11 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
-import numba
 import numpy as np
 import scipy.interpolate
 import scipy.optimize
 
+from windval._numba import numba
 from windval.errors import DataError, ModelError
 from windval.uas.kalman import one_blas_thread, zoh
 from windval.uas.sysid.stepwise import coloured_information, residual_autocovariance
