@@ -398,3 +398,30 @@ def test_the_kentland_notebook_runs_on_the_reduced_day(kentland_run, tmp_path, m
     assert not [o for o in outputs if o.get("output_type") == "error"]
     text = json.dumps([o.get("text", "") for o in outputs])
     assert "0 products made" in text  # everything was up to date
+
+
+def test_headline_pools_the_blocks_from_the_truth_files(kentland_run):
+    _, run = kentland_run
+    summary = json.loads(run.summary.read_text())
+    head = {(r["kind"], r["model"], r["ascent_rate"]): r for r in summary["headline"]["truth"]}
+    assert {k[:2] for k in head} == {
+        (k, m) for k in ("hover", "profile") for m in ("identified", "published")
+    }
+    assert ("profile", "identified", 1.5) in head  # per rate, beside all rates (None)
+    truth = xr.open_dataset(run.out / "twin" / "truth" / "hover-1805.nc")
+    lo, hi = np.datetime64("2018-06-05T22:05"), np.datetime64("2018-06-05T22:15")
+    est = xr.open_dataset(run.out / "netcdf" / "estimates" / "hover-1805.identified.nc")
+    parts = []
+    for d in (truth, est):
+        d = d.isel(time=np.flatnonzero((d.time.values >= lo) & (d.time.values < hi)))
+        parts.append(d.isel(time=np.flatnonzero(np.abs(d["height"].values - 10.0) <= 5.0)))
+    ds, _ = _differences(_blocks(parts[0], 0.1), _blocks(parts[1], 0.1))
+    hover = head[("hover", "identified", None)]  # the reduced day's one hover
+    assert hover["n"] == ds.size
+    assert hover["speed_rmse"] == pytest.approx(np.sqrt(np.mean(ds**2)), abs=0.006)
+    assert hover["mean_abs_bias"] == pytest.approx(np.mean(np.abs(ds)), abs=0.006)
+    refs = {(r["reference"], r["model"]) for r in summary["headline"]["references"]}
+    assert ("sonic", "identified") in refs and ("sr-sodar", "published") in refs
+    pairs = {r["name"] for r in summary["headline"]["sensors"]}
+    assert "sonic-vs-sr-sodar/sonic@10m" in pairs
+    assert "Headline" in run.report.read_text()

@@ -11,7 +11,7 @@ import scipy.stats
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from windval.validation.agreement import agreement, binned_errors, linear_agreement
+from windval.validation.agreement import agreement, binned_errors, linear_agreement, pooled
 
 
 def test_line_matches_scipy_linregress_and_lstsq():
@@ -96,3 +96,31 @@ def test_bins_partition_the_pairs(pairs):
     # the pooled MBE is the n-weighted mean of the bins' MBE
     pooled = sum(r["n"] * r["speed_mbe"] for r in rows) / x.size
     assert pooled == pytest.approx(float(np.mean(y - x)), abs=1e-9)
+
+
+def test_pooled_equals_the_statistics_of_all_blocks_together():
+    rng = np.random.default_rng(11)
+    flights = [rng.normal(0.2, 0.3, k) for k in (1, 2, 5, 3)]
+    dirs = [rng.normal(-3, 4, k) for k in (1, 2, 5, 3)]
+    rows = []
+    for d, a in zip(flights, dirs, strict=True):
+        rows.append(
+            {
+                "n": d.size,
+                "speed_mbe": d.mean(),
+                "speed_rmse": np.sqrt(np.mean(d**2)),
+                "mean_abs_bias": np.mean(np.abs(d)),
+                "n_direction": a.size,
+                "direction_mbe": a.mean(),
+                "direction_rmse": np.sqrt(np.mean(a**2)),
+            }
+        )
+    rows.append({"n": 0, "speed_mbe": None, "speed_rmse": None})  # an empty comparison
+    every, every_dir = np.concatenate(flights), np.concatenate(dirs)
+    p = pooled(rows)
+    assert p["rows"] == 5 and p["n"] == every.size
+    assert p["speed_mbe"] == pytest.approx(every.mean())
+    assert p["speed_rmse"] == pytest.approx(np.sqrt(np.mean(every**2)))
+    assert p["mean_abs_bias"] == pytest.approx(np.mean(np.abs(every)))
+    assert p["direction_rmse"] == pytest.approx(np.sqrt(np.mean(every_dir**2)))
+    assert math.isnan(pooled([])["speed_rmse"])

@@ -10,6 +10,10 @@ in the paper's layout and the list of figures; this module writes them out:
   identification or calibration, and the products written;
 * ``tables/<name>.csv``: one table per comparison (and the truth, the reliability study, the
   identification), in the paper's layout;
+* ``summary.json``'s ``headline`` (:func:`headline`): the pooled figures the README quotes,
+  per kind and model (and ascent rate for profiles) against the twin's truth, per reference
+  for the UAS against the ground sensors, and per pair and height for the sensors with the
+  IEC-style line (``slope``, ``offset``, ``r2``); ``report.html`` opens with it;
 * ``report.html``: the tables and the figures inline (base64), one file to mail or archive,
   from the jinja2 template shipped in ``windval/campaign/templates/``.
 """
@@ -31,8 +35,9 @@ from windval._version import __version__
 from windval.campaign.products import clean_json
 from windval.campaign.tasks import Job
 from windval.io.atomic import write_text
+from windval.validation.agreement import pooled
 
-__all__ = ["assemble", "csv_text", "render_html", "SECTIONS"]
+__all__ = ["assemble", "csv_text", "headline", "render_html", "SECTIONS"]
 
 #: Report sections in order: part section -> heading.
 SECTIONS = {
@@ -78,6 +83,134 @@ def _merge_tables(parts: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any
                     "section": part["section"],
                 }
             tables[stem]["rows"].extend(t["rows"])
+    return tables
+
+
+_HEADLINE_KEYS = (
+    "n",
+    "speed_rmse",
+    "speed_mbe",
+    "mean_abs_bias",
+    "n_direction",
+    "direction_rmse",
+)
+_LINE_KEYS = ("slope", "offset", "slope_origin", "r2")
+
+
+def headline(
+    truth: Sequence[Mapping[str, Any]], comparisons: Sequence[Mapping[str, Any]]
+) -> dict[str, list[dict[str, Any]]]:
+    """The pooled figures of a run, from its summary rows.
+
+    Parameters
+    ----------
+    truth : sequence of mapping
+        The ``truth`` rows (twin only): one per flight and model (hovers) or per flight,
+        model and height bin set (profiles).
+    comparisons : sequence of mapping
+        The ``comparisons`` rows.
+
+    Returns
+    -------
+    dict
+        ``truth``: per ``kind`` and ``model`` (and per ``ascent_rate`` for profiles, plus
+        all rates together as ``ascent_rate: null``) the pooled ``n``, ``speed_rmse``,
+        ``speed_mbe``, ``mean_abs_bias``, ``n_direction``, ``direction_rmse`` and ``flights``
+        (:func:`windval.validation.agreement.pooled`); ``references``: the UAS hovers against
+        each ground reference, all flights pooled, per model; ``sensors``: every ground-sensor
+        pair and height with its line (``slope``, ``offset``, ``slope_origin``, ``r2``) where
+        the rows carry it.
+    """
+    groups: dict[tuple[Any, ...], list[Mapping[str, Any]]] = {}
+    for r in truth:
+        kind, model = r.get("kind"), r.get("model")
+        groups.setdefault((kind, model, None), []).append(r)
+        if kind == "profile":
+            groups.setdefault((kind, model, r.get("ascent_rate")), []).append(r)
+    out_truth = []
+    for (kind, model, rate), rows in sorted(
+        groups.items(), key=lambda kv: (str(kv[0][0]), str(kv[0][1]), kv[0][2] or -1.0)
+    ):
+        p = pooled(rows)
+        out_truth.append(
+            {
+                "kind": kind,
+                "model": model,
+                "ascent_rate": rate,
+                "flights": len({r.get("flight") for r in rows}),
+                **{k: p[k] for k in _HEADLINE_KEYS},
+            }
+        )
+    references = []
+    sensors = []
+    for r in comparisons:
+        if r.get("kind") == "hover" and r.get("flight") is None:
+            mab = r.get("speed_absolute_value_average", r.get("mean_abs_bias"))
+            references.append(
+                {
+                    "kind": "hover",
+                    "reference": r.get("reference"),
+                    "model": r.get("model"),
+                    "flights": len(r.get("flights") or []),
+                    **{k: r.get(k) for k in _HEADLINE_KEYS if k != "mean_abs_bias"},
+                    "mean_abs_bias": mab,
+                }
+            )
+        elif r.get("kind") == "series":
+            sensors.append(
+                {
+                    "name": r.get("name"),
+                    "reference": r.get("reference"),
+                    "candidate": r.get("candidate"),
+                    "height_m": r.get("height_m"),
+                    **{k: r.get(k) for k in (*_HEADLINE_KEYS, *_LINE_KEYS) if k in r},
+                }
+            )
+    return {"truth": out_truth, "references": references, "sensors": sensors}
+
+
+def headline_tables(head: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[dict[str, Any]]:
+    """The headline as the report's first tables (title, columns, formatted rows)."""
+    specs = {
+        "truth": (
+            "Every UAS estimate against the twin's truth, pooled",
+            ("kind", "model", "ascent_rate", "flights"),
+        ),
+        "references": (
+            "UAS hovers against the ground references, every flight pooled",
+            ("kind", "reference", "model", "flights"),
+        ),
+        "sensors": (
+            "Ground sensors against each other (IEC 61400-12-1 Annex L line)",
+            ("reference", "candidate", "height_m"),
+        ),
+    }
+    tables = []
+    for key, (title, first) in specs.items():
+        rows = head.get(key) or []
+        if not rows:
+            continue
+        stats = [k for k in (*_HEADLINE_KEYS, *_LINE_KEYS) if any(k in r for r in rows)]
+        columns = [*first, *stats]
+        tables.append(
+            {
+                "title": title,
+                "columns": columns,
+                "rows": [
+                    [
+                        _fmt(
+                            "all"
+                            if c == "ascent_rate"
+                            and r.get(c) is None
+                            and r.get("kind") == "profile"
+                            else r.get(c)
+                        )
+                        for c in columns
+                    ]
+                    for r in rows
+                ],
+            }
+        )
     return tables
 
 
@@ -140,6 +273,7 @@ def assemble(job: Job) -> tuple[list[str], dict[str, Any]]:
         "models": job.params.get("models", {}),
         "comparisons": comparisons,
     }
+    summary["headline"] = headline(truth if plan.twin else [], comparisons)
     if plan.twin:
         summary["truth"] = truth
     for key in ("identification", "calibration"):
@@ -198,6 +332,7 @@ def assemble(job: Job) -> tuple[list[str], dict[str, Any]]:
             {
                 "campaign": c,
                 "summary": summary,
+                "headline_tables": headline_tables(summary["headline"]),
                 "sections": sections,
                 "models_tables": pre,
                 "version": __version__,

@@ -19,6 +19,11 @@ direction (IEC 61400-12-1:2017 Annex L; the Carbon Trust OWA roadmap's acceptanc
 Empty bins are left out. A statistic that needs more points than there are (a line through
 fewer than two distinct reference values) is NaN. The functions take numpy arrays and are
 pure; :class:`~windval.validation.metrics.Comparison` carries their result.
+
+:func:`pooled` combines several comparisons (flights, height bins) into one figure from their
+rows alone: with ``n_i`` blocks, ``MBE_i`` and ``RMSE_i`` per row, the pooled
+``MBE = Σ n_i MBE_i / Σ n_i`` and ``RMSE = sqrt(Σ n_i RMSE_i² / Σ n_i)`` are exactly the MBE
+and RMSE of all the blocks together; directions likewise with ``n_direction``.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["agreement", "binned_errors", "linear_agreement"]
+__all__ = ["agreement", "binned_errors", "linear_agreement", "pooled"]
 
 
 def _pairs(reference: Any, candidate: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -194,3 +199,68 @@ def agreement(
         )
     )
     return out
+
+
+def pooled(rows: Any) -> dict[str, Any]:
+    """Pooled n, MBE, RMSE, mean absolute bias and direction RMSE of several comparison rows.
+
+    Parameters
+    ----------
+    rows : iterable of mapping
+        Comparison rows (:meth:`~windval.validation.metrics.Comparison.to_dict`, or a profile's
+        row) with ``n``, ``speed_mbe``, ``speed_rmse`` and, where present, ``n_direction``,
+        ``direction_mbe``, ``direction_rmse`` and ``mean_abs_bias``. Rows with ``n = 0`` or a
+        missing figure add nothing to that figure.
+
+    Returns
+    -------
+    dict
+        ``rows`` (how many were pooled), ``n``, ``speed_mbe``, ``speed_rmse``,
+        ``mean_abs_bias`` (the block-weighted mean of the rows' mean absolute block bias;
+        where a row lacks it, its ``|speed_mbe|``, which is exact for one-block rows),
+        ``n_direction``, ``direction_mbe``, ``direction_rmse`` (NaN where nothing was pooled).
+
+    Examples
+    --------
+    >>> rows = [{"n": 1, "speed_mbe": 0.2, "speed_rmse": 0.2},
+    ...         {"n": 3, "speed_mbe": -0.2, "speed_rmse": 0.4}]
+    >>> p = pooled(rows)
+    >>> p["n"], round(p["speed_mbe"], 6), round(p["speed_rmse"], 6)
+    (4, -0.1, 0.360555)
+    """
+    rows = list(rows)
+
+    def finite(v: Any) -> bool:
+        return v is not None and math.isfinite(float(v))
+
+    def pool(count: str, mbe: str, rmse: str) -> tuple[int, float, float]:
+        use = [r for r in rows if r.get(count) and finite(r.get(mbe)) and finite(r.get(rmse))]
+        n = sum(int(r[count]) for r in use)
+        if n == 0:
+            return 0, math.nan, math.nan
+        m = sum(int(r[count]) * float(r[mbe]) for r in use) / n
+        q = sum(int(r[count]) * float(r[rmse]) ** 2 for r in use) / n
+        return n, m, math.sqrt(q)
+
+    n, s_mbe, s_rmse = pool("n", "speed_mbe", "speed_rmse")
+    n_dir, d_mbe, d_rmse = pool("n_direction", "direction_mbe", "direction_rmse")
+    weights = [
+        (
+            int(r["n"]),
+            float(r["mean_abs_bias"] if finite(r.get("mean_abs_bias")) else abs(r["speed_mbe"])),
+        )
+        for r in rows
+        if r.get("n") and finite(r.get("speed_mbe"))
+    ]
+    total = sum(w for w, _ in weights)
+    mab = sum(w * v for w, v in weights) / total if total else math.nan
+    return {
+        "rows": len(rows),
+        "n": n,
+        "speed_mbe": s_mbe,
+        "speed_rmse": s_rmse,
+        "mean_abs_bias": mab,
+        "n_direction": n_dir,
+        "direction_mbe": d_mbe,
+        "direction_rmse": d_rmse,
+    }
