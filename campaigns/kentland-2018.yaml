@@ -100,6 +100,12 @@ identification:
 twin:
   heading_deg: 300
   angle_max_deg: 30
+  # Before each hover and each profile's climb the pilot yaws three full circles in 90 s
+  # and holds 10 s (a trim sweep: an addition to the 2018 procedure, which held one
+  # heading; the flights take off 100 s earlier, their measurements stay as planned).  The
+  # runner fits each flight's attitude level error on it (estimation.trim: flight).  Turn it
+  # off to fly the day exactly as flown:  trim_sweep: {enabled: false}
+  trim_sweep: {enabled: true, duration_s: 90, turns: 3, settle_s: 10}
   atmosphere:
     roughness_length: 0.3
     veer_deg_per_100m: 18
@@ -132,6 +138,7 @@ twin:
 estimation:
   method: drbwindpro
   models: [identified, published]
+  trim: flight  # each flight's attitude trim from its own heading turn (windval.uas.trim)
 
 # The SoDARs' records are flagged where the drone was inside a beam (three half widths
 # about each axis, plus 1 m) or their SNR and noise jumped during a flight; flagged records

@@ -491,6 +491,10 @@ class EstimationEntry(_Model):
         RTS-smoothed estimates.
     rate_hz : float
         Grid rate of the UAS state [Hz].
+    trim : {"flight", "descriptor"}
+        ``flight``: each flight's attitude trim from its own heading turn where it has one
+        (a trim sweep, :mod:`windval.uas.trim`), else the descriptor's; ``descriptor``: the
+        descriptor's trim for every flight.
     """
 
     method: Literal["drbwindpro", "steady", "tilt"] = "drbwindpro"
@@ -499,6 +503,7 @@ class EstimationEntry(_Model):
     )
     smooth: bool = False
     rate_hz: float = Field(default=10.0, gt=0.0, le=100.0)
+    trim: Literal["flight", "descriptor"] = "flight"
 
 
 class CalibrationEntry(_Model):

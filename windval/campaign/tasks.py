@@ -35,6 +35,7 @@ from windval.errors import DataError, WindvalError
 from windval.io.combine import concat_along_time
 from windval.io.netcdf import to_netcdf
 from windval.uas.calibration import calibrate
+from windval.uas.trim import flight_trim
 from windval.uas.wind import estimate_wind
 from windval.validation.interference import (
     SodarGeometry,
@@ -409,7 +410,12 @@ def _estimate(job: Job) -> tuple[list[str], dict[str, Any]]:
     method = "tilt" if model == "calibrated" else est_cfg.method
     aircraft = load_aircraft(job.params["aircraft"])
     state = open_dataset(flight.log, rate_hz=est_cfg.rate_hz, **flight.reader)
+    trim_note = None
+    if est_cfg.trim == "flight" and method != "tilt":
+        aircraft, trim_note = flight_trim(state, aircraft)
     ds = estimate_wind(state, aircraft, method, smooth=est_cfg.smooth)  # type: ignore[arg-type]
+    if trim_note is not None:
+        ds.attrs["attitude_trim_source"] = trim_note
     start, end = flight_span(state)
     ds.attrs.update(
         campaign=plan.campaign.name,
@@ -420,6 +426,8 @@ def _estimate(job: Job) -> tuple[list[str], dict[str, Any]]:
         flight_end=_iso(end),
     )
     info: dict[str, Any] = {"aircraft": aircraft.name, "method": method}
+    if trim_note is not None:
+        info["trim"] = trim_note
     if flight.kind == "profile":
         start, end, how = climb_span(state, flight)
         ds.attrs["climb_start"] = _iso(start)

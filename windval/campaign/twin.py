@@ -31,6 +31,7 @@ from windval.simulate.twin.airframe import SOLO
 from windval.simulate.twin.controller import DEFAULT_GAINS
 from windval.simulate.twin.instruments import SodarSetup, SonicSetup
 from windval.simulate.twin.missions import (
+    TrimSweep,
     hover_mission,
     identification_mission,
     profile_mission,
@@ -184,14 +185,20 @@ def scenario_from_campaign(campaign: Campaign, seed: int = 0) -> Scenario:
     )
     origin = (campaign.aircraft.take_off.east, campaign.aircraft.take_off.north)
     flights = []
+    ts = twin.trim_sweep
     for f in campaign.flights:
         start = parse_clock(f.start)
+        sweep = (
+            TrimSweep(ts.duration_s, ts.turns, ts.settle_s)
+            if ts.enabled and f.kind in ts.kinds
+            else None
+        )
         if f.kind == "hover":
             assert f.end is not None
-            mission = hover_mission(start, parse_clock(f.end), f.height_m)
+            mission = hover_mission(start, parse_clock(f.end), f.height_m, sweep)
         else:
             assert f.ascent_rate is not None
-            mission = profile_mission(start, f.ascent_rate, *f.heights_m)
+            mission = profile_mission(start, f.ascent_rate, *f.heights_m, trim_sweep=sweep)
         flights.append(
             FlightTask(
                 f.name, mission, campaign.flight_date(f), f.log, origin, twin.heading_deg, False

@@ -7,6 +7,9 @@ at 50 Hz.  Times are seconds after local midnight.
 Hover (the seed's hover table)
     Take off 20 s after arming, climb at 1 m/s to the hover height and hold in LOITER from
     ``start`` to ``end``, then land.
+Trim sweep (an addition to the 2018 procedure, :class:`TrimSweep`)
+    Before a hover's ``start`` or a profile's climb, a slow constant-rate yaw through full
+    circles at the hover height, then a short hold; the flight takes off that much earlier.
 Profile (10 -> 120 m)
     Take off, hold at the bottom height, climb at the profile's ascent rate from ``start``
     to the top height, hold 10 s, descend at the pilot's full-stick descent rate and land
@@ -26,9 +29,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from windval.simulate.twin.controller import DEFAULT_GAINS
 from windval.simulate.twin.flight import MODE_ALT_HOLD, MODE_LOITER, Leg
 
-__all__ = ["Mission", "hover_mission", "profile_mission", "identification_mission", "sweep"]
+__all__ = [
+    "Mission",
+    "TrimSweep",
+    "hover_mission",
+    "profile_mission",
+    "identification_mission",
+    "sweep",
+]
 
 _REC_HZ = 50
 _TAKEOFF_S = 20.0
@@ -72,11 +83,58 @@ def _blank(duration: float) -> np.ndarray:
     return np.zeros((int(round(duration * _REC_HZ)) + 2, 4))
 
 
-def hover_mission(start: float, end: float, height: float = 10.0) -> Mission:
-    """A LOITER hover at ``height`` [m] from ``start`` to ``end`` [s after local midnight]."""
+@dataclass(frozen=True)
+class TrimSweep:
+    """A constant-rate yaw turn before the measurement (see the module docstring).
+
+    Attributes
+    ----------
+    duration_s : float
+        Length of the turn [s].
+    turns : float
+        Full circles.
+    settle_s : float
+        Hold between the turn's end and the measurement [s].
+    """
+
+    duration_s: float = 90.0
+    turns: float = 3.0
+    settle_s: float = 10.0
+
+    @property
+    def length(self) -> float:
+        """Time the sweep adds before the measurement [s]."""
+        return self.duration_s + self.settle_s
+
+    def fly(self, excitation: np.ndarray, t0: float, measure: float) -> tuple[float, float]:
+        """Write the yaw stick into ``excitation`` (50 Hz from ``t0``); the turn's window.
+
+        The stick is the yaw rate over ArduCopter's full-stick rate
+        (:data:`~windval.simulate.twin.controller.DEFAULT_GAINS`' ``yaw_stick_rate``).
+        """
+        begin = measure - self.length
+        end = begin + self.duration_s
+        rate = 2.0 * math.pi * self.turns / self.duration_s
+        stick = rate / DEFAULT_GAINS.yaw_stick_rate
+        if not 0.0 < stick <= 1.0:
+            raise ValueError(f"a trim sweep of {math.degrees(rate):.1f} deg/s is beyond the stick")
+        a = int(round((begin - t0) * _REC_HZ))
+        b = int(round((end - t0) * _REC_HZ))
+        excitation[a:b, 3] = stick
+        return begin, end
+
+
+def hover_mission(
+    start: float, end: float, height: float = 10.0, trim_sweep: TrimSweep | None = None
+) -> Mission:
+    """A LOITER hover at ``height`` [m] from ``start`` to ``end`` [s after local midnight].
+
+    With ``trim_sweep``, the turn is flown at ``height`` before ``start``.
+    """
     if end <= start:
         raise ValueError("a hover needs end > start")
     lead = _TAKEOFF_S + height / _CLIMB_TO_START + 25.0
+    lead += trim_sweep.length if trim_sweep is not None else 0.0
     t0 = start - lead
     legs = [
         Leg(0.0, 0.0, _TAKEOFF_S, MODE_LOITER),
@@ -84,16 +142,28 @@ def hover_mission(start: float, end: float, height: float = 10.0) -> Mission:
         Leg(0.0, _DESCENT, 0.0, MODE_LOITER),
     ]
     duration = end - t0 + height / _DESCENT + 20.0
-    return Mission("hover", t0, legs, duration, _blank(duration), {"hover": (start, end)})
+    excitation = _blank(duration)
+    windows = {"hover": (start, end)}
+    if trim_sweep is not None:
+        windows["trim_sweep"] = trim_sweep.fly(excitation, t0, start)
+    return Mission("hover", t0, legs, duration, excitation, windows)
 
 
 def profile_mission(
-    start: float, ascent_rate: float, bottom: float = 10.0, top: float = 120.0
+    start: float,
+    ascent_rate: float,
+    bottom: float = 10.0,
+    top: float = 120.0,
+    trim_sweep: TrimSweep | None = None,
 ) -> Mission:
-    """A profile ``bottom`` -> ``top`` [m] at ``ascent_rate`` [m s-1], climbing at ``start``."""
+    """A profile ``bottom`` -> ``top`` [m] at ``ascent_rate`` [m s-1], climbing at ``start``.
+
+    With ``trim_sweep``, the turn is flown at ``bottom`` before ``start``.
+    """
     if ascent_rate <= 0 or top <= bottom:
         raise ValueError("a profile needs ascent_rate > 0 and top > bottom")
     lead = _TAKEOFF_S + bottom / _CLIMB_TO_START + 25.0
+    lead += trim_sweep.length if trim_sweep is not None else 0.0
     t0 = start - lead
     climb = (top - bottom) / ascent_rate
     t_top = lead + climb + 2.0
@@ -105,7 +175,10 @@ def profile_mission(
     ]
     duration = t_top + 10.0 + top / _DESCENT + 25.0
     windows = {"climb": (start, start + climb), "top": (t0 + t_top, t0 + t_top + 10.0)}
-    return Mission("profile", t0, legs, duration, _blank(duration), windows, ascent_rate)
+    excitation = _blank(duration)
+    if trim_sweep is not None:
+        windows["trim_sweep"] = trim_sweep.fly(excitation, t0, start)
+    return Mission("profile", t0, legs, duration, excitation, windows, ascent_rate)
 
 
 def sweep(

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import re
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -18,6 +19,7 @@ __all__ = [
     "TurbulenceSpec",
     "AtmosphereSpec",
     "AirframeSpec",
+    "TrimSweepSpec",
     "TwinSpec",
     "CALM_AIR",
     "parse_clock",
@@ -179,6 +181,38 @@ class AirframeSpec(_Model):
         return {k: v for k, v in self.model_dump().items() if v is not None}
 
 
+class TrimSweepSpec(_Model):
+    """A trim sweep: a slow turn through full circles while hovering, before the measurement.
+
+    An addition to the 2018 procedure (the seed's flights held one heading). A body-fixed
+    attitude offset (the autopilot's level error) turns with the aircraft while the wind's
+    tilt stays fixed to the earth, so one turn separates them
+    (:func:`windval.uas.calibration.fit_attitude_trim`). The pilot yaws at a constant rate,
+    ``turns`` full circles in ``duration_s``, and the turn ends ``settle_s`` before the
+    flight's measurement (a hover's ``start``; a profile's climb), which stays as planned:
+    the flight takes off earlier by the sweep's length.
+
+    Attributes
+    ----------
+    enabled : bool
+        Fly it (``false``: the day exactly as flown in 2018).
+    kinds : list of {"hover", "profile"}
+        Which flights fly it.
+    duration_s : float
+        Length of the turn [s].
+    turns : float
+        Full circles in it.
+    settle_s : float
+        Hold after the turn, before the measurement [s].
+    """
+
+    enabled: bool = True
+    kinds: list[Literal["hover", "profile"]] = Field(default_factory=lambda: ["hover", "profile"])
+    duration_s: float = Field(default=90.0, ge=20.0, le=600.0)
+    turns: float = Field(default=3.0, gt=0.0, le=10.0)
+    settle_s: float = Field(default=10.0, ge=0.0, le=120.0)
+
+
 class TwinSpec(_Model):
     """The ``twin:`` section of a campaign file.
 
@@ -194,6 +228,9 @@ class TwinSpec(_Model):
         ArduCopter ANGLE_MAX [degree].
     heading_deg : float
         Heading the pilot keeps [degree from true north].
+    trim_sweep : TrimSweepSpec
+        The turn flown before each measurement (on by default; an addition to the 2018
+        procedure).
     """
 
     atmosphere: AtmosphereSpec
@@ -201,6 +238,7 @@ class TwinSpec(_Model):
     airframe: AirframeSpec = AirframeSpec()
     angle_max_deg: float = Field(default=30.0, gt=5.0, le=80.0)
     heading_deg: float = Field(default=300.0, ge=0.0, lt=360.0)
+    trim_sweep: TrimSweepSpec = TrimSweepSpec()
 
 
 #: A calm morning: what the identification flights need (w ~ 0 in the seed's words).

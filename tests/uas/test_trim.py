@@ -1,0 +1,86 @@
+"""In-flight trim from a flight's own heading turn (windval.uas.trim).
+
+Known answer built by hand: a hover at 10 m in a steady wind, yawing once around at 6 deg/s;
+its measured attitude is the steady tilt the wind gives in the heading frame,
+``theta = theta_0 + W_x / k_x`` and ``phi = phi_0 + W_y / k_y`` (the gains from the
+descriptor's derivatives, ``k = X_theta / X_u``), plus a body-fixed offset ``(phi_0,
+theta_0)`` that turns with the aircraft. The trim found must be that offset.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+
+from windval.config.aircraft import load_aircraft
+from windval.uas.trim import TrimSettings, flight_trim, turning_span
+
+PHI0, THETA0 = np.radians(0.3), np.radians(-0.2)
+
+
+def _hover(turn_dps: float = 6.0, climb: float = 0.0, seed: int = 0) -> xr.Dataset:
+    ac = load_aircraft("3dr-solo-2018")
+    p = {k: q.si() for k, q in ac.parameters(0.0).items()}
+    kx, ky = p["X_theta"] / p["X_u"], p["Y_phi"] / p["Y_v"]
+    rate = 10.0
+    t = np.arange(0, 200, 1 / rate)
+    yaw = np.where(t < 40, 0.0, np.where(t < 100, (t - 40) * turn_dps, 60 * turn_dps))
+    yaw = np.radians(yaw + 300.0)
+    wn, we = 2.0, -1.5
+    rng = np.random.default_rng(seed)
+    c, s = np.cos(yaw), np.sin(yaw)
+    wx, wy = c * wn + s * we, -s * wn + c * we
+    theta = THETA0 + wx / kx + rng.normal(0, 1e-4, t.size)
+    phi = PHI0 + wy / ky + rng.normal(0, 1e-4, t.size)
+    time = pd.Timestamp("2018-06-05T22:00").to_datetime64() + (t * 1e9).astype("timedelta64[ns]")
+    zeros = np.zeros(t.size)
+    return xr.Dataset(
+        {
+            "platform_roll": ("time", np.degrees(phi)),
+            "platform_pitch": ("time", np.degrees(theta)),
+            "platform_yaw": ("time", np.degrees(yaw) % 360.0),
+            "velocity_north": ("time", zeros),
+            "velocity_east": ("time", zeros),
+            "velocity_down": ("time", zeros - climb),
+            "height": ("time", 10.0 + climb * t),
+        },
+        coords={"time": time},
+    )
+
+
+def test_trim_of_a_turning_hover_is_the_body_fixed_offset():
+    ac = load_aircraft("3dr-solo-2018")
+    new, note = flight_trim(_hover(), ac)
+    trim = new.conventions.attitude_trim
+    assert trim["phi"].value == pytest.approx(np.degrees(PHI0), abs=0.01)
+    assert trim["theta"].value == pytest.approx(np.degrees(THETA0), abs=0.01)
+    assert trim["phi"].se < 0.01 and trim["theta"].se < 0.01
+    assert "heading turn" in note and "roll +0.30" in note
+
+
+def test_turn_is_found_where_it_is():
+    ds = _hover()
+    first, last, span = turning_span(ds)
+    t = (ds.time.values - ds.time.values[0]) / np.timedelta64(1, "s")
+    assert span == pytest.approx(360.0, abs=6.0)
+    assert t[first] == pytest.approx(40.0 - 5.0, abs=1.5)  # padded by 5 s
+    assert t[last] == pytest.approx(100.0 + 5.0, abs=1.5)
+
+
+def test_no_turn_keeps_the_descriptor_and_says_so():
+    ac = load_aircraft("3dr-solo-2018")
+    new, note = flight_trim(_hover(turn_dps=0.0), ac)
+    assert new is ac
+    assert "no heading turn" in note
+    # half a circle is not enough
+    new, note = flight_trim(_hover(turn_dps=3.0), ac)
+    assert new is ac and "no heading turn" in note
+
+
+def test_a_turn_while_climbing_is_not_a_trim_sweep():
+    ac = load_aircraft("3dr-solo-2018")
+    new, note = flight_trim(_hover(climb=1.0), ac)
+    assert new is ac and "no heading turn" in note
+    assert turning_span(_hover(climb=1.0), TrimSettings(max_climb=2.0)) is not None

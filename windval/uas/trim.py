@@ -1,0 +1,187 @@
+"""In-flight attitude trim: each flight's level error from its own heading turn.
+
+An autopilot's attitude estimate carries a level error that stays constant through a flight
+and changes from flight to flight (an EKF's tilt error, an IMU mounted a little off level:
+0.1-0.5 deg, worth about as many tenths of a m/s at 1 deg of tilt per m/s). It is fixed to
+the body: when the aircraft yaws it turns with it, while the tilt the wind causes stays fixed
+to the earth. A hover that turns through a full circle (a *trim sweep*: a slow constant-rate
+yaw, 4-12 deg/s) therefore separates the two, with no reference anemometer
+(:func:`windval.uas.calibration.fit_attitude_trim`).
+
+:func:`flight_trim` finds the turn in a flight's UAS state by itself (airborne, holding its
+height, the heading changing steadily), fits the trim there, and returns the aircraft with
+that flight's trim and its standard error, which the estimator's systematic error then
+carries (``conventions.attitude_trim``). Without such a turn the descriptor's trim is kept,
+with its level-error scatter as the standard error, and the note says so.
+
+Field procedure: before each measurement, at the measurement height, yaw one to three full
+circles at a steady 4-12 deg/s (one circle in 30-90 s) and hold 10 s; keep the position
+(LOITER / POSCTL). Turbulence during the turn is what limits the trim's precision (its
+standard error is printed): more circles, in calmer minutes, give a better trim.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import xarray as xr
+
+from windval.config.aircraft import Aircraft
+from windval.errors import DataError
+
+__all__ = ["TrimSettings", "flight_trim", "turning_span"]
+
+
+@dataclasses.dataclass(frozen=True)
+class TrimSettings:
+    """How a flight's heading turn is found and used.
+
+    Attributes
+    ----------
+    min_rate_dps : float
+        Least yaw rate of a turning sample [deg/s] (2-s mean).
+    max_rate_dps : float
+        Largest: faster turns are manoeuvres, not a steady sweep [deg/s].
+    max_climb : float
+        Largest vertical speed of a hovering sample [m/s].
+    min_span_deg : float
+        Least heading change of the turn [deg]: below one circle the trim and the wind's
+        tilt are poorly told apart.
+    pad_s : float
+        Samples kept either side of the turn [s].
+    wind_block_s : float
+        Length over which the wind is taken as constant in the fit [s]; about one circle.
+    average_s : float
+        Averaging window of the fit's equations [s].
+    """
+
+    min_rate_dps: float = 2.0
+    max_rate_dps: float = 30.0
+    max_climb: float = 0.4
+    min_span_deg: float = 330.0
+    pad_s: float = 5.0
+    wind_block_s: float = 30.0
+    average_s: float = 2.0
+
+
+def turning_span(
+    uas: xr.Dataset, settings: TrimSettings | None = None
+) -> tuple[int, int, float] | None:
+    """The longest steady heading turn of a flight: first and last sample, heading change.
+
+    Parameters
+    ----------
+    uas : xarray.Dataset
+        UAS state with ``platform_yaw`` [degree], ``velocity_down`` and ``height``.
+    settings : TrimSettings, optional
+
+    Returns
+    -------
+    tuple of (int, int, float) or None
+        Sample indices ``[first, last]`` of the turn (padded) and its heading change [deg];
+        None without one.
+    """
+    s = settings or TrimSettings()
+    if "platform_yaw" not in uas:
+        return None
+    t = uas["time"].values
+    ts = (t - t[0]).astype("timedelta64[ns]").astype(np.int64) * 1e-9
+    if ts.size < 10:
+        return None
+    dt = float(np.median(np.diff(ts)))
+    yaw = np.unwrap(np.radians(uas["platform_yaw"].values.astype(float)))
+    if not np.isfinite(yaw).all():
+        return None
+    w = max(int(round(2.0 / dt)), 1)
+    kernel = np.ones(w) / w
+    rate = np.degrees(np.convolve(np.gradient(yaw, ts), kernel, mode="same"))
+    ok = (np.abs(rate) >= s.min_rate_dps) & (np.abs(rate) <= s.max_rate_dps)
+    if "velocity_down" in uas:
+        vz = np.convolve(np.nan_to_num(uas["velocity_down"].values.astype(float)), kernel, "same")
+        ok &= np.abs(vz) <= s.max_climb
+    if "height" in uas:
+        ok &= np.nan_to_num(uas["height"].values.astype(float), nan=0.0) > 2.0
+    # runs of turning samples, one sign of rate
+    best = None
+    k = 0
+    n = ok.size
+    while k < n:
+        if not ok[k]:
+            k += 1
+            continue
+        j = k
+        sign = np.sign(rate[k])
+        while j + 1 < n and ok[j + 1] and np.sign(rate[j + 1]) == sign:
+            j += 1
+        span = abs(float(np.degrees(yaw[j] - yaw[k])))
+        if best is None or span > best[2]:
+            best = (k, j, span)
+        k = j + 1
+    if best is None or best[2] < s.min_span_deg:
+        return None
+    pad = int(round(s.pad_s / dt))
+    return max(best[0] - pad, 0), min(best[1] + pad, n - 1), best[2]
+
+
+def flight_trim(
+    uas: xr.Dataset,
+    aircraft: Aircraft,
+    *,
+    ascent_rate: float = 0.0,
+    settings: TrimSettings | None = None,
+) -> tuple[Aircraft, str]:
+    """The aircraft with this flight's attitude trim, fitted on its heading turn.
+
+    Parameters
+    ----------
+    uas : xarray.Dataset
+        The flight's UAS state.
+    aircraft : Aircraft
+        Its model (the hover gains ``X_theta/X_u``, ``Y_phi/Y_v`` weigh the fit).
+    ascent_rate : float
+        Model rate of the turn (0: a hover).
+    settings : TrimSettings, optional
+
+    Returns
+    -------
+    (Aircraft, str)
+        The descriptor with ``conventions.attitude_trim`` set to the flight's trim and its
+        standard error (unchanged when the flight has no turn or the fit fails), and a
+        one-line note of what was done.
+
+    Examples
+    --------
+    See ``tests/uas/test_trim.py``: a hover whose measured attitude carries a body-fixed
+    offset, turning once in a steady wind, gives back the offset.
+    """
+    s = settings or TrimSettings()
+    span = turning_span(uas, s)
+    if span is None:
+        return aircraft, (
+            "no heading turn of a full circle in the flight: the descriptor's attitude trim "
+            "is used (its standard error is the level error's scatter between flights)"
+        )
+    first, last, degrees = span
+    from windval.uas.calibration import apply_attitude_trim, fit_attitude_trim
+
+    part = uas.isel(time=slice(first, last + 1))
+    try:
+        fit = fit_attitude_trim(
+            part,
+            aircraft,
+            ascent_rate=ascent_rate,
+            average_s=s.average_s,
+            wind_block_s=s.wind_block_s,
+            min_heading_span=s.min_span_deg * 0.9,
+        )
+    except DataError as exc:
+        return aircraft, f"the heading turn could not give a trim ({exc.message}): descriptor's"
+    t = uas["time"].values
+    when = f"{np.datetime_as_string(t[first], 's')}Z-{np.datetime_as_string(t[last], 's')}Z"
+    note = (
+        f"attitude trim from the flight's own heading turn ({degrees:.0f} deg, {when}): "
+        f"roll {np.degrees(fit.phi):+.2f} +- {np.degrees(fit.phi_se):.2f} deg, "
+        f"pitch {np.degrees(fit.theta):+.2f} +- {np.degrees(fit.theta_se):.2f} deg"
+    )
+    return apply_attitude_trim(aircraft, fit, note=note), note
