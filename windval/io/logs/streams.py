@@ -65,6 +65,8 @@ __all__ = [
     "stream_frame",
     "events_frame",
     "change_mask",
+    "STREAM_UNITS",
+    "relative_height",
 ]
 
 #: Options every flight-log reader accepts (besides its own).
@@ -83,6 +85,26 @@ STREAM_COLUMNS: dict[str, tuple[str, ...]] = {
     "ekf_wind": ("vwn", "vwe"),
     "reported_wind": ("speed", "from_direction"),
     "baro": ("alt", "climb"),
+}
+
+#: Units (UDUNITS strings) of each canonical column, for readers converting by units.
+STREAM_UNITS: dict[str, dict[str, str]] = {
+    "attitude": dict.fromkeys(STREAM_COLUMNS["attitude"], "degree"),
+    "rates": dict.fromkeys(STREAM_COLUMNS["rates"], "degree s-1"),
+    "velocity": dict.fromkeys(STREAM_COLUMNS["velocity"], "m s-1"),
+    "position": {"lat": "degree", "lon": "degree", "alt": "m", "rel_alt": "m"},
+    "local_position": dict.fromkeys(STREAM_COLUMNS["local_position"], "m"),
+    "gps": {
+        **dict.fromkeys(("lat", "lon", "course"), "degree"),
+        "alt": "m",
+        **dict.fromkeys(("vn", "ve", "vd", "speed"), "m s-1"),
+        **dict.fromkeys(("status", "nsats", "hdop"), "1"),
+    },
+    "rc": dict.fromkeys(STREAM_COLUMNS["rc"], "us"),
+    "throttle": dict.fromkeys(STREAM_COLUMNS["throttle"], "1"),
+    "ekf_wind": dict.fromkeys(STREAM_COLUMNS["ekf_wind"], "m s-1"),
+    "reported_wind": {"speed": "m s-1", "from_direction": "degree"},
+    "baro": {"alt": "m", "climb": "m s-1"},
 }
 
 #: ArduCopter flight-mode numbers (the MODE message and HEARTBEAT.custom_mode).
@@ -350,3 +372,27 @@ def change_mask(*arrays: np.ndarray) -> np.ndarray:
             a = np.asarray(a)
             out[1:] |= a[1:] != a[:-1]
     return out
+
+
+def relative_height(alt: np.ndarray) -> tuple[np.ndarray, float]:
+    """Height above take-off from an absolute altitude, when no relative one is logged.
+
+    The take-off altitude is the first finite value (the log is taken to start on the
+    ground, as the barometric fallback of the state builder does).
+
+    Parameters
+    ----------
+    alt : numpy.ndarray
+        Absolute altitude [m] (AMSL or ellipsoidal), in time order.
+
+    Returns
+    -------
+    rel_alt : numpy.ndarray
+        ``alt`` minus the take-off altitude [m] (all NaN when no value is finite).
+    base : float
+        The take-off altitude [m] (NaN when no value is finite).
+    """
+    a = np.asarray(alt, dtype=np.float64)
+    finite = np.flatnonzero(np.isfinite(a))
+    base = float(a[finite[0]]) if finite.size else float("nan")
+    return a - base, base

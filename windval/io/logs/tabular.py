@@ -35,20 +35,25 @@ import os
 import re
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from windval.config.units import conversion_factor, is_angle
 from windval.config.yamlfile import load_yaml, validation_error
+from windval.contract.wind import wind_speed_direction
 from windval.errors import ConfigError, DataError, FormatError
 from windval.io.common import OFFSET_NOT_USED, check_options, read_bytes, resolve_utc_offset
+from windval.io.logs.frames import to_ned_frd
 from windval.io.logs.streams import (
     STREAM_COLUMNS,
+    STREAM_UNITS,
     UasStreams,
     empty_events,
     parse_start_time,
+    relative_height,
     time_outliers,
 )
 from windval.io.reader import Reader
@@ -82,6 +87,9 @@ class ColumnSpec(BaseModel):
         CSV column name, or candidates (the first present is used).
     scale, offset : float
         ``value = raw * scale + offset`` (unit conversion).
+    units : str, optional
+        Units of ``raw * scale + offset`` (UDUNITS/pint, e.g. ``rad/s``, ``cm s-1``),
+        converted through pint to the canonical column's units.
     optional : bool
         When True a missing column is skipped instead of an error.
     """
@@ -91,7 +99,25 @@ class ColumnSpec(BaseModel):
     column: str | list[str]
     scale: float = 1.0
     offset: float = 0.0
+    units: str | None = None
     optional: bool = False
+
+
+class FramesSpec(BaseModel):
+    """The log's frames (``frames: {world: enu, body: flu}``).
+
+    Attributes
+    ----------
+    world : {"ned", "enu"}
+        World frame of the attitude and of world-frame vectors.
+    body : {"frd", "flu"}
+        Body frame of the attitude, the body rates and body-frame vectors.
+    """
+
+    model_config = ConfigDict(extra="forbid")
+
+    world: Literal["ned", "enu"] = "ned"
+    body: Literal["frd", "flu"] = "frd"
 
 
 class CsvMapping(BaseModel):
@@ -117,6 +143,12 @@ class CsvMapping(BaseModel):
         Field separator (default: guessed from the header among ``, ; TAB``).
     source : str, optional
         Vehicle description stored in the streams.
+    frames : FramesSpec, optional
+        World and body frames of the attitude (quaternion or Euler), the body rates, the
+        ``velocity.x/y/z`` and the ``anemometer.x/y/z`` columns; NED/FRD when omitted
+        (needed with a quaternion, ``velocity.x/y/z`` or ``anemometer.*``).
+    velocity_frame : {"world", "body"}, optional
+        Frame of ``velocity.x/y/z`` (required with them).
     description : str
     notes : list of str
         Caveats copied into the read report.
@@ -131,6 +163,8 @@ class CsvMapping(BaseModel):
     sample_rate_hz: float | None = Field(default=None, gt=0)
     delimiter: str | None = None
     source: str | None = None
+    frames: FramesSpec | None = None
+    velocity_frame: Literal["world", "body"] | None = None
     description: str = ""
     notes: list[str] = Field(default_factory=list)
 
@@ -215,11 +249,14 @@ def _merge(*layers: Mapping[str, Any]) -> CsvMapping:
 
 def _check_key(key: str) -> tuple[str, str]:
     stream, _, col = key.partition(".")
+    if col in FRAME_INPUTS.get(stream, ()):
+        return stream, col
     if stream == "reference" and re.fullmatch(r"[A-Za-z_]\w*", col):
         return stream, col
     if stream in STREAM_COLUMNS and col in STREAM_COLUMNS[stream]:
         return stream, col
     known = ", ".join(f"{s}.{c}" for s, cols in STREAM_COLUMNS.items() for c in cols)
+    known += ", " + ", ".join(f"{s}.{c}" for s, cols in FRAME_INPUTS.items() for c in cols)
     raise ConfigError(f"unknown mapping target {key!r}; use reference.<name> or one of: {known}")
 
 
@@ -465,6 +502,238 @@ def _identical_columns(frame: pd.DataFrame) -> list[str]:
     return [" = ".join(g) for g in groups]
 
 
+# --------------------------------------------------------------------------------------
+# Units, frames, quaternions, derived height and an airframe anemometer
+# --------------------------------------------------------------------------------------
+
+#: Mapping targets that are not canonical columns but inputs converted into them:
+#: a quaternion attitude, a velocity in the world or body frame, and the apparent air
+#: velocity measured by an anemometer on the airframe (body frame, air moving-to).
+FRAME_INPUTS: dict[str, tuple[str, ...]] = {
+    "attitude": ("qw", "qx", "qy", "qz"),
+    "velocity": ("x", "y", "z"),
+    "anemometer": ("x", "y", "z"),
+}
+_QUAT = ("qw", "qx", "qy", "qz")
+_XYZ = ("x", "y", "z")
+#: Units of the reference columns windval knows (other reference columns take no units).
+_REFERENCE_UNITS = {"wind_speed": "m s-1", "wind_from_direction": "degree"}
+
+
+def _canonical_units(stream: str, col: str) -> str | None:
+    if stream == "attitude" and col in _QUAT:
+        return "1"
+    if stream in ("velocity", "anemometer") and col in _XYZ:
+        return "m s-1"
+    if stream == "reference":
+        return _REFERENCE_UNITS.get(col)
+    return STREAM_UNITS.get(stream, {}).get(col)
+
+
+def _in_units(values: np.ndarray, stream: str, col: str, spec: ColumnSpec, path: str) -> np.ndarray:
+    """``values`` (in ``spec.units``) converted to the canonical units of ``stream.col``."""
+    if spec.units is None:
+        return values
+    target = _canonical_units(stream, col)
+    where = f"{stream}.{col} ({spec.column!r})"
+    if target is None:
+        raise ConfigError(f"{where} has no known units; give scale/offset instead", path=path)
+    try:
+        factor = conversion_factor(spec.units, target)
+    except ValueError as exc:
+        raise ConfigError(f"{where}: units {spec.units!r}: {exc}", path=path) from None
+    if "degree" in target and not is_angle(f"({spec.units}) / ({target}) * degree"):
+        raise ConfigError(
+            f"{where}: units {spec.units!r} are not an angle (measure) like {target!r}", path=path
+        )
+    return values * factor
+
+
+def _check_frame_targets(targets: Mapping[tuple[str, str], object], cfg: CsvMapping, path: str):
+    """Refuse incomplete or contradictory quaternion/velocity/anemometer mappings."""
+    have = set(targets)
+    quat = {("attitude", c) for c in _QUAT} & have
+    euler = {("attitude", c) for c in ("roll", "pitch", "yaw")} & have
+    vel = {("velocity", c) for c in _XYZ} & have
+    anem = {("anemometer", c) for c in _XYZ} & have
+    native = cfg.frames is None or (cfg.frames.world, cfg.frames.body) == ("ned", "frd")
+    if quat and len(quat) < 4:
+        raise ConfigError("a quaternion attitude needs attitude.qw, qx, qy and qz", path=path)
+    if quat and euler:
+        raise ConfigError("map the attitude as a quaternion or as roll/pitch/yaw, not both", path)
+    if (quat or vel or anem) and cfg.frames is None:
+        raise ConfigError(
+            "a quaternion, velocity.x/y/z or anemometer.* needs frames: {world: enu|ned, "
+            "body: flu|frd} (ROS logs are enu/flu, PX4/ArduPilot ned/frd)",
+            path=path,
+        )
+    if euler and not native and len(euler) < 3:
+        raise ConfigError(
+            "roll/pitch/yaw in frames other than ned/frd need all three angles", path=path
+        )
+    if not native and {("attitude", c) for c in ("des_roll", "des_pitch", "des_yaw")} & have:
+        raise ConfigError("attitude.des_* are taken only in frames ned/frd", path=path)
+    if vel:
+        if len(vel) < 3:
+            raise ConfigError("velocity.x/y/z need all three components", path=path)
+        if {("velocity", c) for c in ("vn", "ve", "vd")} & have:
+            raise ConfigError("map velocity.x/y/z or velocity.vn/ve/vd, not both", path=path)
+        if cfg.velocity_frame is None:
+            raise ConfigError("velocity.x/y/z need velocity_frame: world or body", path=path)
+    elif cfg.velocity_frame is not None:
+        raise ConfigError("velocity_frame is given but velocity.x/y/z are not mapped", path=path)
+    need_att = bool(anem) or (bool(vel) and cfg.velocity_frame == "body")
+    if need_att and not quat and len(euler) < 3:
+        raise ConfigError(
+            "a body-frame velocity or anemometer needs the full attitude (quaternion, or "
+            "roll, pitch and yaw)",
+            path=path,
+        )
+    if anem:
+        if not {("anemometer", "x"), ("anemometer", "y")} <= have:
+            raise ConfigError("an anemometer needs at least anemometer.x and .y", path=path)
+        taken = {("reference", c) for c in ("wind_speed", "wind_from_direction")} & have
+        if taken:
+            raise ConfigError(
+                "reference.wind_speed/wind_from_direction come from anemometer.* when it is "
+                "mapped; map one or the other",
+                path=path,
+            )
+
+
+def _first_line(lines: np.ndarray, mask: np.ndarray) -> int:
+    return int(lines[np.flatnonzero(mask)[0]])
+
+
+def _apply_frames(
+    streams: dict[str, dict[str, np.ndarray]],
+    reference: dict[str, np.ndarray],
+    cfg: CsvMapping,
+    lines: np.ndarray,
+    path: str,
+    report: ReadReport,
+) -> dict[str, np.ndarray]:
+    """Turn quaternion, xyz-velocity and anemometer inputs into canonical NED/FRD columns.
+
+    Changes ``streams`` and ``reference`` in place; returns per-stream row masks (the
+    attitude rows whose quaternion could not be normalised are dropped and counted).
+    """
+    world = cfg.frames.world if cfg.frames else "ned"
+    body = cfg.frames.body if cfg.frames else "frd"
+    att = streams.get("attitude", {})
+    masks: dict[str, np.ndarray] = {}
+    quat = all(c in att for c in _QUAT)
+    euler = all(c in att for c in ("roll", "pitch", "yaw"))
+    native = (world, body) == ("ned", "frd")
+    vel = streams.get("velocity", {})
+    anem = streams.pop("anemometer", {})
+    body_vel = cfg.velocity_frame == "body" and all(c in vel for c in _XYZ)
+    if not (quat or anem or all(c in vel for c in _XYZ) or not native):
+        return masks
+    kwargs: dict[str, Any] = {"world_vectors": {}, "body_vectors": {}, "body_to_world": {}}
+    if quat:
+        kwargs["quaternion"] = np.column_stack([att.pop(c) for c in _QUAT])
+    elif euler and (not native or anem or body_vel):
+        kwargs["euler_deg"] = np.column_stack([att[c] for c in ("roll", "pitch", "yaw")])
+    rates = streams.get("rates", {})
+    if rates and not native:
+        kwargs["body_vectors"]["rates"] = np.column_stack(
+            [rates.get(c, np.full(lines.size, np.nan)) for c in ("p", "q", "r")]
+        )
+    if all(c in vel for c in _XYZ):
+        xyz = np.column_stack([vel.pop(c) for c in _XYZ])
+        kwargs["body_to_world" if body_vel else "world_vectors"]["velocity"] = xyz
+    if anem:
+        z = anem.get("z", np.zeros(lines.size))
+        if "z" not in anem:
+            report.notes.append("anemometer: no anemometer.z, the vertical air velocity taken as 0")
+        kwargs["body_to_world"]["air"] = np.column_stack([anem["x"], anem["y"], z])
+    out = to_ned_frd(world, body, **kwargs)
+    if out.valid is not None and ("quaternion" in kwargs or "euler_deg" in kwargs):
+        att.update({"roll": out.roll, "pitch": out.pitch, "yaw": out.yaw})
+        if "quaternion" in kwargs:
+            q = kwargs["quaternion"]
+            missing = np.isnan(q).all(axis=1)
+            bad = ~out.valid & ~missing
+            if bad.any():
+                report.drop(
+                    "attitude quaternion not finite or not normalisable (attitude of the row "
+                    "dropped)",
+                    line=_first_line(lines, bad),
+                    count=int(bad.sum()),
+                )
+            masks["attitude"] = out.valid
+            if out.renormalised:
+                lo, hi = out.norm_range or (float("nan"), float("nan"))
+                report.notes.append(
+                    f"attitude quaternion: {out.renormalised} of norm further than 1e-3 from 1 "
+                    f"normalised (norms {lo:.6g} to {hi:.6g})"
+                )
+        report.notes.append(f"attitude converted from {world.upper()}/{body.upper()} to NED/FRD")
+    if "rates" in out.vectors:
+        r = out.vectors["rates"]
+        for i, c in enumerate(("p", "q", "r")):
+            if c in rates:
+                rates[c] = r[:, i]
+        report.notes.append(f"body rates converted from {body.upper()} to FRD")
+    if "velocity" in out.vectors:
+        v = out.vectors["velocity"]
+        vel.update({"vn": v[:, 0], "ve": v[:, 1], "vd": v[:, 2]})
+        frame = f"body frame {body.upper()} rotated by the attitude" if body_vel else world.upper()
+        report.notes.append(f"velocity.x/y/z converted from the {frame} to NED")
+    if "air" in out.vectors:
+        _anemometer_wind(out.vectors["air"], streams.get("velocity"), reference, report)
+    return masks
+
+
+def _anemometer_wind(
+    air: np.ndarray,
+    vel: Mapping[str, np.ndarray] | None,
+    reference: dict[str, np.ndarray],
+    report: ReadReport,
+) -> None:
+    """The wind from an airframe anemometer: apparent air velocity plus ground velocity (NED)."""
+    wind = air.copy()
+    if vel is not None and all(c in vel for c in ("vn", "ve", "vd")):
+        wind += np.column_stack([vel["vn"], vel["ve"], vel["vd"]])
+        report.notes.append(
+            "anemometer: wind = apparent air velocity (body frame, rotated to NED) + the "
+            "vehicle's ground velocity; rotor downwash and body blockage not corrected"
+        )
+    else:
+        report.notes.append(
+            "anemometer: no vehicle velocity mapped, wind taken as the apparent air velocity "
+            "alone (valid only while the vehicle holds still); rotor downwash not corrected"
+        )
+    speed, direction = wind_speed_direction(wind[:, 0], wind[:, 1])
+    reference.update(
+        {
+            "northward_wind": wind[:, 0],
+            "eastward_wind": wind[:, 1],
+            "upward_air_velocity": -wind[:, 2],
+            "wind_speed": np.asarray(speed, dtype=np.float64),
+            "wind_from_direction": np.asarray(direction, dtype=np.float64),
+        }
+    )
+
+
+def _derive_height(streams: dict[str, dict[str, np.ndarray]], report: ReadReport) -> None:
+    """``position.rel_alt`` from ``position.alt`` (else ``gps.alt``) when none is mapped."""
+    pos = streams.get("position", {})
+    if "rel_alt" in pos:
+        return
+    for name in ("position", "gps"):
+        alt = streams.get(name, {}).get("alt")
+        if alt is not None and np.isfinite(alt).any():
+            rel, base = relative_height(alt)
+            streams.setdefault("position", {})["rel_alt"] = rel
+            report.notes.append(
+                f"height above take-off: {name}.alt minus its first value ({base:.2f} m; the "
+                "log is taken to start on the ground)"
+            )
+            return
+
+
 def csv_streams(
     path: str | os.PathLike[str],
     *,
@@ -559,6 +828,7 @@ def csv_streams(
     cfg = _merge(*layers, file_map, user)
     report.notes.extend(cfg.notes)
     targets = _resolve(cfg, header, path)
+    _check_frame_targets(targets, cfg, path)
     if not any(stream == "attitude" for stream, _ in targets):
         raise DataError(
             "no attitude column is mapped (attitude.roll / attitude.pitch / attitude.yaw)",
@@ -625,7 +895,7 @@ def _assemble(
     streams: dict[str, dict[str, np.ndarray]] = {}
     reference: dict[str, np.ndarray] = {}
     for (stream, col), (src, spec) in targets.items():
-        v = values[src][rows] * spec.scale + spec.offset
+        v = _in_units(values[src][rows] * spec.scale + spec.offset, stream, col, spec, path)
         if stream == "attitude" and col in ("yaw", "des_yaw"):
             v = np.mod(v, 360.0)
         (reference if stream == "reference" else streams.setdefault(stream, {}))[col] = v
@@ -636,6 +906,8 @@ def _assemble(
             reference[name] = values[name][rows]
         elif name in text_cols:
             reference[name] = text_cols[name][rows]
+    frames_out = _apply_frames(streams, reference, cfg, lines[rows], path, report)
+    _derive_height(streams, report)
     native = {}
     if reference:
         ref = pd.DataFrame(reference, index=index)
@@ -650,7 +922,10 @@ def _assemble(
         format=FORMAT,
         raw_files=[Path(path).name],
         source=cfg.source or f"tabular UAS export ({Path(path).name})",
-        streams={name: pd.DataFrame(cols, index=index) for name, cols in streams.items()},
+        streams={
+            name: pd.DataFrame(cols, index=index)[frames_out.get(name, slice(None))]
+            for name, cols in streams.items()
+        },
         params={},
         events=empty_events(),
         time_attrs=time_attrs,
