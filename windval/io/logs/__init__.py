@@ -9,7 +9,7 @@ Adding a format: write a module with a sniffer and ``<fmt>_streams(path, *, star
 
 import dataclasses
 
-from windval.io.logs import dataflash, tabular, tlog, ulog
+from windval.io.logs import dataflash, rosbag, tabular, tlog, ulog
 from windval.io.logs.streams import LOG_OPTIONS
 
 __all__ = ["LOG_READERS", "LOG_OPTIONS"]
@@ -23,5 +23,6 @@ LOG_READERS = tuple(
         tlog.READER,
         ulog.READER,
         tabular.READER,
+        rosbag.READER,
     )
 )
