@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import windval
 from windval.cli import main
 from windval.errors import ConfigError, DataError, FormatError
+from windval.io.logs.frames import from_ned_frd
 from windval.io.logs.rosbag import MAVROS_MSGS, rosbag_streams, sniff_rosbag
 from windval.io.registry import sniff_format
 
@@ -323,3 +327,62 @@ def test_sniffer():
     assert sniff_rosbag(b"SQLite format 3\x00", "x.db3") == 60
     assert sniff_rosbag(b"SQLite format 3\x00", "x.sqlite") == 0
     assert sniff_rosbag(b"time,roll,pitch\n", "x.csv") == 0
+
+
+def test_undecodable_message_and_imu_without_orientation(tmp_path):
+    from rosbags.rosbag1 import Writer
+
+    store = _store(True)
+    m = _Msgs(store, True)
+    path = tmp_path / "damaged.bag"
+    with Writer(path) as writer:
+        conn = writer.add_connection("/imu", "sensor_msgs/msg/Imu", typestore=store)
+        for i in range(6):
+            ns = T0 * 10**9 + i * 10**8
+            msg = m.imu(ns, m.quat(C15, 0.0, 0.0, S15), (0.0, 0.0, 0.0))
+            if i == 4:
+                msg.orientation_covariance[0] = -1.0  # REP 145: no orientation
+            data = store.serialize_ros1(msg, "sensor_msgs/msg/Imu")
+            writer.write(conn, ns, data[:7] if i == 2 else data)  # message 2 cut short
+    s = rosbag_streams(path, topics={"attitude": "/imu", "rates": "/imu"})
+    assert s.report.records_dropped == 1
+    assert "/imu: undecodable message" in s.report.reasons_text()
+    assert len(s.streams["attitude"]) == 4 and len(s.streams["rates"]) == 5
+    assert "1 Imu message(s) without an orientation" in " ".join(s.report.notes)
+
+
+@settings(max_examples=6, deadline=None)
+@given(
+    att=st.lists(
+        st.tuples(st.floats(-170, 170), st.floats(-80, 80), st.floats(0, 359.9)),
+        min_size=2,
+        max_size=6,
+    ),
+    ros1=st.booleans(),
+)
+def test_attitude_round_trip(att, ros1):
+    roll, pitch, yaw = (np.array(a) for a in zip(*att, strict=True))
+    q, _ = from_ned_frd("enu", "flu", roll, pitch, yaw)
+
+    def messages(m):
+        return [
+            (
+                "/imu",
+                "sensor_msgs/msg/Imu",
+                T0 * 10**9 + i * 10**8,
+                m.imu(T0 * 10**9 + i * 10**8, m.quat(*map(float, qi)), (0.0, 0.0, 0.0)),
+            )
+            for i, qi in enumerate(q)
+        ]
+
+    with tempfile.TemporaryDirectory() as tmp:
+        bag = (
+            _write_ros1(Path(tmp) / "rt.bag", messages)
+            if ros1
+            else _write_ros2(Path(tmp) / "rt", messages, "mcap")
+        )
+        got = rosbag_streams(bag, topics={"attitude": "/imu"}).streams["attitude"]
+    wrap = lambda a, b: (np.asarray(a) - np.asarray(b) + 180) % 360 - 180  # noqa: E731
+    np.testing.assert_allclose(wrap(got["roll"], roll), 0, atol=1e-7)
+    np.testing.assert_allclose(got["pitch"], pitch, atol=1e-7)
+    np.testing.assert_allclose(wrap(got["yaw"], yaw), 0, atol=1e-7)
