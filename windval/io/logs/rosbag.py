@@ -38,7 +38,6 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from windval.config.yamlfile import load_yaml, validation_error
 from windval.errors import ConfigError, DataError, FormatError
 from windval.io.common import check_options
-from windval.io.logs.frames import to_ned_frd
 from windval.io.logs.streams import (
     UasStreams,
     change_mask,
@@ -523,6 +522,8 @@ def _assemble(
     shift: int | None,
     report: ReadReport,
 ) -> UasStreams:
+    from windval.io.logs.frames import to_ned_frd  # scipy: imported when a bag is read
+
     world, body = cfg.frames.world, cfg.frames.body
     streams: dict[str, pd.DataFrame] = {}
     native: dict[str, pd.DataFrame] = {}
@@ -677,6 +678,8 @@ def _body_velocity(
     report: ReadReport,
 ) -> np.ndarray:
     """A body-frame velocity rotated to NED by the attitude interpolated to its times."""
+    from windval.io.logs.frames import to_ned_frd
+
     att = streams.get("attitude")
     if att is None or att.empty:
         raise ConfigError("a body-frame velocity needs an attitude topic mapped before it")

@@ -41,12 +41,9 @@ import numpy as np
 import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from windval.config.units import conversion_factor, is_angle
 from windval.config.yamlfile import load_yaml, validation_error
-from windval.contract.wind import wind_speed_direction
 from windval.errors import ConfigError, DataError, FormatError
 from windval.io.common import OFFSET_NOT_USED, check_options, read_bytes, resolve_utc_offset
-from windval.io.logs.frames import to_ned_frd
 from windval.io.logs.streams import (
     STREAM_COLUMNS,
     STREAM_UNITS,
@@ -534,6 +531,8 @@ def _in_units(values: np.ndarray, stream: str, col: str, spec: ColumnSpec, path:
     """``values`` (in ``spec.units``) converted to the canonical units of ``stream.col``."""
     if spec.units is None:
         return values
+    from windval.config.units import conversion_factor, is_angle  # pint: only when used
+
     target = _canonical_units(stream, col)
     where = f"{stream}.{col} ({spec.column!r})"
     if target is None:
@@ -648,6 +647,8 @@ def _apply_frames(
         if "z" not in anem:
             report.notes.append("anemometer: no anemometer.z, the vertical air velocity taken as 0")
         kwargs["body_to_world"]["air"] = np.column_stack([anem["x"], anem["y"], z])
+    from windval.io.logs.frames import to_ned_frd  # scipy: only for logs that need it
+
     out = to_ned_frd(world, body, **kwargs)
     if out.valid is not None and ("quaternion" in kwargs or "euler_deg" in kwargs):
         att.update({"roll": out.roll, "pitch": out.pitch, "yaw": out.yaw})
@@ -693,6 +694,8 @@ def _anemometer_wind(
     report: ReadReport,
 ) -> None:
     """The wind from an airframe anemometer: apparent air velocity plus ground velocity (NED)."""
+    from windval.contract.wind import wind_speed_direction  # the package imports pint
+
     wind = air.copy()
     if vel is not None and all(c in vel for c in ("vn", "ve", "vd")):
         wind += np.column_stack([vel["vn"], vel["ve"], vel["vd"]])
