@@ -16,6 +16,12 @@ Example mapping file::
     time_column: datetime                   # ISO 8601; zone from the string
     utc_offset: 0                           # for zone-less time stamps (local = UTC + h)
 
+Attitude may also be a quaternion (``attitude.qw/qx/qy/qz``) and velocity a world- or
+body-frame vector (``velocity.x/y/z`` with ``velocity_frame``), in the frames the mapping
+names (``frames: {world: enu, body: flu}``); any column may carry ``units`` (pint); an
+anemometer on the airframe (``anemometer.x/y/z``) gives a reference wind. All frame
+conversions go through :func:`windval.io.logs.frames.to_ned_frd`.
+
 ``reference.<name>`` entries, and every column the mapping does not use, go to
 ``native["reference"]`` (e.g. a co-located sonic anemometer's wind) so that
 calibration can use them. A file without a time column needs ``start_time``
