@@ -88,8 +88,16 @@ class _Msgs:
             position_covariance_type=0,
         )
 
-    def float64(self, value):
-        return self.t["std_msgs/msg/Float64"](data=value)
+    def float64(self, value, kind="Float64"):
+        return self.t[f"std_msgs/msg/{kind}"](data=value)
+
+    def quat_stamped(self, ns, q):
+        return self.t["geometry_msgs/msg/QuaternionStamped"](header=self.header(ns), quaternion=q)
+
+    def vec_stamped(self, ns, v):
+        return self.t["geometry_msgs/msg/Vector3Stamped"](
+            header=self.header(ns), vector=self.vec(*v)
+        )
 
     def rc(self, ns, channels, out=False):
         arr = np.asarray(channels, dtype=np.uint16)
@@ -227,7 +235,7 @@ def test_ros1_mavros_bag(ros1_bag):
     assert sniff_format(ros1_bag) == "rosbag"
     s = rosbag_streams(ros1_bag)
     _check_mavros(s)
-    assert "topic mapping: preset mavros (MAVROS topics in the bag)" in s.report.notes
+    assert "topic mapping: preset mavros (recognised from the topics)" in s.report.notes
 
 
 def test_ros2_mavros_bag(ros2_bag):
@@ -386,3 +394,47 @@ def test_attitude_round_trip(att, ros1):
     np.testing.assert_allclose(wrap(got["roll"], roll), 0, atol=1e-7)
     np.testing.assert_allclose(got["pitch"], pitch, atol=1e-7)
     np.testing.assert_allclose(wrap(got["yaw"], yaw), 0, atol=1e-7)
+
+
+def _dji_messages(m: _Msgs):
+    q30 = m.quat(C15, 0.0, 0.0, S15)
+    out = []
+    for i in range(N):
+        ns = T0 * 10**9 + i * 100_000_000
+        out += [
+            (
+                "/dji_sdk/attitude",
+                "geometry_msgs/msg/QuaternionStamped",
+                ns,
+                m.quat_stamped(ns, q30),
+            ),
+            (
+                "/dji_sdk/angular_velocity_fused",
+                "geometry_msgs/msg/Vector3Stamped",
+                ns,
+                m.vec_stamped(ns, (0.1, 0.2, 0.3)),
+            ),
+            (
+                "/dji_sdk/velocity",
+                "geometry_msgs/msg/Vector3Stamped",
+                ns,
+                m.vec_stamped(ns, (1, 2, 3)),
+            ),
+            (
+                "/dji_sdk/height_above_takeoff",
+                "std_msgs/msg/Float32",
+                ns,
+                m.float64(0.5 * i, "Float32"),
+            ),
+        ]
+    return out
+
+
+def test_dji_osdk_preset(tmp_path):
+    bag = _write_ros1(tmp_path / "dji.bag", _dji_messages)
+    s = rosbag_streams(bag)
+    assert "topic mapping: preset dji_osdk (recognised from the topics)" in s.report.notes
+    np.testing.assert_allclose(s.streams["attitude"]["yaw"], 60.0)
+    np.testing.assert_allclose(s.streams["rates"].iloc[0], np.degrees([0.1, -0.2, -0.3]))
+    np.testing.assert_allclose(s.streams["velocity"].iloc[0], [2.0, 1.0, -3.0])  # ENU -> NED
+    assert s.streams["position"]["rel_alt"].iloc[4] == pytest.approx(2.0)

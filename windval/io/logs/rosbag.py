@@ -68,7 +68,12 @@ MAVROS_MSGS = {
 
 #: The roles a topic can fill, and the message types each accepts.
 ROLES: dict[str, tuple[str, ...]] = {
-    "attitude": ("nav_msgs/msg/Odometry", "sensor_msgs/msg/Imu", "geometry_msgs/msg/PoseStamped"),
+    "attitude": (
+        "nav_msgs/msg/Odometry",
+        "sensor_msgs/msg/Imu",
+        "geometry_msgs/msg/PoseStamped",
+        "geometry_msgs/msg/QuaternionStamped",
+    ),
     "rates": (
         "sensor_msgs/msg/Imu",
         "nav_msgs/msg/Odometry",
@@ -82,7 +87,7 @@ ROLES: dict[str, tuple[str, ...]] = {
     ),
     "local_position": ("nav_msgs/msg/Odometry", "geometry_msgs/msg/PoseStamped"),
     "position": ("sensor_msgs/msg/NavSatFix",),
-    "rel_alt": ("std_msgs/msg/Float64",),
+    "rel_alt": ("std_msgs/msg/Float64", "std_msgs/msg/Float32"),
     "rc": ("mavros_msgs/msg/RCIn",),
     "rc_out": ("mavros_msgs/msg/RCOut",),
     "state": ("mavros_msgs/msg/State",),
@@ -162,6 +167,22 @@ PRESETS: dict[str, dict[str, Any]] = {
             "servo/motor outputs (native rc_out), the sticks are /mavros/rc/in"
         ],
     },
+    "dji_osdk": {
+        "description": "DJI Onboard-SDK-ROS 3.x topics (dji_sdk node)",
+        "topics": {
+            "attitude": "/dji_sdk/attitude",
+            "rates": {"topic": "/dji_sdk/angular_velocity_fused", "optional": True},
+            "velocity": {"topic": "/dji_sdk/velocity", "frame": "world", "optional": True},
+            "local_position": {"topic": "/dji_sdk/local_position", "optional": True},
+            "position": {"topic": "/dji_sdk/gps_position", "optional": True},
+            "rel_alt": {"topic": "/dji_sdk/height_above_takeoff", "optional": True},
+        },
+        "notes": [
+            "dji_osdk preset: topics and frames (attitude FLU body to ENU ground, velocity "
+            "ENU, angular_velocity_fused FLU) as documented by DJI's Onboard-SDK-ROS 3.x; "
+            "not checked on a real DJI bag"
+        ],
+    },
 }
 
 
@@ -228,6 +249,8 @@ def _auto_topics(types: Mapping[str, str]) -> tuple[str | None, dict[str, Any]]:
     """A preset name, or roles from the only topic of each message type."""
     if any(t.startswith("/mavros/") for t in types):
         return "mavros", {}
+    if "/dji_sdk/attitude" in types:
+        return "dji_osdk", {}
     by_type: dict[str, list[str]] = {}
     for topic, msgtype in types.items():
         by_type.setdefault(msgtype, []).append(topic)
@@ -236,7 +259,9 @@ def _auto_topics(types: Mapping[str, str]) -> tuple[str | None, dict[str, Any]]:
         hits = by_type.get(msgtype, [])
         return hits[0] if len(hits) == 1 else None
 
-    odom, imu, pose = (only(m) for m in ROLES["attitude"])  # Odometry, Imu, PoseStamped
+    odom = only("nav_msgs/msg/Odometry")
+    imu = only("sensor_msgs/msg/Imu")
+    pose = only("geometry_msgs/msg/PoseStamped")
     roles: dict[str, Any] = {}
     if imu:
         roles.update(attitude=imu, rates=imu)
@@ -278,6 +303,8 @@ def _extract(role: str, msgtype: str, msg: Any) -> Any:
             if msg.orientation_covariance[0] == -1.0:  # REP 145: no orientation estimate
                 return None
             return _quat(msg.orientation)
+        if short == "QuaternionStamped":
+            return _quat(msg.quaternion)
         return _quat(msg.pose.pose.orientation if short == "Odometry" else msg.pose.orientation)
     if role == "rates":
         if short == "Imu":
@@ -439,7 +466,7 @@ def rosbag_streams(
     if preset is None and not topics and not file_map.get("topics"):
         preset, auto = _auto_topics(types)
         if preset is not None:
-            report.notes.append(f"topic mapping: preset {preset} (MAVROS topics in the bag)")
+            report.notes.append(f"topic mapping: preset {preset} (recognised from the topics)")
         elif "attitude" in auto:
             file_map = {**file_map, "topics": auto}
             report.notes.append(
