@@ -17,11 +17,12 @@ file or dict (``mapping=``) or the ``topics=`` option. Without any, MAVROS topic
 
 Messages read: ``nav_msgs/Odometry`` (pose in the world; twist in the child, i.e. body,
 frame as REP 105 says), ``sensor_msgs/Imu``, ``geometry_msgs/PoseStamped``,
-``TwistStamped``, ``Vector3Stamped``, ``sensor_msgs/NavSatFix``, ``std_msgs/Float64``
-(MAVROS ``rel_alt``), ``mavros_msgs/RCIn``/``RCOut`` and ``mavros_msgs/State``. Every frame
-conversion goes through :func:`windval.io.logs.frames.to_ned_frd`. Times are the header
-stamps (UTC, Unix seconds); a zero stamp falls back to the bag's record time (counted in a
-note); stamps before 2000 are simulation time and need ``start_time``.
+``QuaternionStamped``, ``TwistStamped``, ``Vector3Stamped``, ``sensor_msgs/NavSatFix``,
+``std_msgs/Float64``/``Float32`` (relative altitude), ``mavros_msgs/RCIn``/``RCOut`` and
+``mavros_msgs/State``. Every frame conversion goes through
+:func:`windval.io.logs.frames.to_ned_frd`. Times are the header stamps (UTC, Unix seconds); a
+zero stamp falls back to the bag's record time (counted in a note); stamps before 2000 are
+simulation time and need ``start_time``.
 """
 
 from __future__ import annotations
@@ -431,7 +432,7 @@ def rosbag_streams(
     start_time : str or datetime, optional
         UTC of the first message, for bags stamped in simulation time (before 2000).
     preset : str, optional
-        A built-in topic mapping (:data:`PRESETS`: ``mavros``).
+        A built-in topic mapping (:data:`PRESETS`: ``mavros``, ``dji_osdk``).
     topics : mapping, optional
         ``{"attitude": "/imu", "velocity": {"topic": "/vel", "frame": "body"}, ...}``.
     mapping : path-like or mapping, optional
@@ -771,7 +772,9 @@ def sniff_rosbag(head: bytes, path: str) -> int:
 READER = Reader(
     name=FORMAT,
     kind="log",
-    description="ROS 1 bag, ROS 2 bag (.db3) or MCAP file through rosbags (preset: mavros)",
+    description="ROS 1 bag, ROS 2 bag (.db3) or MCAP file through rosbags (presets: "
+    + ", ".join(sorted(PRESETS))
+    + ")",
     sniff=sniff_rosbag,
     read=rosbag_streams,
     extensions=(".bag", ".mcap", ".db3"),
