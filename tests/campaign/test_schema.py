@@ -294,3 +294,101 @@ def test_a_sodar_with_its_own_files_needs_a_descriptor(tmp_path):
     path = _broken(tmp_path, lambda d: d["instruments"]["lr-sodar"].pop("descriptor"))
     with pytest.raises(ConfigError, match=r"instruments\.lr-sodar: .*needs descriptor"):
         load_campaign(path)
+
+
+# --------------------------------------------------------------------------- hostile files
+
+
+def _rename_instrument(d, new):
+    d["instruments"] = {new if k == "sonic" else k: v for k, v in d["instruments"].items()}
+
+
+#: Every name field of a campaign that becomes a file or folder name of the output, with how
+#: to set it and the text of its line in the written file.
+NAME_FIELDS = {
+    "campaign": (lambda d, v: d.update(name=v), "name: "),
+    "instrument": (_rename_instrument, None),
+    "flight": (lambda d, v: d["flights"][0].update(name=v), "name: "),
+    "comparison": (lambda d, v: d["comparisons"][0].update(name=v), "name: "),
+}
+
+
+@pytest.mark.parametrize("bad", ["../x", "/abs", "a/b"])
+@pytest.mark.parametrize("field", sorted(NAME_FIELDS))
+def test_every_name_that_becomes_a_path_must_be_safe(tmp_path, field, bad):
+    set_name, _ = NAME_FIELDS[field]
+    path = _broken(tmp_path, lambda d: set_name(d, bad))
+    with pytest.raises(ConfigError, match="is not a safe name") as err:
+        load_campaign(path)
+    assert f"{field} name {bad!r}" in err.value.message
+    # the oracle: the line of the written file that holds the bad name
+    lines = path.read_text().splitlines()
+    quoted = {repr(bad)[1:-1], bad}
+    assert any(q in lines[err.value.line - 1] for q in quoted), lines[err.value.line - 1]
+
+
+def test_an_instrument_name_error_names_the_section(tmp_path):
+    path = _broken(tmp_path, lambda d: _rename_instrument(d, "../../../../../../x/escaped"))
+    with pytest.raises(ConfigError, match=r"^.*:\d+: instruments: key '\.\./\.\./") as err:
+        load_campaign(path)
+    assert err.value.line == _line_of(path, "../../../../../../x/escaped")
+
+
+@pytest.mark.parametrize(
+    ("edit", "field", "message"),
+    [
+        (lambda d: d["flights"][0].update(log="/etc/hover.bin"), "flights.0.log", "absolute"),
+        (lambda d: d["flights"][0].update(log="../../x.bin"), "flights.0.log", "'..'"),
+        (lambda d: d["flights"][0].update(log="flights/../../x.bin"), "flights.0.log", "'..'"),
+        (lambda d: d["instruments"]["sonic"].update(files="/*/*.txt"), "sonic.files", "absolute"),
+        (lambda d: d["instruments"]["sonic"].update(files="../*.txt"), "sonic.files", "'..'"),
+        (lambda d: d["identification"].update(folder="/tmp"), "identification.folder", "absolute"),
+        (lambda d: d["identification"].update(folder=".."), "identification.folder", "'..'"),
+    ],
+)
+def test_data_paths_stay_inside_the_data_folder(tmp_path, edit, field, message):
+    path = _broken(tmp_path, edit)
+    with pytest.raises(ConfigError, match=rf"{field}: .*{message}.*stay inside it"):
+        load_campaign(path)
+
+
+@pytest.mark.parametrize(
+    ("edit", "field"),
+    [
+        (lambda d: d["comparisons"][0].update(period="0.000000001s"), "comparisons.0.period"),
+        (lambda d: d["comparisons"][0].update(period="0.5s"), "comparisons.0.period"),
+        (lambda d: d["comparisons"][0].update(period="48h"), "comparisons.0.period"),
+        (lambda d: d["comparisons"][3].update(before="0.001s"), "comparisons.3.before"),
+        (lambda d: d["outputs"].update(fuse_period="0.000000001s"), "outputs.fuse_period"),
+    ],
+)
+def test_a_comparison_period_is_from_one_second_to_a_day(tmp_path, edit, field):
+    # the reviewer's 1 ns period asked for 22.7 TiB; refused at its line
+    path = _broken(tmp_path, edit)
+    with pytest.raises(ConfigError, match=rf"{field}: .*from 1 s to 24 h") as err:
+        load_campaign(path)
+    assert err.value.line is not None
+
+
+def test_a_duplicate_key_in_a_campaign_names_both_lines(tmp_path):
+    text = CAMPAIGN.read_text()
+    path = tmp_path / "dup.yaml"
+    # a second 'data:' right after the first: last-wins would silently take it
+    first = _line_of(CAMPAIGN, "data: ")
+    lines = text.splitlines()
+    lines.insert(first, "data: /somewhere/else")
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ConfigError, match=rf"duplicate key 'data' \(lines {first} and "):
+        load_campaign(path)
+
+
+def test_a_shipped_name_is_the_shipped_campaign_beside_its_output_folder(tmp_path, monkeypatch):
+    # ./kentland-2018/ is the campaign's own default output folder
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "kentland-2018").mkdir()
+    assert load_campaign("kentland-2018").path == CAMPAIGN
+
+
+def test_a_campaign_that_is_a_folder_is_a_clean_error(tmp_path):
+    with pytest.raises(ConfigError, match="cannot read YAML file: a folder"):
+        load_campaign(tmp_path)

@@ -24,10 +24,18 @@ import importlib.resources as resources
 import os
 import re
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 from zoneinfo import ZoneInfo, ZoneInfoNotFoundError
 
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    field_validator,
+)
 
 from windval.config.instruments import load_descriptor
 from windval.config.yamlfile import _line_of, load_yaml, validation_error
@@ -56,9 +64,72 @@ __all__ = [
     "Campaign",
     "load_campaign",
     "available_campaigns",
+    "safe_name",
+    "data_path",
 ]
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+#: Longest name of a campaign, instrument, flight or comparison (names become file names).
+MAX_NAME = 64
+#: Shortest and longest block or window of a comparison [s] (blocks must divide 24 h).
+MIN_PERIOD_S = 1.0
+MAX_PERIOD_S = 86400.0
+
+
+def safe_name(value: str, what: str = "a name") -> str:
+    """Check a name that becomes a file or folder name of the run's output.
+
+    A safe name is letters, digits, ``.``, ``_`` and ``-``, starts with a letter or a digit
+    and has at most :data:`MAX_NAME` characters: no ``/``, no ``..`` of its own, not
+    absolute, so every output path built from it stays inside the output folder.
+
+    Examples
+    --------
+    >>> safe_name("hover-1805")
+    'hover-1805'
+    >>> safe_name("../x")  # doctest: +IGNORE_EXCEPTION_DETAIL
+    Traceback (most recent call last):
+    ValueError: a name '../x' is not a safe name: ...
+    """
+    if not isinstance(value, str) or not _NAME.match(value) or len(value) > MAX_NAME:
+        raise ValueError(
+            f"{what} {value!r} is not a safe name: letters, digits, '.', '_' and '-', starting "
+            f"with a letter or digit, at most {MAX_NAME} characters (it names output files)"
+        )
+    return value
+
+
+def data_path(value: str, what: str = "a data path") -> str:
+    """Check a path inside the data folder (a flight log, an instrument's files, a folder).
+
+    It is relative to the data folder and stays inside it: not absolute, no drive, no
+    ``..`` part (``flights/hover-1805.bin``, ``sonic/*.txt``).
+
+    Examples
+    --------
+    >>> data_path("flights/hover-1805.bin")
+    'flights/hover-1805.bin'
+    >>> data_path("/etc/passwd")  # doctest: +IGNORE_EXCEPTION_DETAIL
+    Traceback (most recent call last):
+    ValueError: a data path '/etc/passwd' is absolute; ...
+    """
+    parts = re.split(r"[/\\]", value)
+    if not value.strip():
+        raise ValueError(f"{what} is empty")
+    if value.startswith(("/", "\\", "~")) or re.match(r"^[A-Za-z]:", value):
+        raise ValueError(
+            f"{what} {value!r} is absolute; paths are relative to the data folder and stay "
+            "inside it"
+        )
+    if ".." in parts:
+        raise ValueError(
+            f"{what} {value!r} leaves the data folder with '..'; paths are relative to the "
+            "data folder and stay inside it"
+        )
+    return value
+
+
+_InstrumentName = Annotated[str, AfterValidator(lambda v: safe_name(v, "an instrument name"))]
 
 #: File name endings of the flight logs windval reads (DataFlash, MAVLink, PX4, CSV).
 LOG_SUFFIXES = (".bin", ".log", ".tlog", ".ulg", ".csv", ".txt")
@@ -195,6 +266,11 @@ class InstrumentEntry(_Model):
     averaging_s: float | None = Field(default=None, gt=0.0)
     twin: dict[str, Any] = Field(default_factory=dict)
 
+    @field_validator("files")
+    @classmethod
+    def _files(cls, value: str | None) -> str | None:
+        return None if value is None else data_path(value, "an instrument's files")
+
 
 class AircraftEntry(_Model):
     """The aircraft.
@@ -258,9 +334,12 @@ class FlightEntry(_Model):
     @field_validator("name")
     @classmethod
     def _name(cls, value: str) -> str:
-        if not _NAME.match(value):
-            raise ValueError("a flight name is letters, digits, '.', '_' and '-' only")
-        return value
+        return safe_name(value, "a flight name")
+
+    @field_validator("log")
+    @classmethod
+    def _log(cls, value: str) -> str:
+        return data_path(value, "a flight log")
 
 
 class ManoeuvreEntry(_Model):
@@ -326,6 +405,11 @@ class IdentificationEntry(_Model):
     _start = field_validator("start")(_clock)
     _lines: list[int | None] = PrivateAttr(default_factory=list)
 
+    @field_validator("folder")
+    @classmethod
+    def _folder(cls, value: str) -> str:
+        return data_path(value, "the identification folder")
+
     def segment_line(self, index: int) -> int | None:
         """The campaign file's line of ``segments[index]`` (None if not read from a file)."""
         return self._lines[index] if index < len(self._lines) else None
@@ -342,8 +426,12 @@ class IdentificationEntry(_Model):
 
 
 def _period_seconds(value: str) -> str:
-    """Check a duration such as ``300s`` or ``15min`` (seconds or a pandas offset)."""
-    parse_duration(value)
+    """Check a duration such as ``300s`` or ``15min``: from :data:`MIN_PERIOD_S` to a day."""
+    seconds = parse_duration(value)
+    if not MIN_PERIOD_S <= seconds <= MAX_PERIOD_S:
+        raise ValueError(
+            f"{value!r}: a block or window is from {MIN_PERIOD_S:g} s to 24 h ({MAX_PERIOD_S:g} s)"
+        )
     return value
 
 
@@ -454,9 +542,7 @@ class ComparisonEntry(_Model):
     @field_validator("name")
     @classmethod
     def _name(cls, value: str) -> str:
-        if not _NAME.match(value):
-            raise ValueError("a comparison name is letters, digits, '.', '_' and '-' only")
-        return value
+        return safe_name(value, "a comparison name")
 
     @property
     def references(self) -> list[str]:
@@ -611,7 +697,7 @@ class Campaign(_Model):
     date: _dt.date
     period: Period
     data: str
-    instruments: dict[str, InstrumentEntry] = Field(min_length=1)
+    instruments: dict[_InstrumentName, InstrumentEntry] = Field(min_length=1)
     aircraft: AircraftEntry
     flights: list[FlightEntry] = Field(default_factory=list)
     identification: IdentificationEntry | None = None
@@ -623,6 +709,11 @@ class Campaign(_Model):
     outputs: OutputsEntry = OutputsEntry()
 
     _path: Path | None = PrivateAttr(default=None)
+
+    @field_validator("name")
+    @classmethod
+    def _name(cls, value: str) -> str:
+        return safe_name(value, "a campaign name")
 
     @property
     def path(self) -> Path | None:
@@ -852,7 +943,9 @@ def load_campaign(path: str | os.PathLike[str]) -> Campaign:
     ('America/New_York', True)
     """
     p = Path(path)
-    if not p.exists() and p.suffix == "":
+    if not p.is_file() and p.suffix == "" and p.name == os.fspath(path):
+        # a bare name that is no file here (a folder ./kentland-2018/ is the campaign's own
+        # default output folder): the shipped campaign of that name, if there is one
         shipped = [d / f"{p.name}.yaml" for d in _campaign_dirs()]
         p = next((s for s in shipped if s.is_file()), p)
     data, node = load_yaml(p)
