@@ -161,6 +161,38 @@ def local_time(campaign: Campaign, day: _dt.date, clock: str | float) -> np.date
     return np.datetime64(site_frame(campaign).utc(day, seconds), "ns")
 
 
+def inside_data(campaign: Campaign, data: Path, path: str | os.PathLike[str], what: str) -> str:
+    """``path`` (absolute) if it is inside the data folder, else a :class:`ConfigError`.
+
+    The rule of docs/campaigns.md: every data path of a campaign file is relative to the data
+    folder and stays inside it (the schema refuses absolute paths and ``..``; this checks the
+    path actually built, as the files are found).
+
+    Parameters
+    ----------
+    campaign : Campaign
+    data : pathlib.Path
+        The data folder (absolute).
+    path : path-like
+        The path built from the campaign file.
+    what : str
+        What it is, for the message.
+
+    Returns
+    -------
+    str
+        The normalised absolute path.
+    """
+    full = os.path.normpath(os.path.join(data, path))
+    if not Path(full).is_relative_to(os.path.normpath(data)):
+        raise ConfigError(
+            f"{what} {os.fspath(path)!r} is outside the data folder {os.fspath(data)!r}; data "
+            "paths are relative to the data folder and stay inside it",
+            path=campaign.path,
+        )
+    return full
+
+
 def _flight_plan(campaign: Campaign, f: FlightEntry, data: Path) -> FlightPlan:
     day = campaign.flight_date(f)
     start = local_time(campaign, day, f.start)
@@ -174,7 +206,7 @@ def _flight_plan(campaign: Campaign, f: FlightEntry, data: Path) -> FlightPlan:
     return FlightPlan(
         name=f.name,
         kind=f.kind,
-        log=str(data / f.log),
+        log=inside_data(campaign, data, f.log, f"flight {f.name}: log"),
         day=day,
         start=start,
         end=end,
@@ -202,7 +234,11 @@ def _instrument_plan(
         files = tuple(f.log for f in flights)
     else:
         assert entry.files is not None
-        files = tuple(sorted(glob.glob(os.fspath(data / entry.files))))
+        pattern = inside_data(campaign, data, entry.files, f"instrument {name}: files")
+        files = tuple(
+            inside_data(campaign, data, found, f"instrument {name}: file")
+            for found in sorted(glob.glob(pattern))
+        )
     averaging = entry.averaging_s
     if averaging is None and desc is not None and desc.specifications.get("averaging_s"):
         averaging = float(desc.specifications["averaging_s"])

@@ -112,6 +112,31 @@ def _data_folder(c: Campaign, out: Path, data: str | os.PathLike[str] | None) ->
     return out / TWIN_FOLDER, True
 
 
+def _check_outputs(c: Campaign, layout: Layout, twin: Path | None) -> None:
+    """Refuse, before anything is written, an output path a campaign name would put outside
+    the output folder (the schema refuses such names; this is the second check)."""
+    try:
+        for name, inst in c.instruments.items():
+            layout.instrument(name)
+            layout.interference(name)
+            if twin is not None and inst.files is not None:
+                layout.check(twin / inst.files, f"the twin's files of instrument {name!r}")
+        for f in c.flights:
+            for model in c.estimation.models:
+                layout.estimate(f.name, model)
+            if twin is not None:
+                layout.check(twin / f.log, f"the twin's log of flight {f.name!r}")
+        for comp in c.comparisons:
+            layout.check(layout.tables / f"{comp.name}.csv", f"comparison {comp.name!r}")
+            layout.check(layout.figures / f"{comp.name}.svg", f"comparison {comp.name!r}")
+            layout.check(layout.parts / f"{comp.name}.json", f"comparison {comp.name!r}")
+        if twin is not None and c.identification is not None:
+            folder = twin / c.identification.folder
+            layout.check(folder, "the twin's identification folder")
+    except ConfigError as exc:
+        raise exc.with_path(c.path) if c.path is not None else exc from None
+
+
 def _twin(job: Job) -> tuple[list[str], dict[str, Any]]:
     p = job.params
     result = simulate_campaign(
@@ -282,8 +307,15 @@ def run(
     PosixPath('out/summary.json')
     """
     c = campaign if isinstance(campaign, Campaign) else load_campaign(campaign)
+    if out is None:
+        # the default ./<name>: inside the working folder, whatever the name
+        try:
+            Layout(Path.cwd()).check(c.name, f"the output folder of campaign {c.name!r}")
+        except ConfigError as exc:
+            raise exc.with_path(c.path) if c.path is not None else exc from None
     root = Path(out if out is not None else c.name).resolve()
     folder, twin = _data_folder(c, root, data)
+    _check_outputs(c, Layout(root), folder if twin else None)
     if not twin and root == folder:
         raise ConfigError(
             "the output folder is the data folder; windval never writes over raw data, "

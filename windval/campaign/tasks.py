@@ -31,7 +31,7 @@ from windval.campaign.plan import FlightPlan, InstrumentPlan, Plan
 from windval.campaign.products import Record, config_hash, relative, stamps, up_to_date
 from windval.config.aircraft import load_aircraft, save_aircraft
 from windval.config.yamlfile import find_descriptor
-from windval.errors import DataError, WindvalError
+from windval.errors import ConfigError, DataError, WindvalError
 from windval.io.combine import concat_along_time
 from windval.io.netcdf import to_netcdf
 from windval.uas.calibration import calibrate
@@ -57,9 +57,44 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Layout:
-    """Where a run writes (relative to its output folder ``root``)."""
+    """Where a run writes (relative to its output folder ``root``).
+
+    Every path built from a name of the campaign file (an instrument's dataset, a flight's
+    estimate) is checked by :meth:`check` to resolve inside ``root``; the schema's safe-name
+    rule (:func:`windval.campaign.schema.safe_name`) already refuses such names, this is the
+    second line of defence (a campaign built in memory skips the schema's file checks).
+    """
 
     root: Path
+
+    def check(self, path: str | os.PathLike[str], what: str = "an output") -> Path:
+        """``path`` if it is inside the output folder, else a :class:`ConfigError`.
+
+        Parameters
+        ----------
+        path : path-like
+        what : str
+            What the path is, for the message.
+
+        Returns
+        -------
+        pathlib.Path
+
+        Raises
+        ------
+        ConfigError
+            The path, lexically or with its links resolved, is outside ``root``.
+        """
+        root = Path(os.path.abspath(self.root))
+        real_root = root.resolve()
+        full = Path(os.path.abspath(path))
+        if not (full.is_relative_to(root) and full.resolve().is_relative_to(real_root)):
+            raise ConfigError(
+                f"{what} would be written at {os.fspath(path)!r}, outside the output folder "
+                f"{os.fspath(self.root)!r}; windval writes only inside it (use safe names: "
+                "letters, digits, '.', '_' and '-')"
+            )
+        return Path(path)
 
     @property
     def netcdf(self) -> Path:
@@ -83,13 +118,14 @@ class Layout:
         return self.root / ".parts"
 
     def instrument(self, name: str) -> Path:
-        return self.netcdf / f"{name}.nc"
+        return self.check(self.netcdf / f"{name}.nc", f"instrument {name!r}")
 
     def interference(self, name: str) -> Path:
-        return self.netcdf / f"{name}.interference.nc"
+        return self.check(self.netcdf / f"{name}.interference.nc", f"instrument {name!r}")
 
     def estimate(self, flight: str, model: str) -> Path:
-        return self.netcdf / "estimates" / f"{flight}.{model}.nc"
+        path = self.netcdf / "estimates" / f"{flight}.{model}.nc"
+        return self.check(path, f"the estimate of flight {flight!r}")
 
     def identification(self) -> Path:
         return self.root / "identification"
@@ -146,6 +182,8 @@ def execute(job: Job, previous: Record | None = None, force: bool = False) -> Re
     started = time.perf_counter()
     try:
         outputs, info = job.fn(job)
+        for output in outputs:
+            job.layout.check(output, "a product")
     except WindvalError as exc:
         exc.message = f"{job.key}: {exc.message}"
         exc.args = (exc.format(),)
