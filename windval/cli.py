@@ -997,11 +997,16 @@ def campaign(
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from windval.campaign import run
+    from windval.campaign.schema import load_campaign
 
     if scheduler is not None and workers is not None:
         raise click.UsageError("give --scheduler or --workers, not both")
     span = _window_option(window)
+    # the campaign file is checked before the runner (dask, the twin) is imported
+    loaded = load_campaign(campaign_file)
+
+    from windval.campaign import run
+
     started = time.perf_counter()
     columns = (
         TextColumn("{task.description:<48}"),
@@ -1017,7 +1022,7 @@ def campaign(
             bar.update(task, description=what[:48], completed=done, total=total)
 
         result = run(
-            campaign_file,
+            loaded,
             out,
             data=data,
             window=span,
