@@ -61,3 +61,26 @@ def test_profile_figure_draws_the_profile_and_windows():
     assert np.array_equal(uas_line.get_xdata(), profile["wind_speed"].values, equal_nan=True)
     assert speed_axis.get_lines()[1].get_xdata().tolist() == [3.0, 3.0]  # SoDAR before
     assert "valid" in fig._suptitle.get_text()
+
+
+def test_scatter_figure_draws_the_blocks_and_the_lines(samples):
+    import scipy.stats
+
+    from windval.validation.figures import scatter_figure
+
+    sodar = windval.open_dataset(samples / "remtech_sodar" / "niwe_20231207.dat", utc_offset=5.5)
+    a = compare(sodar, sodar.sel(height=[40.0]).assign_coords(height=[30.0]), "600s", height=30.0)
+    fig = scatter_figure(a)
+    ax, bx = fig.get_axes()
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    x = a.blocks["wind_speed_reference"].values
+    y = a.blocks["wind_speed_candidate"].values
+    ok = np.isfinite(x) & np.isfinite(y)
+    dots = lines["600-s blocks"]
+    assert np.array_equal(dots.get_xdata(), x[ok]) and np.array_equal(dots.get_ydata(), y[ok])
+    fit = scipy.stats.linregress(x[ok], y[ok])
+    (label,) = [k for k in lines if k.startswith("y = ")]
+    assert f"{fit.slope:.3f}" in label and f"R² {fit.rvalue**2:.3f}" in label
+    xs, ys = lines["1:1"].get_data()
+    assert np.array_equal(xs, ys)
+    assert bx.get_xlabel().endswith("(count beside each)")

@@ -18,7 +18,7 @@ from windval.validation.interference import DEFAULT_INDICATORS, flight_periods
 from windval.validation.metrics import Comparison
 from windval.validation.windows import Stationarity
 
-__all__ = ["comparison_figure", "profile_figure", "snr_noise_figure"]
+__all__ = ["comparison_figure", "profile_figure", "scatter_figure", "snr_noise_figure"]
 
 _FLIGHT_COLOUR = "#f4c2c2"  # the paper's rose-coloured flight bands
 
@@ -130,6 +130,74 @@ def comparison_figure(comparison: Comparison) -> Figure:
         fontsize=9,
     )
     ax[3].set_xlabel("time (UTC)")
+    return fig
+
+
+def scatter_figure(comparison: Comparison) -> Figure:
+    """Candidate against reference block speeds with the 1:1 and regression lines, and the bias
+    per 1 m/s bin of the reference (IEC 61400-12-1 Annex L style).
+
+    Parameters
+    ----------
+    comparison : Comparison
+        From :func:`~windval.validation.compare.compare`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left: the scatter, the 1:1 line (dashed) and the least-squares line with its slope,
+        offset and R² (:mod:`~windval.validation.agreement`); right: the speed bias per bin
+        with ±RMSE bars and each bin's count.
+    """
+    from windval.validation.agreement import agreement
+
+    b = comparison.blocks
+    x = b["wind_speed_reference"].values.astype(float)
+    y = b["wind_speed_candidate"].values.astype(float)
+    keep = np.isfinite(x) & np.isfinite(y)
+    x, y = x[keep], y[keep]
+    a = agreement(x, y)
+    fig = Figure(figsize=(10, 4.6), layout="constrained")
+    ax, bx = fig.subplots(1, 2)
+    top = float(max(np.max(x, initial=1.0), np.max(y, initial=1.0))) * 1.08
+    ax.plot([0, top], [0, top], "--", color="0.5", lw=0.8, label="1:1")
+    ax.plot(x, y, "o", ms=4, color="C0", alpha=0.8, label=f"{comparison.period_s:g}-s blocks")
+    if np.isfinite(a["slope"]):
+        ax.plot(
+            [0, top],
+            [a["offset"], a["offset"] + a["slope"] * top],
+            "-",
+            color="C3",
+            lw=1.0,
+            label=f"y = {a['slope']:.3f} x {a['offset']:+.2f}, R² {a['r2']:.3f}",
+        )
+    ax.set_xlim(0, top)
+    ax.set_ylim(0, top)
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"{comparison.reference} speed [m/s]")
+    ax.set_ylabel(f"{comparison.candidate} speed [m/s]")
+    ax.legend(fontsize=8, loc="upper left")
+    at = f" at {comparison.height_m:g} m" if comparison.height_m is not None else ""
+    ax.set_title(f"{comparison.candidate} vs {comparison.reference}{at} (n = {a['n']})", fontsize=9)
+    bins = a["speed_bins"]
+    if bins:
+        mid = [(r["low"] + r["high"]) / 2 for r in bins]
+        bx.errorbar(
+            mid,
+            [r["speed_mbe"] for r in bins],
+            yerr=[r["speed_rmse"] for r in bins],
+            fmt="o",
+            color="C0",
+            capsize=3,
+            label="bias ± RMSE",
+        )
+        for m, r in zip(mid, bins, strict=True):
+            bx.annotate(f"{r['n']}", (m, r["speed_mbe"]), textcoords="offset points",
+                        xytext=(4, 4), fontsize=7)  # fmt: skip
+    bx.axhline(0.0, color="0.5", lw=0.6)
+    bx.set_xlabel(f"{comparison.reference} speed bin [m/s] (count beside each)")
+    bx.set_ylabel("speed bias [m/s]")
+    bx.legend(fontsize=8)
     return fig
 
 
