@@ -116,7 +116,7 @@ def test_axis_gain_offsets_become_the_trim(solo):
     trim = new.conventions.attitude_trim
     assert trim["theta"].value == pytest.approx(np.degrees(gains.theta_trim))
     assert trim["phi"].se == pytest.approx(np.degrees(gains.phi_trim_se))
-    assert "attitude trim" in new.history[-2]
+    assert "attitude trim" in new.history[-1] and "steady gains" in new.history[-2]
 
 
 def _crowe(samples, name, **options):
@@ -186,23 +186,35 @@ def test_calibrate_refuses_a_fit_that_is_not_significant(samples, solo):
     assert est.attrs["aircraft_warning"].startswith("Tilt calibration not significant: a = -1.9")
 
 
-def test_a_significant_tilt_calibration_carries_only_the_models_warning(samples, solo):
-    # Finding 7: calibrate copied the base's "calibrate first" warning. The Crowe files
-    # have no heading: the tilt curve is calibrated, the models (DRBWindPro) are not.
+def test_a_tilt_only_calibration_calibrates_the_models_too_and_says_what_is_assumed(
+    samples, solo
+):
+    # Issue 17: a tilt-only calibration (the Crowe files have no heading) left the models
+    # at the published gains (5.7-8.2 m/s per rad, 10x the Solo's real 57): DRBWindPro and
+    # the steady inversion disagreed with the tilt method about the same aircraft.  Now
+    # the models get the linear tilt fit's slope at every rate (isotropic) and the file
+    # says which parts are calibrated and which assumed.
     march, march_ref = _crowe(samples, "data_032620-concat-solo.csv")
-    new, report = calibrate(march, march_ref, solo)
+    new, report = calibrate(march, march_ref, solo, curve="linear")
     assert report["tilt_weakness"] is None and report["tilt"].a > 10 * report["tilt"].a_se
     assert report["axis_gains"] is None
-    assert new.warning.startswith("The models are not calibrated: this descriptor's")
-    assert new.warning.endswith(solo.warning)
-    again, _ = calibrate(march, march_ref, new)  # not nested twice
-    assert again.warning == new.warning
-    assert "aircraft_warning" not in estimate_wind(march, new, "tilt").attrs
+    assert new.warning is None  # the published gains' warning: the models are calibrated
+    tc = new.tilt_calibration
+    assert any("isotropic" in c for c in tc.calibrated)
+    assert any("X_theta" in a and "not identified" in a for a in tc.assumed)
+    for rate in new.ascent_rates:
+        g = steady_tilt_gains(linear_model(new, rate))
+        assert g.k_x == pytest.approx(report["tilt"].a, rel=1e-9)
+        assert g.k_y == pytest.approx(-report["tilt"].a, rel=1e-9)
+    # the models reproduce the tilt curve on every calibration window
+    assert max(report["steady_state_agreement"].values()) < 0.05
+    again, _ = calibrate(march, march_ref, new)
+    assert again.warning is None
     bin344 = windval.open_dataset(
         samples / "uas/ardupilot_bin/copter-3.4.4rc1_pixhawk1_althold_2016-12-23.bin"
     )
     model = estimate_wind(bin344, new, "drbwindpro")
-    assert model.attrs["aircraft_warning"].startswith("The models are not calibrated")
+    assert "aircraft_warning" not in model.attrs
 
 
 @pytest.mark.parametrize(

@@ -389,12 +389,38 @@ class TiltCalibration(_Base):
         ``b`` in m/s).
     source : str or None
         Where the calibration comes from.
+    average_s : float or None
+        Averaging window of the fit [s]: ``residual_sigma`` is the scatter of window means
+        of this length.
+    residual_sigma : Quantity or None
+        Standard deviation of the fit's residuals [m/s] (turbulence sampling and
+        aircraft noise at ``average_s``): the random part of a tilt estimate's error.
+    ab_correlation : float or None
+        Correlation of the ``a`` and ``b`` estimates (with their SEs, the parameters'
+        covariance: the systematic part).
+    climb_rate_min, climb_rate_max : Quantity or None
+        Range of smoothed climb rates of the calibration data [m/s]; tilt estimates
+        outside it are flagged ``outside_envelope``.
+    max_tilt : Quantity or None
+        Largest window-mean tilt of the calibration data; beyond it the curve is
+        extrapolated (flagged ``tilt_beyond_linear_range``).
+    calibrated, assumed : list of str
+        What this calibration measured, and what the descriptor still takes from its base
+        (published or assumed values) without a system identification.
     """
 
     curve: Literal["sqrt_tan", "linear"]
     a: Quantity
     b: Quantity
     source: str | None = None
+    average_s: float | None = Field(default=None, gt=0)
+    residual_sigma: Quantity | None = None
+    ab_correlation: float | None = Field(default=None, ge=-1, le=1)
+    climb_rate_min: Quantity | None = None
+    climb_rate_max: Quantity | None = None
+    max_tilt: Quantity | None = None
+    calibrated: list[str] = Field(default_factory=list)
+    assumed: list[str] = Field(default_factory=list)
 
 
 class Source(_Base):
@@ -558,6 +584,15 @@ class Aircraft(_Base):
             a_dims = _SPEED
             yield from _check_quantity(("tilt_calibration", "a"), t.a, a_dims)
             yield from _check_quantity(("tilt_calibration", "b"), t.b, _SPEED)
+            for key, dims in (
+                ("residual_sigma", _SPEED),
+                ("climb_rate_min", _SPEED),
+                ("climb_rate_max", _SPEED),
+                ("max_tilt", {}),
+            ):
+                q = getattr(t, key)
+                if q is not None:
+                    yield from _check_quantity(("tilt_calibration", key), q, dims)
 
     # -- access -------------------------------------------------------------------------
     @property

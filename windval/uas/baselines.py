@@ -133,6 +133,7 @@ def tilt_method(
     aircraft: Aircraft | str | None = None,
     vn: np.ndarray | None = None,
     ve: np.ndarray | None = None,
+    vd: np.ndarray | None = None,
 ) -> WindEstimate:
     """Tilt method: speed from the tilt angle, direction from the tilt azimuth.
 
@@ -168,16 +169,30 @@ def tilt_method(
     vn, ve : array_like, optional
         Inertial velocity (m/s; NaN where missing) for the translation check; ``time``
         must then be a uniform grid.
+    vd : array_like, optional
+        Down velocity (m/s) for the envelope check.
 
     Returns
     -------
     WindEstimate
-        ``qc`` (uint16) has the ``translation`` and ``translation_unchecked`` bits, ``info``
-        the ``translation_note`` when nothing could be checked; no standard errors; NaN
-        where the tilt is 90 deg or more (upside down).
+        ``qc`` (uint16) has the ``translation`` and ``translation_unchecked`` bits, and the
+        envelope bits as the model methods have them: ``outside_envelope`` where the climb
+        rate (``-vd``, smoothed as the models' schedule smooths it) is outside the
+        calibration data's (``calibration.climb_rate_min/max``; the aircraft's envelope
+        for a calibration that does not record them), ``tilt_beyond_linear_range`` above
+        the calibration's largest tilt (or the envelope's ``max_tilt``). ``info`` has the
+        ``translation_note`` / ``envelope_note`` when nothing could be checked.  With a
+        calibration that records its scatter and parameter errors,
+        ``wind_speed_standard_error`` is the random error of a mean over the calibration's
+        window (``calibration.residual_sigma``: the fit's residual scatter) and
+        ``wind_speed_systematic_error`` the curve's parameter error,
+        ``sqrt(x² σ_a² + σ_b² + 2 x ρ σ_a σ_b)`` with ``x`` the curve's regressor; the
+        component errors follow from the speed's (the direction has none). NaN where the
+        tilt is 90 deg or more (upside down).
     """
     if calibration is not None:
         curve, a, b = calibration.curve, calibration.a.si(), calibration.b.si()
+    ac = _resolve(aircraft) if aircraft is not None else None
     if curve is None or a is None:
         raise ModelError("tilt_method needs a calibration (curve, a, b)")
     time = _as_array("time", time, None)
@@ -218,6 +233,30 @@ def tilt_method(
         dt = _grid_interval(time)
         qc[_translation_flags(_resolve(aircraft), vn, ve, 0, dt)] |= QC_FLAGS["translation"]
         qc[_velocity_gaps(have_v, dt)] |= QC_FLAGS["translation_unchecked"]
+    climb = np.full(n, np.nan)
+    if vd is not None:
+        vd = _as_array("vd", vd, n)
+        if np.isfinite(vd).any():
+            climb = _schedule(ac, _grid_interval(time), -vd, None)[2] if ac else -vd
+    lo, hi, max_tilt = _tilt_envelope(calibration, ac)
+    if lo is not None and np.isfinite(climb).any():
+        with np.errstate(invalid="ignore"):
+            qc[(climb < lo) | (climb > hi)] |= QC_FLAGS["outside_envelope"]
+    elif lo is not None:
+        info["envelope_note"] = (
+            "climb rate not checked against the tilt calibration's envelope (no vertical "
+            "velocity): a climb or descent outside it is not flagged"
+        )
+    if max_tilt is not None:
+        with np.errstate(invalid="ignore"):
+            qc[tilt > max_tilt] |= QC_FLAGS["tilt_beyond_linear_range"]
+    random_se = systematic_se = None
+    if calibration is not None and calibration.residual_sigma is not None:
+        x = np.sqrt(np.tan(tilt)) if curve == "sqrt_tan" else tilt
+        sa, sb = calibration.a.se_si() or 0.0, calibration.b.se_si() or 0.0
+        rho = calibration.ab_correlation or 0.0
+        systematic_se = np.sqrt(np.maximum(x**2 * sa**2 + sb**2 + 2 * x * rho * sa * sb, 0.0))
+        random_se = np.where(np.isfinite(speed), calibration.residual_sigma.si(), np.nan)
     return WindEstimate(
         time=time,
         eastward_wind=we,
@@ -225,11 +264,31 @@ def tilt_method(
         wind_speed=speed,
         wind_from_direction=direction,
         ascent_rate_model=np.full(n, np.nan),
-        climb_rate=np.full(n, np.nan),
+        climb_rate=climb,
         qc=qc,
         method="tilt",
         info=info,
+        wind_speed_standard_error=random_se,
+        wind_speed_systematic_error=systematic_se,
     )
+
+
+def _tilt_envelope(
+    calibration: TiltCalibration | None, aircraft: Aircraft | None
+) -> tuple[float | None, float | None, float | None]:
+    """Climb-rate range [m/s] and largest tilt [rad] of a tilt calibration: its own when
+    recorded, else the aircraft's envelope (None where neither says)."""
+    lo = hi = max_tilt = None
+    env = aircraft.envelope if aircraft is not None else None
+    if calibration is not None and calibration.climb_rate_min is not None:
+        lo, hi = calibration.climb_rate_min.si(), calibration.climb_rate_max.si()
+    elif env is not None:
+        lo, hi = env.climb_rate_min.si(), env.climb_rate_max.si()
+    if calibration is not None and calibration.max_tilt is not None:
+        max_tilt = calibration.max_tilt.si({})
+    elif env is not None:
+        max_tilt = env.max_tilt.si({})
+    return lo, hi, max_tilt
 
 
 def ekf_wind(vwn: np.ndarray, vwe: np.ndarray) -> Mapping[str, np.ndarray]:

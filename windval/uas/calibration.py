@@ -52,6 +52,8 @@ __all__ = [
     "tilt_speed",
     "fit_axis_gains",
     "apply_axis_gains",
+    "set_model_gains",
+    "steady_state_agreement",
     "calibrate",
     "evaluate_tilt",
     "aligned_tilt_and_reference",
@@ -69,8 +71,6 @@ __all__ = [
 #: least this many (autocorrelation-corrected) standard errors away from zero, with the
 #: physical sign: about the two-sided 95 % level.
 MIN_T_RATIO = 2.0
-
-_MODELS_NOT_CALIBRATED = "The models are not calibrated"
 
 Curve = Literal["sqrt_tan", "linear"]
 
@@ -112,6 +112,7 @@ class TiltFit:
     a_se_white: float = float("nan")
     b_se_white: float = float("nan")
     n_effective: float = float("nan")
+    ab_cov: float = float("nan")
 
     def weakness(self) -> str | None:
         """Why the fit is not significant (:func:`slope_weakness` of ``a``), else None."""
@@ -379,6 +380,7 @@ def fit_tilt_curve(
         a_se_white=float(np.sqrt(white[0, 0])),
         b_se_white=float(np.sqrt(white[1, 1])),
         n_effective=fit["n_effective"],
+        ab_cov=float(cov[0, 1]),
     )
 
 
@@ -475,50 +477,97 @@ def _trim_of(fit: dict[str, object]) -> tuple[float, float]:
     return float(-c / k), float(np.sqrt(max(var, 0.0)))
 
 
+def set_model_gains(
+    aircraft: Aircraft,
+    k_x: float,
+    k_y: float,
+    *,
+    k_x_se: float | None,
+    k_y_se: float | None,
+    note: str,
+) -> Aircraft:
+    """Set every rate's ``X_u`` and ``Y_v`` so that each model's steady gains *are* the
+    calibrated ones.
+
+    One truth per aircraft: the calibration measured one tilt-to-wind relation, so every
+    ascent-rate model gets it, in the descriptor's velocity frame (``body``:
+    ``X_θ/X_u + V_zeq = k_x``, ``Y_φ/Y_v − V_zeq = k_y``; ``heading``: ``X_θ/X_u = k_x``).
+    Scaling each rate's published ratio by the hover's factor would keep the published
+    rate-to-rate differences (5.7 to 8.2 m/s per rad for the Solo's k_x), which no
+    calibration measured. ``X_θ``, ``Y_φ`` and every other derivative stay as they were
+    (assumed, not calibrated): at steady state only the ratios matter.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+        The base descriptor.
+    k_x, k_y : float
+        Calibrated steady gains [m/s per rad] (``k_x > 0``, ``k_y < 0``).
+    k_x_se, k_y_se : float or None
+        Their standard errors [m/s per rad], carried to ``X_u``/``Y_v`` relatively.
+    note : str
+        Recorded in the history.
+
+    Returns
+    -------
+    Aircraft
+    """
+    body = aircraft.conventions.frame == "body"
+    new = aircraft
+    changed = []
+    for rate in aircraft.ascent_rates:
+        p = aircraft.parameters(rate)
+        for name, num, k, k_se, shift in (
+            ("X_u", "X_theta", k_x, k_x_se, -rate),
+            ("Y_v", "Y_phi", k_y, k_y_se, rate),
+        ):
+            target = k + (shift if body else 0.0)
+            if target == 0 or num not in p:
+                raise DataError(f"{aircraft.name}: no steady gain {k:.3g} at {rate:g} m/s")
+            old = p[name]
+            factor = old.si() / old.value if old.value else 1.0  # units of the old entry
+            value = p[num].si() / target / factor
+            se = abs(value) * k_se / abs(k) if k_se is not None and np.isfinite(k_se) else None
+            new = new.with_parameter(rate, name, value, se=se)
+            changed.append(f"{name}({rate:g}) {old.value:.4g} -> {value:.4g}")
+    return new.model_copy(
+        update={
+            "history": [
+                *new.history,
+                f"{note}: steady gains k_x {k_x:.4g}, k_y {k_y:.4g} m/s/rad at every ascent "
+                f"rate ({'; '.join(changed)}); X_theta, Y_phi and the attitude, plunge and "
+                "yaw derivatives are the base's (assumed, not calibrated)",
+            ]
+        }
+    )
+
+
 def apply_axis_gains(aircraft: Aircraft, gains: AxisGains, *, note: str) -> Aircraft:
-    """Scale every rate's ``X_u`` and ``Y_v`` so the steady gains match the fitted ones.
+    """Give every rate's model the fitted steady gains, and the offsets as the trim.
 
     Parameters
     ----------
     aircraft : Aircraft
         The base descriptor.
     gains : AxisGains
-        Fitted at hover; the same relative scale is applied at every ascent rate.
+        Fitted gains; every ascent rate gets the same (:func:`set_model_gains`).
     note : str
         Recorded in the new descriptor's history.
 
     Returns
     -------
     Aircraft
-        A new descriptor (``X_θ``, ``Y_φ`` unchanged).
+        A new descriptor (``X_u``, ``Y_v`` changed; ``X_θ``, ``Y_φ`` unchanged).
     """
-    hover = aircraft.parameters(min(aircraft.ascent_rates, key=abs))
-    k_x0 = hover["X_theta"].value / hover["X_u"].value
-    k_y0 = hover["Y_phi"].value / hover["Y_v"].value
-    s_x, s_y = gains.k_x / k_x0, gains.k_y / k_y0
-    new = aircraft
-    for rate in aircraft.ascent_rates:
-        p = aircraft.parameters(rate)
-        for name, scale, k_se, k in (
-            ("X_u", s_x, gains.k_x_se, gains.k_x),
-            ("Y_v", s_y, gains.k_y_se, gains.k_y),
-        ):
-            value = p[name].value / scale
-            se = abs(value) * k_se / abs(k) if k else None
-            new = new.with_parameter(rate, name, value, se=se)
+    new = set_model_gains(
+        aircraft, gains.k_x, gains.k_y, k_x_se=gains.k_x_se, k_y_se=gains.k_y_se,
+        note=f"{note} (fitted k_x {gains.k_x:.3g}±{gains.k_x_se:.2g}, k_y "
+        f"{gains.k_y:.3g}±{gains.k_y_se:.2g} m/s/rad from {gains.n} windows)",
+    )  # fmt: skip
     if np.isfinite(gains.theta_trim_se) and np.isfinite(gains.phi_trim_se):
         new = _with_trim(new, gains.theta_trim, gains.phi_trim, gains.theta_trim_se,
                          gains.phi_trim_se, note)  # fmt: skip
-    return new.model_copy(
-        update={
-            "history": [
-                *new.history,
-                f"{note}: X_u scaled by 1/{s_x:.4g}, Y_v by 1/{s_y:.4g} (fitted k_x "
-                f"{gains.k_x:.3g}±{gains.k_x_se:.2g}, k_y {gains.k_y:.3g}±{gains.k_y_se:.2g} "
-                f"m/s/rad from {gains.n} windows)",
-            ]
-        }
-    )
+    return new
 
 
 def _with_trim(
@@ -848,11 +897,21 @@ def calibrate(
     )
     if weak:
         source = f"NOT SIGNIFICANT ({weak}), kept by force; {source}"
+    lin = fit if curve == "linear" else fit_tilt_curve(ts, tilt, ref_speed, average_s=average_s,
+                                                        curve="linear")  # fmt: skip
+    climb = _climb_of(uas, ts)
     tc = TiltCalibration(
         curve=fit.curve,
         a=Quantity(value=fit.a, se=fit.a_se, units="m/s" if curve == "sqrt_tan" else "m/s/rad"),
         b=Quantity(value=fit.b, se=fit.b_se, units="m/s"),
         source=source,
+        average_s=float(average_s),
+        residual_sigma=Quantity(value=fit.rmse, units="m/s"),
+        ab_correlation=float(np.clip(fit.ab_cov / (fit.a_se * fit.b_se), -1, 1))
+        if fit.a_se > 0 and fit.b_se > 0
+        else None,
+        max_tilt=Quantity(value=float(np.degrees(np.nanmax(tilt))), units="deg"),
+        **_climb_envelope(climb),
     )
     new = aircraft.model_copy(
         update={
@@ -861,10 +920,11 @@ def calibrate(
             "history": [*aircraft.history, f"tilt calibration {source}"],
         }
     )
-    report: dict[str, object] = {"tilt": fit, "tilt_weakness": weak}
+    report: dict[str, object] = {"tilt": fit, "tilt_weakness": weak, "linear": lin}
     have_axes = all(v in uas for v in ("platform_yaw", "velocity_north", "velocity_east")) and (
         "wind_from_direction" in reference
     )
+    gains = None
     if have_axes:
         d = np.radians(_on_uas_time(ts, tr, reference["wind_from_direction"].values, degrees=True))
         wn, we = -ref_speed * np.cos(d), -ref_speed * np.sin(d)
@@ -881,7 +941,6 @@ def calibrate(
                 average_s=average_s,
             )
         except DataError as exc:  # e.g. no reference direction: keep the tilt calibration
-            report["axis_gains"] = None
             report["axis_gains_skipped"] = exc.message
         else:
             hover = aircraft.parameters(min(aircraft.ascent_rates, key=abs))
@@ -893,31 +952,138 @@ def calibrate(
                 w for k, v, se, k0 in tests if (w := slope_weakness(k, v, se, sign=np.sign(k0)))
             ]
             if weak_gains:
-                report["axis_gains"] = None
+                gains = None
                 report["axis_gains_skipped"] = (
                     "the axis gains are not significant (" + "; ".join(weak_gains) + ")"
                 )
-            else:
-                new = apply_axis_gains(new, gains, note="axis gains fitted against the reference")
-                report["axis_gains"] = gains
     else:
-        report["axis_gains"] = None
         report["axis_gains_skipped"] = (
             "the log has no heading or velocity, or the reference no direction"
         )
-    if report["axis_gains"] is not None:
-        warning = None  # the models' tilt-to-wind gains are calibrated now
-    elif aircraft.warning and aircraft.warning.startswith(_MODELS_NOT_CALIBRATED):
-        warning = aircraft.warning  # calibrated again, tilt only: the same models
-    elif aircraft.warning:
-        warning = (
-            f"{_MODELS_NOT_CALIBRATED}: this descriptor's calibration fitted the tilt "
-            f"curve only (for the tilt method; {report['axis_gains_skipped']}), so the "
-            f"model methods use {aircraft.name}'s gains. " + aircraft.warning
-        )
+    report["axis_gains"] = gains
+    if gains is not None:
+        new = apply_axis_gains(new, gains, note="axis gains fitted against the reference")
+        calibrated = [
+            "k_x, k_y (steady tilt-to-wind gains per axis, heading frame; X_u and Y_v of "
+            "every ascent-rate model set from them)",
+            "attitude_trim (from the axis fits' offsets)",
+            f"tilt_calibration ({fit.curve} curve of the tilt magnitude)",
+        ]
     else:
-        warning = None
-    return new.model_copy(update={"warning": warning}), report
+        new = _isotropic_models(new, lin, ts, roll, pitch, average_s)
+        calibrated = [
+            f"tilt_calibration ({fit.curve} curve of the tilt magnitude)",
+            f"k_x = -k_y = {lin.a:.4g} m/s/rad (the linear tilt fit's slope; isotropic, as "
+            "the data hold no per-axis wind; X_u and Y_v of every ascent-rate model set "
+            "from it)",
+            "attitude_trim (the linear fit's offset b carried as a trim along the "
+            "calibration's mean lean direction: exact while the aircraft leans the same way "
+            "relative to its nose)",
+        ]
+    assumed = [
+        "X_theta, Y_phi (so the drag time constants 1/|X_u|, 1/|Y_v|) and the attitude "
+        "(M_*, L_*), plunge (Z_*) and yaw (N_*) derivatives: the base "
+        f"{aircraft.name}'s, not identified (no system identification manoeuvres)",
+        "one tilt-to-wind gain at every ascent rate (the calibration data's climb rates "
+        "only are covered: outside them the tilt estimate is flagged outside_envelope)",
+        "the observer tuning and measurement noise of the base",
+    ]
+    if curve == "sqrt_tan":
+        assumed.append(
+            "the model methods use the linear relation (speed = a tilt + b); the tilt "
+            "method's sqrt_tan curve matches it near the calibration's mean wind only"
+        )
+    new.tilt_calibration.calibrated[:] = calibrated
+    new.tilt_calibration.assumed[:] = assumed
+    report["calibrated"], report["assumed"] = calibrated, assumed
+    report["steady_state_agreement"] = steady_state_agreement(new, ts, roll, pitch, average_s)
+    # the models are calibrated now (axis gains, or the isotropic tilt gain): the base's
+    # warning about its published gains no longer applies
+    return new.model_copy(update={"warning": None}), report
+
+
+def _climb_of(uas: xr.Dataset, ts: np.ndarray) -> np.ndarray | None:
+    """Climb rate [m/s, up] of the state, smoothed over 5 s, or None without one."""
+    if "height" in uas and np.isfinite(uas["height"].values).sum() > 2:
+        h = pd.Series(uas["height"].values.astype(float)).interpolate(limit_area="inside")
+        c = np.gradient(h.to_numpy(), ts)
+    elif "velocity_down" in uas and np.isfinite(uas["velocity_down"].values).any():
+        c = -uas["velocity_down"].values.astype(float)
+    else:
+        return None
+    n = max(1, int(round(5.0 / max(_median_step(ts), 1e-9))))
+    return pd.Series(c).rolling(n, center=True, min_periods=1).mean().to_numpy()
+
+
+def _climb_envelope(climb: np.ndarray | None) -> dict[str, Quantity]:
+    """The calibration data's climb-rate range (2nd to 98th percentile, widened by
+    0.25 m/s as the published envelope is); a log without a vertical speed is taken as a
+    hover (the Crowe exports), said in the note."""
+    if climb is None or not np.isfinite(climb).any():
+        note = "no vertical speed in the calibration data: taken as a hover"
+        lo = hi = 0.0
+    else:
+        lo, hi = (float(v) for v in np.nanpercentile(climb, [2, 98]))
+        note = "2nd-98th percentile of the calibration data's smoothed climb rate"
+    return {
+        "climb_rate_min": Quantity(value=round(lo - 0.25, 3), units="m/s", note=note),
+        "climb_rate_max": Quantity(value=round(hi + 0.25, 3), units="m/s", note=note),
+    }
+
+
+def _isotropic_models(
+    aircraft: Aircraft,
+    lin: TiltFit,
+    ts: np.ndarray,
+    roll: np.ndarray,
+    pitch: np.ndarray,
+    average_s: float,
+) -> Aircraft:
+    """Models that reproduce the linear tilt relation ``speed = a·tilt + b`` at steady state.
+
+    Every rate gets ``k_x = a``, ``k_y = -a``; the offset ``b`` becomes an attitude trim
+    along the mean lean direction ``e`` of the calibration windows (``(θ, φ)`` unit vector):
+    ``trim = -(b/a)·e``, so that ``a·|(θ, φ) − trim| = a·tilt + b`` for leans along ``e``.
+    """
+    new = set_model_gains(
+        aircraft, lin.a, -lin.a, k_x_se=lin.a_se, k_y_se=lin.a_se,
+        note="isotropic steady gains from the linear tilt fit",
+    )  # fmt: skip
+    th, ph = block_average(ts, pitch, roll, window=average_s)
+    norm = np.hypot(th, ph)
+    ok = norm > 0
+    e = np.array([np.mean(th[ok] / norm[ok]), np.mean(ph[ok] / norm[ok])])
+    e /= np.hypot(*e)
+    offset = -lin.b / lin.a
+    offset_se = lin.b_se / lin.a
+    return _with_trim(
+        new, offset * e[0], offset * e[1], abs(offset_se * e[0]), abs(offset_se * e[1]),
+        f"the tilt fit's offset b = {lin.b:.3f} m/s along the mean lean direction",
+    )  # fmt: skip
+
+
+def steady_state_agreement(
+    aircraft: Aircraft, ts: np.ndarray, roll: np.ndarray, pitch: np.ndarray, average_s: float
+) -> dict[str, float]:
+    """How far the models' steady inversion (hover, no ground velocity) is from the tilt
+    curve on a calibration's window means: the median and largest relative difference.
+    """
+    from windval.uas.models import linear_model, static_inversion
+
+    tc = aircraft.tilt_calibration
+    th, ph = block_average(ts, pitch, roll, window=average_s)
+    trim = aircraft.conventions.attitude_trim
+    th0 = trim["theta"].si({}) if "theta" in trim else 0.0
+    ph0 = trim["phi"].si({}) if "phi" in trim else 0.0
+    tilt_speed_ = np.maximum(tilt_speed(tc, tilt_angle(ph, th)), 0.0)
+    out = {}
+    for rate in aircraft.ascent_rates:
+        model = linear_model(aircraft, rate)
+        zero = np.zeros_like(th)
+        wx, wy, _ = static_inversion(model, th - th0, ph - ph0, zero, zero)
+        rel = np.abs(np.hypot(wx, wy) - tilt_speed_) / np.maximum(tilt_speed_, 0.5)
+        out[f"{rate:g}"] = float(np.max(rel)) if rel.size else float("nan")
+    return out
 
 
 def calibration_transfer(

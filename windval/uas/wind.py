@@ -217,6 +217,7 @@ def _run(
             aircraft=aircraft,
             vn=a["vn"],
             ve=a["ve"],
+            vd=a.get("vd"),
         )
     if method == "ekf":
         if "eastward_wind_ekf" not in ds:
@@ -352,8 +353,9 @@ def estimate_wind(
                 f"{name}: translation not checked on {unchecked} of {result.qc.size} samples "
                 "(no GPS velocity for more than 1 s): QC bit translation_unchecked"
             )
-        if result.info.get("translation_note"):
-            notes.append(f"{name}: {result.info['translation_note']}")
+        for key in ("translation_note", "envelope_note"):
+            if result.info.get(key):
+                notes.append(f"{name}: {result.info[key]}")
         suffix = "" if i == 0 else _SUFFIX[name]
         out = out.assign(_variables(result, suffix))
         _add_flags(out, result, suffix)

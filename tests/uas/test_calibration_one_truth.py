@@ -1,0 +1,144 @@
+"""Issue 17: one aircraft, one truth.  The descriptor that calibration writes makes the
+steady inversion and DRBWindPro reproduce the calibrated tilt relation at steady state,
+and the tilt method flags what it was not calibrated on and carries standard errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from windval.config.aircraft import load_aircraft
+from windval.uas.baselines import steady_inversion, tilt_method
+from windval.uas.calibration import calibrate
+from windval.uas.drbwindpro import drbwindpro
+from windval.uas.result import QC_FLAGS
+
+START = np.datetime64("2021-05-01T12:00:00", "ns")
+A_TRUE, B_TRUE = 50.0, 0.4  # m/s per rad, m/s: far from the published 5.7-8.2
+LEAN = np.radians(35.0)  # the hover leans nose-down-right: wind from ahead-right
+
+
+def _hover(n=3600, seed=1, heading=None):
+    """A 1 Hz hover whose tilt follows ``speed = A_TRUE tilt + B_TRUE`` along one lean
+    direction in the body (theta, phi) plane, with attitude and reference noise."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n, dtype=float)
+    speed = 4.0 + 1.5 * np.sin(2 * np.pi * t / 700.0) + 0.8 * np.sin(2 * np.pi * t / 170.0)
+    tilt = (speed - B_TRUE) / A_TRUE
+    pitch = -tilt * np.cos(LEAN) + np.radians(0.15) * rng.standard_normal(n)
+    roll = tilt * np.sin(LEAN) + np.radians(0.15) * rng.standard_normal(n)
+    time = START + (t * 1e9).astype("timedelta64[ns]")
+    state = xr.Dataset(
+        {"platform_roll": ("time", np.degrees(roll)), "platform_pitch": ("time", np.degrees(pitch))},
+        coords={"time": time},
+    )
+    ref = xr.Dataset(
+        {"wind_speed": ("time", speed + 0.3 * rng.standard_normal(n))}, coords={"time": time}
+    )
+    return state, ref
+
+
+@pytest.fixture(scope="module")
+def calibrated():
+    state, ref = _hover()
+    new, report = calibrate(state, ref, load_aircraft("3dr-solo-2018"), curve="linear")
+    return new, report, state, ref
+
+
+def _hand_fit(state, ref):
+    """The oracle: numpy's polyfit of 10-s means, averaged with pandas resample."""
+    import pandas as pd
+
+    df = pd.DataFrame(
+        {
+            "tilt": np.arccos(
+                np.cos(np.radians(state["platform_roll"].values))
+                * np.cos(np.radians(state["platform_pitch"].values))
+            ),
+            "speed": ref["wind_speed"].values,
+        },
+        index=pd.DatetimeIndex(state["time"].values),
+    ).resample("10s").mean()
+    return np.polyfit(df["tilt"], df["speed"], 1)
+
+
+def test_fit_matches_an_independent_fit(calibrated):
+    new, report, state, ref = calibrated
+    a, b = _hand_fit(state, ref)
+    assert new.tilt_calibration.a.value == pytest.approx(a, rel=1e-6)
+    assert new.tilt_calibration.b.value == pytest.approx(b, abs=1e-6)
+    assert a == pytest.approx(A_TRUE, rel=0.03)
+
+
+@pytest.mark.parametrize("climb", [0.0, 1.0, 2.0])
+@pytest.mark.parametrize("tilt_deg", [3.0, 7.0])
+def test_three_methods_agree_at_steady_state(calibrated, climb, tilt_deg):
+    new, _, state, ref = calibrated
+    a, b = _hand_fit(state, ref)
+    tau = np.radians(tilt_deg)
+    expected = a * tau + b  # the hand-computed tilt relation
+    n = 1500  # 150 s at 10 Hz: many wind time constants
+    t = np.arange(n) * 0.1
+    pitch = np.full(n, -np.arcsin(np.sin(tau) * np.cos(LEAN)))
+    roll = np.full(n, np.arcsin(np.sin(tau) * np.sin(LEAN) / np.cos(pitch[0])))
+    z = np.zeros(n)
+    vd = np.full(n, -climb)
+    tilt = tilt_method(t, roll, pitch, z, calibration=new.tilt_calibration)
+    steady = steady_inversion(new, t, roll, pitch, z, z, z, vd)
+    drb = drbwindpro(new, t, roll, pitch, z, z, z, z, z, z, vd)
+    drb_in = drbwindpro(new, t, roll, pitch, z, z, z, z, z, z, vd, d_roll=roll, d_pitch=pitch)
+    last = slice(-100, None)
+    for est in (tilt, steady, drb, drb_in):
+        assert np.mean(est.wind_speed[last]) == pytest.approx(expected, rel=0.05), est.method
+    # the directions agree too (all lean the same way)
+    for est in (steady, drb):
+        assert np.mean(est.wind_from_direction[last]) == pytest.approx(
+            np.mean(tilt.wind_from_direction[last]), abs=1.0
+        )
+
+
+def test_the_file_says_what_is_calibrated_and_what_is_assumed(calibrated):
+    new, report, *_ = calibrated
+    tc = new.tilt_calibration
+    assert tc.calibrated and tc.assumed
+    assert any("k_x = -k_y" in c for c in tc.calibrated)
+    assert any("no system identification" in a for a in tc.assumed)
+    assert report["calibrated"] == tc.calibrated
+
+
+def test_tilt_method_flags_outside_its_calibration_envelope(calibrated):
+    new, *_ = calibrated
+    tc = new.tilt_calibration
+    # the hover's data have no vertical speed: the envelope is a hover's
+    assert tc.climb_rate_min.value == pytest.approx(-0.25)
+    assert tc.climb_rate_max.value == pytest.approx(0.25)
+    n = 600
+    t = np.arange(n) * 0.1
+    roll = np.full(n, np.radians(3.0))
+    pitch = np.full(n, np.radians(-3.0))
+    z = np.zeros(n)
+    vd = np.where(t < 30, 0.0, -3.0)  # hover, then a 3 m/s climb
+    est = tilt_method(t, roll, pitch, z, calibration=tc, aircraft=new, vn=z, ve=z, vd=vd)
+    out = est.flag("outside_envelope")
+    assert not out[: 200].any() and out[-200:].all()
+    big = tilt_method(t, roll * 4, pitch * 4, z, calibration=tc, aircraft=new, vn=z, ve=z, vd=z)
+    assert big.flag("tilt_beyond_linear_range").all()  # beyond the calibrated tilts
+    none = tilt_method(t, roll, pitch, z, calibration=tc, aircraft=new, vn=z, ve=z)
+    assert "envelope_note" in none.info and not (none.qc & QC_FLAGS["outside_envelope"]).any()
+
+
+def test_tilt_standard_errors_from_the_fit(calibrated):
+    new, report, *_ = calibrated
+    tc = new.tilt_calibration
+    fit = report["tilt"]
+    n = 10
+    t = np.arange(n) * 1.0
+    tau = np.radians(5.0)
+    roll, pitch, z = np.full(n, tau), np.zeros(n), np.zeros(n)
+    est = tilt_method(t, roll, pitch, z, calibration=tc)
+    # random: the residual scatter of the fit's windows; systematic: [x 1] C [x 1]^T
+    assert est.wind_speed_standard_error[0] == pytest.approx(fit.rmse)
+    cov = np.array([[fit.a_se**2, fit.ab_cov], [fit.ab_cov, fit.b_se**2]])
+    x = np.array([tau, 1.0])
+    assert est.wind_speed_systematic_error[0] == pytest.approx(np.sqrt(x @ cov @ x), rel=1e-6)
