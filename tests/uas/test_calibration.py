@@ -186,9 +186,7 @@ def test_calibrate_refuses_a_fit_that_is_not_significant(samples, solo):
     assert est.attrs["aircraft_warning"].startswith("Tilt calibration not significant: a = -1.9")
 
 
-def test_a_tilt_only_calibration_calibrates_the_models_too_and_says_what_is_assumed(
-    samples, solo
-):
+def test_a_tilt_only_calibration_calibrates_the_models_too_and_says_what_is_assumed(samples, solo):
     # Issue 17: a tilt-only calibration (the Crowe files have no heading) left the models
     # at the published gains (5.7-8.2 m/s per rad, 10x the Solo's real 57): DRBWindPro and
     # the steady inversion disagreed with the tilt method about the same aircraft.  Now

@@ -30,7 +30,10 @@ def _hover(n=3600, seed=1, heading=None):
     roll = tilt * np.sin(LEAN) + np.radians(0.15) * rng.standard_normal(n)
     time = START + (t * 1e9).astype("timedelta64[ns]")
     state = xr.Dataset(
-        {"platform_roll": ("time", np.degrees(roll)), "platform_pitch": ("time", np.degrees(pitch))},
+        {
+            "platform_roll": ("time", np.degrees(roll)),
+            "platform_pitch": ("time", np.degrees(pitch)),
+        },
         coords={"time": time},
     )
     ref = xr.Dataset(
@@ -50,21 +53,25 @@ def _hand_fit(state, ref):
     """The oracle: numpy's polyfit of 10-s means, averaged with pandas resample."""
     import pandas as pd
 
-    df = pd.DataFrame(
-        {
-            "tilt": np.arccos(
-                np.cos(np.radians(state["platform_roll"].values))
-                * np.cos(np.radians(state["platform_pitch"].values))
-            ),
-            "speed": ref["wind_speed"].values,
-        },
-        index=pd.DatetimeIndex(state["time"].values),
-    ).resample("10s").mean()
+    df = (
+        pd.DataFrame(
+            {
+                "tilt": np.arccos(
+                    np.cos(np.radians(state["platform_roll"].values))
+                    * np.cos(np.radians(state["platform_pitch"].values))
+                ),
+                "speed": ref["wind_speed"].values,
+            },
+            index=pd.DatetimeIndex(state["time"].values),
+        )
+        .resample("10s")
+        .mean()
+    )
     return np.polyfit(df["tilt"], df["speed"], 1)
 
 
 def test_fit_matches_an_independent_fit(calibrated):
-    new, report, state, ref = calibrated
+    new, _, state, ref = calibrated
     a, b = _hand_fit(state, ref)
     assert new.tilt_calibration.a.value == pytest.approx(a, rel=1e-6)
     assert new.tilt_calibration.b.value == pytest.approx(b, abs=1e-6)
@@ -121,7 +128,7 @@ def test_tilt_method_flags_outside_its_calibration_envelope(calibrated):
     vd = np.where(t < 30, 0.0, -3.0)  # hover, then a 3 m/s climb
     est = tilt_method(t, roll, pitch, z, calibration=tc, aircraft=new, vn=z, ve=z, vd=vd)
     out = est.flag("outside_envelope")
-    assert not out[: 200].any() and out[-200:].all()
+    assert not out[:200].any() and out[-200:].all()
     big = tilt_method(t, roll * 4, pitch * 4, z, calibration=tc, aircraft=new, vn=z, ve=z, vd=z)
     assert big.flag("tilt_beyond_linear_range").all()  # beyond the calibrated tilts
     none = tilt_method(t, roll, pitch, z, calibration=tc, aircraft=new, vn=z, ve=z)
