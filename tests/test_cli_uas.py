@@ -186,7 +186,8 @@ def test_calibrate_refuses_a_fit_that_is_not_significant_unless_forced(samples, 
     moved = gill.assign_coords(time=gill["time"] - (gill["time"][0] - state["time"][0]))
     windval.to_netcdf(moved, tmp_path / "elsewhere.nc")
     out = tmp_path / "weak.yaml"
-    args = ["calibrate", str(samples / MARCH), "--reference", str(tmp_path / "elsewhere.nc")]
+    args = ["calibrate", str(samples / MARCH), "--reference", str(tmp_path / "elsewhere.nc"),
+            "--curve", "sqrt_tan"]  # fmt: skip
     assert main([*args, "-o", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "the tilt fit is not significant: a = -1.9" in err[0]

@@ -567,17 +567,19 @@ def estimate(
 
 
 @cli.command()
-@click.argument("log", type=click.Path(dir_okay=False))
+@click.argument("logs", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @_output_opt
 @click.option(
     "--reference",
-    default="",
+    "references",
+    multiple=True,
     metavar="FILE",
-    help="Reference anemometer file (default: the log's own reference columns).",
+    help="Reference anemometer file: one covering every flight, or one per log in order "
+    "(default: each log's own reference columns).",
 )
 @click.option("--aircraft", default="3dr-solo-2018", show_default=True, metavar="NAME_OR_FILE")
 @click.option(
-    "--curve", type=click.Choice(["sqrt_tan", "linear"]), default="sqrt_tan", show_default=True
+    "--curve", type=click.Choice(["sqrt_tan", "linear"]), default="linear", show_default=True
 )
 @click.option(
     "--average", type=_positive, default=10.0, show_default=True, help="Averaging window [s]."
@@ -595,72 +597,93 @@ def estimate(
     type=click.Path(dir_okay=False),
     help="Other log(s) with reference columns to report the calibration's error on.",
 )
+@click.option(
+    "--json",
+    "json_out",
+    default=None,
+    type=click.Path(dir_okay=False),
+    help="Write the validation metrics (per method and segment kind) as JSON.",
+)
 @_format_opt
 @_utc_opt
 @_option_opt
 def calibrate(
-    log: str,
+    logs: tuple[str, ...],
     output: str,
-    reference: str,
+    references: tuple[str, ...],
     aircraft: str,
     curve: str,
     average: float,
     name: str | None,
     force: bool,
     checks: tuple[str, ...],
+    json_out: str | None,
     fmt: str | None,
     utc_offset: str | None,
     option: tuple[str, ...],
 ) -> None:
-    """Calibrate an aircraft from a hover beside a reference anemometer.
+    """Calibrate an aircraft from flights beside a reference anemometer.
 
-    Fits the tilt-to-speed curve (and, when heading and velocity are logged, the
-    per-axis tilt-to-wind gains) and writes a new aircraft descriptor with the fit
-    and its standard errors. Every input (the --check logs included) is read and
-    checked before anything is written. A fit that is not significant (slope within
-    2 standard errors of zero) is refused unless --force; axis gains that are not
-    significant are left out.
+    Every LOG is a flight on its own clock (reader options apply to each) with its own
+    reference: the log's reference columns, one --reference file covering every flight,
+    or one --reference per log. The hover, climb and descent segments of all flights are
+    fitted together (the tilt-to-speed curve and, when heading and velocity are logged,
+    the per-axis gains); the models of the new descriptor get the same steady gains, so
+    that every method agrees with the calibration at steady state. Leave-one-flight-out
+    validation is reported, and with --check the same metrics on other flights. Every
+    input is read and checked before anything is written. A fit that is not significant
+    is refused unless --force.
     """
+    import json
+
     from windval.api import open_reference, open_state
     from windval.config.aircraft import load_aircraft, save_aircraft
-    from windval.uas.calibration import aligned_tilt_and_reference, evaluate_tilt
-    from windval.uas.calibration import calibrate as run_calibration
+    from windval.io.atomic import write_text
+    from windval.uas.calibration import Flight, calibrate_flights, calibration_summary
 
-    _output(output, (log, reference, *checks))
+    if len(references) > 1 and len(references) != len(logs):
+        raise ConfigError(
+            f"{len(references)} --reference files for {len(logs)} logs: give one covering "
+            "every flight, or one per log in the same order"
+        )
+    _output(output, (*logs, *references, *checks))
+    if json_out:
+        _output(json_out, (*logs, *references, *checks, output), option="--json")
     options = _reader_options(utc_offset, None, option)
     base = load_aircraft(aircraft)
+    offset = {"utc_offset": options["utc_offset"]} if "utc_offset" in options else {}
+    shared = [open_reference(r, source="anemometer", **offset) for r in references]
 
-    def own_reference(path: str) -> Any:
+    def flight(path: str, k: int | None) -> Flight:
         state = open_state(path, format=fmt, rate_hz=1.0, **options)
-        return state, open_reference(path, format=fmt, source="log", **options)
+        _report(state)
+        if k is None or not shared:
+            ref = open_reference(path, format=fmt, source="log", **options)
+        else:
+            ref = shared[k if len(shared) > 1 else 0]
+        return Flight(path, state, ref)
 
-    if reference:
-        offset = {"utc_offset": options["utc_offset"]} if "utc_offset" in options else {}
-        ref = open_reference(reference, source="anemometer", **offset)
-        state = open_state(log, format=fmt, rate_hz=1.0, **options)
-    else:
-        state, ref = own_reference(log)
-    _report(state)
-    new, report = run_calibration(
-        state,
-        ref,
+    flights = [flight(p, k) for k, p in enumerate(logs)]
+    others = [flight(p, None) for p in checks]
+    new, report = calibrate_flights(
+        flights,
         base,
+        checks=others,
         curve=curve,  # type: ignore[arg-type]
         average_s=average,
         name=name,
         force=force,
     )
     fit = report["tilt"]
-    evaluations = []
-    for other in checks:
-        st, r = own_reference(other)
-        ts, _, ref_speed, tilt = aligned_tilt_and_reference(st, r)
-        evaluations.append((other, evaluate_tilt(fit, ts, tilt, ref_speed)))
     save_aircraft(new, output)
+    summary = calibration_summary(report)
+    if json_out:
+        write_text(json_out, json.dumps(summary, indent=2) + "\n")
     _summary(
         f"tilt calibration ({fit.curve}): a = {fit.a:.3f} ± {fit.a_se:.3f}, "
-        f"b = {fit.b:.3f} ± {fit.b_se:.3f} m/s; {fit.n} windows of {fit.average_s:g} s, "
-        f"RMSE {fit.rmse:.2f} m/s, r {fit.r:.2f}; {fit.degrees_per_ms:.2f} deg of tilt per m/s"
+        f"b = {fit.b:.3f} ± {fit.b_se:.3f} m/s; {fit.n} windows of {fit.average_s:g} s from "
+        f"{len(flights)} flight(s), RMSE {fit.rmse:.2f} m/s, r {fit.r:.2f}; "
+        f"{fit.degrees_per_ms:.2f} deg of tilt per m/s"
     )
     if report.get("axis_gains") is not None:
         g = report["axis_gains"]
@@ -670,13 +693,32 @@ def calibrate(
             f"theta {np.degrees(g.theta_trim):+.2f} ± {np.degrees(g.theta_trim_se):.2f} deg, "
             f"phi {np.degrees(g.phi_trim):+.2f} ± {np.degrees(g.phi_trim_se):.2f} deg"
         )
-    for other, ev in evaluations:
-        _summary(
-            f"check {other}: RMSE {ev['rmse']:.2f} m/s, bias {ev['bias']:+.2f} m/s, "
-            f"r {ev['r']:.2f} "
-            f"({ev['n']} windows, mean reference {ev['mean_reference']:.2f} m/s)"
-        )
-    _summary(f"wrote {output}")
+    for what in ("calibrated", "assumed"):
+        for item in report[what]:
+            _summary(f"{what}: {item}")
+    agree = report["steady_state_agreement"]
+    _summary(
+        "steady state: the models' speed differs from the tilt curve's by "
+        f"{100 * agree['median']:.1f} % (median; largest {100 * agree['largest']:.1f} %) on "
+        "the calibration windows"
+    )
+    for b in report["bins"]:
+        if "a" in b:
+            _summary(
+                f"climb {b['climb_min']:+g} to {b['climb_max']:+g} m/s: {b['n']} windows, "
+                f"a = {b['a']:.3f} ± {b['a_se']:.3f}, b = {b['b']:.3f} ± {b['b_se']:.3f}"
+            )
+    for title, block in (("leave one flight out", "leave_one_flight_out"), ("check", "check")):
+        for method, kinds in summary[block].items():
+            for kind, m in kinds.items():
+                _summary(
+                    f"{title}, {method}, {kind}: {m['n']} windows, RMSE {m['speed_rmse']} m/s, "
+                    f"bias {m['speed_mbe']} m/s, r {m['r']}, direction RMSE "
+                    f"{m['direction_rmse']} deg"
+                )
+    _summary(f"wrote {output}" + (f" and {json_out}" if json_out else ""))
+    for note in report.get("notes", []):
+        _note(note)
     if report.get("tilt_weakness"):
         _note(
             f"WARNING: the tilt fit is not significant ({report['tilt_weakness']}); written "
@@ -684,8 +726,8 @@ def calibrate(
         )
     if report.get("axis_gains") is None and report.get("axis_gains_skipped"):
         _note(
-            f"{report['axis_gains_skipped']}: the models of {new.name} keep the gains of "
-            f"{base.name}" + (" (and its plausibility warning)" if new.warning else "")
+            f"{report['axis_gains_skipped']}: the models of {new.name} get the tilt curve's "
+            "slope on both axes (isotropic)"
         )
 
 

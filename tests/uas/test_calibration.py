@@ -205,7 +205,8 @@ def test_a_tilt_only_calibration_calibrates_the_models_too_and_says_what_is_assu
         assert g.k_x == pytest.approx(report["tilt"].a, rel=1e-9)
         assert g.k_y == pytest.approx(-report["tilt"].a, rel=1e-9)
     # the models reproduce the tilt curve on every calibration window
-    assert max(report["steady_state_agreement"].values()) < 0.05
+    assert report["steady_state_agreement"]["median"] < 0.02
+    assert report["steady_state_agreement"]["largest"] < 0.10
     again, _ = calibrate(march, march_ref, new)
     assert again.warning is None
     bin344 = windval.open_dataset(

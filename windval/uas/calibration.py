@@ -32,6 +32,7 @@ All functions are pure (no file access); ``windval calibrate`` wraps them.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -61,6 +62,10 @@ __all__ = [
     "fit_attitude_trim",
     "apply_attitude_trim",
     "calibration_transfer",
+    "Flight",
+    "calibrate_flights",
+    "calibration_summary",
+    "CLIMB_BINS",
     "effective_sample_factor",
     "slope_weakness",
     "tilt_calibration_weakness",
@@ -71,6 +76,8 @@ __all__ = [
 #: least this many (autocorrelation-corrected) standard errors away from zero, with the
 #: physical sign: about the two-sided 95 % level.
 MIN_T_RATIO = 2.0
+
+_MODELS_NOT_CALIBRATED = "The models are not calibrated"
 
 Curve = Literal["sqrt_tan", "linear"]
 
@@ -961,6 +968,7 @@ def calibrate(
             "the log has no heading or velocity, or the reference no direction"
         )
     report["axis_gains"] = gains
+    lin_weak = lin.weakness()
     if gains is not None:
         new = apply_axis_gains(new, gains, note="axis gains fitted against the reference")
         calibrated = [
@@ -969,6 +977,8 @@ def calibrate(
             "attitude_trim (from the axis fits' offsets)",
             f"tilt_calibration ({fit.curve} curve of the tilt magnitude)",
         ]
+    elif lin_weak:
+        calibrated = [f"tilt_calibration ({fit.curve} curve, NOT SIGNIFICANT, kept by force)"]
     else:
         new = _isotropic_models(new, lin, ts, roll, pitch, average_s)
         calibrated = [
@@ -997,6 +1007,17 @@ def calibrate(
     new.tilt_calibration.assumed[:] = assumed
     report["calibrated"], report["assumed"] = calibrated, assumed
     report["steady_state_agreement"] = steady_state_agreement(new, ts, roll, pitch, average_s)
+    if gains is None and lin_weak:
+        # a forced, insignificant fit is no gain for the models: they keep the base's, and
+        # its warning, saying so
+        report["axis_gains_skipped"] = f"the linear tilt slope is not significant ({lin_weak})"
+        warning = aircraft.warning
+        if warning and not warning.startswith(_MODELS_NOT_CALIBRATED):
+            warning = (
+                f"{_MODELS_NOT_CALIBRATED}: the tilt fit of this descriptor is not "
+                f"significant, so the model methods use {aircraft.name}'s gains. " + warning
+            )
+        return new.model_copy(update={"warning": warning}), report
     # the models are calibrated now (axis gains, or the isotropic tilt gain): the base's
     # warning about its published gains no longer applies
     return new.model_copy(update={"warning": None}), report
@@ -1065,8 +1086,9 @@ def _isotropic_models(
 def steady_state_agreement(
     aircraft: Aircraft, ts: np.ndarray, roll: np.ndarray, pitch: np.ndarray, average_s: float
 ) -> dict[str, float]:
-    """How far the models' steady inversion (hover, no ground velocity) is from the tilt
-    curve on a calibration's window means: the median and largest relative difference.
+    """How far the models' steady inversion (no ground velocity) is from the tilt curve on
+    a calibration's window means, over every model rate: the ``median`` and ``largest``
+    relative difference (speeds below 0.5 m/s count as 0.5 m/s).
     """
     from windval.uas.models import linear_model, static_inversion
 
@@ -1076,14 +1098,14 @@ def steady_state_agreement(
     th0 = trim["theta"].si({}) if "theta" in trim else 0.0
     ph0 = trim["phi"].si({}) if "phi" in trim else 0.0
     tilt_speed_ = np.maximum(tilt_speed(tc, tilt_angle(ph, th)), 0.0)
-    out = {}
+    rel = []
     for rate in aircraft.ascent_rates:
         model = linear_model(aircraft, rate)
         zero = np.zeros_like(th)
         wx, wy, _ = static_inversion(model, th - th0, ph - ph0, zero, zero)
-        rel = np.abs(np.hypot(wx, wy) - tilt_speed_) / np.maximum(tilt_speed_, 0.5)
-        out[f"{rate:g}"] = float(np.max(rel)) if rel.size else float("nan")
-    return out
+        rel.append(np.abs(np.hypot(wx, wy) - tilt_speed_) / np.maximum(tilt_speed_, 0.5))
+    r = np.concatenate(rel) if rel else np.array([np.nan])
+    return {"median": float(np.median(r)), "largest": float(np.max(r))}
 
 
 def calibration_transfer(
@@ -1147,3 +1169,406 @@ def calibration_transfer(
                     }
                 )
     return pd.DataFrame(rows)
+
+
+#: Vertical-speed bins of the per-kind fits [m/s, up]: hover is |climb| < 0.5.
+CLIMB_BINS = (-4.0, -3.0, -2.0, -1.0, -0.5, 0.5, 1.0, 2.0, 3.0, 4.0)
+#: Fewest windows a vertical-speed bin needs for a fit of its own.
+MIN_BIN_WINDOWS = 12
+_USED_KINDS = ("hover", "climb", "descent")
+
+
+@dataclass
+class Flight:
+    """One flight of a multi-flight calibration: its state, reference and name."""
+
+    name: str
+    state: xr.Dataset
+    reference: xr.Dataset
+
+
+def _segment_kinds(state: xr.Dataset) -> tuple[np.ndarray, str | None]:
+    """Per sample: ``hover``, ``climb``, ``descent`` or ``""`` (not used: take-off,
+    landing, translation, excitation, on the ground), from
+    :func:`windval.state.segments.segment_flight`; a log without a height or a vertical
+    velocity is all ``hover`` (said in the note)."""
+    from windval.state.segments import segment_flight
+
+    t = state["time"].values
+    has_vertical = any(
+        v in state and np.isfinite(state[v].values).sum() > 2 for v in ("height", "velocity_down")
+    )
+    if not has_vertical:
+        return np.full(t.size, "hover", dtype=object), (
+            "no height or vertical velocity: every sample taken as hover (the segments "
+            "could not be told apart)"
+        )
+    kinds = np.full(t.size, "", dtype=object)
+    for row in segment_flight(state).itertuples():
+        if row.kind in _USED_KINDS:
+            kinds[(t >= row.start) & (t <= row.end)] = row.kind
+    return kinds, None
+
+
+def _window_table(flight: Flight, average_s: float) -> pd.DataFrame:
+    """Window means of one flight, on its own clock: tilt, attitude, heading vector,
+    climb rate, reference speed and wind components, ground velocity, segment kind."""
+    ts, tr, ref_speed, tilt = aligned_tilt_and_reference(flight.state, flight.reference)
+    st = flight.state
+    kinds, note = _segment_kinds(st)
+    roll = np.radians(st["platform_roll"].values.astype(float))
+    pitch = np.radians(st["platform_pitch"].values.astype(float))
+    nan = np.full(ts.size, np.nan)
+    yaw = np.radians(st["platform_yaw"].values.astype(float)) if "platform_yaw" in st else nan
+    climb = _climb_of(st, ts)
+    climb = nan if climb is None else climb
+    if "wind_from_direction" in flight.reference:
+        d = np.radians(
+            _on_uas_time(ts, tr, flight.reference["wind_from_direction"].values, degrees=True)
+        )
+    else:
+        d = nan
+    rn, re_ = -ref_speed * np.cos(d), -ref_speed * np.sin(d)
+    vn = st["velocity_north"].values.astype(float) if "velocity_north" in st else nan
+    ve = st["velocity_east"].values.astype(float) if "velocity_east" in st else nan
+    vd = st["velocity_down"].values.astype(float) if "velocity_down" in st else nan
+    idx = np.floor(ts / average_s).astype(np.int64)
+    df = pd.DataFrame(
+        {
+            "w": idx,
+            "tilt": tilt,
+            "roll": roll,
+            "pitch": pitch,
+            "cos_yaw": np.cos(yaw),
+            "sin_yaw": np.sin(yaw),
+            "climb": climb,
+            "speed_ref": ref_speed,
+            "wn_ref": rn,
+            "we_ref": re_,
+            "vn": vn,
+            "ve": ve,
+            "vd": vd,
+            "used": kinds != "",
+            "kind": kinds,
+            "time": st["time"].values,
+            "ts": ts,
+        }
+    )
+    df = df[df["used"] & np.isfinite(df["tilt"]) & np.isfinite(df["speed_ref"])]
+    num = df.drop(columns=["kind", "time", "used"]).groupby("w")
+    out = num.mean()
+    out["count"] = num.size()
+    out["kind"] = df.groupby("w")["kind"].agg(lambda k: k.value_counts().index[0])
+    out["time"] = df.groupby("w")["time"].min()
+    out = out[out["count"] >= max(2, 0.5 * average_s / max(_median_step(ts), 1e-9))]
+    out["flight"] = flight.name
+    out.attrs["note"] = note
+    return out.reset_index(drop=True)
+
+
+def _fit_windows(windows: pd.DataFrame, curve: Curve) -> TiltFit:
+    """:func:`fit_tilt_curve` on window means already made (window length kept)."""
+    reg = _regressor(windows["tilt"].to_numpy(), curve)  # mean of tilt, not of reg: small
+    ref = windows["speed_ref"].to_numpy()
+    if reg.size < 5:
+        raise DataError(f"only {reg.size} complete windows; need at least 5")
+    fit = _ols(reg, ref)
+    res, cov, white = fit["residual"], fit["cov"], fit["cov_white"]
+    r = float(np.corrcoef(reg, ref)[0, 1]) if np.std(reg) > 0 and np.std(ref) > 0 else float("nan")
+    return TiltFit(
+        curve=curve, a=fit["a"], b=fit["b"], a_se=float(np.sqrt(cov[0, 0])),
+        b_se=float(np.sqrt(cov[1, 1])), rmse=float(np.sqrt(np.mean(res**2))),
+        bias=float(np.mean(-res)), r=r, n=int(reg.size),
+        average_s=float(windows.attrs.get("average_s", np.nan)),
+        a_se_white=float(np.sqrt(white[0, 0])), b_se_white=float(np.sqrt(white[1, 1])),
+        n_effective=fit["n_effective"], ab_cov=float(cov[0, 1]),
+    )  # fmt: skip
+
+
+def _tilt_windows(fit: TiltFit, w: pd.DataFrame) -> pd.DataFrame:
+    """The tilt method on window means: speed, and the direction from the mean lean and
+    heading (NaN without a heading)."""
+    speed = np.maximum(tilt_speed(fit, w["tilt"].to_numpy()), 0.0)
+    az = np.arctan2(np.sin(w["roll"]), -np.cos(w["roll"]) * np.sin(w["pitch"]))
+    frm = np.arctan2(w["sin_yaw"], w["cos_yaw"]) + az
+    return pd.DataFrame(
+        {"speed": speed, "wn": -speed * np.cos(frm), "we": -speed * np.sin(frm)}, index=w.index
+    )
+
+
+def _model_windows(aircraft: Aircraft, w: pd.DataFrame) -> pd.DataFrame | None:
+    """The steady inversion on window means (needs heading and ground velocity)."""
+    from windval.uas.models import linear_model, static_inversion
+
+    need = w[["cos_yaw", "sin_yaw", "vn", "ve"]].to_numpy()
+    if not np.isfinite(need).all(axis=1).any():
+        return None
+    trim = aircraft.conventions.attitude_trim
+    th0 = trim["theta"].si({}) if "theta" in trim else 0.0
+    ph0 = trim["phi"].si({}) if "phi" in trim else 0.0
+    rates = np.array(sorted(aircraft.ascent_rates))
+    climb = np.nan_to_num(w["climb"].to_numpy())
+    idx = np.argmin(np.abs(climb[:, None] - rates[None, :]), axis=1)
+    c, s = w["cos_yaw"].to_numpy(), w["sin_yaw"].to_numpy()
+    vx = c * w["vn"] + s * w["ve"]
+    vy = -s * w["vn"] + c * w["ve"]
+    wx, wy = np.full(len(w), np.nan), np.full(len(w), np.nan)
+    for i in np.unique(idx):
+        sel = idx == i
+        m = linear_model(aircraft, float(rates[i]))
+        wx[sel], wy[sel], _ = static_inversion(
+            m, w["pitch"].to_numpy()[sel] - th0, w["roll"].to_numpy()[sel] - ph0,
+            vx.to_numpy()[sel], vy.to_numpy()[sel],
+        )  # fmt: skip
+    wn, we = c * wx - s * wy, s * wx + c * wy
+    return pd.DataFrame({"speed": np.hypot(wn, we), "wn": wn, "we": we}, index=w.index)
+
+
+def _metrics(est: pd.DataFrame, w: pd.DataFrame) -> dict[str, float | int]:
+    """``n``, ``speed_rmse``, ``speed_mbe`` (estimate − reference), ``r`` and
+    ``direction_rmse`` [deg] (wrapped differences; NaN where either has no direction)."""
+    e = est["speed"].to_numpy()
+    ref = w["speed_ref"].to_numpy()
+    ok = np.isfinite(e) & np.isfinite(ref)
+    err = e[ok] - ref[ok]
+    d_est = np.degrees(np.arctan2(-est["we"], -est["wn"]))
+    d_ref = np.degrees(np.arctan2(-w["we_ref"], -w["wn_ref"]))
+    dd = ((d_est - d_ref + 180.0) % 360.0 - 180.0).to_numpy()
+    dd = dd[np.isfinite(dd) & ok & (ref > 1.0)]  # a direction below 1 m/s is no direction
+    r = float(np.corrcoef(e[ok], ref[ok])[0, 1]) if ok.sum() > 2 else float("nan")
+    return {
+        "n": int(ok.sum()),
+        "speed_rmse": float(np.sqrt(np.mean(err**2))) if err.size else float("nan"),
+        "speed_mbe": float(np.mean(err)) if err.size else float("nan"),
+        "r": r,
+        "direction_rmse": float(np.sqrt(np.mean(dd**2))) if dd.size else float("nan"),
+    }
+
+
+def _method_metrics(
+    fit: TiltFit, aircraft: Aircraft | None, w: pd.DataFrame
+) -> dict[str, dict[str, dict[str, float | int]]]:
+    """Per method (``tilt``; ``steady`` where heading and velocity are logged) and per
+    segment kind (and ``all``), the window metrics against the reference."""
+    ests = {"tilt": _tilt_windows(fit, w)}
+    if aircraft is not None:
+        m = _model_windows(aircraft, w)
+        if m is not None:
+            ests["steady"] = m
+    out: dict[str, dict[str, dict[str, float | int]]] = {}
+    for method, est in ests.items():
+        out[method] = {"all": _metrics(est, w)}
+        for kind in _USED_KINDS:
+            sel = (w["kind"] == kind).to_numpy()
+            if sel.any():
+                out[method][kind] = _metrics(est[sel], w[sel])
+    return out
+
+
+def calibrate_flights(
+    flights: Sequence[Flight],
+    aircraft: Aircraft,
+    *,
+    checks: Sequence[Flight] = (),
+    curve: Curve = "linear",
+    average_s: float = 10.0,
+    name: str | None = None,
+    force: bool = False,
+) -> tuple[Aircraft, dict[str, object]]:
+    """Calibrate an aircraft from many flights, each on its own clock and reference.
+
+    Every flight is segmented (:func:`windval.state.segments.segment_flight`): its
+    hover, climb and descent segments are used, take-off, landing, translations and
+    excitations are not.  Window means of all flights are fitted together (one truth
+    per aircraft, :func:`calibrate` on the pooled windows), each vertical-speed bin of
+    :data:`CLIMB_BINS` with at least :data:`MIN_BIN_WINDOWS` windows also alone (reported,
+    so that a climb that leans differently shows), and the calibration is validated
+    leaving one flight out: fitted on the others, checked on it.
+
+    Parameters
+    ----------
+    flights : sequence of Flight
+        The calibration flights (state and reference of each).
+    aircraft : Aircraft
+        Base descriptor.
+    checks : sequence of Flight
+        Other flights: the same metrics with the calibration of all ``flights``.
+    curve, average_s, name, force
+        As for :func:`calibrate`.
+
+    Returns
+    -------
+    aircraft : Aircraft
+    report : dict
+        As :func:`calibrate`'s, with ``flights`` (windows per flight and kind),
+        ``bins`` (per vertical-speed bin: windows, ``a``, ``b`` and their SEs, or why
+        not fitted), ``leave_one_flight_out`` and ``check`` (per method and segment
+        kind: ``n``, ``speed_rmse``, ``speed_mbe``, ``r``, ``direction_rmse``), and
+        ``notes``.
+    """
+    if not flights:
+        raise ConfigError("calibration needs at least one flight")
+    tables = []
+    notes = []
+    for f in flights:
+        w = _window_table(f, average_s)
+        if w.attrs.get("note"):
+            notes.append(f"{f.name}: {w.attrs['note']}")
+        if w.empty:
+            notes.append(f"{f.name}: no hover, climb or descent window with a reference")
+        tables.append(w)
+    allw = pd.concat(tables, ignore_index=True)
+    allw.attrs["average_s"] = average_s
+    # the pooled fit: the descriptor through calibrate() on the concatenated flights
+    state, ref = _concatenated(flights, tables, average_s)
+    new, report = calibrate(
+        state, ref, aircraft, curve=curve, average_s=average_s, name=name, force=force
+    )
+    report["notes"] = notes
+    report["flights"] = {
+        f.name: {k: int((t["kind"] == k).sum()) for k in _USED_KINDS}
+        for f, t in zip(flights, tables, strict=True)
+    }
+    bins = []
+    climb = allw["climb"].fillna(0.0).to_numpy()
+    for lo, hi in itertools.pairwise(CLIMB_BINS):
+        sel = (climb >= lo) & (climb < hi)
+        row: dict[str, object] = {"climb_min": lo, "climb_max": hi, "n": int(sel.sum())}
+        if sel.sum() >= MIN_BIN_WINDOWS:
+            sub = allw[sel]
+            sub.attrs["average_s"] = average_s
+            b = _fit_windows(sub, curve)
+            row.update(a=b.a, a_se=b.a_se, b=b.b, b_se=b.b_se, rmse=b.rmse, weakness=b.weakness())
+        else:
+            row["skipped"] = f"fewer than {MIN_BIN_WINDOWS} windows"
+        bins.append(row)
+    report["bins"] = bins
+    lofo: dict[str, object] = {}
+    if len(flights) > 1:
+        held = []
+        for f, t in zip(flights, tables, strict=True):
+            rest = allw[allw["flight"] != f.name]
+            rest.attrs["average_s"] = average_s
+            if t.empty or len(rest) < 5:
+                continue
+            fold = _fit_windows(rest, curve)
+            ac_fold = _fold_aircraft(aircraft, fold, rest)
+            est = _tilt_windows(fold, t)
+            m = _model_windows(ac_fold, t)
+            held.append((t, est, m))
+        lofo = _pooled_metrics(held)
+    report["leave_one_flight_out"] = lofo
+    check: dict[str, object] = {}
+    if checks:
+        fit = report["linear"] if curve == "linear" else report["tilt"]
+        cw = pd.concat([_window_table(c, average_s) for c in checks], ignore_index=True)
+        check = _method_metrics(fit, new, cw)
+    report["check"] = check
+    return new, report
+
+
+def _fold_aircraft(aircraft: Aircraft, fold: TiltFit, w: pd.DataFrame) -> Aircraft:
+    """The descriptor a fold's tilt fit gives (isotropic models, trim from ``b``)."""
+    if fold.curve != "linear":
+        w2 = w.copy()
+        w2.attrs["average_s"] = w.attrs.get("average_s")
+        fold = _fit_windows(w2, "linear")
+    new = set_model_gains(aircraft, fold.a, -fold.a, k_x_se=None, k_y_se=None, note="fold")
+    th, ph = w["pitch"].to_numpy(), w["roll"].to_numpy()
+    norm = np.hypot(th, ph)
+    ok = norm > 0
+    e = np.array([np.mean(th[ok] / norm[ok]), np.mean(ph[ok] / norm[ok])])
+    e /= np.hypot(*e)
+    off = -fold.b / fold.a
+    return _with_trim(new, off * e[0], off * e[1], 0.0, 0.0, "fold")
+
+
+def _pooled_metrics(held: list) -> dict[str, dict[str, dict[str, float | int]]]:
+    """Metrics over all held-out flights together, per method and kind."""
+    w = pd.concat([h[0] for h in held], ignore_index=True)
+    ests = {"tilt": pd.concat([h[1] for h in held], ignore_index=True)}
+    if all(h[2] is not None for h in held):
+        ests["steady"] = pd.concat([h[2] for h in held], ignore_index=True)
+    out: dict[str, dict[str, dict[str, float | int]]] = {}
+    for method, est in ests.items():
+        out[method] = {"all": _metrics(est, w)}
+        for kind in _USED_KINDS:
+            sel = (w["kind"] == kind).to_numpy()
+            if sel.any():
+                out[method][kind] = _metrics(est[sel], w[sel])
+    return out
+
+
+def _concatenated(
+    flights: Sequence[Flight], tables: Sequence[pd.DataFrame], average_s: float
+) -> tuple[xr.Dataset, xr.Dataset]:
+    """The flights' used samples one after another on a common pseudo-clock, each flight
+    starting on a window boundary after a gap of two windows (no window spans two
+    flights), with their references shifted alike: what :func:`calibrate` fits."""
+    states, refs = [], []
+    t0 = np.datetime64("2000-01-01T00:00:00", "ns")
+    for f in flights:
+        st = f.state
+        kinds, _ = _segment_kinds(st)
+        keep = {v: st[v] for v in st.data_vars if st[v].dims == ("time",)}
+        part = xr.Dataset(keep, coords={"time": st["time"].values})
+        for v in ("platform_roll", "platform_pitch"):
+            part[v] = part[v].where(kinds != "")
+        shift = t0 - st["time"].values[0]
+        part = part.assign_coords(time=st["time"].values + shift)
+        r = f.reference
+        rt = r["time"].values
+        inside = (rt >= st["time"].values[0] - np.timedelta64(60, "s")) & (
+            rt <= st["time"].values[-1] + np.timedelta64(60, "s")
+        )
+        rkeep = {v: r[v] for v in ("wind_speed", "wind_from_direction") if v in r}
+        rpart = xr.Dataset(rkeep, coords={"time": rt}).isel(time=np.flatnonzero(inside))
+        rpart = rpart.assign_coords(time=rpart["time"].values + shift)
+        states.append(part)
+        refs.append(rpart)
+        span = float((part["time"].values[-1] - t0) / np.timedelta64(1, "s"))
+        nxt = (np.ceil(span / average_s) + 2) * average_s
+        t0 = t0 + np.timedelta64(int(nxt * 1e9), "ns")
+    state = xr.concat(states, dim="time", data_vars="all", join="outer")
+    ref = xr.concat(refs, dim="time", data_vars="all", join="outer")
+    state.attrs["raw_files"] = ", ".join(f.name for f in flights)
+    ref.attrs["raw_files"] = "the flights' references"
+    return state, ref
+
+
+def _clean(value: object) -> object:
+    """JSON-ready: floats rounded to 4 significant digits, NaN and inf as None."""
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_clean(v) for v in value]
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        return float(f"{v:.4g}") if np.isfinite(v) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def calibration_summary(report: Mapping[str, object]) -> dict[str, object]:
+    """The JSON summary of :func:`calibrate_flights`' report: the fit, what is calibrated
+    and assumed, the bins, and per method and segment kind the ``n``, ``speed_rmse``,
+    ``speed_mbe``, ``r``, ``direction_rmse`` of the leave-one-flight-out validation and of
+    the check flights (NaN written as null)."""
+    fit = report["tilt"]
+    return _clean(
+        {
+            "tilt": {
+                "curve": fit.curve, "a": fit.a, "a_se": fit.a_se, "b": fit.b, "b_se": fit.b_se,
+                "n": fit.n, "average_s": fit.average_s, "rmse": fit.rmse, "r": fit.r,
+            },
+            "calibrated": list(report.get("calibrated", [])),
+            "assumed": list(report.get("assumed", [])),
+            "steady_state_agreement": report.get("steady_state_agreement", {}),
+            "flights": report.get("flights", {}),
+            "bins": report.get("bins", []),
+            "leave_one_flight_out": report.get("leave_one_flight_out", {}),
+            "check": report.get("check", {}),
+            "notes": list(report.get("notes", [])),
+        }
+    )  # fmt: skip
