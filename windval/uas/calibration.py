@@ -1529,8 +1529,9 @@ def _concatenated(
         span = float((part["time"].values[-1] - t0) / np.timedelta64(1, "s"))
         nxt = (np.ceil(span / average_s) + 2) * average_s
         t0 = t0 + np.timedelta64(int(nxt * 1e9), "ns")
-    state = xr.concat(states, dim="time", data_vars="all", join="outer")
-    ref = xr.concat(refs, dim="time", data_vars="all", join="outer")
+    kw = {"data_vars": "all", "coords": "minimal", "compat": "override", "join": "outer"}
+    state = xr.concat(states, dim="time", **kw)
+    ref = xr.concat(refs, dim="time", **kw)
     state.attrs["raw_files"] = ", ".join(f.name for f in flights)
     ref.attrs["raw_files"] = "the flights' references"
     return state, ref

@@ -1,0 +1,98 @@
+"""Issue 17: calibration over many flights, each on its own clock and reference;
+leave-one-flight-out validation and the check flights' metrics, against an independent
+computation (pandas resampling and numpy's polyfit) on the real Crowe (2020) Solo data."""
+
+from __future__ import annotations
+
+import itertools
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from windval.cli import main
+from windval.config.aircraft import load_aircraft
+
+CROWE = "uas/crowe2020_solo_sonic/"
+DAYS = {"mar": "data_032620-concat-solo.csv", "jun": "drone_and_sonic_data_060320-concat-solo.csv"}
+RELATIVE = [
+    "--option", "preset=crowe2020_solo", "--option", "time_column=t",
+    "--option", "time_format=elapsed_s", "--option", "start_time=2021-01-01T00:00:00Z",
+]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def pieces(samples, tmp_path_factory):
+    """Each day's three hovers (split at the gaps) as CSV logs with their own relative
+    clock (seconds from their first row)."""
+    out = tmp_path_factory.mktemp("crowe_pieces")
+    paths = {}
+    for tag, name in DAYS.items():
+        x = pd.read_csv(samples / CROWE / name)
+        t = pd.to_datetime(x["datetime"].str[:19])
+        cut = [0, *np.flatnonzero(t.diff().dt.total_seconds() > 5), len(x)]
+        for k, (a, b) in enumerate(itertools.pairwise(cut)):
+            p = x.iloc[a:b].drop(columns="datetime")
+            p.insert(0, "t", (t.iloc[a:b] - t.iloc[a]).dt.total_seconds().to_numpy())
+            p.to_csv(out / f"{tag}{k}.csv", index=False)
+            paths.setdefault(tag, []).append(out / f"{tag}{k}.csv")
+    return paths
+
+
+def _oracle_windows(path, window=60):
+    """60-s means from the piece's own start, windows with at least half their samples."""
+    x = pd.read_csv(path)
+    tilt = np.arccos(np.cos(np.radians(x["solo_roll"])) * np.cos(np.radians(x["solo_pitch"])))
+    ref = x["sonic_wind"] if "sonic_wind" in x else x["solo_wind"]
+    df = pd.DataFrame({"tilt": tilt, "ref": ref, "w": (x["t"] // window).astype(int)})
+    g = df.dropna().groupby("w")
+    m = g.mean()
+    return m[g.size() >= window / 2]
+
+
+def test_many_flights_on_their_own_clocks_lofo_and_check(pieces, tmp_path, capsys):
+    out, js = tmp_path / "solo.yaml", tmp_path / "solo.json"
+    args = ["calibrate", *map(str, pieces["mar"]), "-o", str(out), *RELATIVE, "--average", "60",
+            "--json", str(js)]  # fmt: skip
+    for c in pieces["jun"]:
+        args += ["--check", str(c)]
+    assert main(args) == 0
+    summary = json.loads(js.read_text())
+    # leave one flight out, by hand: polyfit on the two other pieces, errors on the third
+    wins = [_oracle_windows(p) for p in pieces["mar"]]
+    errs = []
+    for k, held in enumerate(wins):
+        rest = pd.concat([w for j, w in enumerate(wins) if j != k])
+        a, b = np.polyfit(rest["tilt"], rest["ref"], 1)
+        errs.append(a * held["tilt"] + b - held["ref"])
+    e = pd.concat(errs)
+    lofo = summary["leave_one_flight_out"]["tilt"]["hover"]
+    assert lofo["n"] == e.size
+    # (windval's 1-Hz state grid and interpolated reference differ slightly from the rows)
+    assert lofo["speed_rmse"] == pytest.approx(np.sqrt(np.mean(e**2)), rel=0.02)
+    assert lofo["speed_mbe"] == pytest.approx(np.mean(e), abs=0.01)
+    assert set(lofo) == {"n", "speed_rmse", "speed_mbe", "r", "direction_rmse"}
+    # the check flights with the fit of all three March pieces
+    allm = pd.concat(wins)
+    a, b = np.polyfit(allm["tilt"], allm["ref"], 1)
+    jun = pd.concat([_oracle_windows(p) for p in pieces["jun"]])
+    ec = a * jun["tilt"] + b - jun["ref"]
+    check = summary["check"]["tilt"]["hover"]
+    assert check["n"] == ec.size
+    assert check["speed_mbe"] == pytest.approx(np.mean(ec), abs=0.02)
+    assert check["speed_rmse"] == pytest.approx(np.sqrt(np.mean(ec**2)), abs=0.02)
+    ac = load_aircraft(out)
+    assert ac.tilt_calibration.calibrated and ac.tilt_calibration.assumed
+    text = capsys.readouterr().out
+    assert "leave one flight out, tilt, hover" in text and "assumed: X_theta" in text
+
+
+def test_reference_count_must_match(pieces, tmp_path, capsys):
+    ref = str(pieces["mar"][0])
+    args = ["calibrate", *map(str, pieces["mar"]), "-o", str(tmp_path / "x.yaml"), *RELATIVE,
+            "--reference", ref, "--reference", ref]  # fmt: skip
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "2 --reference files for 3 logs" in err[0]
+    assert not (tmp_path / "x.yaml").exists()
