@@ -17,6 +17,7 @@ from windval.uas.calibration import (
     aligned_tilt_and_reference,
     apply_attitude_trim,
     apply_axis_gains,
+    block_average,
     calibrate,
     calibration_transfer,
     effective_sample_factor,
@@ -229,3 +230,28 @@ def test_calibrate_refuses_windows_without_two_samples(samples, solo, average_s,
     march, march_ref = _crowe(samples, "data_032620-concat-solo.csv")
     with pytest.raises(ConfigError, match=match):
         calibrate(march, march_ref, solo, average_s=average_s)
+
+
+@pytest.mark.parametrize(("fit_on", "check_on"), [("mar", "jun"), ("jun", "mar")])
+def test_tilt_standard_error_covers_the_cross_day_errors(samples, solo, fit_on, check_on):
+    # Issue 17: the tilt method had no SE. Calibrated at 60 s on one Crowe day, checked on
+    # the other: +-2 SE (random: the fit's residual scatter; systematic: the parameter
+    # covariance and the assumed 0.5 deg day-to-day level) covers >= 90 % of the 60-s
+    # errors both ways. The level SE was chosen on this check (docs/estimator.md 5).
+    days = {
+        "mar": _crowe(samples, "data_032620-concat-solo.csv"),
+        "jun": _crowe(samples, "drone_and_sonic_data_060320-concat-solo.csv", utc_offset=0),
+    }
+    new, _ = calibrate(*days[fit_on], solo, curve="linear", average_s=60.0)
+    state, ref = days[check_on]
+    est = estimate_wind(state, new, "tilt")
+    ts, _, ref_speed, _ = aligned_tilt_and_reference(state, ref)
+    speed, rand, sys_, r = block_average(
+        ts, est["wind_speed"].values, est["wind_speed_standard_error"].values,
+        est["wind_speed_systematic_error"].values, ref_speed, window=60.0,
+    )  # fmt: skip
+    err = speed - r
+    se = np.hypot(rand, sys_)
+    assert err.size > 30
+    assert np.mean(np.abs(err) <= 2 * se) >= 0.9
+    assert np.sqrt(np.mean(err**2)) > 0.4  # the target the cross-day bias does not allow

@@ -144,8 +144,12 @@ def test_tilt_standard_errors_from_the_fit(calibrated):
     tau = np.radians(5.0)
     roll, pitch, z = np.full(n, tau), np.zeros(n), np.zeros(n)
     est = tilt_method(t, roll, pitch, z, calibration=tc)
-    # random: the residual scatter of the fit's windows; systematic: [x 1] C [x 1]^T
+    # random: the residual scatter of the fit's windows; systematic: [x 1] C [x 1]^T and
+    # the level
     assert est.wind_speed_standard_error[0] == pytest.approx(fit.rmse)
     cov = np.array([[fit.a_se**2, fit.ab_cov], [fit.ab_cov, fit.b_se**2]])
     x = np.array([tau, 1.0])
-    assert est.wind_speed_systematic_error[0] == pytest.approx(np.sqrt(x @ cov @ x), rel=1e-6)
+    level = fit.a * np.radians(tc.level_sigma.value)  # the assumed day-to-day level
+    assert tc.level_sigma.value == pytest.approx(0.5)
+    expected = np.sqrt(x @ cov @ x + level**2)
+    assert est.wind_speed_systematic_error[0] == pytest.approx(expected, rel=1e-6)

@@ -398,6 +398,11 @@ class TiltCalibration(_Base):
     ab_correlation : float or None
         Correlation of the ``a`` and ``b`` estimates (with their SEs, the parameters'
         covariance: the systematic part).
+    level_sigma : Quantity or None
+        Assumed standard error of the attitude's level from one day (flight, battery,
+        IMU calibration) to another [angle]: a systematic error ``a·dx/dtilt·σ`` of every
+        tilt estimate that no single day's fit can see (the Crowe Solo's two days differ
+        by 0.42° in a common-slope fit).
     climb_rate_min, climb_rate_max : Quantity or None
         Range of smoothed climb rates of the calibration data [m/s]; tilt estimates
         outside it are flagged ``outside_envelope``.
@@ -416,6 +421,7 @@ class TiltCalibration(_Base):
     average_s: float | None = Field(default=None, gt=0)
     residual_sigma: Quantity | None = None
     ab_correlation: float | None = Field(default=None, ge=-1, le=1)
+    level_sigma: Quantity | None = None
     climb_rate_min: Quantity | None = None
     climb_rate_max: Quantity | None = None
     max_tilt: Quantity | None = None
@@ -589,6 +595,7 @@ class Aircraft(_Base):
                 ("climb_rate_min", _SPEED),
                 ("climb_rate_max", _SPEED),
                 ("max_tilt", {}),
+                ("level_sigma", {}),
             ):
                 q = getattr(t, key)
                 if q is not None:

@@ -186,8 +186,9 @@ def tilt_method(
         ``wind_speed_standard_error`` is the random error of a mean over the calibration's
         window (``calibration.residual_sigma``: the fit's residual scatter) and
         ``wind_speed_systematic_error`` the curve's parameter error,
-        ``sqrt(x² σ_a² + σ_b² + 2 x ρ σ_a σ_b)`` with ``x`` the curve's regressor; the
-        component errors follow from the speed's (the direction has none). NaN where the
+        ``sqrt(x² σ_a² + σ_b² + 2 x ρ σ_a σ_b + (a dx/dtilt σ_level)²)`` with ``x`` the
+        curve's regressor and ``σ_level`` the calibration's assumed day-to-day level
+        error (``level_sigma``). NaN where the
         tilt is 90 deg or more (upside down).
     """
     if calibration is not None:
@@ -255,7 +256,16 @@ def tilt_method(
         x = np.sqrt(np.tan(tilt)) if curve == "sqrt_tan" else tilt
         sa, sb = calibration.a.se_si() or 0.0, calibration.b.se_si() or 0.0
         rho = calibration.ab_correlation or 0.0
-        systematic_se = np.sqrt(np.maximum(x**2 * sa**2 + sb**2 + 2 * x * rho * sa * sb, 0.0))
+        var = np.maximum(x**2 * sa**2 + sb**2 + 2 * x * rho * sa * sb, 0.0)
+        if calibration.level_sigma is not None:  # a day's level error moves the tilt
+            with np.errstate(divide="ignore", invalid="ignore"):
+                dx = (
+                    1.0 / (2.0 * np.cos(tilt) ** 2 * np.maximum(x, 0.05))
+                    if curve == "sqrt_tan"
+                    else np.ones_like(tilt)
+                )
+            var = var + (a * dx * calibration.level_sigma.si({})) ** 2
+        systematic_se = np.sqrt(var)
         random_se = np.where(np.isfinite(speed), calibration.residual_sigma.si(), np.nan)
     return WindEstimate(
         time=time,

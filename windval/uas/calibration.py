@@ -79,6 +79,13 @@ MIN_T_RATIO = 2.0
 
 _MODELS_NOT_CALIBRATED = "The models are not calibrated"
 
+#: Assumed day-to-day standard error of the attitude's level [deg] (IMU level, trim,
+#: payload): the tilt estimate's systematic error no single day's fit can see.  0.5 deg
+#: makes +-2 SE cover >= 90 % of the Crowe Solo's cross-day 60-s errors both ways (100 %
+#: March->June, 95 % June->March; chosen on that check, so not tested by it; on the data
+#: set's second aircraft, the "mav", it covers 100 % / 85 %): docs/estimator.md section 5.
+DEFAULT_LEVEL_SIGMA_DEG = 0.5
+
 Curve = Literal["sqrt_tan", "linear"]
 
 
@@ -830,6 +837,7 @@ def calibrate(
     average_s: float = 10.0,
     name: str | None = None,
     force: bool = False,
+    level_sigma_deg: float = DEFAULT_LEVEL_SIGMA_DEG,
 ) -> tuple[Aircraft, dict[str, object]]:
     """Calibrate an aircraft from a hover beside a reference anemometer.
 
@@ -852,6 +860,9 @@ def calibrate(
         Keep a tilt fit that is not significant (:meth:`TiltFit.weakness`): its source
         then says so, and :func:`windval.uas.wind.estimate_wind` warns with every tilt
         estimate made with it.
+    level_sigma_deg : float
+        Assumed day-to-day level error [deg] (:data:`DEFAULT_LEVEL_SIGMA_DEG`), written as
+        ``tilt_calibration.level_sigma`` and listed among the assumptions.
 
     Returns
     -------
@@ -918,6 +929,11 @@ def calibrate(
         if fit.a_se > 0 and fit.b_se > 0
         else None,
         max_tilt=Quantity(value=float(np.degrees(np.nanmax(tilt))), units="deg"),
+        level_sigma=Quantity(
+            value=float(level_sigma_deg),
+            units="deg",
+            note="assumed day-to-day level error (systematic)",
+        ),
         **_climb_envelope(climb),
     )
     new = aircraft.model_copy(
@@ -997,6 +1013,8 @@ def calibrate(
         "one tilt-to-wind gain at every ascent rate (the calibration data's climb rates "
         "only are covered: outside them the tilt estimate is flagged outside_envelope)",
         "the observer tuning and measurement noise of the base",
+        f"a day-to-day level error of {level_sigma_deg:g} deg (one sigma), in the tilt "
+        "method's systematic standard error: one day's data cannot measure it",
     ]
     if curve == "sqrt_tan":
         assumed.append(
@@ -1374,6 +1392,7 @@ def calibrate_flights(
     average_s: float = 10.0,
     name: str | None = None,
     force: bool = False,
+    level_sigma_deg: float = DEFAULT_LEVEL_SIGMA_DEG,
 ) -> tuple[Aircraft, dict[str, object]]:
     """Calibrate an aircraft from many flights, each on its own clock and reference.
 
@@ -1393,7 +1412,7 @@ def calibrate_flights(
         Base descriptor.
     checks : sequence of Flight
         Other flights: the same metrics with the calibration of all ``flights``.
-    curve, average_s, name, force
+    curve, average_s, name, force, level_sigma_deg
         As for :func:`calibrate`.
 
     Returns
@@ -1422,8 +1441,9 @@ def calibrate_flights(
     # the pooled fit: the descriptor through calibrate() on the concatenated flights
     state, ref = _concatenated(flights, tables, average_s)
     new, report = calibrate(
-        state, ref, aircraft, curve=curve, average_s=average_s, name=name, force=force
-    )
+        state, ref, aircraft, curve=curve, average_s=average_s, name=name, force=force,
+        level_sigma_deg=level_sigma_deg,
+    )  # fmt: skip
     report["notes"] = notes
     report["flights"] = {
         f.name: {k: int((t["kind"] == k).sum()) for k in _USED_KINDS}
