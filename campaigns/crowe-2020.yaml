@@ -2,9 +2,15 @@
 # De Wekker 2020, Sensors 20(19) 5638; data: asthecroweflies/drone_ml_wind_estimation).
 # The files are the authors' 1 Hz exports: the Solo's roll and pitch (no heading, no
 # velocity) and the sonic's speed and direction, time-matched in each row
-# (docs/uas-logs.md, presets crowe2020_solo).  With no heading the wind direction cannot be
-# estimated; the tilt method gives speed, calibrated against the sonic on the *other* day
-# and compared on this one, both ways.
+# (docs/uas-logs.md, presets crowe2020_solo).  The files have no heading column, but they do
+# carry directions: the sonic's (sonic_wind_dir, read as the reference direction) and the
+# authors' own Solo direction (solo_wind_dir), which equals the tilt azimuth at heading 0
+# (north) on 96 % of the Solo's rows (2428 March, 2300 June; the mav's March file: 10 %).
+# This campaign still compares speed only: the preset does not read that implied heading
+# yet (issue 17, item 4, left open: a hover estimate with a direction but no height is
+# refused by the fused grid).  The tilt method gives speed, calibrated against the sonic on
+# the *other* day and compared on this one, both ways; cross-day numbers and the standard
+# error's coverage: docs/estimator.md section 5.
 #
 #   windval campaign campaigns/crowe-2020.yaml --data ../shared/samples/uas/crowe2020_solo_sonic
 #
