@@ -96,3 +96,43 @@ def test_reference_count_must_match(pieces, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "2 --reference files for 3 logs" in err[0]
     assert not (tmp_path / "x.yaml").exists()
+
+
+def test_directions_from_the_heading_the_export_implies(pieces, tmp_path):
+    # Issue 17, directions: the Crowe Solo export has no heading column, but its own
+    # direction (solo_wind_dir) is the lean azimuth at heading 0 on 96 % of its rows; a
+    # user mapping reads that heading (north) and the sonic's direction is the reference's.
+    mapping = tmp_path / "heading.yaml"
+    mapping.write_text("columns:\n  attitude.yaw: {column: solo_wind_dir, scale: 0.0}\n")
+    js = tmp_path / "d.json"
+    out = str(tmp_path / "d.yaml")
+    args = ["-q", "calibrate", *map(str, pieces["mar"]), "-o", out, *RELATIVE,
+            "--option", f"mapping={mapping}", "--average", "60", "--json", str(js)]  # fmt: skip
+    assert main(args) == 0
+    got = json.loads(js.read_text())["leave_one_flight_out"]["tilt"]["hover"]["direction_rmse"]
+    # by hand: the lean azimuth of each 60-s window's mean attitude against the window's
+    # vector-mean sonic direction (windows above 1 m/s)
+    diffs = []
+    for p in pieces["mar"]:
+        x = pd.read_csv(p)
+        ref = x["sonic_wind"]
+        d = np.radians(x["sonic_wind_dir"])
+        df = pd.DataFrame(
+            {
+                "roll": np.radians(x["solo_roll"]),
+                "pitch": np.radians(x["solo_pitch"]),
+                "wn": -ref * np.cos(d),
+                "we": -ref * np.sin(d),
+                "s": ref,
+                "w": (x["t"] // 60).astype(int),
+            }
+        ).dropna()
+        g = df.groupby("w")
+        m = g.mean()[g.size() >= 30]
+        est = np.degrees(np.arctan2(np.sin(m["roll"]), -np.cos(m["roll"]) * np.sin(m["pitch"])))
+        obs = np.degrees(np.arctan2(-m["we"], -m["wn"]))
+        dd = (est - obs + 180) % 360 - 180
+        diffs.append(dd[m["s"] > 1.0])
+    dd = pd.concat(diffs)
+    assert got == pytest.approx(np.sqrt(np.mean(dd**2)), abs=1.0)
+    assert 3.0 < got < 15.0  # the March hovers: 7.6 deg
