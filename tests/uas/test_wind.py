@@ -215,7 +215,7 @@ def test_axis_gains_recover_a_known_truth(solo):
     cal = apply_axis_gains(solo, gains, note="test")
     k_cal = steady_tilt_gains(linear_model(cal, 0.0))
     assert k_cal.k_x == pytest.approx(gains.k_x, rel=1e-9)
-    assert "X_u scaled" in cal.history[-1]
+    assert any("steady gains k_x" in h and "every ascent rate" in h for h in cal.history)
 
 
 def test_cli_calibrate_writes_a_loadable_aircraft(samples, tmp_path, capsys):

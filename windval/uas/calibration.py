@@ -43,6 +43,8 @@ import xarray as xr
 
 from windval.config.aircraft import Aircraft, Quantity, TiltCalibration
 from windval.errors import ConfigError, DataError
+from windval.state.segments import segment_flight
+from windval.uas.models import linear_model, static_inversion
 
 __all__ = [
     "TiltFit",
@@ -1108,8 +1110,6 @@ def steady_state_agreement(
     a calibration's window means, over every model rate: the ``median`` and ``largest``
     relative difference (speeds below 0.5 m/s count as 0.5 m/s).
     """
-    from windval.uas.models import linear_model, static_inversion
-
     tc = aircraft.tilt_calibration
     th, ph = block_average(ts, pitch, roll, window=average_s)
     trim = aircraft.conventions.attitude_trim
@@ -1210,8 +1210,6 @@ def _segment_kinds(state: xr.Dataset) -> tuple[np.ndarray, str | None]:
     landing, translation, excitation, on the ground), from
     :func:`windval.state.segments.segment_flight`; a log without a height or a vertical
     velocity is all ``hover`` (said in the note)."""
-    from windval.state.segments import segment_flight
-
     t = state["time"].values
     has_vertical = any(
         v in state and np.isfinite(state[v].values).sum() > 2 for v in ("height", "velocity_down")
@@ -1316,8 +1314,6 @@ def _tilt_windows(fit: TiltFit, w: pd.DataFrame) -> pd.DataFrame:
 
 def _model_windows(aircraft: Aircraft, w: pd.DataFrame) -> pd.DataFrame | None:
     """The steady inversion on window means (needs heading and ground velocity)."""
-    from windval.uas.models import linear_model, static_inversion
-
     need = w[["cos_yaw", "sin_yaw", "vn", "ve"]].to_numpy()
     if not np.isfinite(need).all(axis=1).any():
         return None
