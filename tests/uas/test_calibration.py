@@ -17,6 +17,7 @@ from windval.uas.calibration import (
     aligned_tilt_and_reference,
     apply_attitude_trim,
     apply_axis_gains,
+    block_average,
     calibrate,
     calibration_transfer,
     effective_sample_factor,
@@ -116,7 +117,7 @@ def test_axis_gain_offsets_become_the_trim(solo):
     trim = new.conventions.attitude_trim
     assert trim["theta"].value == pytest.approx(np.degrees(gains.theta_trim))
     assert trim["phi"].se == pytest.approx(np.degrees(gains.phi_trim_se))
-    assert "attitude trim" in new.history[-2]
+    assert "attitude trim" in new.history[-1] and "steady gains" in new.history[-2]
 
 
 def _crowe(samples, name, **options):
@@ -186,23 +187,34 @@ def test_calibrate_refuses_a_fit_that_is_not_significant(samples, solo):
     assert est.attrs["aircraft_warning"].startswith("Tilt calibration not significant: a = -1.9")
 
 
-def test_a_significant_tilt_calibration_carries_only_the_models_warning(samples, solo):
-    # Finding 7: calibrate copied the base's "calibrate first" warning. The Crowe files
-    # have no heading: the tilt curve is calibrated, the models (DRBWindPro) are not.
+def test_a_tilt_only_calibration_calibrates_the_models_too_and_says_what_is_assumed(samples, solo):
+    # Issue 17: a tilt-only calibration (the Crowe files have no heading) left the models
+    # at the published gains (5.7-8.2 m/s per rad, 10x the Solo's real 57): DRBWindPro and
+    # the steady inversion disagreed with the tilt method about the same aircraft.  Now
+    # the models get the linear tilt fit's slope at every rate (isotropic) and the file
+    # says which parts are calibrated and which assumed.
     march, march_ref = _crowe(samples, "data_032620-concat-solo.csv")
-    new, report = calibrate(march, march_ref, solo)
+    new, report = calibrate(march, march_ref, solo, curve="linear")
     assert report["tilt_weakness"] is None and report["tilt"].a > 10 * report["tilt"].a_se
     assert report["axis_gains"] is None
-    assert new.warning.startswith("The models are not calibrated: this descriptor's")
-    assert new.warning.endswith(solo.warning)
-    again, _ = calibrate(march, march_ref, new)  # not nested twice
-    assert again.warning == new.warning
-    assert "aircraft_warning" not in estimate_wind(march, new, "tilt").attrs
+    assert new.warning is None  # the published gains' warning: the models are calibrated
+    tc = new.tilt_calibration
+    assert any("isotropic" in c for c in tc.calibrated)
+    assert any("X_theta" in a and "not identified" in a for a in tc.assumed)
+    for rate in new.ascent_rates:
+        g = steady_tilt_gains(linear_model(new, rate))
+        assert g.k_x == pytest.approx(report["tilt"].a, rel=1e-9)
+        assert g.k_y == pytest.approx(-report["tilt"].a, rel=1e-9)
+    # the models reproduce the tilt curve on every calibration window
+    assert report["steady_state_agreement"]["median"] < 0.02
+    assert report["steady_state_agreement"]["largest"] < 0.10
+    again, _ = calibrate(march, march_ref, new)
+    assert again.warning is None
     bin344 = windval.open_dataset(
         samples / "uas/ardupilot_bin/copter-3.4.4rc1_pixhawk1_althold_2016-12-23.bin"
     )
     model = estimate_wind(bin344, new, "drbwindpro")
-    assert model.attrs["aircraft_warning"].startswith("The models are not calibrated")
+    assert "aircraft_warning" not in model.attrs
 
 
 @pytest.mark.parametrize(
@@ -218,3 +230,28 @@ def test_calibrate_refuses_windows_without_two_samples(samples, solo, average_s,
     march, march_ref = _crowe(samples, "data_032620-concat-solo.csv")
     with pytest.raises(ConfigError, match=match):
         calibrate(march, march_ref, solo, average_s=average_s)
+
+
+@pytest.mark.parametrize(("fit_on", "check_on"), [("mar", "jun"), ("jun", "mar")])
+def test_tilt_standard_error_covers_the_cross_day_errors(samples, solo, fit_on, check_on):
+    # Issue 17: the tilt method had no SE. Calibrated at 60 s on one Crowe day, checked on
+    # the other: +-2 SE (random: the fit's residual scatter; systematic: the parameter
+    # covariance and the assumed 0.5 deg day-to-day level) covers >= 90 % of the 60-s
+    # errors both ways. The level SE was chosen on this check (docs/estimator.md 5).
+    days = {
+        "mar": _crowe(samples, "data_032620-concat-solo.csv"),
+        "jun": _crowe(samples, "drone_and_sonic_data_060320-concat-solo.csv", utc_offset=0),
+    }
+    new, _ = calibrate(*days[fit_on], solo, curve="linear", average_s=60.0)
+    state, ref = days[check_on]
+    est = estimate_wind(state, new, "tilt")
+    ts, _, ref_speed, _ = aligned_tilt_and_reference(state, ref)
+    speed, rand, sys_, r = block_average(
+        ts, est["wind_speed"].values, est["wind_speed_standard_error"].values,
+        est["wind_speed_systematic_error"].values, ref_speed, window=60.0,
+    )  # fmt: skip
+    err = speed - r
+    se = np.hypot(rand, sys_)
+    assert err.size > 30
+    assert np.mean(np.abs(err) <= 2 * se) >= 0.9
+    assert np.sqrt(np.mean(err**2)) > 0.4  # the target the cross-day bias does not allow

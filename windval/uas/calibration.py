@@ -32,6 +32,7 @@ All functions are pure (no file access); ``windval calibrate`` wraps them.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -42,6 +43,8 @@ import xarray as xr
 
 from windval.config.aircraft import Aircraft, Quantity, TiltCalibration
 from windval.errors import ConfigError, DataError
+from windval.state.segments import segment_flight
+from windval.uas.models import linear_model, static_inversion
 
 __all__ = [
     "TiltFit",
@@ -52,6 +55,8 @@ __all__ = [
     "tilt_speed",
     "fit_axis_gains",
     "apply_axis_gains",
+    "set_model_gains",
+    "steady_state_agreement",
     "calibrate",
     "evaluate_tilt",
     "aligned_tilt_and_reference",
@@ -59,6 +64,10 @@ __all__ = [
     "fit_attitude_trim",
     "apply_attitude_trim",
     "calibration_transfer",
+    "Flight",
+    "calibrate_flights",
+    "calibration_summary",
+    "CLIMB_BINS",
     "effective_sample_factor",
     "slope_weakness",
     "tilt_calibration_weakness",
@@ -71,6 +80,13 @@ __all__ = [
 MIN_T_RATIO = 2.0
 
 _MODELS_NOT_CALIBRATED = "The models are not calibrated"
+
+#: Assumed day-to-day standard error of the attitude's level [deg] (IMU level, trim,
+#: payload): the tilt estimate's systematic error no single day's fit can see.  0.5 deg
+#: makes +-2 SE cover >= 90 % of the Crowe Solo's cross-day 60-s errors both ways (100 %
+#: March->June, 95 % June->March; chosen on that check, so not tested by it; on the data
+#: set's second aircraft, the "mav", it covers 100 % / 85 %): docs/estimator.md section 5.
+DEFAULT_LEVEL_SIGMA_DEG = 0.5
 
 Curve = Literal["sqrt_tan", "linear"]
 
@@ -112,6 +128,7 @@ class TiltFit:
     a_se_white: float = float("nan")
     b_se_white: float = float("nan")
     n_effective: float = float("nan")
+    ab_cov: float = float("nan")
 
     def weakness(self) -> str | None:
         """Why the fit is not significant (:func:`slope_weakness` of ``a``), else None."""
@@ -379,6 +396,7 @@ def fit_tilt_curve(
         a_se_white=float(np.sqrt(white[0, 0])),
         b_se_white=float(np.sqrt(white[1, 1])),
         n_effective=fit["n_effective"],
+        ab_cov=float(cov[0, 1]),
     )
 
 
@@ -475,50 +493,97 @@ def _trim_of(fit: dict[str, object]) -> tuple[float, float]:
     return float(-c / k), float(np.sqrt(max(var, 0.0)))
 
 
+def set_model_gains(
+    aircraft: Aircraft,
+    k_x: float,
+    k_y: float,
+    *,
+    k_x_se: float | None,
+    k_y_se: float | None,
+    note: str,
+) -> Aircraft:
+    """Set every rate's ``X_u`` and ``Y_v`` so that each model's steady gains *are* the
+    calibrated ones.
+
+    One truth per aircraft: the calibration measured one tilt-to-wind relation, so every
+    ascent-rate model gets it, in the descriptor's velocity frame (``body``:
+    ``X_θ/X_u + V_zeq = k_x``, ``Y_φ/Y_v − V_zeq = k_y``; ``heading``: ``X_θ/X_u = k_x``).
+    Scaling each rate's published ratio by the hover's factor would keep the published
+    rate-to-rate differences (5.7 to 8.2 m/s per rad for the Solo's k_x), which no
+    calibration measured. ``X_θ``, ``Y_φ`` and every other derivative stay as they were
+    (assumed, not calibrated): at steady state only the ratios matter.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+        The base descriptor.
+    k_x, k_y : float
+        Calibrated steady gains [m/s per rad] (``k_x > 0``, ``k_y < 0``).
+    k_x_se, k_y_se : float or None
+        Their standard errors [m/s per rad], carried to ``X_u``/``Y_v`` relatively.
+    note : str
+        Recorded in the history.
+
+    Returns
+    -------
+    Aircraft
+    """
+    body = aircraft.conventions.frame == "body"
+    new = aircraft
+    changed = []
+    for rate in aircraft.ascent_rates:
+        p = aircraft.parameters(rate)
+        for name, num, k, k_se, shift in (
+            ("X_u", "X_theta", k_x, k_x_se, -rate),
+            ("Y_v", "Y_phi", k_y, k_y_se, rate),
+        ):
+            target = k + (shift if body else 0.0)
+            if target == 0 or num not in p:
+                raise DataError(f"{aircraft.name}: no steady gain {k:.3g} at {rate:g} m/s")
+            old = p[name]
+            factor = old.si() / old.value if old.value else 1.0  # units of the old entry
+            value = p[num].si() / target / factor
+            se = abs(value) * k_se / abs(k) if k_se is not None and np.isfinite(k_se) else None
+            new = new.with_parameter(rate, name, value, se=se)
+            changed.append(f"{name}({rate:g}) {old.value:.4g} -> {value:.4g}")
+    return new.model_copy(
+        update={
+            "history": [
+                *new.history,
+                f"{note}: steady gains k_x {k_x:.4g}, k_y {k_y:.4g} m/s/rad at every ascent "
+                f"rate ({'; '.join(changed)}); X_theta, Y_phi and the attitude, plunge and "
+                "yaw derivatives are the base's (assumed, not calibrated)",
+            ]
+        }
+    )
+
+
 def apply_axis_gains(aircraft: Aircraft, gains: AxisGains, *, note: str) -> Aircraft:
-    """Scale every rate's ``X_u`` and ``Y_v`` so the steady gains match the fitted ones.
+    """Give every rate's model the fitted steady gains, and the offsets as the trim.
 
     Parameters
     ----------
     aircraft : Aircraft
         The base descriptor.
     gains : AxisGains
-        Fitted at hover; the same relative scale is applied at every ascent rate.
+        Fitted gains; every ascent rate gets the same (:func:`set_model_gains`).
     note : str
         Recorded in the new descriptor's history.
 
     Returns
     -------
     Aircraft
-        A new descriptor (``X_θ``, ``Y_φ`` unchanged).
+        A new descriptor (``X_u``, ``Y_v`` changed; ``X_θ``, ``Y_φ`` unchanged).
     """
-    hover = aircraft.parameters(min(aircraft.ascent_rates, key=abs))
-    k_x0 = hover["X_theta"].value / hover["X_u"].value
-    k_y0 = hover["Y_phi"].value / hover["Y_v"].value
-    s_x, s_y = gains.k_x / k_x0, gains.k_y / k_y0
-    new = aircraft
-    for rate in aircraft.ascent_rates:
-        p = aircraft.parameters(rate)
-        for name, scale, k_se, k in (
-            ("X_u", s_x, gains.k_x_se, gains.k_x),
-            ("Y_v", s_y, gains.k_y_se, gains.k_y),
-        ):
-            value = p[name].value / scale
-            se = abs(value) * k_se / abs(k) if k else None
-            new = new.with_parameter(rate, name, value, se=se)
+    new = set_model_gains(
+        aircraft, gains.k_x, gains.k_y, k_x_se=gains.k_x_se, k_y_se=gains.k_y_se,
+        note=f"{note} (fitted k_x {gains.k_x:.3g}±{gains.k_x_se:.2g}, k_y "
+        f"{gains.k_y:.3g}±{gains.k_y_se:.2g} m/s/rad from {gains.n} windows)",
+    )  # fmt: skip
     if np.isfinite(gains.theta_trim_se) and np.isfinite(gains.phi_trim_se):
         new = _with_trim(new, gains.theta_trim, gains.phi_trim, gains.theta_trim_se,
                          gains.phi_trim_se, note)  # fmt: skip
-    return new.model_copy(
-        update={
-            "history": [
-                *new.history,
-                f"{note}: X_u scaled by 1/{s_x:.4g}, Y_v by 1/{s_y:.4g} (fitted k_x "
-                f"{gains.k_x:.3g}±{gains.k_x_se:.2g}, k_y {gains.k_y:.3g}±{gains.k_y_se:.2g} "
-                f"m/s/rad from {gains.n} windows)",
-            ]
-        }
-    )
+    return new
 
 
 def _with_trim(
@@ -774,6 +839,7 @@ def calibrate(
     average_s: float = 10.0,
     name: str | None = None,
     force: bool = False,
+    level_sigma_deg: float = DEFAULT_LEVEL_SIGMA_DEG,
 ) -> tuple[Aircraft, dict[str, object]]:
     """Calibrate an aircraft from a hover beside a reference anemometer.
 
@@ -796,6 +862,9 @@ def calibrate(
         Keep a tilt fit that is not significant (:meth:`TiltFit.weakness`): its source
         then says so, and :func:`windval.uas.wind.estimate_wind` warns with every tilt
         estimate made with it.
+    level_sigma_deg : float
+        Assumed day-to-day level error [deg] (:data:`DEFAULT_LEVEL_SIGMA_DEG`), written as
+        ``tilt_calibration.level_sigma`` and listed among the assumptions.
 
     Returns
     -------
@@ -848,11 +917,26 @@ def calibrate(
     )
     if weak:
         source = f"NOT SIGNIFICANT ({weak}), kept by force; {source}"
+    lin = fit if curve == "linear" else fit_tilt_curve(ts, tilt, ref_speed, average_s=average_s,
+                                                        curve="linear")  # fmt: skip
+    climb = _climb_of(uas, ts)
     tc = TiltCalibration(
         curve=fit.curve,
         a=Quantity(value=fit.a, se=fit.a_se, units="m/s" if curve == "sqrt_tan" else "m/s/rad"),
         b=Quantity(value=fit.b, se=fit.b_se, units="m/s"),
         source=source,
+        average_s=float(average_s),
+        residual_sigma=Quantity(value=fit.rmse, units="m/s"),
+        ab_correlation=float(np.clip(fit.ab_cov / (fit.a_se * fit.b_se), -1, 1))
+        if fit.a_se > 0 and fit.b_se > 0
+        else None,
+        max_tilt=Quantity(value=float(np.degrees(np.nanmax(tilt))), units="deg"),
+        level_sigma=Quantity(
+            value=float(level_sigma_deg),
+            units="deg",
+            note="assumed day-to-day level error (systematic)",
+        ),
+        **_climb_envelope(climb),
     )
     new = aircraft.model_copy(
         update={
@@ -861,10 +945,11 @@ def calibrate(
             "history": [*aircraft.history, f"tilt calibration {source}"],
         }
     )
-    report: dict[str, object] = {"tilt": fit, "tilt_weakness": weak}
+    report: dict[str, object] = {"tilt": fit, "tilt_weakness": weak, "linear": lin}
     have_axes = all(v in uas for v in ("platform_yaw", "velocity_north", "velocity_east")) and (
         "wind_from_direction" in reference
     )
+    gains = None
     if have_axes:
         d = np.radians(_on_uas_time(ts, tr, reference["wind_from_direction"].values, degrees=True))
         wn, we = -ref_speed * np.cos(d), -ref_speed * np.sin(d)
@@ -881,7 +966,6 @@ def calibrate(
                 average_s=average_s,
             )
         except DataError as exc:  # e.g. no reference direction: keep the tilt calibration
-            report["axis_gains"] = None
             report["axis_gains_skipped"] = exc.message
         else:
             hover = aircraft.parameters(min(aircraft.ascent_rates, key=abs))
@@ -893,31 +977,153 @@ def calibrate(
                 w for k, v, se, k0 in tests if (w := slope_weakness(k, v, se, sign=np.sign(k0)))
             ]
             if weak_gains:
-                report["axis_gains"] = None
+                gains = None
                 report["axis_gains_skipped"] = (
                     "the axis gains are not significant (" + "; ".join(weak_gains) + ")"
                 )
-            else:
-                new = apply_axis_gains(new, gains, note="axis gains fitted against the reference")
-                report["axis_gains"] = gains
     else:
-        report["axis_gains"] = None
         report["axis_gains_skipped"] = (
             "the log has no heading or velocity, or the reference no direction"
         )
-    if report["axis_gains"] is not None:
-        warning = None  # the models' tilt-to-wind gains are calibrated now
-    elif aircraft.warning and aircraft.warning.startswith(_MODELS_NOT_CALIBRATED):
-        warning = aircraft.warning  # calibrated again, tilt only: the same models
-    elif aircraft.warning:
-        warning = (
-            f"{_MODELS_NOT_CALIBRATED}: this descriptor's calibration fitted the tilt "
-            f"curve only (for the tilt method; {report['axis_gains_skipped']}), so the "
-            f"model methods use {aircraft.name}'s gains. " + aircraft.warning
-        )
+    report["axis_gains"] = gains
+    lin_weak = lin.weakness()
+    if gains is not None:
+        new = apply_axis_gains(new, gains, note="axis gains fitted against the reference")
+        calibrated = [
+            "k_x, k_y (steady tilt-to-wind gains per axis, heading frame; X_u and Y_v of "
+            "every ascent-rate model set from them)",
+            "attitude_trim (from the axis fits' offsets)",
+            f"tilt_calibration ({fit.curve} curve of the tilt magnitude)",
+        ]
+    elif lin_weak:
+        calibrated = [f"tilt_calibration ({fit.curve} curve, NOT SIGNIFICANT, kept by force)"]
     else:
-        warning = None
-    return new.model_copy(update={"warning": warning}), report
+        new = _isotropic_models(new, lin, ts, roll, pitch, average_s)
+        calibrated = [
+            f"tilt_calibration ({fit.curve} curve of the tilt magnitude)",
+            f"k_x = -k_y = {lin.a:.4g} m/s/rad (the linear tilt fit's slope; isotropic, as "
+            "the data hold no per-axis wind; X_u and Y_v of every ascent-rate model set "
+            "from it)",
+            "attitude_trim (the linear fit's offset b carried as a trim along the "
+            "calibration's mean lean direction: exact while the aircraft leans the same way "
+            "relative to its nose)",
+        ]
+    assumed = [
+        "X_theta, Y_phi (so the drag time constants 1/|X_u|, 1/|Y_v|) and the attitude "
+        "(M_*, L_*), plunge (Z_*) and yaw (N_*) derivatives: the base "
+        f"{aircraft.name}'s, not identified (no system identification manoeuvres)",
+        "one tilt-to-wind gain at every ascent rate (the calibration data's climb rates "
+        "only are covered: outside them the tilt estimate is flagged outside_envelope)",
+        "the observer tuning and measurement noise of the base",
+        f"a day-to-day level error of {level_sigma_deg:g} deg (one sigma), in the tilt "
+        "method's systematic standard error: one day's data cannot measure it",
+    ]
+    if curve == "sqrt_tan":
+        assumed.append(
+            "the model methods use the linear relation (speed = a tilt + b); the tilt "
+            "method's sqrt_tan curve matches it near the calibration's mean wind only"
+        )
+    new.tilt_calibration.calibrated[:] = calibrated
+    new.tilt_calibration.assumed[:] = assumed
+    report["calibrated"], report["assumed"] = calibrated, assumed
+    report["steady_state_agreement"] = steady_state_agreement(new, ts, roll, pitch, average_s)
+    if gains is None and lin_weak:
+        # a forced, insignificant fit is no gain for the models: they keep the base's, and
+        # its warning, saying so
+        report["axis_gains_skipped"] = f"the linear tilt slope is not significant ({lin_weak})"
+        warning = aircraft.warning
+        if warning and not warning.startswith(_MODELS_NOT_CALIBRATED):
+            warning = (
+                f"{_MODELS_NOT_CALIBRATED}: the tilt fit of this descriptor is not "
+                f"significant, so the model methods use {aircraft.name}'s gains. " + warning
+            )
+        return new.model_copy(update={"warning": warning}), report
+    # the models are calibrated now (axis gains, or the isotropic tilt gain): the base's
+    # warning about its published gains no longer applies
+    return new.model_copy(update={"warning": None}), report
+
+
+def _climb_of(uas: xr.Dataset, ts: np.ndarray) -> np.ndarray | None:
+    """Climb rate [m/s, up] of the state, smoothed over 5 s, or None without one."""
+    if "height" in uas and np.isfinite(uas["height"].values).sum() > 2:
+        h = pd.Series(uas["height"].values.astype(float)).interpolate(limit_area="inside")
+        c = np.gradient(h.to_numpy(), ts)
+    elif "velocity_down" in uas and np.isfinite(uas["velocity_down"].values).any():
+        c = -uas["velocity_down"].values.astype(float)
+    else:
+        return None
+    n = max(1, int(round(5.0 / max(_median_step(ts), 1e-9))))
+    return pd.Series(c).rolling(n, center=True, min_periods=1).mean().to_numpy()
+
+
+def _climb_envelope(climb: np.ndarray | None) -> dict[str, Quantity]:
+    """The calibration data's climb-rate range (2nd to 98th percentile, widened by
+    0.25 m/s as the published envelope is); a log without a vertical speed is taken as a
+    hover (the Crowe exports), said in the note."""
+    if climb is None or not np.isfinite(climb).any():
+        note = "no vertical speed in the calibration data: taken as a hover"
+        lo = hi = 0.0
+    else:
+        lo, hi = (float(v) for v in np.nanpercentile(climb, [2, 98]))
+        note = "2nd-98th percentile of the calibration data's smoothed climb rate"
+    return {
+        "climb_rate_min": Quantity(value=round(lo - 0.25, 3), units="m/s", note=note),
+        "climb_rate_max": Quantity(value=round(hi + 0.25, 3), units="m/s", note=note),
+    }
+
+
+def _isotropic_models(
+    aircraft: Aircraft,
+    lin: TiltFit,
+    ts: np.ndarray,
+    roll: np.ndarray,
+    pitch: np.ndarray,
+    average_s: float,
+) -> Aircraft:
+    """Models that reproduce the linear tilt relation ``speed = a·tilt + b`` at steady state.
+
+    Every rate gets ``k_x = a``, ``k_y = -a``; the offset ``b`` becomes an attitude trim
+    along the mean lean direction ``e`` of the calibration windows (``(θ, φ)`` unit vector):
+    ``trim = -(b/a)·e``, so that ``a·|(θ, φ) − trim| = a·tilt + b`` for leans along ``e``.
+    """
+    new = set_model_gains(
+        aircraft, lin.a, -lin.a, k_x_se=lin.a_se, k_y_se=lin.a_se,
+        note="isotropic steady gains from the linear tilt fit",
+    )  # fmt: skip
+    th, ph = block_average(ts, pitch, roll, window=average_s)
+    norm = np.hypot(th, ph)
+    ok = norm > 0
+    e = np.array([np.mean(th[ok] / norm[ok]), np.mean(ph[ok] / norm[ok])])
+    e /= np.hypot(*e)
+    offset = -lin.b / lin.a
+    offset_se = lin.b_se / lin.a
+    return _with_trim(
+        new, offset * e[0], offset * e[1], abs(offset_se * e[0]), abs(offset_se * e[1]),
+        f"the tilt fit's offset b = {lin.b:.3f} m/s along the mean lean direction",
+    )  # fmt: skip
+
+
+def steady_state_agreement(
+    aircraft: Aircraft, ts: np.ndarray, roll: np.ndarray, pitch: np.ndarray, average_s: float
+) -> dict[str, float]:
+    """How far the models' steady inversion (no ground velocity) is from the tilt curve on
+    a calibration's window means, over every model rate: the ``median`` and ``largest``
+    relative difference (speeds below 0.5 m/s count as 0.5 m/s).
+    """
+    tc = aircraft.tilt_calibration
+    th, ph = block_average(ts, pitch, roll, window=average_s)
+    trim = aircraft.conventions.attitude_trim
+    th0 = trim["theta"].si({}) if "theta" in trim else 0.0
+    ph0 = trim["phi"].si({}) if "phi" in trim else 0.0
+    tilt_speed_ = np.maximum(tilt_speed(tc, tilt_angle(ph, th)), 0.0)
+    rel = []
+    for rate in aircraft.ascent_rates:
+        model = linear_model(aircraft, rate)
+        zero = np.zeros_like(th)
+        wx, wy, _ = static_inversion(model, th - th0, ph - ph0, zero, zero)
+        rel.append(np.abs(np.hypot(wx, wy) - tilt_speed_) / np.maximum(tilt_speed_, 0.5))
+    r = np.concatenate(rel) if rel else np.array([np.nan])
+    return {"median": float(np.median(r)), "largest": float(np.max(r))}
 
 
 def calibration_transfer(
@@ -981,3 +1187,405 @@ def calibration_transfer(
                     }
                 )
     return pd.DataFrame(rows)
+
+
+#: Vertical-speed bins of the per-kind fits [m/s, up]: hover is |climb| < 0.5.
+CLIMB_BINS = (-4.0, -3.0, -2.0, -1.0, -0.5, 0.5, 1.0, 2.0, 3.0, 4.0)
+#: Fewest windows a vertical-speed bin needs for a fit of its own.
+MIN_BIN_WINDOWS = 12
+_USED_KINDS = ("hover", "climb", "descent")
+
+
+@dataclass
+class Flight:
+    """One flight of a multi-flight calibration: its state, reference and name."""
+
+    name: str
+    state: xr.Dataset
+    reference: xr.Dataset
+
+
+def _segment_kinds(state: xr.Dataset) -> tuple[np.ndarray, str | None]:
+    """Per sample: ``hover``, ``climb``, ``descent`` or ``""`` (not used: take-off,
+    landing, translation, excitation, on the ground), from
+    :func:`windval.state.segments.segment_flight`; a log without a height or a vertical
+    velocity is all ``hover`` (said in the note)."""
+    t = state["time"].values
+    has_vertical = any(
+        v in state and np.isfinite(state[v].values).sum() > 2 for v in ("height", "velocity_down")
+    )
+    if not has_vertical:
+        return np.full(t.size, "hover", dtype=object), (
+            "no height or vertical velocity: every sample taken as hover (the segments "
+            "could not be told apart)"
+        )
+    kinds = np.full(t.size, "", dtype=object)
+    for row in segment_flight(state).itertuples():
+        if row.kind in _USED_KINDS:
+            kinds[(t >= row.start) & (t <= row.end)] = row.kind
+    return kinds, None
+
+
+def _window_table(flight: Flight, average_s: float) -> pd.DataFrame:
+    """Window means of one flight, on its own clock: tilt, attitude, heading vector,
+    climb rate, reference speed and wind components, ground velocity, segment kind."""
+    ts, tr, ref_speed, tilt = aligned_tilt_and_reference(flight.state, flight.reference)
+    st = flight.state
+    kinds, note = _segment_kinds(st)
+    roll = np.radians(st["platform_roll"].values.astype(float))
+    pitch = np.radians(st["platform_pitch"].values.astype(float))
+    nan = np.full(ts.size, np.nan)
+    yaw = np.radians(st["platform_yaw"].values.astype(float)) if "platform_yaw" in st else nan
+    climb = _climb_of(st, ts)
+    climb = nan if climb is None else climb
+    if "wind_from_direction" in flight.reference:
+        d = np.radians(
+            _on_uas_time(ts, tr, flight.reference["wind_from_direction"].values, degrees=True)
+        )
+    else:
+        d = nan
+    rn, re_ = -ref_speed * np.cos(d), -ref_speed * np.sin(d)
+    vn = st["velocity_north"].values.astype(float) if "velocity_north" in st else nan
+    ve = st["velocity_east"].values.astype(float) if "velocity_east" in st else nan
+    vd = st["velocity_down"].values.astype(float) if "velocity_down" in st else nan
+    idx = np.floor(ts / average_s).astype(np.int64)
+    df = pd.DataFrame(
+        {
+            "w": idx,
+            "tilt": tilt,
+            "roll": roll,
+            "pitch": pitch,
+            "cos_yaw": np.cos(yaw),
+            "sin_yaw": np.sin(yaw),
+            "climb": climb,
+            "speed_ref": ref_speed,
+            "wn_ref": rn,
+            "we_ref": re_,
+            "vn": vn,
+            "ve": ve,
+            "vd": vd,
+            "used": kinds != "",
+            "kind": kinds,
+            "time": st["time"].values,
+            "ts": ts,
+        }
+    )
+    df = df[df["used"] & np.isfinite(df["tilt"]) & np.isfinite(df["speed_ref"])]
+    num = df.drop(columns=["kind", "time", "used"]).groupby("w")
+    out = num.mean()
+    out["count"] = num.size()
+    out["kind"] = df.groupby("w")["kind"].agg(lambda k: k.value_counts().index[0])
+    out["time"] = df.groupby("w")["time"].min()
+    out = out[out["count"] >= max(2, 0.5 * average_s / max(_median_step(ts), 1e-9))]
+    out["flight"] = flight.name
+    out.attrs["note"] = note
+    return out.reset_index(drop=True)
+
+
+def _fit_windows(windows: pd.DataFrame, curve: Curve) -> TiltFit:
+    """:func:`fit_tilt_curve` on window means already made (window length kept)."""
+    reg = _regressor(windows["tilt"].to_numpy(), curve)  # mean of tilt, not of reg: small
+    ref = windows["speed_ref"].to_numpy()
+    if reg.size < 5:
+        raise DataError(f"only {reg.size} complete windows; need at least 5")
+    fit = _ols(reg, ref)
+    res, cov, white = fit["residual"], fit["cov"], fit["cov_white"]
+    r = float(np.corrcoef(reg, ref)[0, 1]) if np.std(reg) > 0 and np.std(ref) > 0 else float("nan")
+    return TiltFit(
+        curve=curve, a=fit["a"], b=fit["b"], a_se=float(np.sqrt(cov[0, 0])),
+        b_se=float(np.sqrt(cov[1, 1])), rmse=float(np.sqrt(np.mean(res**2))),
+        bias=float(np.mean(-res)), r=r, n=int(reg.size),
+        average_s=float(windows.attrs.get("average_s", np.nan)),
+        a_se_white=float(np.sqrt(white[0, 0])), b_se_white=float(np.sqrt(white[1, 1])),
+        n_effective=fit["n_effective"], ab_cov=float(cov[0, 1]),
+    )  # fmt: skip
+
+
+def _tilt_windows(fit: TiltFit, w: pd.DataFrame) -> pd.DataFrame:
+    """The tilt method on window means: speed, and the direction from the mean lean and
+    heading (NaN without a heading)."""
+    speed = np.maximum(tilt_speed(fit, w["tilt"].to_numpy()), 0.0)
+    az = np.arctan2(np.sin(w["roll"]), -np.cos(w["roll"]) * np.sin(w["pitch"]))
+    frm = np.arctan2(w["sin_yaw"], w["cos_yaw"]) + az
+    return pd.DataFrame(
+        {"speed": speed, "wn": -speed * np.cos(frm), "we": -speed * np.sin(frm)}, index=w.index
+    )
+
+
+def _model_windows(aircraft: Aircraft, w: pd.DataFrame) -> pd.DataFrame | None:
+    """The steady inversion on window means (needs heading and ground velocity)."""
+    need = w[["cos_yaw", "sin_yaw", "vn", "ve"]].to_numpy()
+    if not np.isfinite(need).all(axis=1).any():
+        return None
+    trim = aircraft.conventions.attitude_trim
+    th0 = trim["theta"].si({}) if "theta" in trim else 0.0
+    ph0 = trim["phi"].si({}) if "phi" in trim else 0.0
+    rates = np.array(sorted(aircraft.ascent_rates))
+    climb = np.nan_to_num(w["climb"].to_numpy())
+    idx = np.argmin(np.abs(climb[:, None] - rates[None, :]), axis=1)
+    c, s = w["cos_yaw"].to_numpy(), w["sin_yaw"].to_numpy()
+    vx = c * w["vn"] + s * w["ve"]
+    vy = -s * w["vn"] + c * w["ve"]
+    wx, wy = np.full(len(w), np.nan), np.full(len(w), np.nan)
+    for i in np.unique(idx):
+        sel = idx == i
+        m = linear_model(aircraft, float(rates[i]))
+        wx[sel], wy[sel], _ = static_inversion(
+            m, w["pitch"].to_numpy()[sel] - th0, w["roll"].to_numpy()[sel] - ph0,
+            vx.to_numpy()[sel], vy.to_numpy()[sel],
+        )  # fmt: skip
+    wn, we = c * wx - s * wy, s * wx + c * wy
+    return pd.DataFrame({"speed": np.hypot(wn, we), "wn": wn, "we": we}, index=w.index)
+
+
+def _metrics(est: pd.DataFrame, w: pd.DataFrame) -> dict[str, float | int]:
+    """``n``, ``speed_rmse``, ``speed_mbe`` (estimate − reference), ``r`` and
+    ``direction_rmse`` [deg] (wrapped differences; NaN where either has no direction)."""
+    e = est["speed"].to_numpy()
+    ref = w["speed_ref"].to_numpy()
+    ok = np.isfinite(e) & np.isfinite(ref)
+    err = e[ok] - ref[ok]
+    d_est = np.degrees(np.arctan2(-est["we"], -est["wn"]))
+    d_ref = np.degrees(np.arctan2(-w["we_ref"], -w["wn_ref"]))
+    dd = ((d_est - d_ref + 180.0) % 360.0 - 180.0).to_numpy()
+    dd = dd[np.isfinite(dd) & ok & (ref > 1.0)]  # a direction below 1 m/s is no direction
+    r = float(np.corrcoef(e[ok], ref[ok])[0, 1]) if ok.sum() > 2 else float("nan")
+    return {
+        "n": int(ok.sum()),
+        "speed_rmse": float(np.sqrt(np.mean(err**2))) if err.size else float("nan"),
+        "speed_mbe": float(np.mean(err)) if err.size else float("nan"),
+        "r": r,
+        "direction_rmse": float(np.sqrt(np.mean(dd**2))) if dd.size else float("nan"),
+    }
+
+
+def _method_metrics(
+    fit: TiltFit, aircraft: Aircraft | None, w: pd.DataFrame
+) -> dict[str, dict[str, dict[str, float | int]]]:
+    """Per method (``tilt``; ``steady`` where heading and velocity are logged) and per
+    segment kind (and ``all``), the window metrics against the reference."""
+    ests = {"tilt": _tilt_windows(fit, w)}
+    if aircraft is not None:
+        m = _model_windows(aircraft, w)
+        if m is not None:
+            ests["steady"] = m
+    out: dict[str, dict[str, dict[str, float | int]]] = {}
+    for method, est in ests.items():
+        out[method] = {"all": _metrics(est, w)}
+        for kind in _USED_KINDS:
+            sel = (w["kind"] == kind).to_numpy()
+            if sel.any():
+                out[method][kind] = _metrics(est[sel], w[sel])
+    return out
+
+
+def calibrate_flights(
+    flights: Sequence[Flight],
+    aircraft: Aircraft,
+    *,
+    checks: Sequence[Flight] = (),
+    curve: Curve = "linear",
+    average_s: float = 10.0,
+    name: str | None = None,
+    force: bool = False,
+    level_sigma_deg: float = DEFAULT_LEVEL_SIGMA_DEG,
+) -> tuple[Aircraft, dict[str, object]]:
+    """Calibrate an aircraft from many flights, each on its own clock and reference.
+
+    Every flight is segmented (:func:`windval.state.segments.segment_flight`): its
+    hover, climb and descent segments are used, take-off, landing, translations and
+    excitations are not.  Window means of all flights are fitted together (one truth
+    per aircraft, :func:`calibrate` on the pooled windows), each vertical-speed bin of
+    :data:`CLIMB_BINS` with at least :data:`MIN_BIN_WINDOWS` windows also alone (reported,
+    so that a climb that leans differently shows), and the calibration is validated
+    leaving one flight out: fitted on the others, checked on it.
+
+    Parameters
+    ----------
+    flights : sequence of Flight
+        The calibration flights (state and reference of each).
+    aircraft : Aircraft
+        Base descriptor.
+    checks : sequence of Flight
+        Other flights: the same metrics with the calibration of all ``flights``.
+    curve, average_s, name, force, level_sigma_deg
+        As for :func:`calibrate`.
+
+    Returns
+    -------
+    aircraft : Aircraft
+    report : dict
+        As :func:`calibrate`'s, with ``flights`` (windows per flight and kind),
+        ``bins`` (per vertical-speed bin: windows, ``a``, ``b`` and their SEs, or why
+        not fitted), ``leave_one_flight_out`` and ``check`` (per method and segment
+        kind: ``n``, ``speed_rmse``, ``speed_mbe``, ``r``, ``direction_rmse``), and
+        ``notes``.
+    """
+    if not flights:
+        raise ConfigError("calibration needs at least one flight")
+    tables = []
+    notes = []
+    for f in flights:
+        w = _window_table(f, average_s)
+        if w.attrs.get("note"):
+            notes.append(f"{f.name}: {w.attrs['note']}")
+        if w.empty:
+            notes.append(f"{f.name}: no hover, climb or descent window with a reference")
+        tables.append(w)
+    allw = pd.concat(tables, ignore_index=True)
+    allw.attrs["average_s"] = average_s
+    # the pooled fit: the descriptor through calibrate() on the concatenated flights
+    state, ref = _concatenated(flights, tables, average_s)
+    new, report = calibrate(
+        state, ref, aircraft, curve=curve, average_s=average_s, name=name, force=force,
+        level_sigma_deg=level_sigma_deg,
+    )  # fmt: skip
+    report["notes"] = notes
+    report["flights"] = {
+        f.name: {k: int((t["kind"] == k).sum()) for k in _USED_KINDS}
+        for f, t in zip(flights, tables, strict=True)
+    }
+    bins = []
+    climb = allw["climb"].fillna(0.0).to_numpy()
+    for lo, hi in itertools.pairwise(CLIMB_BINS):
+        sel = (climb >= lo) & (climb < hi)
+        row: dict[str, object] = {"climb_min": lo, "climb_max": hi, "n": int(sel.sum())}
+        if sel.sum() >= MIN_BIN_WINDOWS:
+            sub = allw[sel]
+            sub.attrs["average_s"] = average_s
+            b = _fit_windows(sub, curve)
+            row.update(a=b.a, a_se=b.a_se, b=b.b, b_se=b.b_se, rmse=b.rmse, weakness=b.weakness())
+        else:
+            row["skipped"] = f"fewer than {MIN_BIN_WINDOWS} windows"
+        bins.append(row)
+    report["bins"] = bins
+    lofo: dict[str, object] = {}
+    if len(flights) > 1:
+        held = []
+        for f, t in zip(flights, tables, strict=True):
+            rest = allw[allw["flight"] != f.name]
+            rest.attrs["average_s"] = average_s
+            if t.empty or len(rest) < 5:
+                continue
+            fold = _fit_windows(rest, curve)
+            ac_fold = _fold_aircraft(aircraft, fold, rest)
+            est = _tilt_windows(fold, t)
+            m = _model_windows(ac_fold, t)
+            held.append((t, est, m))
+        lofo = _pooled_metrics(held)
+    report["leave_one_flight_out"] = lofo
+    check: dict[str, object] = {}
+    if checks:
+        fit = report["linear"] if curve == "linear" else report["tilt"]
+        cw = pd.concat([_window_table(c, average_s) for c in checks], ignore_index=True)
+        check = _method_metrics(fit, new, cw)
+    report["check"] = check
+    return new, report
+
+
+def _fold_aircraft(aircraft: Aircraft, fold: TiltFit, w: pd.DataFrame) -> Aircraft:
+    """The descriptor a fold's tilt fit gives (isotropic models, trim from ``b``)."""
+    if fold.curve != "linear":
+        w2 = w.copy()
+        w2.attrs["average_s"] = w.attrs.get("average_s")
+        fold = _fit_windows(w2, "linear")
+    new = set_model_gains(aircraft, fold.a, -fold.a, k_x_se=None, k_y_se=None, note="fold")
+    th, ph = w["pitch"].to_numpy(), w["roll"].to_numpy()
+    norm = np.hypot(th, ph)
+    ok = norm > 0
+    e = np.array([np.mean(th[ok] / norm[ok]), np.mean(ph[ok] / norm[ok])])
+    e /= np.hypot(*e)
+    off = -fold.b / fold.a
+    return _with_trim(new, off * e[0], off * e[1], 0.0, 0.0, "fold")
+
+
+def _pooled_metrics(held: list) -> dict[str, dict[str, dict[str, float | int]]]:
+    """Metrics over all held-out flights together, per method and kind."""
+    w = pd.concat([h[0] for h in held], ignore_index=True)
+    ests = {"tilt": pd.concat([h[1] for h in held], ignore_index=True)}
+    if all(h[2] is not None for h in held):
+        ests["steady"] = pd.concat([h[2] for h in held], ignore_index=True)
+    out: dict[str, dict[str, dict[str, float | int]]] = {}
+    for method, est in ests.items():
+        out[method] = {"all": _metrics(est, w)}
+        for kind in _USED_KINDS:
+            sel = (w["kind"] == kind).to_numpy()
+            if sel.any():
+                out[method][kind] = _metrics(est[sel], w[sel])
+    return out
+
+
+def _concatenated(
+    flights: Sequence[Flight], tables: Sequence[pd.DataFrame], average_s: float
+) -> tuple[xr.Dataset, xr.Dataset]:
+    """The flights' used samples one after another on a common pseudo-clock, each flight
+    starting on a window boundary after a gap of two windows (no window spans two
+    flights), with their references shifted alike: what :func:`calibrate` fits."""
+    states, refs = [], []
+    t0 = np.datetime64("2000-01-01T00:00:00", "ns")
+    for f in flights:
+        st = f.state
+        kinds, _ = _segment_kinds(st)
+        keep = {v: st[v] for v in st.data_vars if st[v].dims == ("time",)}
+        part = xr.Dataset(keep, coords={"time": st["time"].values})
+        for v in ("platform_roll", "platform_pitch"):
+            part[v] = part[v].where(kinds != "")
+        shift = t0 - st["time"].values[0]
+        part = part.assign_coords(time=st["time"].values + shift)
+        r = f.reference
+        rt = r["time"].values
+        inside = (rt >= st["time"].values[0] - np.timedelta64(60, "s")) & (
+            rt <= st["time"].values[-1] + np.timedelta64(60, "s")
+        )
+        rkeep = {v: r[v] for v in ("wind_speed", "wind_from_direction") if v in r}
+        rpart = xr.Dataset(rkeep, coords={"time": rt}).isel(time=np.flatnonzero(inside))
+        rpart = rpart.assign_coords(time=rpart["time"].values + shift)
+        states.append(part)
+        refs.append(rpart)
+        span = float((part["time"].values[-1] - t0) / np.timedelta64(1, "s"))
+        nxt = (np.ceil(span / average_s) + 2) * average_s
+        t0 = t0 + np.timedelta64(int(nxt * 1e9), "ns")
+    kw = {"data_vars": "all", "coords": "minimal", "compat": "override", "join": "outer"}
+    state = xr.concat(states, dim="time", **kw)
+    ref = xr.concat(refs, dim="time", **kw)
+    state.attrs["raw_files"] = ", ".join(f.name for f in flights)
+    ref.attrs["raw_files"] = "the flights' references"
+    return state, ref
+
+
+def _clean(value: object) -> object:
+    """JSON-ready: floats rounded to 4 significant digits, NaN and inf as None."""
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_clean(v) for v in value]
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        return float(f"{v:.4g}") if np.isfinite(v) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def calibration_summary(report: Mapping[str, object]) -> dict[str, object]:
+    """The JSON summary of :func:`calibrate_flights`' report: the fit, what is calibrated
+    and assumed, the bins, and per method and segment kind the ``n``, ``speed_rmse``,
+    ``speed_mbe``, ``r``, ``direction_rmse`` of the leave-one-flight-out validation and of
+    the check flights (NaN written as null)."""
+    fit = report["tilt"]
+    return _clean(
+        {
+            "tilt": {
+                "curve": fit.curve, "a": fit.a, "a_se": fit.a_se, "b": fit.b, "b_se": fit.b_se,
+                "n": fit.n, "average_s": fit.average_s, "rmse": fit.rmse, "r": fit.r,
+            },
+            "calibrated": list(report.get("calibrated", [])),
+            "assumed": list(report.get("assumed", [])),
+            "steady_state_agreement": report.get("steady_state_agreement", {}),
+            "flights": report.get("flights", {}),
+            "bins": report.get("bins", []),
+            "leave_one_flight_out": report.get("leave_one_flight_out", {}),
+            "check": report.get("check", {}),
+            "notes": list(report.get("notes", [])),
+        }
+    )  # fmt: skip
