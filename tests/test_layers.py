@@ -19,7 +19,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "windval"
 
 #: Layers from the bottom up; a module may import its own layer and those below.
 LAYERS = [
-    {"windval._version", "windval.errors", "windval._lazy"},
+    {"windval._version", "windval.errors", "windval._lazy", "windval._numba"},
     # windval.io.atomic (the atomic writer, standard library only) sits low so that every
     # writer can use it, config's aircraft YAML included.
     {"windval.contract", "windval.config", "windval.clock", "windval.io.atomic"},
@@ -36,6 +36,8 @@ LAYERS = [
 LAZY_IMPORTERS = {
     "windval.cli": "the command line imports a command's machinery when it runs",
     "windval.backend": "xarray imports every backend entry point when listing engines",
+    "windval.io.logs.tabular": "pint, scipy's Rotation and the frames only when a log needs them",
+    "windval.io.logs.rosbag": "rosbags and the frames only when a bag is read",
 }
 
 

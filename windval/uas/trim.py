@@ -29,6 +29,7 @@ import xarray as xr
 
 from windval.config.aircraft import Aircraft
 from windval.errors import DataError
+from windval.uas.calibration import apply_attitude_trim, fit_attitude_trim
 
 __all__ = ["TrimSettings", "flight_trim", "turning_span"]
 
@@ -163,8 +164,6 @@ def flight_trim(
             "is used (its standard error is the level error's scatter between flights)"
         )
     first, last, degrees = span
-    from windval.uas.calibration import apply_attitude_trim, fit_attitude_trim
-
     part = uas.isel(time=slice(first, last + 1))
     try:
         fit = fit_attitude_trim(

@@ -14,6 +14,7 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from windval.errors import DataError
+from windval.validation.agreement import agreement
 from windval.validation.interference import DEFAULT_INDICATORS, flight_periods
 from windval.validation.metrics import Comparison
 from windval.validation.windows import Stationarity
@@ -149,8 +150,6 @@ def scatter_figure(comparison: Comparison) -> Figure:
         offset and R² (:mod:`~windval.validation.agreement`); right: the speed bias per bin
         with ±RMSE bars and each bin's count.
     """
-    from windval.validation.agreement import agreement
-
     b = comparison.blocks
     x = b["wind_speed_reference"].values.astype(float)
     y = b["wind_speed_candidate"].values.astype(float)
