@@ -22,6 +22,13 @@ reader:
   include_raw: true           # keep raw (unfiltered) u, v, w, speed, direction and radials
 qc:
   snr_min_db: null            # null: use each record's header SCL (the instrument's own threshold)
+bounds:
+  # Physical plausibility of a record (applied by windval.io.bounds to every file read).
+  # Not a manufacturer's range: a SoDAR's echo fails long before 50 m/s, so a speed beyond
+  # it (or a negative one) is damage, set to NaN and flagged outside_physical_bounds.
+  wind_speed_m_s: [0, 50]
+  vertical_wind_m_s: [-10, 10]
+  years: [1990, null]          # the 4000-series era; null: up to next year
 notes: >-
   Table values are copied exactly from the paper's table:independent_sensors. Two look odd:
   the speed accuracy "< 5 m/s above 2 m/s" is far looser than the Remtech row (< 0.2 m/s)

@@ -25,6 +25,13 @@ reader:
   include_raw: true            # keep the antenna-frame U, V columns (u_antenna, v_antenna)
 qc:
   snr_min: null                # SNR as reported (no unit given); null: no SNR test
+bounds:
+  # Physical plausibility of a record (applied by windval.io.bounds to every file read).
+  # Not a manufacturer's range: a SoDAR's echo fails long before 50 m/s, so a speed beyond
+  # it (or a negative one, e.g. a negated fill value) is damage, set to NaN and flagged.
+  wind_speed_m_s: [0, 50]
+  vertical_wind_m_s: [-10, 10]
+  years: [1990, null]          # the 4000-series era; null: up to next year
 notes: >-
   U and V are antenna-frame components: direction = atan2(-U, -V) + ARA (verified on the
   sample). The reader rotates them by ARA to eastward/northward. Units from the

@@ -56,6 +56,14 @@ qc:
   # Minimum direction velocity (K setting, factory K50 = 0.05 m/s): below it the direction
   # is omitted (CSV mode, O1) or held (fixed-field mode, O2) [m/s].
   low_wind_threshold_m_s: 0.05
+bounds:
+  # Physical plausibility of a record (applied by windval.io.bounds to every file read).
+  # The WindSonic's measurement range is 0-60 m/s (Gill WindSonic specification; the
+  # "WindSonic 75" variant reads to 75 m/s: give your own descriptor for it). A speed beyond
+  # it is a damaged record: set to NaN and flagged outside_physical_bounds.
+  wind_speed_m_s: [0, 60]
+  # Introduced in the early 2000s; a stamp before 2000 or after next year is damaged.
+  years: [2000, null]
 notes: >-
   Status codes (Gill manual 11.5): 00 OK; 01 axis 1 failed; 02 axis 2 failed; 04 both axes
   failed (insufficient samples in the averaging period); 08 NVM checksum failed; 09 ROM

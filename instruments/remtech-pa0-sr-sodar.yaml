@@ -46,6 +46,13 @@ qc:
   # beam in use in the file.
   tilted_beams: null
   vertical_beam: null
+bounds:
+  # Physical plausibility of a record (applied by windval.io.bounds to every file read).
+  # Not a manufacturer's range: a SoDAR's echo fails long before 50 m/s, so a speed beyond
+  # it (or a negative one) is damage, set to NaN and flagged outside_physical_bounds.
+  wind_speed_m_s: [0, 50]
+  vertical_wind_m_s: [-10, 10]
+  years: [1985, null]          # Remtech PA-series era; null: up to next year
 notes: >-
   The .DAT gives SNR, noise, SPU and validation counts per beam and per profile, not per
   gate, so only profile-level QC is possible besides the -9999 mask. The paper reports that

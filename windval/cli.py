@@ -179,9 +179,9 @@ def _output(output: str, inputs: Iterable[str], option: str = "-o") -> None:
     """Refuse an output that is an input or cannot be written, before any work is done."""
     from windval.io.atomic import check_output
 
-    out = Path(output).resolve()
+    out = os.path.realpath(output)  # realpath, not resolve: a symlink loop is no RuntimeError
     for path in inputs:
-        if path and Path(path).resolve() == out:
+        if path and os.path.realpath(path) == out:
             raise ConfigError(
                 f"the output would overwrite an input file; choose another {option}", path
             )
@@ -331,6 +331,12 @@ def cli(ctx: click.Context) -> None:
 @_instr_opt
 @_option_opt
 @_compress_opt
+@click.option(
+    "--allow-empty",
+    is_flag=True,
+    help="Write the output even when no valid value is left of a variable the instrument "
+    "must give (e.g. wind_speed); without it that is an error (exit 2).",
+)
 def convert(
     inputs: tuple[str, ...],
     output: str,
@@ -339,6 +345,7 @@ def convert(
     instrument: str | None,
     option: tuple[str, ...],
     no_compress: bool,
+    allow_empty: bool,
 ) -> None:
     """Convert raw files of one instrument into one CF NetCDF file.
 
@@ -350,6 +357,8 @@ def convert(
 
     _output(output, inputs)
     options = _reader_options(utc_offset, instrument, option)
+    if allow_empty:
+        options["allow_empty"] = True
     with _progress(len(inputs), "reading") as step:
         ds = open_datasets(list(inputs), format=fmt, progress=step, **options)
     _report(ds)

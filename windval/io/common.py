@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import re
+import stat
 from collections.abc import Mapping
 
 import numpy as np
@@ -13,7 +14,10 @@ from windval.errors import ConfigError, DataError, FormatError
 from windval.io.report import ReadReport
 
 __all__ = [
+    "check_regular_file",
     "read_bytes",
+    "NS_YEARS",
+    "as_ns",
     "text_lines",
     "resolve_utc_offset",
     "parse_utc_offset",
@@ -27,11 +31,57 @@ __all__ = [
 ]
 
 
+def check_regular_file(path: str | os.PathLike[str]) -> None:
+    """Refuse anything that is not a regular file (or a symlink to one), before reading it.
+
+    Every reader entry (:func:`windval.io.registry.get_reader`, :func:`read_bytes`) goes
+    through this, so a FIFO, socket or device never blocks a read and a symlink loop, a
+    missing file or a directory is one clear error.
+
+    Parameters
+    ----------
+    path : path-like
+
+    Raises
+    ------
+    FormatError
+        When ``path`` does not exist, cannot be examined or is not a regular file.
+    """
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise FormatError("file not found", path=path) from None
+    except OSError as exc:
+        raise FormatError(f"cannot read file: {exc.strerror or exc}", path=path) from None
+    except ValueError as exc:  # e.g. an embedded NUL in the name
+        raise FormatError(f"cannot read file: {exc}", path=path) from None
+    _refuse_irregular(st.st_mode, path)
+
+
+def _refuse_irregular(mode: int, path: str | os.PathLike[str]) -> None:
+    if stat.S_ISREG(mode):
+        return
+    if stat.S_ISDIR(mode):
+        raise FormatError("is a directory, not a data file", path=path)
+    kind = (
+        "a FIFO (named pipe)"
+        if stat.S_ISFIFO(mode)
+        else "a socket"
+        if stat.S_ISSOCK(mode)
+        else "a device"
+        if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+        else "not a regular file"
+    )
+    raise FormatError(f"is {kind}, not a regular data file; give a file", path=path)
+
+
 def read_bytes(path: str | os.PathLike[str], limit: int | None = None) -> bytes:
     """Read a file (or its first ``limit`` bytes), turning OS errors into :class:`FormatError`.
 
-    This is the one place where a missing, unreadable or directory path becomes a clear
-    windval error; readers, the format sniffer and the UAS readers all go through it.
+    This is the one place where a missing, unreadable, directory or non-regular path (FIFO,
+    socket, device, symlink loop) becomes a clear windval error; readers, the format sniffer
+    and the UAS readers all go through it. The file is opened without blocking and examined
+    before any byte is read, so a FIFO never hangs a read.
 
     Parameters
     ----------
@@ -44,14 +94,55 @@ def read_bytes(path: str | os.PathLike[str], limit: int | None = None) -> bytes:
     bytes
     """
     try:
-        with open(path, "rb") as fh:
-            return fh.read() if limit is None else fh.read(limit)
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
     except IsADirectoryError:
         raise FormatError("is a directory, not a data file", path=path) from None
     except FileNotFoundError:
         raise FormatError("file not found", path=path) from None
     except OSError as exc:
         raise FormatError(f"cannot read file: {exc.strerror or exc}", path=path) from None
+    except ValueError as exc:
+        raise FormatError(f"cannot read file: {exc}", path=path) from None
+    try:
+        _refuse_irregular(os.fstat(fd).st_mode, path)
+        with os.fdopen(fd, "rb") as fh:
+            fd = -1
+            return fh.read() if limit is None else fh.read(limit)
+    except OSError as exc:
+        raise FormatError(f"cannot read file: {exc.strerror or exc}", path=path) from None
+    finally:
+        if fd >= 0:
+            os.close(fd)
+
+
+#: Calendar years a time stamp may carry to be held as ``datetime64[ns]`` without wrapping
+#: (the representable range is 1677-09-21 .. 2262-04-11; whole years inside it).
+NS_YEARS = (1678, 2261)
+
+
+def as_ns(values: np.ndarray) -> np.ndarray:
+    """``datetime64`` of any unit as ``datetime64[ns]``, NaT where it would wrap.
+
+    NumPy's unit conversion overflows silently (year 9999 becomes 1815); every reader that
+    converts coarser stamps to nanoseconds goes through this instead.
+
+    Parameters
+    ----------
+    values : numpy.ndarray of datetime64
+
+    Returns
+    -------
+    numpy.ndarray of datetime64[ns]
+        NaT where the year is outside :data:`NS_YEARS` (or the input is NaT).
+    """
+    v = np.asarray(values)
+    if v.dtype == np.dtype("datetime64[ns]"):
+        return v
+    years = v.astype("datetime64[Y]").astype(np.int64) + 1970
+    ok = ~np.isnat(v) & (years >= NS_YEARS[0]) & (years <= NS_YEARS[1])
+    out = np.full(v.shape, np.datetime64("NaT"), dtype="datetime64[ns]")
+    out[ok] = v[ok].astype("datetime64[ns]")
+    return out
 
 
 def text_lines(data: bytes) -> list[str]:

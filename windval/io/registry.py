@@ -16,7 +16,8 @@ from typing import Any
 from windval.config.instruments import load_descriptor
 from windval.errors import ConfigError, FormatError, WindvalError
 from windval.io import netcdf
-from windval.io.common import check_options, read_bytes
+from windval.io.bounds import apply_bounds, bound_streams
+from windval.io.common import check_options, check_regular_file, read_bytes
 from windval.io.ground import GROUND_READERS
 from windval.io.logs import LOG_READERS
 from windval.io.reader import Reader
@@ -101,8 +102,10 @@ def get_reader(path: str | os.PathLike[str], format: str | None = None) -> Reade
     ConfigError
         For an unknown format name.
     FormatError
-        When no reader recognises the content.
+        When no reader recognises the content, or ``path`` is not a regular file (a FIFO,
+        socket or device is refused here, before any reader could block on it).
     """
+    check_regular_file(path)
     name = format or sniff_format(path)
     if name not in READERS:
         raise ConfigError(f"unknown format {name!r}; known: {', '.join(sorted(READERS))}")
@@ -122,7 +125,9 @@ def read(
     format : str, optional
         A registered format name; recognised from the content when omitted.
     **options
-        Reader options; ``descriptor`` (a name, path or object) for dataset readers.
+        Reader options; ``descriptor`` (a name, path or object) for dataset readers;
+        ``allow_empty=True`` accepts a file that gives no valid value of a variable its
+        instrument must give (see :func:`windval.io.bounds.apply_bounds`).
 
     Returns
     -------
@@ -135,19 +140,30 @@ def read(
     WindvalError
         For unreadable or unusable input (never another exception type for
         bad file content).
+
+    Notes
+    -----
+    Every record returned has passed the physical plausibility bounds of its instrument
+    descriptor (:func:`windval.io.bounds.apply_bounds`) or, for a flight log, the attitude
+    limits (:func:`windval.io.bounds.bound_streams`).
     """
     reader = get_reader(path, format)
+    options = dict(options)
+    allow_empty = bool(options.pop("allow_empty", False))
     try:
         if reader.kind == "log":
             check_options(options, set(reader.options), reader.name)
             streams = reader.read(path, **options)
             if not streams.raw_files:
                 streams.raw_files = [Path(path).name]
-            return streams
+            return bound_streams(streams)
         descriptor = options.pop("descriptor", None)
         if descriptor is None and reader.instrument:
             descriptor = reader.instrument
         desc_obj = load_descriptor(descriptor) if descriptor is not None else None
-        return reader.read(path, descriptor=desc_obj, **options)
+        ds = reader.read(path, descriptor=desc_obj, **options)
+        if reader.name == netcdf.READER.name:  # windval's own output: bounded when written
+            return ds
+        return apply_bounds(ds, desc_obj, path, allow_empty=allow_empty)
     except WindvalError as exc:
         raise exc.with_path(path) from None

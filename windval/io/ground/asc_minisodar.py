@@ -22,6 +22,7 @@ from windval import contract
 from windval.config.instruments import InstrumentDescriptor
 from windval.errors import ConfigError
 from windval.io.common import (
+    NS_YEARS,
     check_options,
     from_direction,
     nothing_left,
@@ -145,6 +146,8 @@ def _mini_stamp(date: str, clock: str) -> np.datetime64 | None:
     try:
         month, day, year = (int(x) for x in date.split("/"))
         hh, mm, ss = (int(x) for x in clock.split(":"))
+        if not NS_YEARS[0] <= year <= NS_YEARS[1]:  # e.g. 9999: would wrap in datetime64[ns]
+            return None
         return np.datetime64(_dt.datetime(year, month, day, hh, mm, ss), "s")
     except ValueError:
         return None

@@ -43,7 +43,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from windval.config.yamlfile import load_yaml, validation_error
 from windval.errors import ConfigError, DataError, FormatError
-from windval.io.common import OFFSET_NOT_USED, check_options, read_bytes, resolve_utc_offset
+from windval.io.common import (
+    OFFSET_NOT_USED,
+    as_ns,
+    check_options,
+    read_bytes,
+    resolve_utc_offset,
+)
 from windval.io.logs.streams import (
     STREAM_COLUMNS,
     UasStreams,
@@ -348,7 +354,8 @@ def _parse_times(
         num, _ = _numeric(values)
         factor = {"unix": 1e6, "unix_ms": 1e3, "unix_us": 1.0, "elapsed_s": 1e6}[time_format]
         us = np.round(num * factor)
-        ok = np.isfinite(us)
+        with np.errstate(invalid="ignore"):
+            ok = np.isfinite(us) & (np.abs(us) < 4e18)  # beyond: an int64 overflow, not a time
         out = np.full(values.size, np.datetime64("NaT"), dtype="datetime64[ns]")
         base = np.datetime64(0, "us")
         what = f"{time_format} numbers"
@@ -357,21 +364,17 @@ def _parse_times(
                 raise DataError("time_format elapsed_s needs start_time (UTC of time 0)", path=path)
             base = parse_start_time(start_time).astype("datetime64[us]")
             what = f"seconds after start_time {start_time}"
-        out[ok] = (base + us[ok].astype(np.int64).astype("timedelta64[us]")).astype(
-            "datetime64[ns]"
-        )
+        out[ok] = as_ns(base + us[ok].astype(np.int64).astype("timedelta64[us]"))
         return out, what
     s = pd.Series(values, dtype=object).astype(str)
     fmt = time_format or "ISO8601"
     zoned = s.str.contains(_ZONE).to_numpy() | ("%z" in fmt)
     out = np.full(values.size, np.datetime64("NaT"), dtype="datetime64[ns]")
     if zoned.any():
-        t = pd.to_datetime(s[zoned], utc=True, format=fmt, errors="coerce")
-        out[zoned] = t.dt.tz_convert(None).to_numpy().astype("datetime64[ns]")
+        out[zoned] = _parse_stamps(s[zoned], fmt, utc=True)
     what = f"time stamps ({'ISO 8601' if time_format is None else time_format})"
     if (~zoned).any():
-        t = pd.to_datetime(s[~zoned], format=fmt, errors="coerce")
-        naive = t.to_numpy().astype("datetime64[ns]")
+        naive = _parse_stamps(s[~zoned], fmt, utc=False)
         if (~np.isnat(naive)).any():
             offset = resolve_utc_offset(
                 utc_offset, None, path, required=True, what="the CSV time stamps"
@@ -383,6 +386,34 @@ def _parse_times(
     if zoned.any():
         what += ", zone from the strings"
     return out, what
+
+
+def _parse_stamps(s: pd.Series, fmt: str, *, utc: bool) -> np.ndarray:
+    """Strings -> ``datetime64[ns]`` (UTC when ``utc``), NaT where unparseable or unrepresentable.
+
+    A damaged column may defeat pandas' vectorised parse (mixed zones among the naive
+    stamps, a mixture of formats): the cells are then parsed one by one, and a cell that
+    does not parse, or carries a zone among naive stamps, is NaT (dropped and counted by
+    the caller). A year pandas holds but nanoseconds cannot (9999) is NaT, never a wrap.
+    """
+    try:
+        t = pd.to_datetime(s, utc=utc, format=fmt, errors="coerce")
+        if utc:
+            t = t.dt.tz_convert(None)
+        return as_ns(t.to_numpy())
+    except (ValueError, TypeError, OverflowError):
+        pass
+    out = np.full(len(s), np.datetime64("NaT"), dtype="datetime64[ns]")
+    for i, text in enumerate(s.to_numpy()):
+        try:
+            ts = pd.to_datetime(text, utc=utc, format=fmt, errors="coerce")
+        except (ValueError, TypeError, OverflowError):
+            continue
+        if ts is pd.NaT or not isinstance(ts, pd.Timestamp) or (ts.tzinfo is not None) != utc:
+            continue
+        value = ts.tz_convert(None) if utc else ts
+        out[i] = as_ns(np.array([value.to_datetime64()]))[0]
+    return out
 
 
 def _time_column(mapping: CsvMapping, header: list[str], explicit: bool, path: str) -> str | None:
