@@ -223,6 +223,7 @@ def _read_messages(path: str, report: ReadReport) -> dict[str, _Messages]:
         log = mavutil.mavmmaplog(path)
     except Exception as exc:  # pymavlink raises assorted exceptions on bad input
         raise FormatError(f"not a readable MAVLink telemetry log ({exc})", path=path) from None
+    scan = _bound_timestamp_scan(log)
     # pymavlink decodes the first frame of each type while indexing; count only our pass.
     errors_at_open = int(getattr(log.mav, "total_receive_errors", 0) or 0)
     getters = {t: operator.attrgetter(*names) for t, names in _FIELDS.items()}
@@ -259,6 +260,12 @@ def _read_messages(path: str, report: ReadReport) -> dict[str, _Messages]:
         report.drop("damaged tlog framing (frames lost up to the next record)", count=damage.places)
         report.notes.append(
             f"tlog framing broken in {damage.places} place(s), {damage.skipped} bytes skipped"
+        )
+    if scan.attempts:
+        report.notes.append(
+            f"time stamp resynchronised after {scan.attempts} damaged frame(s): "
+            f"{scan.found} found, {scan.scanned} bytes scanned "
+            f"(at most {TIMESTAMP_SCAN_LIMIT} each)"
         )
     if bad > damage.bad_crc + damage.places:
         report.notes.append(f"pymavlink reported {bad} receive errors")
@@ -947,6 +954,57 @@ def _record_length(data: bytes, ofs: int) -> int:
 
 
 _MARKER = re.compile(b"[\xfe\xfd]")
+
+
+#: Most bytes scanned for a plausible time stamp after one damaged frame. pymavlink's own
+#: scan (``mavlogfile.scan_timestamp``) reads byte by byte up to the end of the file, and its
+#: indexed reader seeks back after each damaged frame, so a log with many bit flips took
+#: time quadratic in its size; a MAVLink record is at most 8 + 280 bytes.
+TIMESTAMP_SCAN_LIMIT = 512
+
+_THREE_DAYS_S = 3 * 24 * 60 * 60
+
+
+@dataclass
+class TimestampScan:
+    """What the bounded time-stamp resynchronisation did (see :func:`_bound_timestamp_scan`)."""
+
+    attempts: int = 0  # damaged frames after which a time stamp was looked for
+    found: int = 0  # of which a plausible stamp was found within the limit
+    scanned: int = 0  # bytes read while looking
+
+
+def _bound_timestamp_scan(log: object) -> TimestampScan:
+    """Replace pymavlink's unbounded time-stamp scan of ``log`` by one of bounded length.
+
+    Like pymavlink's, it looks forward (byte by byte) for a time stamp within three days of
+    the last good message's; unlike it, it gives up after :data:`TIMESTAMP_SCAN_LIMIT`
+    bytes, returns to where it started and keeps the stamp read there (the message's time
+    is then checked like any other). The work is linear in the file's size.
+    """
+    state = TimestampScan()
+    fh = log.f  # type: ignore[attr-defined]
+
+    def scan_timestamp(tbuf: bytes) -> float:
+        state.attempts += 1
+        start = fh.tell()
+        last = log._last_timestamp  # type: ignore[attr-defined]
+        first = buf = bytes(tbuf)
+        for _ in range(TIMESTAMP_SCAN_LIMIT + 1):
+            t = int.from_bytes(buf, "big") * 1.0e-6
+            if abs(t - last) <= _THREE_DAYS_S:
+                state.found += 1
+                return t
+            c = fh.read(1)
+            if len(c) != 1:
+                break
+            state.scanned += 1
+            buf = buf[1:] + c
+        fh.seek(start)
+        return int.from_bytes(first, "big") * 1.0e-6
+
+    log.scan_timestamp = scan_timestamp  # type: ignore[attr-defined]
+    return state
 
 
 @dataclass
