@@ -161,6 +161,9 @@ def test_attitude_beyond_physical_limits_is_dropped_and_counted(samples, tmp_pat
     assert att["roll"].abs().max() == 175 and att["pitch"].abs().max() <= 90
     reason = "attitude: roll beyond ±180 deg, pitch beyond ±90 deg, or not finite"
     assert streams.report.dropped[reason] == 3
+    assert "attitude: 1 sample(s) with |roll| over 90 deg (upside down) kept" in (
+        streams.report.notes
+    )
     state = open_dataset(_write(tmp_path, "log2.csv", "\n".join(damaged) + "\n"))
     assert float(np.nanmax(np.abs(state["platform_pitch"].values))) <= 90
 

@@ -272,7 +272,9 @@ def bound_streams(streams: UasStreams) -> UasStreams:
 
     A roll or pitch that is not finite or beyond :data:`ATTITUDE_LIMIT_DEG` (±180, ±90 deg)
     is no attitude at all (damaged log): the sample is dropped from the
-    ``attitude`` stream and counted in ``streams.report``, as is an infinite yaw.
+    ``attitude`` stream and counted in ``streams.report``, as is an infinite yaw. Samples
+    with a roll between 90 and 180 deg (upside down: real in a crash) are kept and counted
+    in a note.
 
     Parameters
     ----------
@@ -308,6 +310,15 @@ def bound_streams(streams: UasStreams) -> UasStreams:
     if "yaw" in att:
         y = pd.to_numeric(att["yaw"], errors="coerce").to_numpy(dtype=np.float64)
         bad |= np.isinf(y)
+    if "roll" in att:
+        roll = pd.to_numeric(att["roll"], errors="coerce").to_numpy(dtype=np.float64)
+        with np.errstate(invalid="ignore"):
+            inverted = ~bad & (np.abs(roll) > 90.0)
+        if inverted.any():
+            streams.report.notes.append(
+                f"attitude: {int(inverted.sum())} sample(s) with |roll| over 90 deg (upside "
+                "down) kept"
+            )
     if bad.any():
         streams.report.drop(
             "attitude: roll beyond ±180 deg, pitch beyond ±90 deg, or not finite",
