@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from windval.errors import ConfigError
-from windval.io.common import parse_utc_offset
+from windval.errors import ConfigError, FormatError
+from windval.io.common import check_regular_file, parse_utc_offset, read_bytes
 
 #: Offsets in use: sign, hours, minutes (quarter hours, as the zones are), within -12..+14 h.
 OFFSETS = st.tuples(
@@ -52,3 +54,18 @@ def test_examples(text, hours):
 def test_invalid_offsets_are_refused(bad):
     with pytest.raises(ConfigError, match="utc_offset"):
         parse_utc_offset(bad)
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/null"), reason="no /dev/null on this platform")
+def test_a_device_is_refused_not_read_as_empty():
+    for call in (read_bytes, check_regular_file):
+        with pytest.raises(FormatError, match="is a device, not a regular data file"):
+            call("/dev/null")
+
+
+def test_a_directory_and_a_missing_file_are_refused(tmp_path):
+    for call in (read_bytes, check_regular_file):
+        with pytest.raises(FormatError, match="is a directory"):
+            call(tmp_path)
+        with pytest.raises(FormatError, match="file not found"):
+            call(tmp_path / "absent.sdr")
