@@ -4,12 +4,18 @@ Every product (the twin's files, an instrument's NetCDF, an identified aircraft,
 wind estimate, the validation's tables and figures) is made by one task from input files and
 a configuration. The run's manifest (``DIR/manifest.json``) records, per product, what it was
 made from: each input file's size, modification time and SHA-256, the configuration's hash,
-the windval version, and the files it wrote. A product is **up to date** when
+the windval version, and the files it wrote. Inputs are named by a portable path
+(:func:`relative`): relative to the run folder, ``package:instruments/solo.yaml`` for a file
+shipped with windval (the same name for an editable and a regular install), relative to the
+campaign file's folder as ``campaign:data/x.csv``, and absolute only for anything else. A
+product is **up to date** when
 
 * the windval version is the same,
 * the configuration hash is the same (the campaign entries it depends on, the options),
 * every input has the same content: the same size and modification time, or, when the time
-  changed (a copy, a ``touch``), the same SHA-256,
+  changed (a copy, a ``touch``), the same SHA-256; an input whose name changed (data given
+  by an absolute path that moved) counts as the same when its SHA-256 is one of the record's
+  unmatched inputs,
 * and every output it wrote still exists.
 
 Then the task is skipped and its record kept. Anything else (an edited campaign entry, a
@@ -170,28 +176,84 @@ def file_stamp(path: str | os.PathLike[str], known: Mapping[str, Any] | None = N
     return FileStamp(st.st_size, st.st_mtime_ns, _sha256(p))
 
 
-def relative(path: str | os.PathLike[str], root: str | os.PathLike[str] | None) -> str:
-    """``path`` relative to the run folder ``root`` when inside it, else absolute.
+#: Where windval's shipped files live: the package folder, and a source checkout's
+#: ``instruments/`` and ``campaigns/`` beside it (``config.yamlfile.descriptor_dirs``).
+PACKAGE = Path(__file__).resolve().parents[1]
 
-    The manifest stores paths this way, so a run folder moved or copied elsewhere stays up
-    to date (inputs outside it, such as real data, stay where they are).
+_SHIPPED = ("instruments", "campaigns")
+
+
+def _inside(p: Path, root: str | os.PathLike[str]) -> str | None:
+    try:
+        return p.relative_to(os.path.abspath(root)).as_posix()
+    except ValueError:
+        pass
+    try:  # a root given through a symbolic link
+        return p.resolve().relative_to(Path(root).resolve()).as_posix()
+    except (ValueError, OSError):
+        return None
+
+
+def _package_name(p: Path) -> str | None:
+    rel = _inside(p, PACKAGE)
+    if rel is not None:
+        return rel
+    rel = _inside(p, PACKAGE.parent)
+    if rel is not None and rel.split("/", 1)[0] in _SHIPPED:
+        return rel
+    return None
+
+
+def relative(
+    path: str | os.PathLike[str],
+    root: str | os.PathLike[str] | None,
+    campaign: str | os.PathLike[str] | None = None,
+) -> str:
+    """The portable name of ``path`` in the manifest.
+
+    In this order: relative to the run folder ``root`` when inside it; ``package:<path>``
+    for a file of the windval package (or a checkout's ``instruments/`` and ``campaigns/``
+    beside it, which a regular install ships inside the package); ``campaign:<path>``
+    relative to the ``campaign`` file's folder; else absolute. So a run folder moved or
+    copied, a clone moved, or a switch between an editable and a regular install keeps
+    the names, and the products stay up to date.
 
     Examples
     --------
     >>> relative("/runs/k/netcdf/sonic.nc", "/runs/k"), relative("/data/x.dat", "/runs/k")
     ('netcdf/sonic.nc', '/data/x.dat')
+    >>> relative(PACKAGE / "instruments" / "3dr-solo-2018.yaml", "/runs/k")
+    'package:instruments/3dr-solo-2018.yaml'
+    >>> relative("/c/data/x.csv", "/runs/k", campaign="/c")
+    'campaign:data/x.csv'
     """
     p = Path(os.path.abspath(path))
     if root is not None:
-        try:
-            return p.relative_to(os.path.abspath(root)).as_posix()
-        except ValueError:
-            pass
+        rel = _inside(p, root)
+        if rel is not None:
+            return rel
+    rel = _package_name(p)
+    if rel is not None:
+        return f"package:{rel}"
+    if campaign is not None:
+        rel = _inside(p, campaign)
+        if rel is not None:
+            return f"campaign:{rel}"
     return str(p)
 
 
-def resolve(path: str, root: str | os.PathLike[str] | None) -> Path:
+def resolve(
+    path: str,
+    root: str | os.PathLike[str] | None,
+    campaign: str | os.PathLike[str] | None = None,
+) -> Path:
     """The file a manifest path names (the inverse of :func:`relative`)."""
+    if path.startswith("package:"):
+        rel = path.removeprefix("package:")
+        inside = PACKAGE / rel
+        return inside if inside.exists() else PACKAGE.parent / rel
+    if path.startswith("campaign:") and campaign is not None:
+        return Path(campaign) / path.removeprefix("campaign:")
     p = Path(path)
     return p if p.is_absolute() or root is None else Path(root) / p
 
@@ -200,13 +262,14 @@ def stamps(
     inputs: Iterable[str | os.PathLike[str]],
     previous: Record | None = None,
     root: str | os.PathLike[str] | None = None,
+    campaign: str | os.PathLike[str] | None = None,
 ) -> dict[str, dict[str, Any]]:
-    """Stamps of input files (as dicts, by :func:`relative` path), reusing the hashes of a
+    """Stamps of input files (as dicts, by :func:`relative` name), reusing the hashes of a
     previous record."""
     known = previous.inputs if previous is not None else {}
     out = {}
     for p in inputs:
-        key = relative(p, root)
+        key = relative(p, root, campaign)
         out[key] = asdict(file_stamp(p, known.get(key)))
     return out
 
@@ -231,10 +294,18 @@ def up_to_date(
     """
     if previous is None or previous.version != __version__ or previous.config != config:
         return False
-    if set(previous.inputs) != set(inputs):
+    if len(previous.inputs) != len(inputs):
         return False
+    unmatched = []
     for path, now in inputs.items():
-        if previous.inputs[path].get("sha256") != now.get("sha256"):
+        before = previous.inputs.get(path)
+        if before is None:
+            unmatched.append(now.get("sha256"))
+        elif before.get("sha256") != now.get("sha256"):
+            return False
+    if unmatched:  # renamed inputs (an absolute path moved): the same contents
+        renamed = [v.get("sha256") for k, v in previous.inputs.items() if k not in inputs]
+        if sorted(map(str, renamed)) != sorted(map(str, unmatched)):
             return False
     return all(resolve(o, root).exists() for o in previous.outputs)
 

@@ -139,10 +139,10 @@ def execute(job: Job, previous: Record | None = None, force: bool = False) -> Re
     its message, so a failure in a worker says which product it was.
     """
     root = job.layout.root
-    inputs = stamps(job.inputs, previous, root)
+    inputs = stamps(job.inputs, previous, root, job.plan.campaign.folder)
     if not force and up_to_date(previous, job.config, inputs, root):
         assert previous is not None
-        return Record(**{**previous.__dict__, "status": "up to date"})
+        return Record(**{**previous.__dict__, "inputs": inputs, "status": "up to date"})
     started = time.perf_counter()
     try:
         outputs, info = job.fn(job)
