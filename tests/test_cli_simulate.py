@@ -49,3 +49,53 @@ def test_simulate_a_window_outside_the_day_is_an_error(tmp_path, capsys):
     assert main([*args, "--only", "sonic"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "nothing to simulate in --window 03:00-04:00" in err[0]
+
+
+def test_piped_simulate_prints_one_line_per_finished_task(tmp_path, capsys, monkeypatch):
+    import windval.campaign.twin
+
+    def fake_simulate(*args, progress=None, **kwargs):
+        progress("sonic", 1, 2)
+        progress("flight hover-1805", 2, 2)
+        return type("R", (), {"raw": ["a"], "truth": ["b"]})()
+
+    monkeypatch.setattr(windval.campaign.twin, "simulate_campaign", fake_simulate)
+    # capsys's stderr is no terminal: --progress auto gives lines
+    assert main(["simulate", CAMPAIGN, "--out", str(tmp_path)]) == 0
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines[0].startswith("simulating kentland-2018: [1/2] sonic, ")
+    assert lines[1].startswith("simulating kentland-2018: [2/2] flight hover-1805, ")
+    assert all(line.endswith(" s elapsed") for line in lines)
+    assert main(["simulate", CAMPAIGN, "--out", str(tmp_path), "--progress", "none"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+class _Run:
+    def __init__(self, tmp_path):
+        self.plan = type("P", (), {"twin": True})()
+        self.out, self.made, self.skipped = tmp_path, ["a", "b"], []
+        self.report, self.summary = tmp_path / "report.html", tmp_path / "summary.json"
+
+
+def test_campaign_progress_modes(tmp_path, capsys, monkeypatch):
+    import windval.campaign
+
+    def fake_run(*args, progress=None, **kwargs):
+        progress("read sonic (made in 1.5 s)", 1, 2)
+        progress("estimate hover-1805 published (up to date)", 2, 2)
+        return _Run(tmp_path)
+
+    monkeypatch.setattr(windval.campaign, "run", fake_run)
+    assert main(["campaign", CAMPAIGN, "--out", str(tmp_path)]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err[0].startswith("campaign: [1/2] read sonic (made in 1.5 s), ")
+    assert err[1].startswith("campaign: [2/2] estimate hover-1805 published (up to date), ")
+    assert main(["campaign", CAMPAIGN, "--out", str(tmp_path), "--progress", "bar"]) == 0
+    err = capsys.readouterr().err
+    assert "2/2" in err and "\x1b[" in err  # rich's bar, asked for on a pipe
+    assert main(["-q", "campaign", CAMPAIGN, "--out", str(tmp_path)]) == 0
+    assert capsys.readouterr().err == ""
+    assert main(["campaign", CAMPAIGN, "--out", str(tmp_path), "--progress", "none"]) == 0
+    assert capsys.readouterr().err == ""
+    assert main(["campaign", CAMPAIGN, "--progress", "fancy"]) == 2
+    assert "'fancy' is not one of" in capsys.readouterr().err

@@ -142,6 +142,73 @@ def _progress(total: int, verb: str) -> Iterator[Callable[[str], None]]:
         yield step
 
 
+#: ``--progress`` of the long commands (campaign, simulate).
+PROGRESS_MODES = ("auto", "bar", "lines", "none")
+
+
+def _progress_option(fn: Callable[..., Any]) -> Callable[..., Any]:
+    return click.option(
+        "--progress",
+        "progress_mode",
+        type=click.Choice(PROGRESS_MODES),
+        default="auto",
+        show_default=True,
+        help="How progress is shown on stderr: a bar on a terminal and one line per finished "
+        "task otherwise (auto), always a bar, always lines, or nothing (as -q).",
+    )(fn)
+
+
+def _progress_mode(mode: str) -> str:
+    """``bar``, ``lines`` or ``none``: what ``--progress MODE`` means here and now."""
+    if _STATE["quiet"] or mode == "none":
+        return "none"
+    if mode == "auto":  # a notebook's stderr is no terminal: lines, never a widget
+        return "bar" if sys.stderr.isatty() else "lines"
+    return mode
+
+
+@contextlib.contextmanager
+def _task_progress(mode: str, title: str, width: int) -> Iterator[Callable[[str, int, int], None]]:
+    """Progress of a task runner on stderr, as ``--progress`` says.
+
+    Yields ``progress(what, done, total)``, called after each finished task: a rich bar
+    (``bar``), one flushed line per task with the time since the start (``lines``), or
+    nothing (``none``).
+    """
+    import time
+
+    mode = _progress_mode(mode)
+    if mode == "none":
+        yield lambda what, done, total: None
+        return
+    started = time.perf_counter()
+    if mode == "lines":
+
+        def line(what: str, done: int, total: int) -> None:
+            elapsed = time.perf_counter() - started
+            click.echo(f"{title}: [{done}/{total}] {what}, {elapsed:.0f} s elapsed", err=True)
+
+        yield line
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    columns = (
+        TextColumn(f"{{task.description:<{width}}}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(),
+    )
+    console = Console(stderr=True, force_terminal=True)
+    with Progress(*columns, console=console) as bar:
+        task = bar.add_task(title, total=None)
+
+        def update(what: str, done: int, total: int) -> None:
+            bar.update(task, description=what[:width], completed=done, total=total)
+
+        yield update
+
+
 def _tracked(items: Sequence[str], verb: str) -> Iterator[str]:
     """Yield ``items`` with a progress bar (see :func:`_progress`)."""
     with _progress(len(items), verb) as step:
@@ -877,7 +944,15 @@ def _window_option(window: str | None) -> tuple[str, str] | None:
     default=None,
     help="A reduced day: instruments and flights inside this local-time window only.",
 )
-def simulate(campaign: str, out: str, seed: int, only: tuple[str, ...], window: str | None) -> None:
+@_progress_option
+def simulate(
+    campaign: str,
+    out: str,
+    seed: int,
+    only: tuple[str, ...],
+    window: str | None,
+    progress_mode: str,
+) -> None:
     """Simulate a campaign's day with its digital twin: raw files plus truth.
 
     Writes every flight log (ArduCopter DataFlash), every instrument's raw file (Gill,
@@ -885,9 +960,6 @@ def simulate(campaign: str, out: str, seed: int, only: tuple[str, ...], window: 
     data: folder, and DIR/truth/ (one CF NetCDF per flight and per instrument).
     """
     import time
-
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from windval.campaign.schema import load_campaign
     from windval.campaign.twin import check_selection, scenario_from_campaign, simulate_campaign
@@ -905,20 +977,7 @@ def simulate(campaign: str, out: str, seed: int, only: tuple[str, ...], window: 
     if selection is not None:
         check_selection(scenario_from_campaign(camp, seed), selection, camp)
     started = time.perf_counter()
-    console = Console(stderr=True)
-    columns = (
-        TextColumn("{task.description:<40}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(),
-    )
-    shown = not _STATE["quiet"] and sys.stderr.isatty()  # the bar only on a terminal
-    with Progress(*columns, console=console, transient=False, disable=not shown) as bar:
-        task = bar.add_task(f"simulating {camp.name}", total=None)
-
-        def progress(what: str, done: int, total: int) -> None:
-            bar.update(task, description=what, completed=done, total=total)
-
+    with _task_progress(progress_mode, f"simulating {camp.name}", 40) as progress:
         result = simulate_campaign(
             camp, target, seed=seed, only=selection, window=span, progress=progress
         )
@@ -975,6 +1034,7 @@ def simulate(campaign: str, out: str, seed: int, only: tuple[str, ...], window: 
     help="Run the tasks on a local dask cluster of N worker processes.",
 )
 @click.option("--force", is_flag=True, help="Make every product again, up to date or not.")
+@_progress_option
 def campaign(
     campaign_file: str,
     out: str | None,
@@ -984,6 +1044,7 @@ def campaign(
     scheduler: str | None,
     workers: int | None,
     force: bool,
+    progress_mode: str,
 ) -> None:
     """Run a campaign: read, identify, estimate, validate and write the paper's tables.
 
@@ -994,28 +1055,13 @@ def campaign(
     """
     import time
 
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
     from windval.campaign import run
 
     if scheduler is not None and workers is not None:
         raise click.UsageError("give --scheduler or --workers, not both")
     span = _window_option(window)
     started = time.perf_counter()
-    columns = (
-        TextColumn("{task.description:<48}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(),
-    )
-    shown = not _STATE["quiet"] and sys.stderr.isatty()  # the bar only on a terminal
-    with Progress(*columns, console=Console(stderr=True), disable=not shown) as bar:
-        task = bar.add_task("campaign", total=None)
-
-        def progress(what: str, done: int, total: int) -> None:
-            bar.update(task, description=what[:48], completed=done, total=total)
-
+    with _task_progress(progress_mode, "campaign", 48) as progress:
         result = run(
             campaign_file,
             out,

@@ -63,6 +63,8 @@ class Executor:
                 what = job.label or job.key
                 if record.status != "made":
                     what += " (up to date)"
+                else:
+                    what += f" (made in {record.seconds:.1f} s)"
                 progress(what, self.done, self.total)
         return out
 
