@@ -195,6 +195,16 @@ def test_unknown_command_names_windval_help(capsys):
     assert "(see 'windval info --help')" in capsys.readouterr().err
 
 
+def test_help_lists_every_exit_status(capsys):
+    from windval.cli import EXIT_SIGINT, EXIT_SIGPIPE, EXIT_SIGTERM
+
+    assert main(["--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    for status in (0, 1, 2, EXIT_SIGINT, EXIT_SIGPIPE, EXIT_SIGTERM):
+        assert f" {status} " in text, status
+    assert (EXIT_SIGINT, EXIT_SIGPIPE, EXIT_SIGTERM) == (128 + 2, 128 + 13, 128 + 15)
+
+
 @pytest.mark.parametrize("where", ["before", "after"])
 def test_debug_anywhere_on_the_line_shows_the_traceback(samples, capsys, where):
     path = str(samples / "remtech_sodar/niwe_20231207.dat")  # needs --utc-offset: a DataError

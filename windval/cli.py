@@ -271,12 +271,17 @@ def _report(ds: Any) -> None:
 
     d = describe(ds)
     rec = d["records"]
-    counts = (
+    steps = f"{(d['time'] or {}).get('steps', 0)} time steps"
+    report = (
         f"{rec['read']} records ({rec['flagged']} flagged, {rec['dropped']} dropped: "
         f"{rec['drop_reasons']})"
         if rec
-        else f"{(d['time'] or {}).get('steps', 0)} time steps"
+        else ""
     )
+    if d["format"] == "netcdf":  # the read report is its raw files', when they were counted
+        counts = steps + (f" (read from raw files: {report})" if rec and rec["read"] else "")
+    else:
+        counts = report or steps
     click.echo(f"read {d['file']}: {d['format']}, {counts}", err=True)
     for note in d["notes"]:
         click.echo(f"  {note}", err=True)
@@ -384,7 +389,8 @@ def cli(ctx: click.Context) -> None:
     estimate wind with the DRBWindPro method and validate it.
 
     Exit status: 0 success, 2 bad input or output (one line on stderr), 1 a bug in
-    windval, 130 interrupted. Outputs are replaced atomically; see docs/cli.md.
+    windval, 130 interrupted (Ctrl-C), 141 stdout's reader went away (SIGPIPE), 143
+    terminated (SIGTERM). Outputs are replaced atomically; see docs/cli.md.
     """
     if ctx.invoked_subcommand is None:
         _out(ctx.command.format_short_usage(ctx))  # type: ignore[attr-defined]
@@ -1168,7 +1174,7 @@ def compare(
 
     from windval.api import open_dataset
     from windval.io.atomic import write_text
-    from windval.validation.averages import wind_vector
+    from windval.validation.averages import has_direction
     from windval.validation.compare import compare as run_compare
 
     if json_out:
@@ -1181,7 +1187,7 @@ def compare(
         ds = open_dataset(path, **options)
         _report(ds)
         try:
-            wind_vector(ds)
+            has_direction(ds)  # wind there, in units of speed
         except WindvalError as exc:
             raise exc.with_path(path) from None
         opened.append(ds)

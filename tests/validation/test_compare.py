@@ -283,3 +283,43 @@ def test_foreign_wind_in_units_that_are_not_a_speed_is_refused(
     with pytest.raises(DataError, match=said) as caught:
         compare(sonic, windval.open_dataset(bad), "300s")
     assert caught.value.path == str(bad)
+
+
+def _speed_only_candidate(ref: xr.Dataset, scale: float) -> xr.Dataset:
+    """A tilt-method-like series: speed valid, components and direction NaN everywhere."""
+    cand = ref.copy()
+    cand["wind_speed"] = ref["wind_speed"] * scale
+    cand["wind_speed"].attrs = ref["wind_speed"].attrs
+    for name in ("eastward_wind", "northward_wind", "wind_from_direction"):
+        if name in cand:
+            cand[name] = xr.full_like(ref[name], np.nan)
+    return cand
+
+
+def test_a_series_without_direction_is_compared_by_scalar_speed(samples):
+    ref = windval.open_dataset(samples / GILL)
+    cand = _speed_only_candidate(ref, 1.1)
+    result = compare(ref, cand, "300s", min_coverage=0.0, names=("sonic", "tilt"))
+    # the oracle: pandas' scalar block means of the valid speeds
+    frame = pd.DataFrame(
+        {"s": ref["wind_speed"].where(ref["qc_wind_speed"] == 0).values},
+        index=pd.DatetimeIndex(ref["time"].values),
+    ).dropna()
+    means = frame.resample("300s", origin="start_day").mean().dropna()["s"]
+    assert result.n == len(means) > 10
+    assert result.speed_mbe == pytest.approx(0.1 * means.mean(), rel=1e-9)
+    assert result.speed_rmse == pytest.approx(0.1 * np.sqrt((means**2).mean()), rel=1e-9)
+    assert np.isnan(result.direction_mbe) and result.n_direction == 0
+    assert "speed only: block means of scalar speed (tilt has no direction)" in result.notes
+
+
+def test_cli_compare_speed_only_netcdf_and_its_sample_count(tmp_path, samples, capsys):
+    ref = windval.open_dataset(samples / GILL)
+    path = windval.to_netcdf(_speed_only_candidate(ref, 1.0), tmp_path / "tilt.nc")
+    assert main(["-v", "compare", str(path), str(samples / GILL)]) == 0
+    out = capsys.readouterr()
+    assert "speed only: block means of scalar speed (tilt.nc has no direction)" in out.out
+    n = int(out.out.split("n = ")[1].split()[0])
+    assert n > 10
+    steps = ref.sizes["time"]
+    assert f"read {path}: netcdf, {steps} time steps" in out.err

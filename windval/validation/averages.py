@@ -234,6 +234,93 @@ def wind_vector(ds: xr.Dataset) -> tuple[xr.DataArray, xr.DataArray]:
     return east.rename(speed.name), north.rename(direction.name)
 
 
+def has_direction(ds: xr.Dataset) -> bool:
+    """Whether a wind dataset carries any direction, or only speed.
+
+    A tilt-method estimate without a heading has ``wind_speed`` but its components (and
+    direction) are NaN everywhere; a file may carry ``wind_speed`` alone. Both are
+    speed-only: :func:`wind_vector` would give NaN components, so comparisons use
+    :func:`speed_only` instead.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+
+    Returns
+    -------
+    bool
+        True when some component (or direction) sample is finite.
+
+    Raises
+    ------
+    DataError
+        As :func:`wind_vector`, when the dataset has no wind at all (not even a speed) or
+        units that are not a speed.
+
+    Examples
+    --------
+    >>> t = np.array(["2020-01-01T00:00", "2020-01-01T00:00:01"], "datetime64[ns]")
+    >>> ds = xr.Dataset({"wind_speed": ("time", [1.0, 3.0])}, coords={"time": t})
+    >>> ds["wind_speed"].attrs.update(standard_name="wind_speed", units="m s-1")
+    >>> has_direction(ds)
+    False
+    """
+
+    def found(*names: str) -> bool:
+        try:
+            for name in names:
+                contract.by_standard_name(ds, name)
+        except KeyError:
+            return False
+        return True
+
+    if not found("eastward_wind", "northward_wind") and not found(
+        "wind_speed", "wind_from_direction"
+    ):
+        if not found("wind_speed"):
+            wind_vector(ds)  # the error that says what is missing
+        speed = contract.by_standard_name(ds, "wind_speed")
+        contract.in_units(speed, SPEED_UNITS, source=_source(ds))
+        return False
+    east, north = wind_vector(ds)
+    return bool((np.isfinite(east) & np.isfinite(north)).any())
+
+
+def speed_only(ds: xr.Dataset) -> xr.Dataset:
+    """A speed-only wind dataset: the speed with one constant direction (0 degrees).
+
+    With every direction the same, the vector mean's speed *is* the scalar mean of the
+    speeds, so block averages and :func:`~windval.validation.compare.compare` give block
+    means of speed; components, directions and their QC are dropped (their results would be
+    meaningless). Both series of a comparison must be made speed-only.
+
+    Examples
+    --------
+    >>> t = np.array(["2020-01-01T00:00", "2020-01-01T00:00:01"], "datetime64[ns]")
+    >>> ds = xr.Dataset({"wind_speed": ("time", [1.0, 3.0])}, coords={"time": t})
+    >>> ds["wind_speed"].attrs.update(standard_name="wind_speed", units="m s-1")
+    >>> speed_only(ds)["wind_from_direction"].values.tolist()
+    [0.0, 0.0]
+    """
+    speed = contract.by_standard_name(ds, "wind_speed")
+    drop = [
+        v
+        for v in ds.data_vars
+        if str(v) != speed.name
+        and (
+            ds[v].attrs.get("standard_name")
+            in ("eastward_wind", "northward_wind", "wind_from_direction")
+            or str(v).startswith(("eastward_wind", "northward_wind", "wind_from_direction"))
+            or str(v) in ("qc_eastward_wind", "qc_northward_wind", "qc_wind_from_direction")
+        )
+    ]
+    out = ds.drop_vars(drop)
+    out["wind_from_direction"] = xr.zeros_like(speed).assign_attrs(
+        contract.cf_attrs("wind_from_direction")
+    )
+    return out
+
+
 def wind_flags(ds: xr.Dataset, names: tuple[str, ...]) -> tuple[dict[str, xr.DataArray], dict]:
     """The QC tests of the given variables, OR-ed by meaning.
 

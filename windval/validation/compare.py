@@ -13,6 +13,11 @@ How each kind of dataset is cut to a height ``H``:
 * a point sensor (no height, or a scalar one, or the ``measurement_height_agl_m``
   attribute): used as it is; when its height is known and differs from ``H`` by more than
   the tolerance (default 5 m) that is an error.
+
+A series with speed but no direction (the tilt method without a heading: components NaN
+where the speed is valid; a file with ``wind_speed`` alone) is compared by its scalar speed:
+both series are made :func:`~windval.validation.averages.speed_only`, the block means of
+speed are compared, the direction results are NaN and a note says so.
 """
 
 from __future__ import annotations
@@ -23,7 +28,13 @@ import numpy as np
 import xarray as xr
 
 from windval.errors import ConfigError, DataError
-from windval.validation.averages import DEFAULT_MIN_COVERAGE, block_average, track_variable
+from windval.validation.averages import (
+    DEFAULT_MIN_COVERAGE,
+    block_average,
+    has_direction,
+    speed_only,
+    track_variable,
+)
 from windval.validation.metrics import Comparison, compare_blocks
 
 __all__ = ["compare", "at_height", "point_height"]
@@ -159,6 +170,10 @@ def compare(
     >>> result = compare(sonic, sodar, "300s", height=10)  # doctest: +SKIP
     >>> result.speed_mbe, result.direction_rmse  # doctest: +SKIP
     """
+    directions = [has_direction(reference), has_direction(candidate)]
+    scalar = not all(directions)
+    if scalar:
+        reference, candidate = speed_only(reference), speed_only(candidate)
     ref, ref_note = at_height(reference, height, tolerance=height_tolerance)
     cand, cand_note = at_height(candidate, height, tolerance=height_tolerance)
     ref_blocks = block_average(ref, period, min_coverage=min_coverage)
@@ -169,6 +184,15 @@ def compare(
     result = compare_blocks(ref_blocks, cand_blocks, min_speed=min_speed, names=names)
     result.height_m = None if height is None else float(height)
     result.notes = [f"{names[0]}: {ref_note}", f"{names[1]}: {cand_note}"]
+    if scalar:
+        result.direction_mbe = result.direction_rmse = math.nan
+        result.reference_mean_direction = result.candidate_mean_direction = math.nan
+        result.n_direction = 0
+        without = [n for n, d in zip(names, directions, strict=True) if not d]
+        verb = "has" if len(without) == 1 else "have"
+        result.notes.append(
+            f"speed only: block means of scalar speed ({' and '.join(without)} {verb} no direction)"
+        )
     if result.n == 0:
         result.notes.append("no block is present in both series")
     if not math.isfinite(result.period_s):
