@@ -1239,9 +1239,18 @@ def _error_line(text: str) -> None:
         click.echo(f"windval: {text}", err=True)
 
 
+def _check_source_date_epoch() -> None:
+    """A malformed SOURCE_DATE_EPOCH is a one-line error before any library reads it."""
+    if os.environ.get("SOURCE_DATE_EPOCH", ""):
+        from windval.contract.attrs import now_utc
+
+        now_utc()
+
+
 def _run(args: list[str]) -> int:
     try:
         with _signals():
+            _check_source_date_epoch()
             cli.main(args=args, prog_name="windval", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return int(exc.exit_code or 0)

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import base64
 import csv
-import datetime as _dt
 import io
 import json
 from collections.abc import Mapping, Sequence
@@ -30,6 +29,7 @@ import jinja2
 from windval._version import __version__
 from windval.campaign.products import clean_json
 from windval.campaign.tasks import Job
+from windval.contract.attrs import utc_stamp
 from windval.io.atomic import write_text
 
 __all__ = ["assemble", "csv_text", "render_html", "SECTIONS"]
@@ -134,7 +134,7 @@ def assemble(job: Job) -> tuple[list[str], dict[str, Any]]:
         "data": "twin" if plan.twin else str(plan.data),
         "twin": plan.twin,
         "window": None if plan.window is None else [str(t) + "Z" for t in plan.window],
-        "generated_utc": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "generated_utc": utc_stamp(),  # SOURCE_DATE_EPOCH honoured
         "flights": [f.name for f in plan.flights],
         "instruments": list(plan.instruments),
         "models": job.params.get("models", {}),

@@ -51,6 +51,7 @@ from windval.config.aircraft import (
     Source,
     load_aircraft,
 )
+from windval.contract.attrs import now_utc
 from windval.errors import DataError, ModelError
 from windval.uas.kalman import one_blas_thread
 from windval.uas.sysid.data import (
@@ -1096,7 +1097,7 @@ def _descriptor(
             conventions = base.conventions.model_copy(
                 update={"attitude_trim": {**base.conventions.attitude_trim, **trims}}
             )
-    stamp = np.datetime_as_string(np.datetime64("now", "s"))
+    stamp = now_utc().strftime("%Y-%m-%dT%H:%M:%S")  # SOURCE_DATE_EPOCH honoured
     new = Aircraft(
         name=name or f"{base.name}-identified",
         make=base.make,
