@@ -22,7 +22,7 @@ import xarray as xr
 from windval import contract
 from windval.errors import ConfigError, DataError
 from windval.io.logs.streams import UasStreams
-from windval.state.segments import segment_flight, segments_to_dataset
+from windval.state.segments import SegmentSettings, segment_flight, segments_to_dataset
 
 __all__ = ["build_state", "native_dataset", "normalise_stick", "vehicle_kind", "STATE_OPTIONS"]
 
@@ -211,24 +211,106 @@ def _velocity(grid: np.ndarray, streams: UasStreams) -> tuple[dict[str, np.ndarr
     return out, "GPS receiver (no navigation-filter velocity in the log)"
 
 
+#: Throttle output [0-1] above which the motors lift (hover is 0.3-0.6); below IDLE, idle.
+THROTTLE_FLYING, THROTTLE_IDLE = 0.15, 0.05
+
+
+def _events_of(streams: UasStreams, kind: str) -> pd.DataFrame:
+    ev = streams.events
+    return ev[ev["kind"] == kind] if len(ev) else ev
+
+
+def _throttle_at(streams: UasStreams, which: int) -> float | None:
+    thr = streams.stream("throttle")
+    if thr is None or "out" not in thr:
+        return None
+    out = thr["out"].to_numpy(dtype=np.float64)
+    out = out[np.isfinite(out)]
+    return float(out[which]) if out.size else None
+
+
+def _on_ground_at(streams: UasStreams, end: bool) -> tuple[bool | None, str]:
+    """Whether the log starts (``end=False``) or ends on the ground, and the evidence.
+
+    From, in this order: the autopilot's landed flag (land-complete / not-landed events),
+    the armed state (disarmed at the start: armed later in the log; at the end: disarmed
+    last), the throttle output at the first (last) sample.
+    """
+    where = "end" if end else "start"
+    pick = -1 if end else 0
+    order = "last" if end else "first"
+    armed = _events_of(streams, "armed")
+    if len(armed):
+        value = str(armed["value"].iloc[pick])
+        if value == ("disarmed" if end else "armed"):
+            return True, "disarmed last" if end else "disarmed at its start (armed later)"
+    landed = _events_of(streams, "landed")
+    if len(landed):
+        value = str(landed["value"].iloc[pick])
+        # at the start, the state before the first event is its opposite
+        flying = (value == "flying") if end else (value == "landed")
+        return not flying, f"the autopilot's landed flag ({order} event: {value})"
+    throttle = _throttle_at(streams, pick)
+    armed_text = f"armed at its {where}, " if len(armed) else "no armed state; "
+    if throttle is not None:
+        if throttle >= THROTTLE_FLYING:
+            return False, f"{armed_text}throttle output {throttle:.2f} at its {where}"
+        if throttle <= THROTTLE_IDLE or len(armed):
+            return True, f"{armed_text}throttle output {throttle:.2f} at its {where}"
+    return None, f"nothing in the log says whether its {where} is on the ground"
+
+
+def _relative_height(h: np.ndarray, streams: UasStreams, what: str) -> tuple[np.ndarray, str]:
+    """A height that has no home reference, relative to where the log was on the ground.
+
+    The log's start when it starts on the ground (or nothing says otherwise); when it starts
+    in the air (the ground station connected after take-off, a DataFlash log started late),
+    where it ended on the ground; when it neither starts nor ends on the ground, the value
+    as logged (ArduPilot's and PX4's navigation filters and barometers are referenced to
+    the ground at boot).
+    """
+    finite = np.flatnonzero(np.isfinite(h))
+    start, start_why = _on_ground_at(streams, end=False)
+    if start is not False:
+        how = "starts on the ground" if start else "is taken to start on the ground"
+        return h - h[finite[0]], f"{what} relative to the log's start: the log {how} ({start_why})"
+    end, end_why = _on_ground_at(streams, end=True)
+    if end:
+        return h - h[finite[-1]], (
+            f"{what} relative to the log's end: the log starts in the air ({start_why}) and "
+            f"ends on the ground ({end_why})"
+        )
+    return h, (
+        f"{what} as logged (the autopilot's ground reference at boot): the log starts in the "
+        f"air ({start_why}) and does not end on the ground ({end_why})"
+    )
+
+
 def _height(
     grid: np.ndarray, streams: UasStreams, ground_offset: float
-) -> tuple[np.ndarray, str] | None:
+) -> tuple[np.ndarray, str, str] | None:
+    """The height above the site's ground, its source, and how its ground was found."""
     pos = streams.stream("position")
     if pos is not None and "rel_alt" in pos and np.isfinite(pos["rel_alt"]).any():
-        return _interp(grid, pos, "rel_alt") + ground_offset, "height above home (autopilot)"
-    loc = streams.stream("local_position")
-    if loc is not None and "pd" in loc:
-        h = -_interp(grid, loc, "pd")
-        first = h[np.isfinite(h)]
-        if first.size:
-            return h - first[0] + ground_offset, "-PD of the navigation filter, relative to start"
-    baro = streams.stream("baro")
-    if baro is not None and "alt" in baro:
-        h = _interp(grid, baro, "alt")
-        first = h[np.isfinite(h)]
-        if first.size:
-            return h - first[0] + ground_offset, "barometric altitude relative to start"
+        return (
+            _interp(grid, pos, "rel_alt") + ground_offset,
+            "height above home (autopilot)",
+            "height above home (the autopilot's home, set on the ground at arming)",
+        )
+    for stream, column, what in (
+        ("local_position", "pd", "-PD of the navigation filter"),
+        ("baro", "alt", "barometric altitude"),
+    ):
+        df = streams.stream(stream)
+        if df is None or column not in df:
+            continue
+        h = _interp(grid, df, column)
+        if stream == "local_position":
+            h = -h
+        if np.isfinite(h).any():
+            values, evidence = _relative_height(h, streams, what)
+            source = evidence.split(":", 1)[0]
+            return values + ground_offset, source, evidence
     return None
 
 
@@ -344,8 +426,9 @@ def build_state(
         if src is not None and col in src:
             data[name] = _var(_interp(grid, src, col), contract.cf_attrs(name))
     height = _height(grid, streams, site_ground_offset)
+    airborne_evidence = "no height in the log: the armed state, else the climb rate"
     if height is not None:
-        values, source = height
+        values, source, airborne_evidence = height
         data["height"] = _var(
             values,
             contract.cf_attrs(
@@ -369,6 +452,12 @@ def build_state(
     data.update(_modes(grid, streams))
     ds = xr.Dataset(data, coords={"time": contract.time_coord(grid)})
     ds.attrs.update(_state_attrs(streams, rate_hz))
+    airborne_evidence = (
+        f"in the air above {SegmentSettings().ground_height:g} m over the ground and not "
+        f"disarmed; ground: {airborne_evidence}"
+    )
+    ds.attrs["windval_airborne_evidence"] = airborne_evidence
+    streams.report.notes.append(f"airborne: {airborne_evidence}")
     segments = segment_flight(ds)
     ds = xr.merge([ds, segments_to_dataset(segments)], combine_attrs="override")
     ds = contract.trajectory_layout(ds, trajectory_id=_trajectory_id(streams))

@@ -225,7 +225,11 @@ def airborne_mask(
     """Which samples of a UAS state are in the air (True) and which on the ground.
 
     In the air: height above ``settings.ground_height`` where the log has a height (else
-    armed, else a known climb rate), and never while the autopilot says it is disarmed.
+    armed, else a known climb rate), and never while the autopilot says it is disarmed. A
+    height without a home reference is measured from where the log was on the ground (its
+    start, or its end when it starts in the air: decided by the state builder from the
+    armed state, the landed flag and the throttle, and recorded in the dataset's
+    ``windval_airborne_evidence``), so a log that begins in flight is in the air here.
 
     Parameters
     ----------

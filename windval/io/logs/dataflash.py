@@ -81,6 +81,8 @@ _MAP: dict[str, list[tuple[str, dict[str, str]]]] = {
 }
 
 _ARMED_EVENTS = {10: "armed", 15: "armed", 11: "disarmed"}
+#: ArduCopter's landed flag (EV LAND_COMPLETE 18, NOT_LANDED 28; "maybe" 17 is not used).
+_LANDED_EVENTS = {18: "landed", 28: "flying"}
 
 #: Message types decoded for the state dataset (``raw=True`` decodes every type).
 _STATE_TYPES = sorted(
@@ -199,6 +201,8 @@ def _events(messages: Messages, clock: ClockFit, copter: bool) -> pd.DataFrame:
         for t, i in zip(times, np.asarray(ev["Id"]), strict=True):
             if int(i) in _ARMED_EVENTS:
                 rows.append((t, "armed", _ARMED_EVENTS[int(i)], -1))
+            elif copter and int(i) in _LANDED_EVENTS:
+                rows.append((t, "landed", _LANDED_EVENTS[int(i)], -1))
     arm = messages.get("ARM")
     if arm is not None and "ArmState" in arm:
         times = clock.to_utc(np.asarray(arm["TimeUS"]))

@@ -36,8 +36,9 @@ stream             columns [units]
 =================  ==========================================================
 
 Events (:attr:`UasStreams.events`): a DataFrame with columns ``time``
-(UTC), ``kind`` (``mode`` or ``armed``) and ``value`` (mode name, or
-``armed``/``disarmed``), plus ``number`` (mode number, -1 when unknown).
+(UTC), ``kind`` (``mode``, ``armed`` or ``landed``) and ``value`` (mode name,
+``armed``/``disarmed``, or the autopilot's landed flag ``landed``/``flying``), plus
+``number`` (mode number, -1 when unknown).
 """
 
 from __future__ import annotations
