@@ -63,9 +63,10 @@ def test_piped_simulate_prints_one_line_per_finished_task(tmp_path, capsys, monk
     # capsys's stderr is no terminal: --progress auto gives lines
     assert main(["simulate", CAMPAIGN, "--out", str(tmp_path)]) == 0
     lines = capsys.readouterr().err.strip().splitlines()
-    assert lines[0].startswith("simulating kentland-2018: [1/2] sonic, ")
-    assert lines[1].startswith("simulating kentland-2018: [2/2] flight hover-1805, ")
-    assert all(line.endswith(" s elapsed") for line in lines)
+    assert lines[0] == "simulating kentland-2018: started (a line as each task finishes)"
+    assert lines[1].startswith("simulating kentland-2018: [1/2] sonic, ")
+    assert lines[2].startswith("simulating kentland-2018: [2/2] flight hover-1805, ")
+    assert all(line.endswith(" s elapsed") for line in lines[1:])
     assert main(["simulate", CAMPAIGN, "--out", str(tmp_path), "--progress", "none"]) == 0
     assert capsys.readouterr().err == ""
 
@@ -88,8 +89,9 @@ def test_campaign_progress_modes(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(windval.campaign, "run", fake_run)
     assert main(["campaign", CAMPAIGN, "--out", str(tmp_path)]) == 0
     err = capsys.readouterr().err.splitlines()
-    assert err[0].startswith("campaign: [1/2] read sonic (made in 1.5 s), ")
-    assert err[1].startswith("campaign: [2/2] estimate hover-1805 published (up to date), ")
+    assert err[0] == "campaign: started (a line as each task finishes)"
+    assert err[1].startswith("campaign: [1/2] read sonic (made in 1.5 s), ")
+    assert err[2].startswith("campaign: [2/2] estimate hover-1805 published (up to date), ")
     assert main(["campaign", CAMPAIGN, "--out", str(tmp_path), "--progress", "bar"]) == 0
     err = capsys.readouterr().err
     assert "2/2" in err and "\x1b[" in err  # rich's bar, asked for on a pipe

@@ -172,8 +172,8 @@ def _task_progress(mode: str, title: str, width: int) -> Iterator[Callable[[str,
     """Progress of a task runner on stderr, as ``--progress`` says.
 
     Yields ``progress(what, done, total)``, called after each finished task: a rich bar
-    (``bar``), one flushed line per task with the time since the start (``lines``), or
-    nothing (``none``).
+    (``bar``), a first line and then one flushed line per task with the time since the
+    start (``lines``), or nothing (``none``).
     """
     import time
 
@@ -183,6 +183,7 @@ def _task_progress(mode: str, title: str, width: int) -> Iterator[Callable[[str,
         return
     started = time.perf_counter()
     if mode == "lines":
+        click.echo(f"{title}: started (a line as each task finishes)", err=True)
 
         def line(what: str, done: int, total: int) -> None:
             elapsed = time.perf_counter() - started
