@@ -261,7 +261,7 @@ def has_direction(ds: xr.Dataset) -> bool:
     --------
     >>> t = np.array(["2020-01-01T00:00", "2020-01-01T00:00:01"], "datetime64[ns]")
     >>> ds = xr.Dataset({"wind_speed": ("time", [1.0, 3.0])}, coords={"time": t})
-    >>> ds["wind_speed"].attrs.update(standard_name="wind_speed", units="m s-1")
+    >>> ds["wind_speed"].attrs.update(contract.cf_attrs("wind_speed"))
     >>> has_direction(ds)
     False
     """
@@ -298,7 +298,7 @@ def speed_only(ds: xr.Dataset) -> xr.Dataset:
     --------
     >>> t = np.array(["2020-01-01T00:00", "2020-01-01T00:00:01"], "datetime64[ns]")
     >>> ds = xr.Dataset({"wind_speed": ("time", [1.0, 3.0])}, coords={"time": t})
-    >>> ds["wind_speed"].attrs.update(standard_name="wind_speed", units="m s-1")
+    >>> ds["wind_speed"].attrs.update(contract.cf_attrs("wind_speed"))
     >>> speed_only(ds)["wind_from_direction"].values.tolist()
     [0.0, 0.0]
     """
