@@ -142,6 +142,74 @@ def _progress(total: int, verb: str) -> Iterator[Callable[[str], None]]:
         yield step
 
 
+#: ``--progress`` of the long commands (campaign, simulate).
+PROGRESS_MODES = ("auto", "bar", "lines", "none")
+
+
+def _progress_option(fn: Callable[..., Any]) -> Callable[..., Any]:
+    return click.option(
+        "--progress",
+        "progress_mode",
+        type=click.Choice(PROGRESS_MODES),
+        default="auto",
+        show_default=True,
+        help="How progress is shown on stderr: a bar on a terminal and one line per finished "
+        "task otherwise (auto), always a bar, always lines, or nothing (as -q).",
+    )(fn)
+
+
+def _progress_mode(mode: str) -> str:
+    """``bar``, ``lines`` or ``none``: what ``--progress MODE`` means here and now."""
+    if _STATE["quiet"] or mode == "none":
+        return "none"
+    if mode == "auto":  # a notebook's stderr is no terminal: lines, never a widget
+        return "bar" if sys.stderr.isatty() else "lines"
+    return mode
+
+
+@contextlib.contextmanager
+def _task_progress(mode: str, title: str, width: int) -> Iterator[Callable[[str, int, int], None]]:
+    """Progress of a task runner on stderr, as ``--progress`` says.
+
+    Yields ``progress(what, done, total)``, called after each finished task: a rich bar
+    (``bar``), a first line and then one flushed line per task with the time since the
+    start (``lines``), or nothing (``none``).
+    """
+    import time
+
+    mode = _progress_mode(mode)
+    if mode == "none":
+        yield lambda what, done, total: None
+        return
+    started = time.perf_counter()
+    if mode == "lines":
+        click.echo(f"{title}: started (a line as each task finishes)", err=True)
+
+        def line(what: str, done: int, total: int) -> None:
+            elapsed = time.perf_counter() - started
+            click.echo(f"{title}: [{done}/{total}] {what}, {elapsed:.0f} s elapsed", err=True)
+
+        yield line
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    columns = (
+        TextColumn(f"{{task.description:<{width}}}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(),
+    )
+    console = Console(stderr=True, force_terminal=True)
+    with Progress(*columns, console=console) as bar:
+        task = bar.add_task(title, total=None)
+
+        def update(what: str, done: int, total: int) -> None:
+            bar.update(task, description=what[:width], completed=done, total=total)
+
+        yield update
+
+
 def _tracked(items: Sequence[str], verb: str) -> Iterator[str]:
     """Yield ``items`` with a progress bar (see :func:`_progress`)."""
     with _progress(len(items), verb) as step:
@@ -204,12 +272,17 @@ def _report(ds: Any) -> None:
 
     d = describe(ds)
     rec = d["records"]
-    counts = (
+    steps = f"{(d['time'] or {}).get('steps', 0)} time steps"
+    report = (
         f"{rec['read']} records ({rec['flagged']} flagged, {rec['dropped']} dropped: "
         f"{rec['drop_reasons']})"
         if rec
-        else f"{(d['time'] or {}).get('steps', 0)} time steps"
+        else ""
     )
+    if d["format"] == "netcdf":  # the read report is its raw files', when they were counted
+        counts = steps + (f" (read from raw files: {report})" if rec and rec["read"] else "")
+    else:
+        counts = report or steps
     click.echo(f"read {d['file']}: {d['format']}, {counts}", err=True)
     for note in d["notes"]:
         click.echo(f"  {note}", err=True)
@@ -317,7 +390,8 @@ def cli(ctx: click.Context) -> None:
     estimate wind with the DRBWindPro method and validate it.
 
     Exit status: 0 success, 2 bad input or output (one line on stderr), 1 a bug in
-    windval, 130 interrupted. Outputs are replaced atomically; see docs/cli.md.
+    windval, 130 interrupted (Ctrl-C), 141 stdout's reader went away (SIGPIPE), 143
+    terminated (SIGTERM). Outputs are replaced atomically; see docs/cli.md.
     """
     if ctx.invoked_subcommand is None:
         _out(ctx.command.format_short_usage(ctx))  # type: ignore[attr-defined]
@@ -928,7 +1002,15 @@ def _window_option(window: str | None) -> tuple[str, str] | None:
     default=None,
     help="A reduced day: instruments and flights inside this local-time window only.",
 )
-def simulate(campaign: str, out: str, seed: int, only: tuple[str, ...], window: str | None) -> None:
+@_progress_option
+def simulate(
+    campaign: str,
+    out: str,
+    seed: int,
+    only: tuple[str, ...],
+    window: str | None,
+    progress_mode: str,
+) -> None:
     """Simulate a campaign's day with its digital twin: raw files plus truth.
 
     Writes every flight log (ArduCopter DataFlash), every instrument's raw file (Gill,
@@ -936,9 +1018,6 @@ def simulate(campaign: str, out: str, seed: int, only: tuple[str, ...], window: 
     data: folder, and DIR/truth/ (one CF NetCDF per flight and per instrument).
     """
     import time
-
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from windval.campaign.schema import load_campaign
     from windval.campaign.twin import check_selection, scenario_from_campaign, simulate_campaign
@@ -956,20 +1035,7 @@ def simulate(campaign: str, out: str, seed: int, only: tuple[str, ...], window: 
     if selection is not None:
         check_selection(scenario_from_campaign(camp, seed), selection, camp)
     started = time.perf_counter()
-    console = Console(stderr=True)
-    columns = (
-        TextColumn("{task.description:<40}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(),
-    )
-    shown = not _STATE["quiet"] and sys.stderr.isatty()  # the bar only on a terminal
-    with Progress(*columns, console=console, transient=False, disable=not shown) as bar:
-        task = bar.add_task(f"simulating {camp.name}", total=None)
-
-        def progress(what: str, done: int, total: int) -> None:
-            bar.update(task, description=what, completed=done, total=total)
-
+    with _task_progress(progress_mode, f"simulating {camp.name}", 40) as progress:
         result = simulate_campaign(
             camp, target, seed=seed, only=selection, window=span, progress=progress
         )
@@ -1026,6 +1092,7 @@ def simulate(campaign: str, out: str, seed: int, only: tuple[str, ...], window: 
     help="Run the tasks on a local dask cluster of N worker processes.",
 )
 @click.option("--force", is_flag=True, help="Make every product again, up to date or not.")
+@_progress_option
 def campaign(
     campaign_file: str,
     out: str | None,
@@ -1035,6 +1102,7 @@ def campaign(
     scheduler: str | None,
     workers: int | None,
     force: bool,
+    progress_mode: str,
 ) -> None:
     """Run a campaign: read, identify, estimate, validate and write the paper's tables.
 
@@ -1044,9 +1112,6 @@ def campaign(
     that are up to date are skipped.
     """
     import time
-
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from windval.campaign.schema import load_campaign
 
@@ -1059,19 +1124,7 @@ def campaign(
     from windval.campaign import run
 
     started = time.perf_counter()
-    columns = (
-        TextColumn("{task.description:<48}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(),
-    )
-    shown = not _STATE["quiet"] and sys.stderr.isatty()  # the bar only on a terminal
-    with Progress(*columns, console=Console(stderr=True), disable=not shown) as bar:
-        task = bar.add_task("campaign", total=None)
-
-        def progress(what: str, done: int, total: int) -> None:
-            bar.update(task, description=what[:48], completed=done, total=total)
-
+    with _task_progress(progress_mode, "campaign", 48) as progress:
         result = run(
             loaded,
             out,
@@ -1178,7 +1231,7 @@ def compare(
 
     from windval.api import open_dataset
     from windval.io.atomic import write_text
-    from windval.validation.averages import wind_vector
+    from windval.validation.averages import has_direction
     from windval.validation.compare import compare as run_compare
 
     if json_out:
@@ -1191,7 +1244,7 @@ def compare(
         ds = open_dataset(path, **options)
         _report(ds)
         try:
-            wind_vector(ds)
+            has_direction(ds)  # wind there, in units of speed
         except WindvalError as exc:
             raise exc.with_path(path) from None
         opened.append(ds)
@@ -1243,9 +1296,18 @@ def _error_line(text: str) -> None:
         click.echo(f"windval: {text}", err=True)
 
 
+def _check_source_date_epoch() -> None:
+    """A malformed SOURCE_DATE_EPOCH is a one-line error before any library reads it."""
+    if os.environ.get("SOURCE_DATE_EPOCH", ""):
+        from windval.contract.attrs import now_utc
+
+        now_utc()
+
+
 def _run(args: list[str]) -> int:
     try:
         with _signals():
+            _check_source_date_epoch()
             cli.main(args=args, prog_name="windval", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return int(exc.exit_code or 0)
