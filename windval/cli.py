@@ -1171,6 +1171,22 @@ def _compare_table(result: Any, ref: str, cand: str) -> list[str]:
         f"n = {result.n} blocks of {result.period_s:g} s present in both "
         f"({result.n_direction} with a direction); " + "; ".join(result.notes),
     ]
+    a = result.agreement
+    rows.append(
+        f"line (IEC 61400-12-1 Annex L): candidate = {num(a.get('slope'), '.3f')} x reference "
+        f"{num(a.get('offset'), '+.2f')} m/s, R² {num(a.get('r2'), '.3f')}; through the origin "
+        f"{num(a.get('slope_origin'), '.3f')}; mean |bias| {num(result.mean_abs_bias, '.2f')} m/s"
+    )
+    for key, title, unit in (
+        ("speed_bins", "by reference speed", "m/s"),
+        ("direction_sectors", "by reference direction", "deg"),
+    ):
+        bins = a.get(key) or []
+        if bins:
+            rows.append(f"{title} [{unit}]: " + ", ".join(
+                f"{b['low']:g}-{b['high']:g}: n {b['n']} MBE {b['speed_mbe']:+.2f} RMSE "
+                f"{b['speed_rmse']:.2f}" for b in bins
+            ))  # fmt: skip
     return rows
 
 

@@ -42,7 +42,16 @@ def test_sonic_against_itself_scaled_and_turned(samples):
     lazy = compare(ref.chunk({"time": 700}), cand.chunk({"time": 900}), "300s", min_coverage=0.0)
     eager, chunked = result.to_dict(), lazy.to_dict()
     assert chunked.pop("notes") == eager.pop("notes")
+    for key in ("speed_bins", "direction_sectors"):
+        lazy_bins, eager_bins = chunked.pop(key), eager.pop(key)
+        assert len(lazy_bins) == len(eager_bins)
+        for a, b in zip(lazy_bins, eager_bins, strict=True):
+            assert a == pytest.approx(b)
     assert chunked == pytest.approx(eager)
+    # the candidate is the reference times 1.1: the line through the origin is 1.1, exactly
+    assert eager["slope_origin"] == pytest.approx(1.1, rel=1e-9)
+    assert eager["slope"] == pytest.approx(1.1, rel=1e-9)
+    assert eager["offset"] == pytest.approx(0.0, abs=1e-9) and eager["r2"] == pytest.approx(1.0)
 
 
 def test_sodar_at_a_gate_against_itself_turned(samples):
@@ -323,3 +332,34 @@ def test_cli_compare_speed_only_netcdf_and_its_sample_count(tmp_path, samples, c
     assert n > 10
     steps = ref.sizes["time"]
     assert f"read {path}: netcdf, {steps} time steps" in out.err
+
+
+def test_comparison_carries_the_iec_line_and_bins_by_hand():
+    """One sample per 60-s block: the blocks are the samples, so the line is worked by hand.
+
+    Reference east winds 1, 2, 3, 4 m/s, candidate 1.5, 2, 3.5, 4 (north 0): least squares
+    slope Σdx·dy / Σdx² = 4.5/5 = 0.9, offset 2.75 - 0.9 × 2.5 = 0.5; through the origin
+    Σxy/Σx² = 32/30; residuals 0.1, -0.3, 0.3, -0.1: SSE 0.2 of SST 4.25 -> R² 1 - 0.2/4.25;
+    bins [1, 2): bias 0.5, [2, 3): 0, [3, 4): 0.5, [4, 5): 0; mean |bias| 0.25.
+    """
+    from tests.validation.helpers import wind_dataset
+    from windval.validation import compare
+
+    times = [f"2018-06-05T22:0{k}:00Z" for k in range(4)]
+    ref = wind_dataset(times, [1.0, 2.0, 3.0, 4.0], [0.0] * 4)
+    cand = wind_dataset(times, [1.5, 2.0, 3.5, 4.0], [0.0] * 4)
+    d = compare(ref, cand, "60s").to_dict()
+    assert d["n"] == 4
+    assert d["slope"] == pytest.approx(0.9)
+    assert d["offset"] == pytest.approx(0.5)
+    assert d["slope_origin"] == pytest.approx(32 / 30)
+    assert d["r2"] == pytest.approx(1 - 0.2 / 4.25)
+    assert d["mean_abs_bias"] == pytest.approx(0.25)
+    assert [(b["low"], b["n"], b["speed_mbe"]) for b in d["speed_bins"]] == [
+        (1.0, 1, pytest.approx(0.5)),
+        (2.0, 1, pytest.approx(0.0)),
+        (3.0, 1, pytest.approx(0.5)),
+        (4.0, 1, pytest.approx(0.0)),
+    ]
+    (sector,) = d["direction_sectors"]  # from the west: 270 deg
+    assert (sector["low"], sector["high"], sector["n"]) == (270.0, 300.0, 4)

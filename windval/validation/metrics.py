@@ -24,6 +24,7 @@ import xarray as xr
 
 from windval import contract
 from windval.errors import DataError
+from windval.validation.agreement import agreement
 from windval.validation.averages import COVERAGE_FLAG
 
 __all__ = [
@@ -208,6 +209,13 @@ class Comparison:
         Comparison height [m].
     notes : list of str
         How the series were selected (gates, height windows).
+    mean_abs_bias : float
+        Mean of the blocks' absolute speed differences [m/s] (the paper's absolute value
+        average).
+    agreement : dict
+        The IEC-style statistics of the blocks' speeds
+        (:func:`~windval.validation.agreement.agreement`):
+        ``slope``, ``offset``, ``slope_origin``, ``r2``, ``speed_bins``, ``direction_sectors``.
     """
 
     n: int
@@ -226,6 +234,8 @@ class Comparison:
     period_s: float = math.nan
     height_m: float | None = None
     notes: list[str] = field(default_factory=list)
+    mean_abs_bias: float = math.nan
+    agreement: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """The figures as plain JSON-ready values (NaN becomes None)."""
@@ -252,6 +262,11 @@ class Comparison:
             "candidate_mean_direction",
         )
         out = {k: clean(getattr(self, k)) for k in keys}
+        out["mean_abs_bias"] = clean(self.mean_abs_bias)
+        for k in ("slope", "offset", "slope_origin", "r2"):
+            out[k] = clean(self.agreement.get(k, math.nan))
+        for k in ("speed_bins", "direction_sectors"):
+            out[k] = [{f: clean(v) for f, v in row.items()} for row in self.agreement.get(k, [])]
         out["notes"] = list(self.notes)
         return out
 
@@ -298,6 +313,12 @@ def compare_blocks(
         reference=names[0],
         candidate=names[1],
         period_s=float(period),
+        mean_abs_bias=_nanmean(np.abs(blocks["wind_speed_difference"].values)),
+        agreement=agreement(
+            blocks["wind_speed_reference"].values,
+            blocks["wind_speed_candidate"].values,
+            blocks["wind_from_direction_reference"].values,
+        ),
     )
 
 
