@@ -27,7 +27,7 @@ LAYERS = [
     {"windval.state"},
     {"windval.api", "windval.backend"},
     {"windval.uas"},
-    {"windval.simulate", "windval.validation"},
+    {"windval.simulate", "windval.validation", "windval.live"},
     {"windval.campaign"},
     {"windval.cli", "windval"},
 ]

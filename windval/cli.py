@@ -1168,6 +1168,113 @@ def formats() -> None:
         _out(f"{reader.name:<18} {reader.description}" + (f"  [{ext}]" if ext else ""))
 
 
+# --- windval replay and windval live (docs/live.md) ---------------------------------------
+
+
+@cli.command()
+@click.argument("log", type=click.Path(dir_okay=False))
+@click.option(
+    "--to",
+    "to",
+    required=True,
+    metavar="CONNECTION",
+    help="pymavlink connection to send to (udpout:127.0.0.1:14550, tcp:HOST:PORT ...).",
+)
+@click.option(
+    "--speed",
+    type=_positive,
+    default=1.0,
+    show_default=True,
+    help="Replay speed (2 = twice real time).",
+)
+def replay(log: str, to: str, speed: float) -> None:
+    """Play a flight log (.tlog as recorded, DataFlash .bin converted) onto a MAVLink link."""
+    from windval.live import replay as play
+
+    sent = play(log, to, speed=speed)
+    _summary(f"sent {sent} MAVLink frames of {log} to {to}")
+
+
+@cli.command()
+@click.argument("connection")
+@click.option(
+    "--aircraft",
+    default="3dr-solo-2018",
+    show_default=True,
+    metavar="NAME_OR_FILE",
+    help="Aircraft descriptor (instruments/) or YAML file.",
+)
+@click.option("-o", "--output", default=None, help="NetCDF kept valid at every moment.")
+@click.option("--duration", type=_positive, default=None, metavar="SECONDS", help="Stop after.")
+@click.option(
+    "--forward",
+    default=None,
+    metavar="CONNECTION",
+    help="Send the estimate as MAVLink WIND_COV to this connection.",
+)
+@click.option("--baud", type=int, default=57600, show_default=True, help="Serial baud rate.")
+@click.option(
+    "--snapshot",
+    type=_positive,
+    default=10.0,
+    show_default=True,
+    metavar="SECONDS",
+    help="Interval of the output file's snapshots.",
+)
+@click.option(
+    "--every",
+    type=_positive,
+    default=5.0,
+    show_default=True,
+    metavar="SECONDS",
+    help="Interval of the printed lines.",
+)
+@click.option(
+    "--idle-timeout",
+    type=_positive,
+    default=None,
+    metavar="SECONDS",
+    help="Stop when nothing has arrived for this long.",
+)
+def live(
+    connection: str,
+    aircraft: str,
+    output: str | None,
+    duration: float | None,
+    forward: str | None,
+    baud: int,
+    snapshot: float,
+    every: float,
+    idle_timeout: float | None,
+) -> None:
+    """Estimate the wind live from a MAVLink CONNECTION (udpin:127.0.0.1:14550, tcp:...,
+    /dev/ttyUSB0 with --baud): causal DRBWindPro, a line every few seconds."""
+    from windval.live import run_live
+
+    summary = run_live(
+        connection,
+        aircraft,
+        output=output,
+        duration=duration,
+        forward=forward,
+        baud=baud,
+        echo=_out,
+        idle_timeout=idle_timeout,
+        snapshot_s=snapshot,
+        print_s=every,
+    )
+    wrote = f"wrote {output}: " if output and summary.snapshots else ""
+    _summary(
+        f"{wrote}{summary.samples} samples ({summary.gap_samples} without data); "
+        f"{summary.stats.line()}"
+    )
+    if summary.interrupted:
+        raise click.exceptions.Exit(EXIT_SIGINT)
+
+
+# --- end of windval replay and windval live ------------------------------------------------
+
+
 @contextlib.contextmanager
 def _signals() -> Iterator[None]:
     """SIGTERM raises :class:`_Terminated` while a command runs (main thread only)."""
