@@ -3,9 +3,9 @@
 :class:`MessageLog` takes decoded pymavlink messages one by one and keeps the ones the
 telemetry-log reader uses (:data:`windval.io.logs.tlog._FIELDS`), with the same fields, as
 rows of that reader; :meth:`MessageLog.window` gives a recent stretch of them as that
-reader's message arrays, which :func:`windval.live.state.window_state` assembles with the reader's own functions
-(vehicle selection, boot epochs, the boot-clock fit to UTC, the commanded-attitude and RC
-mapping).
+reader's message arrays, which :func:`windval.live.state.window_state` assembles with
+the reader's own functions (vehicle selection, boot epochs, the boot-clock fit to UTC,
+the commanded-attitude and RC mapping).
 There is one mapping from MAVLink to the UAS state: the tlog reader's.
 
 What links do, and what happens here:
