@@ -22,8 +22,9 @@ def systems() -> list[DiscreteSystem]:
     solo = load_aircraft("3dr-solo-2018")
     noise = ObserverNoise.from_aircraft(solo)
     return [
-        estimation_system(augmented_model(linear_model(solo, r), "reduced"), noise, 0.08)
-        .discretize(0.1)
+        estimation_system(
+            augmented_model(linear_model(solo, r), "reduced"), noise, 0.08
+        ).discretize(0.1)
         for r in (0.0, 1.0, 2.0)
     ]
 

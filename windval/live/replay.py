@@ -39,7 +39,7 @@ class Perturb:
     duplicate : float
         Fraction of frames sent twice.
     swap : float
-        Fraction of frames swapped with the next one (the first arrives late).
+        Fraction of frames delivered late: moved behind the next :attr:`delay` frames.
     pause : tuple of (float, float), optional
         (start, length) in seconds of log time: nothing is sent in that stretch (a stream
         that stops and restarts).
@@ -51,6 +51,7 @@ class Perturb:
     swap: float = 0.0
     pause: tuple[float, float] | None = None
     seed: int = 0
+    delay: int = 8
 
     def apply(self, frames: list[tuple[float, bytes]]) -> list[tuple[float, bytes]]:
         """The perturbed list of ``(time_s, frame)``."""
@@ -66,14 +67,17 @@ class Perturb:
             out = [f for f, k in zip(out, keep, strict=True) if k]
         if self.swap:
             marks = rng.random(len(out)) < self.swap
-            i = 0
-            while i < len(out) - 1:
+            late: list[tuple[int, tuple[float, bytes]]] = []
+            moved = []
+            for i, f in enumerate(out):
                 if marks[i]:
-                    (ta, fa), (tb, fb) = out[i], out[i + 1]
-                    out[i], out[i + 1] = (ta, fb), (tb, fa)
-                    i += 2
+                    late.append((i + self.delay, f))
                 else:
-                    i += 1
+                    moved.append(f)
+                while late and late[0][0] <= i:
+                    moved.append((f[0], late.pop(0)[1][1]))  # sent at the later frame's time
+            moved.extend(f for _, f in late)
+            out = moved
         if self.duplicate:
             marks = rng.random(len(out)) < self.duplicate
             dup = []

@@ -53,7 +53,7 @@ class LiveSummary:
     samples : int
         Grid samples estimated.
     gap_samples : int
-        Grid samples without any data (stream stopped, lost packets).
+        Grid samples without attitude (stream stopped, lost packets): prediction only.
     snapshots : int
         Times the output file was written.
     interrupted : bool
@@ -222,7 +222,6 @@ class LiveSession:
         if last is not None and first > last + 1:  # nothing arrived for these samples
             for k in range(last + 1, first):
                 self._push(k, {}, {})
-                self.summary.gap_samples += 1
                 pushed += 1
         keys = [k for k in SAMPLE_FIELDS if k in ws.arrays]
         for i in np.flatnonzero(new):
@@ -238,6 +237,8 @@ class LiveSession:
         return pushed
 
     def _push(self, g: int, sample: dict[str, float], extra: dict[str, float]) -> None:
+        if not math.isfinite(sample.get("roll", math.nan)):
+            self.summary.gap_samples += 1  # no attitude: nothing arrived for this sample
         self.grid.append(g)
         for k in _EXTRA:
             self.extra[k].append(extra.get(k, math.nan))

@@ -1,0 +1,148 @@
+"""Live sessions on a replayed real tlog: the batch estimate, link faults, snapshots."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pymavlink import mavutil
+
+import windval
+from tests.live.conftest import write_tlog
+from windval.live import LiveSession, Perturb
+from windval.uas.wind import estimate_wind
+
+AIRCRAFT = "3dr-solo-2018"
+
+
+def _messages(frames):
+    """Decode frames with pymavlink's own parser (the oracle of the wire format)."""
+    mavutil.set_dialect("ardupilotmega")
+    mav = mavutil.mavlink.MAVLink(None)
+    mav.robust_parsing = True
+    out = []
+    for t, frame in frames:
+        for msg in mav.parse_buffer(frame) or []:
+            out.append((msg, t))
+    return out
+
+
+def _run(frames, **options) -> LiveSession:
+    s = LiveSession(AIRCRAFT, **options)
+    for msg, t in _messages(frames):
+        s.feed(msg, t)
+    s.finish()
+    return s
+
+
+@pytest.fixture(scope="module")
+def batch(excerpt):
+    return estimate_wind(windval.open_dataset(excerpt), aircraft=AIRCRAFT, smooth=False)
+
+
+@pytest.fixture(scope="module")
+def lossless(excerpt_frames) -> LiveSession:
+    return _run(excerpt_frames)
+
+
+def _diffs(live, ref):
+    r = ref.sel(time=live.time)
+    both_nan = np.isnan(live.wind_speed.values) & np.isnan(r.wind_speed.values)
+    ds = np.abs(live.wind_speed.values - r.wind_speed.values)
+    dd = np.abs((live.wind_from_direction.values - r.wind_from_direction.values + 180) % 360 - 180)
+    ds[both_nan] = dd[both_nan] = 0.0
+    return ds, dd, r
+
+
+def test_replayed_tlog_gives_the_batch_estimate(lossless, batch) -> None:
+    live = lossless.dataset()
+    assert live.sizes["time"] >= batch.sizes["time"] - 2
+    ds, dd, r = _diffs(live, batch)
+    # sample by sample: the filter equals the batch one on equal samples (test_estimator);
+    # the windowed state differs where a stream's gap rule (3 x its median interval)
+    # differs between a 20-s window and the whole log
+    finite = np.isfinite(live.wind_speed.values) & np.isfinite(r.wind_speed.values)
+    assert np.mean(ds <= 0.05) >= 0.9  # NaN against a value counts as a miss
+    assert np.mean(ds[finite] <= 0.05) >= 0.97
+    strong = finite & (r.wind_speed.values > 0.5)
+    strong[:100] = False  # the start transient (first 10 s: the windows' first samples)
+    assert np.mean(dd[strong] <= 1.0) >= 0.9
+    assert abs(np.nanmean(live.wind_speed.values) - np.nanmean(r.wind_speed.values)) < 0.02
+    assert set(batch.data_vars) <= set(live.data_vars)
+
+
+def test_duplicates_and_late_frames_are_dropped_and_counted(excerpt_frames, lossless) -> None:
+    perturbed = Perturb(duplicate=0.05, seed=1).apply(excerpt_frames)
+    added = len(perturbed) - len(excerpt_frames)
+    s = _run(perturbed)
+    assert s.log.stats.duplicates == lossless.log.stats.duplicates + added
+    np.testing.assert_allclose(
+        s.dataset().wind_speed.values, lossless.dataset().wind_speed.values, atol=1e-12
+    )
+    swapped = _run(Perturb(swap=0.05, seed=2).apply(excerpt_frames))
+    assert swapped.log.stats.late > 0
+    d = np.abs(swapped.dataset().wind_speed.values - lossless.dataset().wind_speed.values)
+    assert np.nanmax(d) < 0.1
+
+
+def test_lost_packets_keep_the_minute_mean(excerpt_frames, lossless) -> None:
+    s = _run(Perturb(drop=0.10, seed=3).apply(excerpt_frames))
+    assert s.log.stats.lost > 0.05 * len(excerpt_frames)
+    a, b = s.dataset(), lossless.dataset()
+    mean = float(np.nanmean(a.wind_speed.values))
+    assert abs(mean - float(np.nanmean(b.wind_speed.values))) < 0.1
+
+
+def test_a_stream_that_stops_and_restarts(excerpt_frames) -> None:
+    s = _run(Perturb(pause=(20.0, 10.0)).apply(excerpt_frames))
+    ds = s.dataset()
+    gap = ds.qc_wind_speed.values & 16  # velocity_gap
+    assert s.summary.gap_samples >= 80  # ten seconds without attitude
+    assert gap.astype(bool).sum() >= 80
+    assert np.isfinite(ds.wind_speed.values[-100:]).all()  # the filter resumed
+
+
+def test_a_vehicle_reboot(excerpt_frames) -> None:
+    """The second half re-encoded (pymavlink) with the boot clock 100 s back."""
+    mavutil.set_dialect("ardupilotmega")
+    out = []
+    t_mid = excerpt_frames[len(excerpt_frames) // 2][0]
+    enc = {}
+    for msg, t in _messages(excerpt_frames):
+        if t >= t_mid:
+            if hasattr(msg, "time_boot_ms"):
+                msg.time_boot_ms = max(0, msg.time_boot_ms - 100_000)
+            key = (msg.get_srcSystem(), msg.get_srcComponent())
+            mav = enc.setdefault(key, mavutil.mavlink.MAVLink(None, *key))
+            mav.seq = msg.get_seq()
+            out.append((t, bytes(msg.pack(mav))))
+        else:
+            out.append((t, bytes(msg.get_msgbuf())))
+    s = _run(out)
+    assert s.log.stats.reboots == 1
+    ds = s.dataset()
+    assert np.isfinite(ds.wind_speed.values[-50:]).all()
+    t = ds.time.values
+    assert (np.diff(t) > np.timedelta64(0)).all()  # UTC goes on: SYSTEM_TIME ties the new boot
+
+
+def test_snapshots_are_valid_files(excerpt_frames, tmp_path) -> None:
+    out = tmp_path / "live.nc"
+    s = LiveSession(AIRCRAFT, output=out, snapshot_s=10.0)
+    sizes = []
+    for msg, t in _messages(excerpt_frames):
+        s.feed(msg, t)
+        if out.exists() and s.summary.snapshots > len(sizes):
+            sizes.append(windval.open_dataset(out).sizes["time"])
+    s.finish()
+    assert len(sizes) >= 3 and sizes == sorted(sizes)
+    final = windval.open_dataset(out)
+    assert final.sizes["time"] == s.estimator.n_filtered
+    assert final.attrs["featureType"] == "trajectory"
+
+
+def test_write_tlog_round_trip(excerpt_frames, tmp_path) -> None:
+    from windval.live.replay import tlog_frames
+
+    p = write_tlog(tmp_path / "a.tlog", excerpt_frames[:50])
+    back = tlog_frames(p)
+    assert [f for _, f in back] == [f for _, f in excerpt_frames[:50]]
