@@ -1,0 +1,107 @@
+"""Replay onto loopback UDP, live on the other end, WIND_COV back: pymavlink both ways.
+
+Sockets bind and send on 127.0.0.1 only, a few seconds at most, always closed.
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+
+import numpy as np
+from pymavlink import mavutil
+
+import windval
+from windval.cli import main
+from windval.live import Perturb, replay, run_live
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_replay_onto_udp_with_loss_and_wind_cov_forwarded(excerpt, tmp_path) -> None:
+    port, back = _free_port(), _free_port()
+    listener = mavutil.mavlink_connection(f"udpin:127.0.0.1:{back}")
+    got = []
+
+    def listen() -> None:
+        end = time.monotonic() + 12.0
+        while time.monotonic() < end:
+            m = listener.recv_match(type="WIND_COV", blocking=True, timeout=0.2)
+            if m is not None:
+                got.append(m)
+            elif got and done.is_set():
+                break
+
+    done = threading.Event()
+    th = threading.Thread(target=listen, daemon=True)
+    th.start()
+
+    def send() -> None:
+        time.sleep(0.5)  # the receiver binds first
+        replay(excerpt, f"udpout:127.0.0.1:{port}", speed=40.0, perturb=Perturb(drop=0.1))
+
+    tx = threading.Thread(target=send, daemon=True)
+    tx.start()
+    out = tmp_path / "live.nc"
+    try:
+        summary = run_live(
+            f"udpin:127.0.0.1:{port}",
+            "3dr-solo-2018",
+            output=out,
+            duration=10.0,
+            forward=f"udpout:127.0.0.1:{back}",
+            echo=None,
+            idle_timeout=1.0,
+        )
+    finally:
+        tx.join(timeout=5)
+        done.set()
+        th.join(timeout=5)
+        listener.close()
+    assert summary.stats.lost > 0 and summary.samples > 400
+    ds = windval.open_dataset(out)
+    assert ds.sizes["time"] == summary.samples or ds.sizes["time"] > 400
+    assert got, "no WIND_COV received"
+    last = got[-1]
+    # WIND_COV carries the air's velocity (towards), as the file's northward/eastward wind
+    t = np.datetime64(int(last.time_usec), "us").astype("datetime64[ns]")
+    row = ds.sel(time=t)
+    assert abs(last.wind_x - float(row.northward_wind)) < 1e-4
+    assert abs(last.wind_y - float(row.eastward_wind)) < 1e-4
+
+
+def test_cli_replay_refuses_a_missing_log(tmp_path, capsys) -> None:
+    code = main(["replay", str(tmp_path / "none.tlog"), "--to", "udpout:127.0.0.1:9"])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no such file" in err[0]
+
+
+def test_cli_live_refuses_a_log_as_connection(excerpt, capsys) -> None:
+    code = main(["live", str(excerpt), "--duration", "1"])
+    assert code == 2
+    assert "not a MAVLink connection" in capsys.readouterr().err
+
+
+def test_cli_live_on_loopback_writes_the_file(excerpt, tmp_path, capsys) -> None:
+    port = _free_port()
+    tx = threading.Thread(
+        target=lambda: (time.sleep(0.5), replay(excerpt, f"udpout:127.0.0.1:{port}", speed=40)),
+        daemon=True,
+    )
+    tx.start()
+    out = tmp_path / "cli.nc"
+    code = main(
+        ["live", f"udpin:127.0.0.1:{port}", "-o", str(out), "--duration", "8",
+         "--idle-timeout", "1", "--every", "10"]
+    )  # fmt: skip
+    tx.join(timeout=5)
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "speed" in text and "m/s" in text and "wrote" in text
+    assert windval.open_dataset(out).sizes["time"] > 400
