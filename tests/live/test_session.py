@@ -146,3 +146,19 @@ def test_write_tlog_round_trip(excerpt_frames, tmp_path) -> None:
     p = write_tlog(tmp_path / "a.tlog", excerpt_frames[:50])
     back = tlog_frames(p)
     assert [f for _, f in back] == [f for _, f in excerpt_frames[:50]]
+
+
+def test_a_dataflash_log_replayed_as_mavlink(samples) -> None:
+    """A .bin converted to MAVLink (pymavlink's encoder) gives the batch estimate of the .bin."""
+    from windval.live.replay import dataflash_frames
+
+    path = samples / "uas/ardupilot_bin/copter-3.6.4_fmuv5_shorthovers_2019-03-27.bin"
+    live = _run(dataflash_frames(path)).dataset()
+    ref = estimate_wind(windval.open_dataset(path), aircraft=AIRCRAFT, smooth=False)
+    common = np.intersect1d(live.time.values, ref.time.values)
+    assert common.size > 0.9 * ref.sizes["time"]
+    a = live.sel(time=common).wind_speed.values
+    b = ref.sel(time=common).wind_speed.values
+    d = np.abs(a - b)
+    assert np.nanmedian(d) < 0.01
+    assert abs(np.nanmean(a) - np.nanmean(b)) < 0.02

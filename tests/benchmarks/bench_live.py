@@ -1,0 +1,110 @@
+"""Benchmark: live wind on a replayed real tlog (in-process, no sockets).
+
+Run on demand (not part of the test suite)::
+
+    python tests/benchmarks/bench_live.py [--minutes 5] [--start 300]
+
+A stretch of the real 2018-09-25 ArduCopter tlog (``../shared/samples``) is decoded with
+pymavlink and fed to :class:`windval.live.LiveSession` message by message; the same
+stretch, written as a tlog, is estimated by the batch path (``open_dataset`` +
+``estimate_wind``, no smoother). Printed:
+
+* per grid sample: the processing time of the live path (windowed state + filter) and of
+  the filter step alone (:class:`windval.live.StepFilter`), ms (target <= 5 ms);
+* live against batch, sample by sample: the share of samples within 0.05 m/s and 1 deg
+  (direction where the speed exceeds 0.5 m/s), NaN against a value counted as a miss;
+* 10 % of the frames dropped at random (3 seeds): the largest difference of the 60-s mean
+  speeds from the lossless live run (target 0.1 m/s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from tests.live.conftest import TLOG, write_tlog  # noqa: E402
+from tests.live.test_session import _messages  # noqa: E402
+from windval.live import LiveSession, Perturb  # noqa: E402
+from windval.live.replay import tlog_frames  # noqa: E402
+
+SAMPLES = ROOT.parent / "shared" / "samples"
+
+
+def _run(frames) -> tuple[LiveSession, float]:
+    s = LiveSession("3dr-solo-2018")
+    msgs = _messages(frames)
+    t0 = time.perf_counter()
+    for m, t in msgs:
+        s.feed(m, t)
+    s.finish()
+    return s, time.perf_counter() - t0
+
+
+def main() -> None:
+    import windval
+    from windval.uas.wind import estimate_wind
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--minutes", type=float, default=5.0)
+    ap.add_argument("--start", type=float, default=300.0)
+    args = ap.parse_args()
+    frames = tlog_frames(SAMPLES / TLOG)
+    t0 = frames[0][0]
+    part = [f for f in frames if args.start <= f[0] - t0 < args.start + 60 * args.minutes]
+    with tempfile.TemporaryDirectory() as tmp:
+        path = write_tlog(Path(tmp) / "part.tlog", part)
+        ref = estimate_wind(windval.open_dataset(path), aircraft="3dr-solo-2018")
+    live, wall = _run(part)
+    est = live.estimator
+    n = est.n_filtered
+    # the filter step alone, on the same samples
+    z, u = est.z.view()[:n], est.u.view()[:n]
+    from windval.live.filter import StepFilter
+
+    f = StepFilter(est.systems, est.x.view()[0], np.eye(12) * 1e-2)
+    t1 = time.perf_counter()
+    for k in range(n):
+        f.step(z[k], u[k], est._models[k])
+    step_ms = 1e3 * (time.perf_counter() - t1) / n
+    ds = live.dataset()
+    r = ref.sel(time=ds.time)
+    a, b = ds.wind_speed.values, r.wind_speed.values
+    both = np.isnan(a) & np.isnan(b)
+    d = np.where(both, 0.0, np.abs(a - b))
+    dd = np.abs((ds.wind_from_direction.values - r.wind_from_direction.values + 180) % 360 - 180)
+    strong = np.isfinite(dd) & (b > 0.5)
+    print(f"{n} grid samples ({args.minutes:g} min from {args.start:g} s)")
+    print(f"live path: {1e3 * wall / n:.2f} ms per sample (state windows, filter, outputs)")
+    print(f"  of which state + filter updates: {live.summary.state_update_ms:.2f} ms per sample")
+    print(f"filter step alone: {step_ms:.3f} ms per sample")
+    print(
+        f"live vs batch: {100 * np.mean(d <= 0.05):.1f} % of samples within 0.05 m/s "
+        f"(max {np.nanmax(d):.3f}); direction within 1 deg on "
+        f"{100 * np.mean(dd[strong] <= 1.0):.1f} % of samples above 0.5 m/s"
+    )
+    lossless = _minute_means(ds)
+    worst = 0.0
+    for seed in range(3):
+        lossy, _ = _run(Perturb(drop=0.1, seed=seed).apply(part))
+        m = _minute_means(lossy.dataset())
+        k = min(m.size, lossless.size)
+        worst = max(worst, float(np.nanmax(np.abs(m[:k] - lossless[:k]))))
+    print(f"10 % loss: largest 60-s mean difference {worst:.3f} m/s (3 seeds)")
+
+
+def _minute_means(ds) -> np.ndarray:
+    v = ds.wind_speed.values
+    k = v.size // 600
+    return np.array([np.nanmean(v[i * 600 : (i + 1) * 600]) for i in range(k)])
+
+
+if __name__ == "__main__":
+    main()
