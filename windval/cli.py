@@ -1268,8 +1268,10 @@ def live(
         f"{wrote}{summary.samples} samples ({summary.gap_samples} without data); "
         f"{summary.stats.line()}"
     )
-    if summary.interrupted:
-        raise click.exceptions.Exit(EXIT_SIGINT)
+    if summary.interrupted:  # the output is written: not the "no output written" of _run
+        _error_line("interrupted; the output holds the estimate up to the interruption")
+        # click's Exit code is dropped by _run under standalone_mode=False: exit directly
+        raise SystemExit(EXIT_SIGINT)
 
 
 # --- end of windval replay and windval live ------------------------------------------------

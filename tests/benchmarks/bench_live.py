@@ -90,20 +90,26 @@ def main() -> None:
         f"(max {np.nanmax(d):.3f}); direction within 1 deg on "
         f"{100 * np.mean(dd[strong] <= 1.0):.1f} % of samples above 0.5 m/s"
     )
-    lossless = _minute_means(ds)
-    worst = 0.0
+    worst_own, worst_common = 0.0, 0.0
     for seed in range(3):
-        lossy, _ = _run(Perturb(drop=0.1, seed=seed).apply(part))
-        m = _minute_means(lossy.dataset())
-        k = min(m.size, lossless.size)
-        worst = max(worst, float(np.nanmax(np.abs(m[:k] - lossless[:k]))))
-    print(f"10 % loss: largest 60-s mean difference {worst:.3f} m/s (3 seeds)")
-
-
-def _minute_means(ds) -> np.ndarray:
-    v = ds.wind_speed.values
-    k = v.size // 600
-    return np.array([np.nanmean(v[i * 600 : (i + 1) * 600]) for i in range(k)])
+        lossy = _run(Perturb(drop=0.1, seed=seed).apply(part))[0].dataset()
+        t = np.intersect1d(lossy.time.values, ds.time.values)
+        b = ds.wind_speed.sel(time=t).values
+        a = lossy.wind_speed.sel(time=t).values
+        both = np.isfinite(a) & np.isfinite(b)
+        for i in range(a.size // 600):
+            sl = slice(i * 600, (i + 1) * 600)
+            own = abs(np.nanmean(a[sl]) - np.nanmean(b[sl]))
+            common = abs(np.mean(a[sl][both[sl]]) - np.mean(b[sl][both[sl]]))
+            worst_own, worst_common = max(worst_own, own), max(worst_common, common)
+        print(
+            f"  seed {seed}: {np.mean(np.isfinite(a)):.3f} of the samples estimated "
+            f"(lossless {np.mean(np.isfinite(b)):.3f})"
+        )
+    print(
+        f"10 % loss: largest 60-s mean difference {worst_own:.3f} m/s (each run's own "
+        f"estimated samples), {worst_common:.3f} m/s (the samples both estimate); 3 seeds"
+    )
 
 
 if __name__ == "__main__":

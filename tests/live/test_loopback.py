@@ -105,3 +105,42 @@ def test_cli_live_on_loopback_writes_the_file(excerpt, tmp_path, capsys) -> None
     text = capsys.readouterr().out
     assert "speed" in text and "m/s" in text and "wrote" in text
     assert windval.open_dataset(out).sizes["time"] > 400
+
+
+def test_ctrl_c_exits_130_with_a_valid_file(excerpt, tmp_path) -> None:
+    import signal
+    import subprocess
+    import sys
+
+    port = _free_port()
+    out = tmp_path / "int.nc"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from windval.cli import main; sys.exit(main())",
+         "live", f"udpin:127.0.0.1:{port}", "-o", str(out), "--snapshot", "2",
+         "--duration", "40"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
+    tx = None
+    try:
+        deadline = time.monotonic() + 30.0
+        while proc.poll() is None and time.monotonic() < deadline and not out.exists():
+            if tx is None or not tx.is_alive():  # (re)send until the receiver has bound
+                tx = threading.Thread(
+                    target=replay,
+                    args=(excerpt, f"udpout:127.0.0.1:{port}"),
+                    kwargs={"speed": 10.0},
+                    daemon=True,
+                )
+                tx.start()
+            time.sleep(0.2)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=20)
+        tx.join(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    assert windval.open_dataset(out).sizes["time"] > 100

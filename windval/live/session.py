@@ -319,13 +319,7 @@ class LiveSession:
         ):  # fmt: skip
             row[name] = float(ds[name].values[i])
         row["height"] = float(ds["height"].values[i]) if "height" in ds else math.nan
-        bits = 0
-        for meaning, bit in QC_FLAGS.items():
-            name = f"qc_wind_speed_{meaning}"
-            if name in ds and bool(ds[name].values[i]):
-                bits |= bit
-        if "qc_wind_speed" in ds:
-            bits = int(ds["qc_wind_speed"].values[i])
+        bits = int(ds["qc_wind_speed"].values[i]) if "qc_wind_speed" in ds else 0
         row["qc"] = bits
         return row
 
