@@ -2,7 +2,7 @@
 
 Run on demand (not part of the test suite)::
 
-    python tests/benchmarks/bench_live.py [--minutes 5] [--start 300]
+    python tests/benchmarks/bench_live.py [--minutes 5] [--start 300] [--update 1] [--no-loss]
 
 A stretch of the real 2018-09-25 ArduCopter tlog (``../shared/samples``) is decoded with
 pymavlink and fed to :class:`windval.live.LiveSession` message by message; the same
@@ -38,8 +38,11 @@ from windval.live.replay import tlog_frames  # noqa: E402
 SAMPLES = ROOT.parent / "shared" / "samples"
 
 
+UPDATE_S = [1.0]
+
+
 def _run(frames) -> tuple[LiveSession, float]:
-    s = LiveSession("3dr-solo-2018")
+    s = LiveSession("3dr-solo-2018", update_s=UPDATE_S[0])
     msgs = _messages(frames)
     t0 = time.perf_counter()
     for m, t in msgs:
@@ -55,7 +58,10 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--minutes", type=float, default=5.0)
     ap.add_argument("--start", type=float, default=300.0)
+    ap.add_argument("--update", type=float, default=1.0, help="state update interval [s]")
+    ap.add_argument("--no-loss", action="store_true", help="skip the 10 %% loss runs")
     args = ap.parse_args()
+    UPDATE_S[0] = args.update
     frames = tlog_frames(SAMPLES / TLOG)
     t0 = frames[0][0]
     part = [f for f in frames if args.start <= f[0] - t0 < args.start + 60 * args.minutes]
@@ -91,6 +97,8 @@ def main() -> None:
         f"{100 * np.mean(dd[strong] <= 1.0):.1f} % of samples above 0.5 m/s"
     )
     worst_own, worst_common = 0.0, 0.0
+    if args.no_loss:
+        return
     for seed in range(3):
         lossy = _run(Perturb(drop=0.1, seed=seed).apply(part))[0].dataset()
         t = np.intersect1d(lossy.time.values, ds.time.values)
