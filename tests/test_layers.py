@@ -1,33 +1,48 @@
 """The package's layers point down only, and ``import windval`` stays lazy.
 
 The rules are those of ``docs/architecture.md``: a module may import modules of its own
-layer or of the layers below it, never above; the DataFlash codec imports nothing of
-windval; imports inside functions exist only where they keep start-up cheap (the command
-line and the xarray entry point), never to dodge a cycle.
+floor or of the floors below it, never above; no two parts of the package (the units of
+:data:`FLOORS`) import each other, even within a floor; the DataFlash codec imports nothing
+of windval; the estimator (``windval.uas``) opens no files; imports inside functions exist
+only where they keep start-up cheap (the command line and the xarray entry point), never to
+dodge a cycle.
+
+The import graph is built from the source (``ast`` over every module of ``windval/``), so
+that no way of importing walks around it: absolute and relative imports, imports inside
+functions, ``importlib.import_module`` calls with a literal name, and the lazy-export
+tables of :func:`windval._lazy.lazy_exports` (an entry is an import of its module).
+``test_layer_check_catches_mutations`` applies forbidden imports to a copy of the package
+and expects the check to fail for each.
 """
 
 from __future__ import annotations
 
 import ast
+import shutil
 import subprocess
 import sys
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "windval"
 
-#: Layers from the bottom up; a module may import its own layer and those below.
-LAYERS = [
+#: Floors from the bottom up; a module may import its own floor and those below.  Each entry
+#: is a unit (a module or package, the longest prefix wins); units import each other in one
+#: direction only.
+FLOORS = [
     {"windval._version", "windval.errors", "windval._lazy"},
     # windval.io.atomic (the atomic writer, standard library only) sits low so that every
     # writer can use it, config's aircraft YAML included.
     {"windval.contract", "windval.config", "windval.clock", "windval.io.atomic"},
     {"windval.io"},
     {"windval.state"},
-    {"windval.api", "windval.backend"},
+    {"windval.validation"},
     {"windval.uas"},
-    {"windval.simulate", "windval.validation"},
+    {"windval.api", "windval.backend"},
+    {"windval.simulate"},
     {"windval.campaign"},
     {"windval.cli", "windval"},
 ]
@@ -38,71 +53,291 @@ LAZY_IMPORTERS = {
     "windval.backend": "xarray imports every backend entry point when listing engines",
 }
 
+#: The only modules of windval.io the estimator may use: it takes datasets, opens no file.
+UAS_IO = {
+    "windval.io.atomic": "the atomic writer (descriptors and reports are written through it)",
+    "windval.io.common": "the name of the options-not-applied attribute it carries over",
+}
 
-def _module_name(path: Path) -> str:
-    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+
+@dataclass(frozen=True)
+class Arrow:
+    """One import of a windval module by another."""
+
+    source: str
+    target: str
+    line: int
+    how: str  # "import", "function" (inside a function), "import_module", "lazy table"
+
+    def __str__(self) -> str:
+        return f"{self.source}:{self.line} imports {self.target} ({self.how})"
+
+
+def _module_name(path: Path, package: Path) -> str:
+    parts = path.relative_to(package.parent).with_suffix("").parts
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-def _layer(module: str) -> int:
-    best, depth = None, -1
-    for i, layer in enumerate(LAYERS):
-        for prefix in layer:
-            if (module == prefix or module.startswith(prefix + ".")) and len(prefix) > depth:
-                best, depth = i, len(prefix)
-    assert best is not None, f"{module} is in no layer of tests/test_layers.py"
-    return best
+def modules(package: Path = PACKAGE) -> dict[str, Path]:
+    """Every module of the package: dotted name -> source file."""
+    return {_module_name(p, package): p for p in sorted(package.rglob("*.py"))}
 
 
-def _imports(path: Path) -> list[tuple[str, bool]]:
-    """(imported windval module, inside a function?) of a source file."""
-    tree = ast.parse(path.read_text())
-    out: list[tuple[str, bool]] = []
-
-    def visit(node: ast.AST, in_function: bool) -> None:
-        for child in ast.iter_child_nodes(node):
-            nested = in_function or isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef)
-            if isinstance(child, ast.Import):
-                out.extend((a.name, in_function) for a in child.names)
-            elif isinstance(child, ast.ImportFrom) and child.module and child.level == 0:
-                out.extend(
-                    (
-                        f"{child.module}.{a.name}" if child.module == "windval" else child.module,
-                        in_function,
-                    )
-                    for a in child.names
-                )
-            visit(child, nested)
-
-    visit(tree, False)
-    return [(m, f) for m, f in out if m == "windval" or m.startswith("windval.")]
+def _resolve(name: str, known: dict[str, Path]) -> str:
+    """The module a dotted name imports (``windval.io.read`` -> ``windval.io``)."""
+    while name not in known and "." in name:
+        name = name.rpartition(".")[0]
+    return name
 
 
-SOURCES = sorted(PACKAGE.rglob("*.py"))
-
-
-@pytest.mark.parametrize("path", SOURCES, ids=lambda p: _module_name(p))
-def test_layers_point_down(path):
-    module = _module_name(path)
-    own = _layer(module)
-    for imported, in_function in _imports(path):
-        if imported in ("windval._version", "windval.errors"):
+def _lazy_tables(tree: ast.Module) -> Iterator[tuple[int, str]]:
+    """(line, module) of every entry of a table given to ``lazy_exports``."""
+    tables: dict[str, ast.Dict] = {}
+    for node in tree.body:
+        target = None
+        if isinstance(node, ast.Assign) and len(node.targets) == 1:
+            target = node.targets[0]
+        elif isinstance(node, ast.AnnAssign):
+            target = node.target
+        if isinstance(target, ast.Name) and isinstance(node.value, ast.Dict):
+            tables[target.id] = node.value
+    for node in ast.walk(tree):
+        if not (isinstance(node, ast.Call) and _called(node) == "lazy_exports"):
             continue
-        assert _layer(imported) <= own, f"{module} imports {imported}, a layer above it"
-        if in_function:
-            assert module in LAZY_IMPORTERS, f"{module} imports {imported} inside a function"
-        if module.startswith("windval.io.dataflash"):
-            assert imported.startswith("windval.io.dataflash"), (
-                f"the DataFlash codec must import nothing of windval ({module}: {imported})"
-            )
+        for arg in node.args[1:2]:
+            table = tables.get(arg.id) if isinstance(arg, ast.Name) else arg
+            assert isinstance(table, ast.Dict), f"line {node.lineno}: a lazy table not found"
+            for value in table.values:
+                if isinstance(value, ast.Constant) and isinstance(value.value, str):
+                    yield value.lineno, value.value
 
 
-def test_io_knows_no_state_or_estimation():
-    for path in (PACKAGE / "io").rglob("*.py"):
-        for imported, _ in _imports(path):
-            assert not imported.startswith(
-                ("windval.state", "windval.uas", "windval.validation", "windval.campaign")
-            ), f"{_module_name(path)} imports {imported}"
+def _called(call: ast.Call) -> str | None:
+    func = call.func
+    return func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", None)
+
+
+def arrows(package: Path = PACKAGE) -> list[Arrow]:
+    """Every import of a windval module in the package's source, however it is written."""
+    known = modules(package)
+    top = package.name
+    out: list[Arrow] = []
+    for module, path in known.items():
+        tree = ast.parse(path.read_text(), str(path))
+        here = module if path.name == "__init__.py" else module.rpartition(".")[0]
+
+        def add(name: str, line: int, how: str, module: str = module) -> None:
+            if name == top or name.startswith(top + "."):
+                out.append(Arrow(module, _resolve(name, known), line, how))
+
+        def visit(node: ast.AST, in_function: bool, here: str = here) -> None:
+            for child in ast.iter_child_nodes(node):
+                how = "function" if in_function else "import"
+                if isinstance(child, ast.Import):
+                    for alias in child.names:
+                        add(alias.name, child.lineno, how)
+                elif isinstance(child, ast.ImportFrom):
+                    base = child.module or ""
+                    if child.level:
+                        parts = here.split(".")[: len(here.split(".")) - child.level + 1]
+                        base = ".".join([*parts, *([child.module] if child.module else [])])
+                    for alias in child.names:
+                        full = f"{base}.{alias.name}"
+                        add(full if full in known else base, child.lineno, how)
+                elif isinstance(child, ast.Call) and _called(child) in (
+                    "import_module",
+                    "__import__",
+                ):
+                    first = child.args[0] if child.args else None
+                    if isinstance(first, ast.Constant) and isinstance(first.value, str):
+                        add(first.value, child.lineno, "import_module")
+                nested = in_function or isinstance(
+                    child, ast.FunctionDef | ast.AsyncFunctionDef | ast.Lambda
+                )
+                visit(child, nested)
+
+        visit(tree, False)
+        for line, target in _lazy_tables(tree):
+            add(target, line, "lazy table")
+    return out
+
+
+def unit(module: str) -> str:
+    """The unit of :data:`FLOORS` a module belongs to (the longest prefix)."""
+    found = [p for floor in FLOORS for p in floor if module == p or module.startswith(p + ".")]
+    assert found, f"{module} is in no floor of tests/test_layers.py"
+    return max(found, key=len)
+
+
+def floor(module: str) -> int:
+    """The floor of a module (0 = bottom)."""
+    own = unit(module)
+    return next(i for i, f in enumerate(FLOORS) if own in f)
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one node (Tarjan), sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def connect(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                connect(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            connect(v)
+    return sorted(found)
+
+
+def unit_cycles(package: Path = PACKAGE, found: list[Arrow] | None = None) -> list[list[str]]:
+    """Cycles between units (parts of the package that import each other)."""
+    graph: dict[str, set[str]] = {}
+    for a in arrows(package) if found is None else found:
+        if unit(a.source) != unit(a.target):
+            graph.setdefault(unit(a.source), set()).add(unit(a.target))
+    return _cycles(graph)
+
+
+def module_cycles(package: Path = PACKAGE) -> list[list[str]]:
+    """Cycles between modules (a package's ``__init__`` importing its own modules excepted:
+    Python runs it before any of them, so an import of the package by them is no cycle)."""
+    graph: dict[str, set[str]] = {}
+    for a in arrows(package):
+        if not a.source.startswith(a.target + "."):
+            graph.setdefault(a.source, set()).add(a.target)
+    return _cycles(graph)
+
+
+def layer_violations(package: Path = PACKAGE) -> list[str]:
+    """Every broken rule of the module docstring, one line each."""
+    problems: list[str] = []
+    found = arrows(package)
+    for a in found:
+        if a.target in ("windval._version", "windval.errors"):
+            continue
+        if floor(a.target) > floor(a.source):
+            problems.append(f"{a}: a floor above it")
+        if a.how == "function" and a.source not in LAZY_IMPORTERS:
+            problems.append(f"{a}: inside a function")
+        if a.source.startswith("windval.io.dataflash") and not a.target.startswith(
+            "windval.io.dataflash"
+        ):
+            problems.append(f"{a}: the DataFlash codec must import nothing of windval")
+        if a.source.startswith("windval.io") and a.target.startswith(
+            ("windval.state", "windval.uas", "windval.validation", "windval.campaign")
+        ):
+            problems.append(f"{a}: io knows no state, estimation or validation")
+        if unit(a.source) == "windval.uas" and (
+            a.target.startswith(("windval.api", "windval.backend", "windval.campaign"))
+            or (unit(a.target) == "windval.io" and a.target not in UAS_IO)
+        ):
+            problems.append(f"{a}: the estimator takes datasets and opens no file")
+    problems.extend(
+        f"units import each other: {' <-> '.join(c)}" for c in unit_cycles(package, found)
+    )
+    return problems
+
+
+def test_modules_are_in_floors():
+    for module in modules():
+        unit(module)
+
+
+#: Known breaks of the rules (source, target), each removed by the change that mends it.
+KNOWN = [
+    ("windval.uas.wind:", "imports windval.api"),
+    ("windval.uas.sysid.identification:", "imports windval.api"),
+    ("units import each other: windval.api <-> windval.backend", ""),
+]
+
+
+def _known(problem: str) -> bool:
+    return any(problem.startswith(a) and b in problem for a, b in KNOWN)
+
+
+def test_layers_point_down():
+    assert [p for p in layer_violations() if not _known(p)] == []
+
+
+def test_no_module_cycles():
+    assert [c for c in module_cycles() if c != ["windval.api", "windval.backend"]] == []
+
+
+def test_arrows_of_every_kind_are_seen():
+    """The graph holds each kind of import the package uses (a guard on the parser)."""
+    seen = {(a.source, a.target, a.how) for a in arrows()}
+    assert ("windval", "windval.api", "lazy table") in seen
+    assert ("windval.uas", "windval.uas.wind", "lazy table") in seen
+    assert any(how == "function" and src == "windval.cli" for src, _, how in seen)
+
+
+def _append(relative: str, text: str) -> Callable[[Path], str]:
+    def mutate(copy: Path) -> str:
+        path = copy / relative
+        path.write_text(path.read_text() + text)
+        return _module_name(path, copy)
+
+    return mutate
+
+
+def _lazy_entry(copy: Path) -> str:
+    path = copy / "uas" / "__init__.py"
+    source = path.read_text()
+    assert '    "drbwindpro": ' in source
+    path.write_text(
+        source.replace(
+            '    "drbwindpro": ',
+            '    "run": "windval.campaign.runner",\n' + '    "drbwindpro": ',
+            1,
+        )
+    )
+    return "windval.uas"
+
+
+#: Forbidden imports that a mutation review added to a copy of the package.
+MUTATIONS = {
+    "relative": _append("state/segments.py", "\nfrom ..campaign import plan  # noqa\n"),
+    "import_module": _append(
+        "io/netcdf.py",
+        "\nimport importlib\n\n_RUNNER = importlib.import_module('windval.campaign.runner')\n",
+    ),
+    "lazy table": _lazy_entry,
+    "validation -> uas": _append(
+        "validation/metrics.py", "\nfrom windval.uas.wind import estimate_wind  # noqa\n"
+    ),
+    "absolute": _append("contract/checks.py", "\nimport windval.cli  # noqa\n"),
+}
+
+
+@pytest.mark.parametrize("name", MUTATIONS)
+def test_layer_check_catches_mutations(name, tmp_path):
+    copy = tmp_path / "windval"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    mutated = MUTATIONS[name](copy)
+    problems = layer_violations(copy)
+    assert problems, f"the {name} mutation of {mutated} passed the layer check"
+    assert any(p.startswith(mutated + ":") for p in problems), problems
 
 
 def _loaded_after(statement: str) -> set[str]:
