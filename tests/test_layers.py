@@ -266,8 +266,6 @@ def test_modules_are_in_floors():
 
 #: Known breaks of the rules (source, target), each removed by the change that mends it.
 KNOWN = [
-    ("windval.uas.wind:", "imports windval.api"),
-    ("windval.uas.sysid.identification:", "imports windval.api"),
     ("units import each other: windval.api <-> windval.backend", ""),
 ]
 
@@ -365,4 +363,18 @@ def test_models_import_no_reader_nor_pandas():
     allowed = {"windval.io", "windval.io.atomic"}
     assert not any(
         m.startswith(("windval.io", "windval.state")) and m not in allowed for m in loaded
+    )
+
+
+def test_the_estimator_loads_no_reader():
+    """``windval.uas`` takes datasets: importing its dataset API, the calibration and the
+    system identification loads no reader, no ``api``, ``backend`` or ``campaign``."""
+    loaded = _loaded_after(
+        "import windval.uas.wind, windval.uas.calibration, windval.uas.sysid.identification"
+    )
+    io = {m for m in loaded if m.startswith("windval.io")}
+    assert io <= {"windval.io", *UAS_IO, "windval.io.report"}, io
+    assert not any(
+        m.startswith(("windval.api", "windval.backend", "windval.campaign", "windval.state.build"))
+        for m in loaded
     )

@@ -327,6 +327,9 @@ def test_estimate_winds_names_the_file_of_a_failing_flight_and_refuses_overlaps(
         concat_estimates([one, estimate_wind(state, solo, method="steady")])
     with pytest.raises(ConfigError, match="no wind estimates"):
         concat_estimates([])
+    # The estimator takes datasets; opening a log is the API's (windval.open_state).
+    with pytest.raises(TypeError, match="takes UAS state datasets"):
+        estimate_winds([samples / BIN_344], solo)
 
 
 def test_no_valid_horizontal_velocity_is_named(samples, solo):

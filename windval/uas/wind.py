@@ -9,7 +9,6 @@ side. It is a pure function of datasets and descriptors.
 from __future__ import annotations
 
 import itertools
-import os
 import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -19,7 +18,6 @@ import numpy as np
 import xarray as xr
 
 from windval import contract
-from windval.api import open_state
 from windval.config.aircraft import Aircraft, load_aircraft
 from windval.errors import ConfigError, DataError, ModelError, WindvalError
 from windval.io.common import OPTIONS_NOT_APPLIED
@@ -462,7 +460,7 @@ def _source_of(ds: xr.Dataset) -> str:
 
 
 def estimate_winds(
-    states: Iterable[xr.Dataset | str | os.PathLike[str]] | str | os.PathLike[str],
+    states: Iterable[xr.Dataset],
     aircraft: str | Aircraft = "3dr-solo-2018",
     method: Literal["drbwindpro", "steady", "tilt", "ekf", "all"] = "drbwindpro",
     **options: Any,
@@ -471,11 +469,10 @@ def estimate_winds(
 
     Parameters
     ----------
-    states : iterable of xarray.Dataset or path-like, or one path
+    states : iterable of xarray.Dataset
         UAS state datasets (from :func:`windval.open_dataset` or
-        :func:`windval.api.open_state`), or paths of flight logs or state NetCDF files
-        (opened with :func:`windval.api.open_state` and its defaults); consumed one at a
-        time, so a generator that opens each file keeps one log in memory.
+        :func:`windval.api.open_state`); consumed one at a time, so a generator that opens
+        each file keeps one log in memory.
     aircraft, method : see :func:`estimate_wind`
         The aircraft is loaded once for all flights.
     **options
@@ -497,15 +494,15 @@ def estimate_winds(
     >>> import windval
     >>> from windval.uas.wind import estimate_winds
     >>> logs = ["morning.bin", "noon.bin"]
-    >>> wind = estimate_winds(windval.open_dataset(p) for p in logs)  # doctest: +SKIP
-    >>> same = estimate_winds(logs)  # doctest: +SKIP
+    >>> wind = estimate_winds(windval.open_state(p) for p in logs)  # doctest: +SKIP
     """
     ac = aircraft if isinstance(aircraft, Aircraft) else load_aircraft(aircraft)
-    if isinstance(states, str | os.PathLike):
-        states = [states]
     parts = []
-    for item in states:
-        ds = item if isinstance(item, xr.Dataset) else open_state(item)
+    for ds in states:
+        if not isinstance(ds, xr.Dataset):
+            raise TypeError(
+                f"estimate_winds takes UAS state datasets (windval.open_state), not {ds!r}"
+            )
         try:
             part = estimate_wind(ds, ac, method, **options)
         except WindvalError as exc:

@@ -60,6 +60,11 @@ def _log(truth, plan, seed, path):
     return write_dataflash_log(sim, path)
 
 
+def _opened(paths):
+    """The UAS states of flight logs (``identify`` takes datasets)."""
+    return [windval.open_dataset(p) for p in paths]
+
+
 @pytest.fixture(scope="module")
 def flights(truth, tmp_path_factory):
     folder = tmp_path_factory.mktemp("sysid")
@@ -69,7 +74,7 @@ def flights(truth, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def result(flights):
-    return identify(flights[:2], 0.0, validation=flights[2:])
+    return identify(_opened(flights[:2]), 0.0, validation=_opened(flights[2:]))
 
 
 def _truth_value(truth, name, rate=0.0):
@@ -149,15 +154,15 @@ def test_report_and_cli(result, flights, tmp_path, capsys):
 def test_bad_input_names_what_is_missing(truth, tmp_path, capsys):
     quiet = _log(truth, FlightPlan(hover_time=60.0), 7, tmp_path / "hover.bin")
     with pytest.raises(DataError, match="no excitation manoeuvre at all"):
-        identify([quiet], 0.0, axes=["pitch"])
+        identify(_opened([quiet]), 0.0, axes=["pitch"])
     short = _log(truth, identification_plan(("pitch",), duration=12.0), 8, tmp_path / "short.bin")
     with pytest.raises(DataError, match=r"pitch excitation lasts .* at least 20 s"):
-        identify([short], 0.0, axes=["pitch"])
+        identify(_opened([short]), 0.0, axes=["pitch"])
     two = _log(
         truth, identification_plan(("roll", "pitch"), duration=30.0), 9, tmp_path / "two.bin"
     )
     with pytest.raises(DataError, match="no yaw excitation"):
-        identify([two], 0.0, axes=["yaw"])
+        identify(_opened([two]), 0.0, axes=["yaw"])
     assert main(["sysid", str(quiet), "--ascent-rate", "0", "-o", str(tmp_path / "x.yaml")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("windval: error:") and "excitation" in err and err[-1] == "\n"
@@ -167,7 +172,7 @@ def test_bad_input_names_what_is_missing(truth, tmp_path, capsys):
 def test_a_climb_rate_merges_into_a_multi_rate_descriptor(result, truth, tmp_path):
     plan = identification_plan(("roll", "pitch"), duration=60.0, gap=8.0, climb_rate=1.0)
     climb = _log(truth, plan, 21, tmp_path / "climb.bin")
-    at1 = identify([climb], 1.0)
+    at1 = identify(_opened([climb]), 1.0)
     assert at1.axes["pitch"].validation_kind == "in-sample"
     p = at1.axes["pitch"].parameters["X_u"]
     assert abs(p.value - TRANSLATION["X_u"]) < 2 * p.standard_error
@@ -197,7 +202,9 @@ def test_public_names_are_the_functions_in_any_import_order():
 def test_output_error_pruning_is_written_into_the_descriptor_history(flights):
     # without the R^2-gain rule the stepwise regression admits the spurious couplings L_v and
     # M_u (partial F 7.6 and 11.8); output error finds them within 2 SE of zero and drops them
-    res = identify(flights[:2], 0.0, axes=["roll", "pitch"], settings=SysidSettings(min_r2_gain=0))
+    res = identify(
+        _opened(flights[:2]), 0.0, axes=["roll", "pitch"], settings=SysidSettings(min_r2_gain=0)
+    )
     assert "v" in res.axes["roll"].found["p"] and "u" in res.axes["pitch"].found["q"]
     assert [p.split(" =")[0] for p in res.axes["roll"].pruned] == ["L_v"]
     assert [p.split(" =")[0] for p in res.axes["pitch"].pruned] == ["M_u"]
@@ -230,12 +237,12 @@ def test_a_manoeuvre_file_replaces_the_detected_manoeuvres(flights, tmp_path, ca
     end = start + 40.0  # the first 40 s of flight 0's 60-s roll sweep
     csv = tmp_path / "segments.csv"
     csv.write_text(f"# marked by hand\nflight,axis,start,end\n\nflight0,roll,{start!r},{end!r}\n")
-    from_file = identify(flights[:2], 0.0, axes=["roll"], segments=csv)
+    from_file = identify(_opened(flights[:2]), 0.0, axes=["roll"], segments=csv)
     t0 = windval.open_dataset(flights[0])["time"].values[0]
     at = [t0 + np.timedelta64(round(x * 1e9), "ns") for x in (start, end)]
     table = pd.DataFrame({"kind": ["excitation_roll"], "start": [at[0]], "end": [at[1]]})
-    from_table = identify(flights[:2], 0.0, axes=["roll"], segments={"flight0.bin": table})
-    detected = identify(flights[:2], 0.0, axes=["roll"])
+    from_table = identify(_opened(flights[:2]), 0.0, axes=["roll"], segments={"flight0.bin": table})
+    detected = identify(_opened(flights[:2]), 0.0, axes=["roll"])
     r, same, auto = (x.axes["roll"] for x in (from_file, from_table, detected))
     assert r.segments == same.segments
     assert {n: p.value for n, p in r.parameters.items()} == {
@@ -285,7 +292,7 @@ def test_a_bad_manoeuvre_file_is_one_line_naming_its_line(
     assert __import__("re").search(message, err), err
     assert not out.exists()
     with pytest.raises(ConfigError, match=message) as exc:
-        identify([flights[0]], 0.0, segments=csv)
+        identify(_opened([flights[0]]), 0.0, segments=csv)
     assert (exc.value.path, exc.value.line) == (str(csv), line)
 
 
@@ -304,7 +311,7 @@ def test_a_barely_excited_yaw_stops_with_an_error_naming_its_command_term(truth,
     csv = tmp_path / "timid.csv"
     csv.write_text("flight,axis,start,end\n" + "\n".join(rows) + "\n")
     with pytest.raises(DataError) as exc:
-        identify(logs, 0.0, axes=["roll", "yaw"], segments=csv)
+        identify(_opened(logs), 0.0, axes=["roll", "yaw"], segments=csv)
     msg = exc.value.message
     assert msg.startswith("yaw: the command term N_delta is not determined by these flights (")
     assert msg.endswith("or leave yaw out with --axes roll")
@@ -377,7 +384,10 @@ def test_a_campaign_file_passes_its_manoeuvres_on(flights, tmp_path):
     camp, _ = campaign(start + 40.0)
     _, info = _identify(job(camp))
     given = identify(
-        logs, 0.0, axes=["roll"], segments=[Manoeuvre("ident-0.0-1", "roll", start, start + 40.0)]
+        _opened(logs),
+        0.0,
+        axes=["roll"],
+        segments=[Manoeuvre("ident-0.0-1", "roll", start, start + 40.0)],
     )
     assert info["axes"] == ["roll"]
     # the same as identify with that manoeuvre (which differs from the detected ones' result,
@@ -415,7 +425,7 @@ def test_the_level_scatter_of_hover_flights_becomes_the_trims_standard_error(tru
             sim, roll=sim.roll + np.radians(d_roll), pitch=sim.pitch + np.radians(d_pitch)
         )
         logs.append(write_dataflash_log(sim, tmp_path / f"level{k}.bin"))
-    res = identify(logs, 0.0, axes=["roll", "pitch"])
+    res = identify(_opened(logs), 0.0, axes=["roll", "pitch"])
     trim = res.aircraft.conventions.attitude_trim
     # RMS by hand: roll sqrt((0.09 + 0.04 + 0.01) / 3) = 0.2160, pitch
     # sqrt((0.0625 + 0.0225 + 0.0025) / 3) = 0.1708 degrees

@@ -15,6 +15,7 @@ import math
 import numpy as np
 import pytest
 
+import windval
 from tests.simulate.twin.hover import hover as _hover
 from windval.campaign.twin import identification_flights
 from windval.cli import main
@@ -33,7 +34,8 @@ def hover_logs(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def hover_identification(hover_logs):
-    return identify(hover_logs[:2], 0.0, validation=hover_logs[2:], axes=["roll", "pitch"])
+    states = [windval.open_dataset(p) for p in hover_logs]
+    return identify(states[:2], 0.0, validation=states[2:], axes=["roll", "pitch"])
 
 
 def test_identified_tilt_per_wind_is_the_twins_steady_tilt(hover_identification):

@@ -39,7 +39,6 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from windval.api import open_dataset
 from windval.config.aircraft import (
     PARAMETER_DIMENSIONS,
     Aircraft,
@@ -323,8 +322,10 @@ class SysidResult:
 # ---------------------------------------------------------------------------------------
 
 
-def _as_dataset(flight: xr.Dataset | str | os.PathLike[str]) -> xr.Dataset:
-    return flight if isinstance(flight, xr.Dataset) else open_dataset(flight)
+def _as_dataset(flight: xr.Dataset) -> xr.Dataset:
+    if not isinstance(flight, xr.Dataset):
+        raise TypeError(f"identify takes UAS state datasets (windval.open_dataset), not {flight!r}")
+    return flight
 
 
 def _needed_signals(spec: AxisSpec, regressors: Mapping[str, Sequence[str]]) -> list[str]:
@@ -767,10 +768,10 @@ def _tilt_check(
 
 @one_blas_thread()
 def identify(
-    flights: Sequence[xr.Dataset | str | os.PathLike[str]],
+    flights: Sequence[xr.Dataset],
     ascent_rate: float = 0.0,
     *,
-    validation: Sequence[xr.Dataset | str | os.PathLike[str]] | None = None,
+    validation: Sequence[xr.Dataset] | None = None,
     axes: Sequence[str] | None = None,
     base: Aircraft | str = "3dr-solo-2018",
     name: str | None = None,
@@ -785,12 +786,12 @@ def identify(
 
     Parameters
     ----------
-    flights : sequence of Dataset or path
+    flights : sequence of Dataset
         Estimation flights of one condition: UAS state datasets
-        (:func:`windval.open_dataset`) or flight-log paths.
+        (:func:`windval.open_dataset` of each flight log).
     ascent_rate : float, default 0
         Equilibrium climb rate of the manoeuvres (m/s, positive up; 0 = hover).
-    validation : sequence of Dataset or path, optional
+    validation : sequence of Dataset, optional
         Flights held out for the validation RMSE.  Without them the RMSE is
         leave-one-out over the estimation flights (in-sample with one flight).
     axes : sequence of str, optional
