@@ -39,6 +39,8 @@ FLOORS = [
     {"windval.contract", "windval.config", "windval.clock", "windval.io.atomic"},
     {"windval.io"},
     {"windval.state"},
+    # the one reading core of api and backend (any file -> dataset)
+    {"windval.reading"},
     {"windval.validation"},
     {"windval.uas"},
     {"windval.api", "windval.backend"},
@@ -265,9 +267,7 @@ def test_modules_are_in_floors():
 
 
 #: Known breaks of the rules (source, target), each removed by the change that mends it.
-KNOWN = [
-    ("units import each other: windval.api <-> windval.backend", ""),
-]
+KNOWN: list[tuple[str, str]] = []
 
 
 def _known(problem: str) -> bool:
@@ -279,7 +279,7 @@ def test_layers_point_down():
 
 
 def test_no_module_cycles():
-    assert [c for c in module_cycles() if c != ["windval.api", "windval.backend"]] == []
+    assert module_cycles() == []
 
 
 def test_arrows_of_every_kind_are_seen():

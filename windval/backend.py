@@ -178,9 +178,9 @@ def _stamp(path: str) -> tuple[int, int]:
 
 def _read(source: _Source) -> xr.Dataset:
     """The whole file as windval reads it, as this backend returns it (in memory)."""
-    from windval.api import open_dataset
     from windval.io.netcdf import encode_times
     from windval.io.registry import get_reader
+    from windval.reading import open_dataset
     from windval.state.segments import segments_on_time
 
     ds = open_dataset(source.path, format=source.format, **dict(source.options))

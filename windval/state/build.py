@@ -1,15 +1,21 @@
 """The UAS state dataset: one flight's motion on a uniform UTC time grid.
 
-:func:`build_state` turns a :class:`~windval.io.uas_streams.UasStreams` (any
+:func:`build_state` turns a :class:`~windval.io.logs.streams.UasStreams` (any
 log format) into the dataset the estimator and the system identification use:
 attitude, body rates, inertial velocity, position and height, commanded lean
 angles, RC sticks normalised by the log's own RC parameters, throttle, flight
 mode and armed state, the autopilot's EKF wind where it is active, and the
 flight's segment table. :func:`native_dataset` gives the native streams instead.
+
+The streams are the readers' output and are only read here: the state's read report is a
+copy of the streams' one, so that building a state never writes back into what a reader
+returned (and building twice from one read gives the same dataset).
 """
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import re
 from collections.abc import Mapping
 from pathlib import Path
@@ -305,6 +311,7 @@ def build_state(
         Values are interpolated linearly; gaps longer than three sampling
         intervals (and at least 0.5 s) stay NaN.
     """
+    streams = dataclasses.replace(streams, report=copy.deepcopy(streams.report))
     grid = _grid(streams, rate_hz)
     data: dict[str, xr.Variable] = {}
     att = streams.stream("attitude")

@@ -3,7 +3,8 @@
 Each flight-log format (DataFlash ``.bin``, MAVLink ``.tlog``, PX4 ``.ulg``,
 tabular CSV exports) is read into a :class:`UasStreams`: a few canonical
 streams at their native rates, with canonical column names and units, already
-on UTC. :func:`windval.io.uas_state.build_state` then puts them on one uniform
+on UTC. :func:`windval.state.build.build_state` (a layer above, which
+reads them and writes nothing back) then puts them on one uniform
 time grid as the UAS state dataset. Readers only map their format's fields to
 the columns below; everything after that is shared.
 
