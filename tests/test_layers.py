@@ -53,6 +53,7 @@ FLOORS = [
 LAZY_IMPORTERS = {
     "windval.cli": "the command line imports a command's machinery when it runs",
     "windval.backend": "xarray imports every backend entry point when listing engines",
+    "windval.config.aircraft": "the writer is loaded when a descriptor is saved, not loaded",
 }
 
 #: The only modules of windval.io the estimator may use: it takes datasets, opens no file.
@@ -358,12 +359,17 @@ def test_import_windval_is_lazy():
 def test_models_import_no_reader_nor_pandas():
     loaded = _loaded_after("import windval.uas.models")
     assert "pandas" not in loaded and "xarray" not in loaded
-    # windval.io.atomic (standard library only; config's aircraft YAML is written through it)
-    # is the one module of windval.io allowed here.
-    allowed = {"windval.io", "windval.io.atomic"}
-    assert not any(
-        m.startswith(("windval.io", "windval.state")) and m not in allowed for m in loaded
+    # nothing of io, not even the atomic writer (config.aircraft loads it when it saves)
+    assert not any(m.startswith(("windval.io", "windval.state")) for m in loaded)
+
+
+def test_saving_a_descriptor_loads_only_the_atomic_writer():
+    loaded = _loaded_after(
+        "import tempfile, pathlib; from windval.config.aircraft import load_aircraft, "
+        "save_aircraft; save_aircraft(load_aircraft('3dr-solo-2018'), "
+        "pathlib.Path(tempfile.mkdtemp()) / 'a.yaml')"
     )
+    assert {m for m in loaded if m.startswith("windval.io")} == {"windval.io", "windval.io.atomic"}
 
 
 def test_the_estimator_loads_no_reader():

@@ -31,7 +31,6 @@ from pydantic_core import InitErrorDetails, PydanticCustomError
 from windval.config.units import parse_units
 from windval.config.yamlfile import descriptor_dirs, find_descriptor, load_yaml, validation_error
 from windval.errors import ConfigError
-from windval.io.atomic import write_text
 
 __all__ = [
     "PARAMETER_DIMENSIONS",
@@ -776,5 +775,8 @@ def save_aircraft(model: Aircraft, path: str | os.PathLike[str]) -> Path:
         raise ConfigError(f"{'.'.join(str(p) for p in loc)}: {msg}", path=path)
     data = model.model_dump(mode="json", exclude_none=True)
     text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=100)
+    # imported here: loading a descriptor (import windval.uas.models) loads no part of io
+    from windval.io.atomic import write_text
+
     write_text(path, text)
     return path
