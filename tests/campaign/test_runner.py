@@ -26,10 +26,10 @@ import windval
 import windval.campaign
 from tests.campaign.conftest import reduced_kentland
 from tests.conftest import cf_high_priority_failures
-from windval.campaign.validate import ROW_KEYS
 from windval.cli import main
 from windval.errors import ConfigError
 from windval.validation.averages import profile_average
+from windval.validation.metrics import ROW_KEYS
 from windval.validation.windows import profile_comparison
 
 PERIOD = 300.0
@@ -127,7 +127,7 @@ def test_summary_json_schema(kentland_run):
     for key in ("comparisons", "truth"):
         assert summary[key], key
         for row in summary[key]:
-            assert set(ROW_KEYS) <= set(row), row["name"]
+            assert {"name", *ROW_KEYS} <= set(row), row["name"]
             assert isinstance(row["n"], int)
             for k in ("speed_mbe", "speed_rmse", "direction_mbe", "direction_rmse"):
                 assert row[k] is None or math.isfinite(row[k])

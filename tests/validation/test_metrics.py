@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from tests.validation.helpers import rotated, wind_dataset
 from windval.validation.averages import block_average
 from windval.validation.metrics import (
+    ROW_KEYS,
     absolute_value_average,
     block_differences,
     circular_mean,
@@ -85,6 +86,7 @@ def test_block_differences_by_hand():
     assert result.reference_mean_direction % 360 == pytest.approx(0.0, abs=1e-9)
     d = result.to_dict()
     assert d["n"] == 2 and d["period_s"] == 300.0
+    assert list(d)[: len(ROW_KEYS)] == list(ROW_KEYS)  # a summary row's figures come first
 
 
 def test_min_speed_limits_direction_only():

@@ -40,29 +40,20 @@ from windval.validation.averages import block_average, profile_average, track_va
 from windval.validation.compare import compare, point_height
 from windval.validation.figures import comparison_figure, profile_figure, snr_noise_figure
 from windval.validation.fuse import fuse
-from windval.validation.metrics import Comparison, absolute_value_average, summary, wrap_direction
+from windval.validation.metrics import (
+    ROW_KEYS,
+    Comparison,
+    absolute_value_average,
+    summary,
+    wrap_direction,
+)
 from windval.validation.windows import comparison_windows, profile_comparison, window_means
 
 __all__ = [
     "validation_jobs",
     "speed_only",
     "profile_differences",
-    "ROW_KEYS",
 ]
-
-#: The keys of every summary row (``summary.json``: ``comparisons`` and ``truth``).
-ROW_KEYS = (
-    "name",
-    "reference",
-    "candidate",
-    "height_m",
-    "period_s",
-    "n",
-    "speed_mbe",
-    "speed_rmse",
-    "direction_mbe",
-    "direction_rmse",
-)
 
 #: Heights of the reliability tables and figures when the comparisons give none [m].
 RELIABILITY_HEIGHTS = (30.0, 70.0, 110.0)
@@ -571,7 +562,7 @@ def _profile(job: Job) -> tuple[list[str], dict[str, Any]]:
                 part.data["notes"].append(f"{f.name} vs {ref_name}: {exc.message}")
                 part.data["comparisons"].append(
                     {
-                        **{k: None for k in ROW_KEYS},
+                        **{k: None for k in ("name", *ROW_KEYS)},
                         "name": f"{comp.name}/{f.name}/{ref_name}/{model}",
                         "reference": ref_name,
                         "candidate": f"{f.name}.{model}",

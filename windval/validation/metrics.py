@@ -27,6 +27,7 @@ from windval.errors import DataError
 from windval.validation.averages import COVERAGE_FLAG
 
 __all__ = [
+    "ROW_KEYS",
     "Comparison",
     "absolute_value_average",
     "block_differences",
@@ -36,6 +37,21 @@ __all__ = [
     "window_biases",
     "wrap_direction",
 ]
+
+#: The figures every summary row has (``summary.json``: ``comparisons`` and ``truth``, beside
+#: the row's ``name``): the first keys of :meth:`Comparison.to_dict`, whatever the kind of
+#: comparison, and all of a row that has no figures (each None).
+ROW_KEYS = (
+    "reference",
+    "candidate",
+    "height_m",
+    "period_s",
+    "n",
+    "speed_mbe",
+    "speed_rmse",
+    "direction_mbe",
+    "direction_rmse",
+)
 
 
 def wrap_direction(difference: Any) -> Any:
@@ -236,15 +252,7 @@ class Comparison:
             return x
 
         keys = (
-            "reference",
-            "candidate",
-            "height_m",
-            "period_s",
-            "n",
-            "speed_mbe",
-            "speed_rmse",
-            "direction_mbe",
-            "direction_rmse",
+            *ROW_KEYS,
             "n_direction",
             "reference_mean_speed",
             "candidate_mean_speed",
