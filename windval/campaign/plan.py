@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from windval.campaign.schema import Campaign, FlightEntry, InstrumentEntry, _resolve
+from windval.campaign.schema import Campaign, FlightEntry, InstrumentEntry, resolve_descriptor
 from windval.config.instruments import load_descriptor
 from windval.errors import ConfigError, DataError
 from windval.simulate.flight_log import local_to_geodetic
@@ -196,7 +196,7 @@ def _instrument_plan(
     lat, lon = local_to_geodetic(entry.position.north, entry.position.east, site)
     desc = None
     if entry.descriptor is not None:
-        desc = load_descriptor(_resolve(campaign, entry.descriptor))
+        desc = load_descriptor(resolve_descriptor(campaign, entry.descriptor))
     kind = desc.kind if desc is not None else "sonic_anemometer"
     if entry.source == "flight_logs":
         files = tuple(f.log for f in flights)
@@ -211,7 +211,7 @@ def _instrument_plan(
         beams = (tuple(entry.beams.azimuths_deg), entry.beams.zenith_deg, entry.beams.width_deg)
     descriptor = entry.descriptor
     if descriptor is not None:
-        resolved = _resolve(campaign, descriptor)
+        resolved = resolve_descriptor(campaign, descriptor)
         descriptor = os.fspath(resolved)
     return InstrumentPlan(
         name=name,

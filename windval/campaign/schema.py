@@ -30,7 +30,7 @@ from zoneinfo import ZoneInfo, ZoneInfoNotFoundError
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator
 
 from windval.config.instruments import load_descriptor
-from windval.config.yamlfile import _line_of, load_yaml, validation_error
+from windval.config.yamlfile import line_of, load_yaml, validation_error
 from windval.errors import ConfigError, WindvalError
 from windval.simulate.twin.instruments import SodarSetup, SonicSetup
 from windval.simulate.twin.spec import TwinSpec, parse_clock
@@ -56,6 +56,7 @@ __all__ = [
     "Campaign",
     "load_campaign",
     "available_campaigns",
+    "resolve_descriptor",
 ]
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
@@ -690,7 +691,7 @@ def _cross_checks(campaign: Campaign) -> list[tuple[tuple[str | int, ...], str]]
             kinds[name] = "sonic_anemometer"
             continue
         try:
-            desc = load_descriptor(_resolve(campaign, inst.descriptor))
+            desc = load_descriptor(resolve_descriptor(campaign, inst.descriptor))
         except WindvalError as exc:
             problems.append((("instruments", name, "descriptor"), exc.message))
             continue
@@ -820,7 +821,7 @@ def _comparison_checks(
     return problems
 
 
-def _resolve(campaign: Campaign, name_or_path: str) -> str | Path:
+def resolve_descriptor(campaign: Campaign, name_or_path: str) -> str | Path:
     """A descriptor name as given, or a relative path resolved against the campaign file."""
     p = Path(name_or_path)
     if p.suffix.lower() in (".yaml", ".yml") and not p.is_absolute():
@@ -865,7 +866,7 @@ def load_campaign(path: str | os.PathLike[str]) -> Campaign:
     campaign._path = p.resolve()
     if campaign.identification is not None:
         campaign.identification._lines = [
-            _line_of(node, ("identification", "segments", i))
+            line_of(node, ("identification", "segments", i))
             for i in range(len(campaign.identification.segments))
         ]
     problems = _cross_checks(campaign)
@@ -873,7 +874,7 @@ def load_campaign(path: str | os.PathLike[str]) -> Campaign:
         loc, msg = problems[0]
         where = ".".join(str(k) for k in loc)
         more = f" (and {len(problems) - 1} more problem(s))" if len(problems) > 1 else ""
-        raise ConfigError(f"{where}: {msg}{more}", path=p, line=_line_of(node, loc))
+        raise ConfigError(f"{where}: {msg}{more}", path=p, line=line_of(node, loc))
     return campaign
 
 

@@ -24,7 +24,7 @@ from pathlib import Path, PurePosixPath
 
 import numpy as np
 
-from windval.campaign.schema import Campaign, InstrumentEntry, _resolve, load_campaign
+from windval.campaign.schema import Campaign, InstrumentEntry, load_campaign, resolve_descriptor
 from windval.config.instruments import load_descriptor
 from windval.errors import ConfigError
 from windval.simulate.twin.airframe import SOLO
@@ -113,7 +113,7 @@ def _output_path(campaign: Campaign, name: str, entry: InstrumentEntry, kind: st
 def _instrument(campaign: Campaign, name: str, entry: InstrumentEntry) -> InstrumentTask | None:
     if entry.source != "files" or entry.descriptor is None or entry.files is None:
         return None  # a reference inside the flight logs: the twin has no such files
-    desc = load_descriptor(_resolve(campaign, entry.descriptor))
+    desc = load_descriptor(resolve_descriptor(campaign, entry.descriptor))
     kind = TWIN_KINDS.get(desc.format)
     if kind is None:
         return None

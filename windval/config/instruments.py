@@ -13,7 +13,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from windval.config.yamlfile import _line_of, find_descriptor, load_yaml, validation_error
+from windval.config.yamlfile import find_descriptor, line_of, load_yaml, validation_error
 from windval.errors import ConfigError
 
 __all__ = ["InstrumentDescriptor", "Site", "load_descriptor"]
@@ -95,7 +95,7 @@ def load_descriptor(
         raise ConfigError(
             f"{path.name} describes a {data['kind']!r}, not a ground instrument",
             path=path,
-            line=_line_of(node, ("kind",)),
+            line=line_of(node, ("kind",)),
         )
     try:
         return InstrumentDescriptor(**data, path=str(path))

@@ -17,7 +17,7 @@ from pydantic import ValidationError
 
 from windval.errors import ConfigError
 
-__all__ = ["descriptor_dirs", "find_descriptor", "load_yaml", "validation_error"]
+__all__ = ["descriptor_dirs", "find_descriptor", "load_yaml", "validation_error", "line_of"]
 
 
 def descriptor_dirs() -> list[Path]:
@@ -107,7 +107,7 @@ def load_yaml(path: str | os.PathLike[str]) -> tuple[Any, yaml.Node | None]:
     return data, node
 
 
-def _line_of(node: yaml.Node | None, loc: tuple[Any, ...]) -> int | None:
+def line_of(node: yaml.Node | None, loc: tuple[Any, ...]) -> int | None:
     line = node.start_mark.line + 1 if node is not None else None
     for key in loc:
         if isinstance(node, yaml.MappingNode):
@@ -153,5 +153,5 @@ def validation_error(
     where = ".".join(str(p) for p in loc) or "(top level)"
     more = f" (and {len(exc.errors()) - 1} more problem(s))" if len(exc.errors()) > 1 else ""
     return ConfigError(
-        f"{where}: {err.get('msg', 'invalid')}{more}", path=path, line=_line_of(node, loc)
+        f"{where}: {err.get('msg', 'invalid')}{more}", path=path, line=line_of(node, loc)
     )

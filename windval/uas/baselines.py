@@ -19,18 +19,18 @@ from windval.uas.models import (
 from windval.uas.result import (
     QC_FLAGS,
     WindEstimate,
-    _as_array,
-    _resolve,
-    _rotate_to_heading,
-    _rotate_to_ned,
-    _trimmed,
+    as_array,
+    resolve_aircraft,
+    rotate_to_heading,
+    rotate_to_ned,
+    trimmed_attitude,
 )
 from windval.uas.schedule import (
-    _envelope_flags,
-    _grid_interval,
-    _schedule,
-    _translation_flags,
-    _velocity_gaps,
+    envelope_flags,
+    grid_interval,
+    schedule_flight,
+    translation_flags,
+    velocity_gaps,
 )
 
 __all__ = ["steady_inversion", "tilt_method", "ekf_wind"]
@@ -78,35 +78,35 @@ def steady_inversion(
     WindEstimate
         Without standard errors.
     """
-    ac = _resolve(aircraft)
-    time = _as_array("time", time, None)
+    ac = resolve_aircraft(aircraft)
+    time = as_array("time", time, None)
     n = len(time)
     roll, pitch, yaw = (
-        _as_array(k, v, n) for k, v in (("roll", roll), ("pitch", pitch), ("yaw", yaw))
+        as_array(k, v, n) for k, v in (("roll", roll), ("pitch", pitch), ("yaw", yaw))
     )
-    vn, ve = _as_array("vn", vn, n), _as_array("ve", ve, n)
-    dt = _grid_interval(time)
+    vn, ve = as_array("vn", vn, n), as_array("ve", ve, n)
+    dt = grid_interval(time)
     if climb_rate is not None:
-        climb = _as_array("climb_rate", climb_rate, n)
+        climb = as_array("climb_rate", climb_rate, n)
     elif vd is not None:
-        climb = -_as_array("vd", vd, n)
+        climb = -as_array("vd", vd, n)
     elif fixed_ascent_rate is not None:
         climb = np.full(n, fixed_ascent_rate)
     else:
         raise DataError("steady_inversion needs vd or climb_rate to choose the model")
-    rates, idx, climb_s = _schedule(ac, dt, climb, fixed_ascent_rate)
-    vx, vy = _rotate_to_heading(vn, ve, yaw)
-    roll_t, pitch_t = _trimmed(ac, roll, pitch)
+    rates, idx, climb_s = schedule_flight(ac, dt, climb, fixed_ascent_rate)
+    vx, vy = rotate_to_heading(vn, ve, yaw)
+    roll_t, pitch_t = trimmed_attitude(ac, roll, pitch)
     wx = np.full(n, np.nan)
     wy = np.full(n, np.nan)
     for i in np.unique(idx):
         sel = idx == i
         model = linear_model(ac, float(rates[i]), frame=frame)
         wx[sel], wy[sel], _ = static_inversion(model, pitch_t[sel], roll_t[sel], vx[sel], vy[sel])
-    wn, we = _rotate_to_ned(wx, wy, yaw)
+    wn, we = rotate_to_ned(wx, wy, yaw)
     speed, direction = wind_speed_direction(wn, we)
-    qc = _envelope_flags(ac, climb_s, roll, pitch)
-    qc[_translation_flags(ac, vn, ve, 0, dt)] |= QC_FLAGS["translation"]
+    qc = envelope_flags(ac, climb_s, roll, pitch)
+    qc[translation_flags(ac, vn, ve, 0, dt)] |= QC_FLAGS["translation"]
     return WindEstimate(
         time=time,
         eastward_wind=we,
@@ -180,10 +180,10 @@ def tilt_method(
         curve, a, b = calibration.curve, calibration.a.si(), calibration.b.si()
     if curve is None or a is None:
         raise ModelError("tilt_method needs a calibration (curve, a, b)")
-    time = _as_array("time", time, None)
+    time = as_array("time", time, None)
     n = len(time)
     roll, pitch, yaw = (
-        _as_array(k, v, n) for k, v in (("roll", roll), ("pitch", pitch), ("yaw", yaw))
+        as_array(k, v, n) for k, v in (("roll", roll), ("pitch", pitch), ("yaw", yaw))
     )
     tilt = np.arccos(np.clip(np.cos(roll) * np.cos(pitch), -1.0, 1.0))
     # Beyond 90 deg of tilt (upside down: a crash, or attitude not yet aligned) the
@@ -204,7 +204,7 @@ def tilt_method(
     info = {}
     have_v = None
     if vn is not None and ve is not None:
-        vn, ve = _as_array("vn", vn, n), _as_array("ve", ve, n)
+        vn, ve = as_array("vn", vn, n), as_array("ve", ve, n)
         have_v = np.isfinite(vn) & np.isfinite(ve)
     if aircraft is None or have_v is None or not have_v.any():
         # a property of the whole input, said once (every sample flagged would leave a hover
@@ -215,9 +215,9 @@ def tilt_method(
             "reads as wind, and no QC bit marks it"
         )
     else:
-        dt = _grid_interval(time)
-        qc[_translation_flags(_resolve(aircraft), vn, ve, 0, dt)] |= QC_FLAGS["translation"]
-        qc[_velocity_gaps(have_v, dt)] |= QC_FLAGS["translation_unchecked"]
+        dt = grid_interval(time)
+        qc[translation_flags(resolve_aircraft(aircraft), vn, ve, 0, dt)] |= QC_FLAGS["translation"]
+        qc[velocity_gaps(have_v, dt)] |= QC_FLAGS["translation_unchecked"]
     return WindEstimate(
         time=time,
         eastward_wind=we,

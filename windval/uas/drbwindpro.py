@@ -42,21 +42,21 @@ from windval.uas.models import (
 from windval.uas.result import (
     QC_FLAGS,
     WindEstimate,
-    _as_array,
-    _resolve,
-    _rotate_to_heading,
-    _rotate_to_ned,
-    _speed_direction_se,
-    _trimmed,
+    as_array,
+    resolve_aircraft,
+    rotate_to_heading,
+    rotate_to_ned,
+    speed_direction_se,
+    trimmed_attitude,
 )
 from windval.uas.schedule import (
-    _dilate,
-    _envelope_flags,
-    _grid_interval,
-    _moving_average,
-    _schedule,
-    _translation_flags,
-    _velocity_gaps,
+    dilate,
+    envelope_flags,
+    grid_interval,
+    moving_average,
+    schedule_flight,
+    translation_flags,
+    velocity_gaps,
 )
 from windval.uas.uncertainty import (
     adaptive_random_error,
@@ -192,19 +192,19 @@ def drbwindpro(
     windval.errors.ModelError
         An unobservable model, an impossible time constant.
     """
-    ac = _resolve(aircraft)
-    time = _as_array("time", time, None)
+    ac = resolve_aircraft(aircraft)
+    time = as_array("time", time, None)
     n = len(time)
     arrays = {
-        name: _as_array(name, v, n)
+        name: as_array(name, v, n)
         for name, v in dict(
             roll=roll, pitch=pitch, yaw=yaw, p=p, q=q, r=r, vn=vn, ve=ve, vd=vd
         ).items()
     }
-    dt = _grid_interval(time)
+    dt = grid_interval(time)
     noise = ObserverNoise.from_aircraft(ac)
-    climb = -arrays["vd"] if climb_rate is None else _as_array("climb_rate", climb_rate, n)
-    rates, idx, climb_s = _schedule(ac, dt, climb, fixed_ascent_rate)
+    climb = -arrays["vd"] if climb_rate is None else as_array("climb_rate", climb_rate, n)
+    rates, idx, climb_s = schedule_flight(ac, dt, climb, fixed_ascent_rate)
     used = np.unique(idx)
     qw = _q_w(ac, noise, dt, q_w, wind_time_constant, frame)
 
@@ -232,8 +232,8 @@ def drbwindpro(
     unwrapped = np.full(n, np.nan)
     unwrapped[yaw_ok] = np.unwrap(psi[yaw_ok])
     psi_ref = unwrapped[np.flatnonzero(yaw_ok)[0]]
-    vx, vy = _rotate_to_heading(arrays["vn"], arrays["ve"], psi)
-    roll_t, pitch_t = _trimmed(ac, arrays["roll"], arrays["pitch"])
+    vx, vy = rotate_to_heading(arrays["vn"], arrays["ve"], psi)
+    roll_t, pitch_t = trimmed_attitude(ac, arrays["roll"], arrays["pitch"])
     z = np.column_stack([
         roll_t, pitch_t, unwrapped - psi_ref, vx, vy,
         arrays["vd"] + v_zeq, arrays["p"], arrays["q"], arrays["r"],
@@ -246,12 +246,12 @@ def drbwindpro(
         if v is None:
             unknown[:] = True
         else:
-            a = _as_array(name, v, n)
+            a = as_array(name, v, n)
             bad = ~np.isfinite(a)
             unknown |= bad
             u[:, col] = np.where(bad, 0.0, a)
     if throttle is not None:
-        thr = _as_array("throttle", throttle, n)
+        thr = as_array("throttle", throttle, n)
         for j in range(len(systems)):
             sel = mi == j
             # trim = median of each contiguous run of the same model
@@ -261,7 +261,7 @@ def drbwindpro(
                 trim = np.nanmedian(seg) if np.isfinite(seg).any() else 0.0
                 u[a0:a1, 2] = np.where(np.isfinite(seg), seg - trim, 0.0)
     if d_yaw is not None:
-        yv = _as_array("d_yaw", d_yaw, n)
+        yv = as_array("d_yaw", d_yaw, n)
         u[:, 3] = np.where(np.isfinite(yv), yv, 0.0)
     u = _delayed_inputs(u, time, augs, mi)
 
@@ -284,7 +284,7 @@ def drbwindpro(
     cov = res.cov_smooth if smooth else res.cov
     assert xs is not None and cov is not None
     wx, wy = xs[:, wind_idx[0]], xs[:, wind_idx[1]]
-    wn, we = _rotate_to_ned(wx, wy, psi)
+    wn, we = rotate_to_ned(wx, wy, psi)
     c, s = np.cos(psi), np.sin(psi)
     rot = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # (N, 2, 2): NE <- xy
     speed, direction = wind_speed_direction(wn, we)
@@ -321,7 +321,7 @@ def drbwindpro(
     cov_ne = rot @ cov_xy @ rot.transpose(0, 2, 1)
     cov_psi = heading_noise_covariance(wn, we, noise.measurement_sigma["psi"])
     cov_ne = cov_ne + cov_psi
-    se_speed, se_dir = _speed_direction_se(wn, we, cov_ne)
+    se_speed, se_dir = speed_direction_se(wn, we, cov_ne)
     tau_x, tau_y = rnd["tau"]["x"] * dt, rnd["tau"]["y"] * dt
     with np.errstate(invalid="ignore", divide="ignore"):
         # the heading noise is white: correlation time one sample
@@ -344,7 +344,7 @@ def drbwindpro(
         )
 
     # -- quality flags ------------------------------------------------------------------
-    qc = _envelope_flags(ac, climb_s, arrays["roll"], arrays["pitch"])
+    qc = envelope_flags(ac, climb_s, arrays["roll"], arrays["pitch"])
     switch = np.flatnonzero(np.diff(idx)) + 1
     trans = np.zeros(n, bool)
     factor = ac.observer.switch_transient
@@ -353,11 +353,11 @@ def drbwindpro(
         trans[k : k + span] = True
     qc[trans] |= QC_FLAGS["model_switch_transient"]
     qc[unknown] |= QC_FLAGS["input_unknown"]
-    qc[_velocity_gaps(np.isfinite(vx) & np.isfinite(vy), dt)] |= QC_FLAGS["velocity_gap"]
-    yaw_rate = np.abs(_moving_average(arrays["r"], max(1, int(round(1.0 / dt))) | 1))
+    qc[velocity_gaps(np.isfinite(vx) & np.isfinite(vy), dt)] |= QC_FLAGS["velocity_gap"]
+    yaw_rate = np.abs(moving_average(arrays["r"], max(1, int(round(1.0 / dt))) | 1))
     span = int(np.ceil(factor * max(max(v) for v in t63.values()) / dt))
-    qc[_dilate(np.nan_to_num(yaw_rate) > _YAW_RATE_LIMIT, span)] |= QC_FLAGS["heading_change"]
-    qc[_translation_flags(ac, arrays["vn"], arrays["ve"], span, dt)] |= QC_FLAGS["translation"]
+    qc[dilate(np.nan_to_num(yaw_rate) > _YAW_RATE_LIMIT, span)] |= QC_FLAGS["heading_change"]
+    qc[translation_flags(ac, arrays["vn"], arrays["ve"], span, dt)] |= QC_FLAGS["translation"]
     bad_heading = ~yaw_ok
     wn[bad_heading] = we[bad_heading] = np.nan
 

@@ -14,7 +14,18 @@ import numpy as np
 from windval.config.aircraft import Aircraft, load_aircraft
 from windval.errors import DataError
 
-__all__ = ["QC_FLAGS", "QC_DESCRIPTIONS", "OUTPUTS", "WindEstimate"]
+__all__ = [
+    "QC_FLAGS",
+    "QC_DESCRIPTIONS",
+    "OUTPUTS",
+    "WindEstimate",
+    "as_array",
+    "resolve_aircraft",
+    "rotate_to_heading",
+    "rotate_to_ned",
+    "speed_direction_se",
+    "trimmed_attitude",
+]
 
 
 #: QC bits of :attr:`WindEstimate.qc` (flag_masks / flag_meanings).
@@ -165,7 +176,7 @@ class WindEstimate:
         return {k: getattr(self, k) for k in OUTPUTS if getattr(self, k, None) is not None}
 
 
-def _speed_direction_se(
+def speed_direction_se(
     wn: np.ndarray, we: np.ndarray, cov: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Linearised SE of speed (m/s) and direction (deg); cov is (N, 2, 2) in (N, E)."""
@@ -176,7 +187,7 @@ def _speed_direction_se(
     return np.sqrt(np.maximum(var_s, 0)), np.degrees(np.sqrt(np.maximum(var_d, 0)))
 
 
-def _as_array(name: str, v: object, n: int | None) -> np.ndarray:
+def as_array(name: str, v: object, n: int | None) -> np.ndarray:
     a = np.asarray(v, dtype=float)
     if a.ndim != 1:
         raise DataError(f"{name} must be one-dimensional")
@@ -185,25 +196,23 @@ def _as_array(name: str, v: object, n: int | None) -> np.ndarray:
     return a
 
 
-def _rotate_to_heading(
+def rotate_to_heading(
     vn: np.ndarray, ve: np.ndarray, psi: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     c, s = np.cos(psi), np.sin(psi)
     return c * vn + s * ve, -s * vn + c * ve
 
 
-def _rotate_to_ned(
-    wx: np.ndarray, wy: np.ndarray, psi: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+def rotate_to_ned(wx: np.ndarray, wy: np.ndarray, psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     c, s = np.cos(psi), np.sin(psi)
     return c * wx - s * wy, s * wx + c * wy
 
 
-def _resolve(aircraft: Aircraft | str) -> Aircraft:
+def resolve_aircraft(aircraft: Aircraft | str) -> Aircraft:
     return aircraft if isinstance(aircraft, Aircraft) else load_aircraft(aircraft)
 
 
-def _trimmed(
+def trimmed_attitude(
     aircraft: Aircraft, roll: np.ndarray, pitch: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Roll and pitch minus the descriptor's ``attitude_trim`` (rad): the perturbations the

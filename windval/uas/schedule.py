@@ -8,7 +8,17 @@ from windval.config.aircraft import Aircraft
 from windval.errors import DataError, ModelError
 from windval.uas.result import QC_FLAGS
 
-__all__ = ["smooth_climb_rate", "schedule_models"]
+__all__ = [
+    "smooth_climb_rate",
+    "schedule_models",
+    "dilate",
+    "envelope_flags",
+    "grid_interval",
+    "moving_average",
+    "schedule_flight",
+    "translation_flags",
+    "velocity_gaps",
+]
 
 #: A velocity older than this (s) is no velocity: the ``velocity_gap`` bit of DRBWindPro, the
 #: ``translation_unchecked`` bit of the tilt method.
@@ -23,7 +33,7 @@ _VELOCITY_GAP_S = 1.0
 _TRANSLATION_MARGIN_S = 1.0
 
 
-def _moving_average(x: np.ndarray, n: int) -> np.ndarray:
+def moving_average(x: np.ndarray, n: int) -> np.ndarray:
     """Centred NaN-aware moving average over n samples (odd)."""
     n = min(n, x.size if x.size % 2 else x.size - 1)  # a kernel longer than x breaks "same"
     if n <= 1:
@@ -62,7 +72,7 @@ def smooth_climb_rate(climb_rate: np.ndarray, dt: float, window: float) -> np.nd
         idx = np.arange(len(c))
         c = np.interp(idx, idx[valid], c[valid])
     n = max(1, int(round(window / dt)))
-    return _moving_average(c, n | 1)
+    return moving_average(c, n | 1)
 
 
 def schedule_models(climb_rate: np.ndarray, rates: np.ndarray, hysteresis: float) -> np.ndarray:
@@ -108,7 +118,7 @@ def schedule_models(climb_rate: np.ndarray, rates: np.ndarray, hysteresis: float
     return out
 
 
-def _dilate(mask: np.ndarray, n_after: int) -> np.ndarray:
+def dilate(mask: np.ndarray, n_after: int) -> np.ndarray:
     """Extend each True by n_after samples forward."""
     if n_after <= 0 or not mask.any():
         return mask.copy()
@@ -118,7 +128,7 @@ def _dilate(mask: np.ndarray, n_after: int) -> np.ndarray:
     return (starts[idx + 1] - starts[lo]) > 0
 
 
-def _grid_interval(time: np.ndarray) -> float:
+def grid_interval(time: np.ndarray) -> float:
     if len(time) < 2:
         raise DataError("need at least two samples")
     d = np.diff(time)
@@ -128,7 +138,7 @@ def _grid_interval(time: np.ndarray) -> float:
     return dt
 
 
-def _schedule(
+def schedule_flight(
     aircraft: Aircraft,
     dt: float,
     climb: np.ndarray,
@@ -149,7 +159,7 @@ def _schedule(
     return rates, idx, smoothed
 
 
-def _envelope_flags(
+def envelope_flags(
     aircraft: Aircraft, climb: np.ndarray, roll: np.ndarray, pitch: np.ndarray
 ) -> np.ndarray:
     env = aircraft.envelope
@@ -162,7 +172,7 @@ def _envelope_flags(
     return qc
 
 
-def _translation_flags(
+def translation_flags(
     aircraft: Aircraft, vn: np.ndarray, ve: np.ndarray, span: int, dt: float
 ) -> np.ndarray:
     """Samples with a ground speed above the envelope (raw or held over gaps), widened by
@@ -179,10 +189,10 @@ def _translation_flags(
     held[:first] = speed[first]
     fast = held > aircraft.envelope.max_ground_speed_si()
     span = max(span, int(round(_TRANSLATION_MARGIN_S / dt)))
-    return _dilate(fast, span) | _dilate(fast[::-1], span)[::-1]
+    return dilate(fast, span) | dilate(fast[::-1], span)[::-1]
 
 
-def _velocity_gaps(have_velocity: np.ndarray, dt: float) -> np.ndarray:
+def velocity_gaps(have_velocity: np.ndarray, dt: float) -> np.ndarray:
     """Samples before the first velocity, or more than :data:`_VELOCITY_GAP_S` after the last."""
     n = have_velocity.size
     last = np.maximum.accumulate(np.where(have_velocity, np.arange(n), -1))

@@ -68,7 +68,7 @@ from windval.config.aircraft import Aircraft
 from windval.errors import DataError
 from windval.uas.kalman import DiscreteSystem, ObserverNoise, estimation_system
 from windval.uas.models import linear_model, steady_tilt_gains
-from windval.uas.result import QC_FLAGS, _speed_direction_se
+from windval.uas.result import QC_FLAGS, speed_direction_se
 
 __all__ = [
     "ErrorModel",
@@ -814,7 +814,7 @@ def average_uncertainty(
     speed, direction = contract.wind_speed_direction(rows["n"], rows["e"])
     cov_r = np.zeros((n_win, 2, 2))
     cov_r[:, 0, 0], cov_r[:, 1, 1] = rows["rn"] ** 2, rows["re"] ** 2
-    sp_r, dir_r = _speed_direction_se(rows["n"], rows["e"], cov_r)
+    sp_r, dir_r = speed_direction_se(rows["n"], rows["e"], cov_r)
     start = t[0] + (np.arange(n_win) * length * 1e9).astype("timedelta64[ns]")
     end = start + np.timedelta64(int(round(length * 1e9)), "ns")
     centre = start + (end - start) // 2

@@ -26,7 +26,7 @@ from windval.uas.baselines import steady_inversion, tilt_method
 from windval.uas.calibration import tilt_calibration_weakness
 from windval.uas.drbwindpro import drbwindpro
 from windval.uas.result import QC_DESCRIPTIONS, QC_FLAGS, WindEstimate
-from windval.uas.schedule import _grid_interval, _translation_flags
+from windval.uas.schedule import grid_interval, translation_flags
 
 __all__ = [
     "METHODS",
@@ -431,7 +431,7 @@ def _forward_flight(
             known = np.isin(mode.values, list(names))
             return known & ~np.isin(mode.values, hover_modes)
     if "vn" in arrays and "ve" in arrays:
-        return _translation_flags(ac, arrays["vn"], arrays["ve"], 0, _grid_interval(arrays["time"]))
+        return translation_flags(ac, arrays["vn"], arrays["ve"], 0, grid_interval(arrays["time"]))
     return np.zeros(n, dtype=bool)
 
 

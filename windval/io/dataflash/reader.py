@@ -90,6 +90,7 @@ __all__ = [
     "format_dtype",
     "read_dataflash",
     "sniff_dataflash",
+    "STRING_CHARS",
 ]
 
 Scaling = Literal["si", "pymavlink", "raw"]
@@ -143,9 +144,9 @@ FORMAT_CHARS: dict[str, Any] = {
 _CHAR_SIZE = {ch: np.dtype(dt).itemsize for ch, dt in FORMAT_CHARS.items()}
 #: Scaling implied by the format character alone (what pymavlink applies).
 CHAR_SCALE = {"c": 0.01, "C": 0.01, "e": 0.01, "E": 0.01, "L": 1e-7}
-_STRING_CHARS = frozenset("nNZ")
+STRING_CHARS = frozenset("nNZ")
 _INTEGER_CHARS = frozenset("bBhHiIqQcCeELM")
-_UNSCALED_CHARS = _STRING_CHARS | {"a", "M"}
+_UNSCALED_CHARS = STRING_CHARS | {"a", "M"}
 _MULT_NONE = frozenset("-?")  # '-' no multiplier, '?' unknown: keep format-char scaling
 _PREFIX = {1e-9: "n", 1e-6: "u", 1e-3: "m", 1e-2: "c", 1e-1: "d", 1e2: "h", 1e3: "k"}
 
@@ -1141,7 +1142,7 @@ def _decode_format(
                 f"{mf.name}.{col}: multiplier {mult:g} contradicts format '{ch}'; kept {scale:g}"
             )
         cols[col] = _column(rec[col], ch, col, scale)
-        if ch not in _STRING_CHARS:
+        if ch not in STRING_CHARS:
             scales[col] = scale
         if mult is not None:
             mults[col] = mult
@@ -1151,7 +1152,7 @@ def _decode_format(
 
 
 def _column(raw: np.ndarray, ch: str, col: str, scale: float) -> np.ndarray:
-    if ch in _STRING_CHARS:
+    if ch in STRING_CHARS:
         return _decode_strings(raw)
     if ch == "Q" and col == "TimeUS":
         return raw.astype(np.int64)

@@ -35,9 +35,9 @@ import numpy as np
 from numpy.lib.stride_tricks import as_strided
 
 from windval.io.dataflash.reader import (
-    _STRING_CHARS,
     FMT_ID,
     FORMAT_CHARS,
+    STRING_CHARS,
     MessageFormat,
     Scaling,
     field_scale,
@@ -695,7 +695,7 @@ def _records(fmt: MessageFormat, values: Mapping[str, Any]) -> np.ndarray:
 
 def _to_raw(value: Any, ch: str, scale: float, m: int, where: str) -> np.ndarray:
     """Convert physical values of one column to its stored dtype (round to nearest)."""
-    if ch in _STRING_CHARS:
+    if ch in STRING_CHARS:
         return _encode_strings(value, np.dtype(FORMAT_CHARS[ch]).itemsize, m, where)
     target = np.dtype(FORMAT_CHARS[ch]) if ch != "a" else np.dtype("<i2")
     shape = (m, 32) if ch == "a" else (m,)

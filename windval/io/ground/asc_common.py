@@ -15,10 +15,33 @@ import xarray as xr
 from windval.config.instruments import InstrumentDescriptor, load_descriptor
 from windval.errors import ConfigError
 
+__all__ = [
+    "KIND_BLANK",
+    "KIND_NOT_READ",
+    "KIND_OTHER",
+    "KIND_READ",
+    "KIND_SDR",
+    "KIND_SPECTRA",
+    "PRIMARY_WINDS",
+    "constant",
+    "descriptor_reader",
+    "flag_option",
+    "flagged_records",
+    "instrument_text",
+    "interval_text",
+    "load",
+    "offset_text",
+    "printable",
+    "qc_number",
+    "strict_number",
+    "to_utc",
+    "union_heights",
+]
+
 _NUMBER = re.compile(r"^[ \t]*[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d{1,3})?[ \t]*\Z")
 
 
-def _number(text: str) -> float | None:
+def strict_number(text: str) -> float | None:
     """Parse a plain decimal number strictly (no ``nan``, ``inf`` or ``1_0``).
 
     Parameters
@@ -36,7 +59,7 @@ def _number(text: str) -> float | None:
     return value if np.isfinite(value) else None
 
 
-def _load(
+def load(
     descriptor: InstrumentDescriptor | str | os.PathLike[str] | None,
 ) -> InstrumentDescriptor | None:
     if descriptor is None or isinstance(descriptor, InstrumentDescriptor):
@@ -44,7 +67,7 @@ def _load(
     return load_descriptor(descriptor)
 
 
-def _descriptor_reader(desc: InstrumentDescriptor | None, allowed: set[str]) -> dict[str, Any]:
+def descriptor_reader(desc: InstrumentDescriptor | None, allowed: set[str]) -> dict[str, Any]:
     """Return the descriptor's ``reader`` options after checking their names."""
     if desc is None:
         return {}
@@ -58,13 +81,13 @@ def _descriptor_reader(desc: InstrumentDescriptor | None, allowed: set[str]) -> 
     return dict(desc.reader)
 
 
-def _flag_option(value: object, name: str) -> bool:
+def flag_option(value: object, name: str) -> bool:
     if isinstance(value, bool | np.bool_):
         return bool(value)
     raise ConfigError(f"option {name} must be true or false, not {value!r}")
 
 
-def _qc_number(desc: InstrumentDescriptor | None, key: str) -> float | None:
+def qc_number(desc: InstrumentDescriptor | None, key: str) -> float | None:
     if desc is None or desc.qc.get(key) is None:
         return None
     value = desc.qc[key]
@@ -75,7 +98,7 @@ def _qc_number(desc: InstrumentDescriptor | None, key: str) -> float | None:
     return float(value)
 
 
-def _constant(values: np.ndarray) -> float | None:
+def constant(values: np.ndarray) -> float | None:
     """The single finite value of an array, or None when it varies or is absent."""
     finite = values[np.isfinite(values)]
     if finite.size == 0 or not np.all(finite == finite[0]):
@@ -83,11 +106,11 @@ def _constant(values: np.ndarray) -> float | None:
     return float(finite[0])
 
 
-def _interval_text(seconds: float | None) -> str:
+def interval_text(seconds: float | None) -> str:
     return f"time: mean (interval: {seconds:g} s)" if seconds else "time: mean"
 
 
-def _offset_text(offset: float) -> str:
+def offset_text(offset: float) -> str:
     sign = "+" if offset >= 0 else "-"
     hours = abs(offset)
     whole = int(hours)
@@ -95,7 +118,7 @@ def _offset_text(offset: float) -> str:
     return f"UTC{sign}{whole:02d}" + (f":{minutes:02d}" if minutes else "")
 
 
-def _to_utc(local: np.ndarray, offset_h: np.ndarray) -> np.ndarray:
+def to_utc(local: np.ndarray, offset_h: np.ndarray) -> np.ndarray:
     """Local ``datetime64[s]`` stamps minus their UTC offsets (hours) -> UTC."""
     shift = np.round(np.asarray(offset_h, dtype=np.float64) * 3600.0).astype(np.int64)
     return local.astype("datetime64[s]") - shift.astype("timedelta64[s]")
@@ -104,12 +127,12 @@ def _to_utc(local: np.ndarray, offset_h: np.ndarray) -> np.ndarray:
 _UNPRINTABLE = re.compile(r"[^\x20-\x7e]")
 
 
-def _printable(text: str) -> str:
+def printable(text: str) -> str:
     """Replace control and non-ASCII characters (damaged files) by ``?``."""
     return _UNPRINTABLE.sub("?", text)
 
 
-def _instrument_text(desc: InstrumentDescriptor | None, default: str) -> str:
+def instrument_text(desc: InstrumentDescriptor | None, default: str) -> str:
     """``make model (name)`` of a descriptor, for titles; ``default`` without one."""
     if desc is None:
         return default
@@ -117,16 +140,16 @@ def _instrument_text(desc: InstrumentDescriptor | None, default: str) -> str:
     return text if desc.name in text else f"{text} ({desc.name})"
 
 
-def _union_heights(groups: Sequence[np.ndarray]) -> np.ndarray:
+def union_heights(groups: Sequence[np.ndarray]) -> np.ndarray:
     if not groups:
         return np.zeros(0)
     return np.unique(np.concatenate(groups))
 
 
-_KIND_OTHER, _KIND_SDR, _KIND_READ, _KIND_NOT_READ, _KIND_SPECTRA, _KIND_BLANK = range(6)
+KIND_OTHER, KIND_SDR, KIND_READ, KIND_NOT_READ, KIND_SPECTRA, KIND_BLANK = range(6)
 
 
-_PRIMARY_WINDS = (
+PRIMARY_WINDS = (
     "eastward_wind",
     "northward_wind",
     "wind_speed",
@@ -135,10 +158,10 @@ _PRIMARY_WINDS = (
 )
 
 
-def _flagged_records(ds: xr.Dataset) -> int:
+def flagged_records(ds: xr.Dataset) -> int:
     """Number of times with any QC bit set on a primary wind variable."""
     flagged = np.zeros(ds.sizes["time"], dtype=bool)
-    for name in _PRIMARY_WINDS:
+    for name in PRIMARY_WINDS:
         qc = f"qc_{name}"
         if qc in ds:
             flagged |= (ds[qc].values != 0).any(axis=1)

@@ -31,20 +31,20 @@ from windval.io.common import (
     text_lines,
 )
 from windval.io.ground.asc_common import (
-    _PRIMARY_WINDS,
-    _constant,
-    _descriptor_reader,
-    _flag_option,
-    _flagged_records,
-    _instrument_text,
-    _interval_text,
-    _load,
-    _number,
-    _offset_text,
-    _printable,
-    _qc_number,
-    _to_utc,
-    _union_heights,
+    PRIMARY_WINDS,
+    constant,
+    descriptor_reader,
+    flag_option,
+    flagged_records,
+    instrument_text,
+    interval_text,
+    load,
+    offset_text,
+    printable,
+    qc_number,
+    strict_number,
+    to_utc,
+    union_heights,
 )
 from windval.io.reader import Reader
 from windval.io.report import ReadReport
@@ -157,11 +157,11 @@ def _mini_meta(text: str) -> dict[str, Any]:
         if m is None:
             continue
         if key in ("antenna", "ac"):
-            meta[key] = _printable(m.group(1))
+            meta[key] = printable(m.group(1))
         elif key == "zenith":
             meta[key] = (float(m.group(1)), float(m.group(2)))
         else:
-            value = _number(m.group(1))
+            value = strict_number(m.group(1))
             if value is not None:
                 meta[key] = value
     return meta
@@ -183,13 +183,13 @@ def _mini_row(line: str, spans: list[tuple[int, int]] | None, n: int) -> list[fl
     """Parse one gate row by the header's column spans, or by whitespace if that fails."""
     if spans is not None and len(line.rstrip()) <= spans[-1][1]:
         fields = [line[a:b] for a, b in spans]
-        values = [_number(f) for f in fields]
+        values = [strict_number(f) for f in fields]
         if all(v is not None for v in values):
             return [float(v) for v in values if v is not None]
     tokens = line.split()
     if len(tokens) != n:
         return None
-    values = [_number(t) for t in tokens]
+    values = [strict_number(t) for t in tokens]
     if any(v is None for v in values):
         return None
     return [float(v) for v in values if v is not None]
@@ -267,11 +267,11 @@ def _parse_mini_record(
     columns = {name: table[:, k] for k, name in enumerate(names) if name != "HT"}
     return _MiniRecord(
         line=start + 1,
-        station=_printable(m.group("station") or ""),
+        station=printable(m.group("station") or ""),
         start=t0,
         end=t1,
-        rest=_printable(m.group("rest").strip()),
-        config=_printable(config),
+        rest=printable(m.group("rest").strip()),
+        config=printable(config),
         meta=meta,
         heights=table[:, 0],
         columns=columns,
@@ -284,7 +284,7 @@ def _gate_height(line: str, spans: list[tuple[int, int]] | None) -> float | None
     field = line[spans[0][0] : spans[0][1]] if spans is not None else ""
     tokens = line.split()
     for text in (field, tokens[0] if tokens else ""):
-        value = _number(text.strip()) if text.strip() else None
+        value = strict_number(text.strip()) if text.strip() else None
         if value is not None and np.isfinite(value) and value > 0:
             return float(value)
     return None
@@ -385,13 +385,13 @@ def read_asc_minisodar(
         ``DataError`` when no UTC offset is known or no record is usable.
     """
     check_options(options, _MINI_OPTIONS, MINISODAR_FORMAT)
-    desc = _load(descriptor)
-    dreader = _descriptor_reader(desc, _MINI_DESC_READER)
-    include_raw = _flag_option(
+    desc = load(descriptor)
+    dreader = descriptor_reader(desc, _MINI_DESC_READER)
+    include_raw = flag_option(
         options.get("include_raw", dreader.get("include_raw", True)), "include_raw"
     )
     fills = _fill_values(dreader)
-    snr_min = _qc_number(desc, "snr_min")
+    snr_min = qc_number(desc, "snr_min")
     report = ReadReport(path=os.fspath(path), format=MINISODAR_FORMAT)
     lines = text_lines(read_bytes(path))
     records = _scan_mini(lines, report)
@@ -410,11 +410,11 @@ def read_asc_minisodar(
     _damaged_rows_qc(ds, records)
     ds = sort_and_dedupe_time(ds, report)
     report.records_read = int(ds.sizes["time"])
-    report.records_flagged = _flagged_records(ds)
+    report.records_flagged = flagged_records(ds)
     _mini_notes(records, fills, report)
     name = Path(path).name
     versions = sorted({r.rest.split()[0] for r in records if r.rest.split()})
-    instrument = _instrument_text(desc, "ASC MiniSoDAR")
+    instrument = instrument_text(desc, "ASC MiniSoDAR")
     stations = sorted({r.station for r in records if r.station})
     ds.attrs = contract.global_attrs(
         title=f"{instrument} wind profiles from {name}",
@@ -422,7 +422,7 @@ def read_asc_minisodar(
         raw_files=[name],
         history=(
             f"read {name} as {MINISODAR_FORMAT} with windval.io.asc_sodar; local time stamps "
-            f"converted to UTC with utc_offset {offset:g} h ({_offset_text(offset)}); fills "
+            f"converted to UTC with utc_offset {offset:g} h ({offset_text(offset)}); fills "
             f"{', '.join(f'{f:g}' for f in fills) or 'none'} -> NaN; antenna-frame U, V "
             "rotated by ARA to eastward/northward"
         ),
@@ -447,7 +447,7 @@ def _mini_dataset(
     include_raw: bool,
     report: ReadReport,
 ) -> xr.Dataset:
-    grid = _union_heights([r.heights for r in records])
+    grid = union_heights([r.heights for r in records])
     n_t, n_h = len(records), grid.size
     names: list[str] = []
     for r in records:
@@ -463,10 +463,10 @@ def _mini_dataset(
     for c in ("DIR", "GDIR"):
         if c in arrays:
             arrays[c] = from_direction(arrays[c], report, f"column {c}")
-    start = _to_utc(np.array([r.start for r in records]), np.full(n_t, offset))
-    end = _to_utc(np.array([r.end for r in records]), np.full(n_t, offset))
-    period = _constant((end - start).astype("timedelta64[s]").astype(np.float64))
-    cell = _interval_text(period)
+    start = to_utc(np.array([r.start for r in records]), np.full(n_t, offset))
+    end = to_utc(np.array([r.end for r in records]), np.full(n_t, offset))
+    period = constant((end - start).astype("timedelta64[s]").astype(np.float64))
+    cell = interval_text(period)
     th = ("time", "height")
     variables: dict[str, xr.Variable] = {}
     for c in names:
@@ -602,7 +602,7 @@ def _damaged_rows_qc(ds: xr.Dataset, records: Sequence[_MiniRecord]) -> None:
     for i, r in enumerate(records):
         mask[i, np.searchsorted(grid, r.heights[r.damaged])] = True
     text = "the gate row of this record was unreadable in the file: values NaN"
-    for name in _PRIMARY_WINDS:
+    for name in PRIMARY_WINDS:
         if name in ds:
             contract.add_qc(ds, name, {"gate_row_unreadable": (mask, text)})
 

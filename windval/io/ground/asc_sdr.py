@@ -35,26 +35,26 @@ from windval.io.common import (
     text_lines,
 )
 from windval.io.ground.asc_common import (
-    _KIND_BLANK,
-    _KIND_NOT_READ,
-    _KIND_OTHER,
-    _KIND_READ,
-    _KIND_SDR,
-    _KIND_SPECTRA,
-    _PRIMARY_WINDS,
-    _constant,
-    _descriptor_reader,
-    _flag_option,
-    _flagged_records,
-    _instrument_text,
-    _interval_text,
-    _load,
-    _number,
-    _offset_text,
-    _printable,
-    _qc_number,
-    _to_utc,
-    _union_heights,
+    KIND_BLANK,
+    KIND_NOT_READ,
+    KIND_OTHER,
+    KIND_READ,
+    KIND_SDR,
+    KIND_SPECTRA,
+    PRIMARY_WINDS,
+    constant,
+    descriptor_reader,
+    flag_option,
+    flagged_records,
+    instrument_text,
+    interval_text,
+    load,
+    offset_text,
+    printable,
+    qc_number,
+    strict_number,
+    to_utc,
+    union_heights,
 )
 from windval.io.reader import Reader
 from windval.io.report import ReadReport
@@ -123,7 +123,7 @@ def _decode_unique(
 def _decode_float(text: str) -> tuple[float, bool]:
     if not text.strip():
         return np.nan, False
-    value = _number(text)
+    value = strict_number(text)
     return (np.nan, True) if value is None else (value, False)
 
 
@@ -261,7 +261,7 @@ def _parse_sdr_tail(tail: str) -> _SdrHeader:
         unreadable.append("text before the first key")
     for key, text in zip(parts[1::2], parts[2::2], strict=True):
         if key == "SVS":
-            svs = _printable(text.strip()) or None
+            svs = printable(text.strip()) or None
             continue
         if key not in _SDR_HEADER_VARS and key not in _SDR_BEAM_KEYS:
             unknown.append(key)
@@ -270,7 +270,7 @@ def _parse_sdr_tail(tail: str) -> _SdrHeader:
             chunks = [text[i : i + 6] for i in range(0, len(text), 6)]
         else:
             chunks = text.split()
-        parsed = [_number(c) if c.strip() else None for c in chunks]
+        parsed = [strict_number(c) if c.strip() else None for c in chunks]
         if not parsed or any(p is None for p in parsed):
             unreadable.append(key)
             continue
@@ -281,16 +281,16 @@ def _parse_sdr_tail(tail: str) -> _SdrHeader:
 def _tag_kind(tag: str) -> int:
     """What a 3-character line start is: header, row read, row skipped, other."""
     if tag == "SDR":
-        return _KIND_SDR
+        return KIND_SDR
     if tag in _SDR_READ_TAGS:
-        return _KIND_READ
+        return KIND_READ
     if tag in _SDR_NOT_READ_TAGS:
-        return _KIND_NOT_READ
+        return KIND_NOT_READ
     if len(tag) == 3 and tag[0] == "F" and tag[1] in _SPECTRAL_BINS and tag[2] in "123":
-        return _KIND_SPECTRA
+        return KIND_SPECTRA
     if not tag.strip():
-        return _KIND_BLANK
-    return _KIND_OTHER
+        return KIND_BLANK
+    return KIND_OTHER
 
 
 @dataclass
@@ -320,22 +320,22 @@ def _scan_sdr(lines: Sequence[str], report: ReadReport) -> _SdrIndex:
     """
     n = len(lines)
     codes, uniques = pd.factorize(np.array([line[:3] for line in lines], dtype=object))
-    kinds = np.array([_tag_kind(str(t)) for t in uniques] + [_KIND_OTHER], dtype=np.int8)
+    kinds = np.array([_tag_kind(str(t)) for t in uniques] + [KIND_OTHER], dtype=np.int8)
     kind = kinds[codes] if n else np.zeros(0, dtype=np.int8)
-    for i in np.flatnonzero(kind == _KIND_BLANK):
+    for i in np.flatnonzero(kind == KIND_BLANK):
         if lines[i].strip():
-            kind[i] = _KIND_OTHER
-    header_at = np.flatnonzero(kind == _KIND_SDR)
+            kind[i] = KIND_OTHER
+    header_at = np.flatnonzero(kind == KIND_SDR)
     record = np.searchsorted(header_at, np.arange(n), side="right") - 1
-    is_row = (kind == _KIND_READ) | (kind == _KIND_NOT_READ) | (kind == _KIND_SPECTRA)
+    is_row = (kind == KIND_READ) | (kind == KIND_NOT_READ) | (kind == KIND_SPECTRA)
     _drop_lines(report, "row before the first SDR header", is_row & (record < 0))
-    _drop_lines(report, "unrecognised line", kind == _KIND_OTHER)
+    _drop_lines(report, "unrecognised line", kind == KIND_OTHER)
     inside = record >= 0
     skipped: Counter[str] = Counter()
-    skipped["spectra"] = int(np.sum(inside & (kind == _KIND_SPECTRA)))
-    skipped["blank"] = int(np.sum(kind == _KIND_BLANK))
+    skipped["spectra"] = int(np.sum(inside & (kind == KIND_SPECTRA)))
+    skipped["blank"] = int(np.sum(kind == KIND_BLANK))
     rows: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-    for want, store in ((_KIND_NOT_READ, False), (_KIND_READ, True)):
+    for want, store in ((KIND_NOT_READ, False), (KIND_READ, True)):
         at = np.flatnonzero(inside & (kind == want))
         order = np.argsort(codes[at], kind="stable")
         at = at[order]
@@ -718,9 +718,9 @@ def read_asc_sdr(
         options.
     """
     check_options(options, _SDR_OPTIONS, SDR_FORMAT)
-    desc = _load(descriptor)
-    dreader = _descriptor_reader(desc, _SDR_DESC_READER)
-    include_raw = _flag_option(
+    desc = load(descriptor)
+    dreader = descriptor_reader(desc, _SDR_DESC_READER)
+    include_raw = flag_option(
         options.get("include_raw", dreader.get("include_raw", True)), "include_raw"
     )
     option_offset = None
@@ -729,7 +729,7 @@ def read_asc_sdr(
             options["utc_offset"], None, path, required=True, what="SDR time stamps"
         )
     desc_offset = resolve_utc_offset(None, dreader, path, required=False, what="SDR time stamps")
-    snr_min = _qc_number(desc, "snr_min_db")
+    snr_min = qc_number(desc, "snr_min_db")
 
     report = ReadReport(path=os.fspath(path), format=SDR_FORMAT)
     lines = text_lines(read_bytes(path))
@@ -756,7 +756,7 @@ def _build_sdr(
     report: ReadReport,
 ) -> xr.Dataset | None:
     """Parse the rows of the kept records and assemble the dataset (unsorted)."""
-    grid = _union_heights(layout.heights)
+    grid = union_heights(layout.heights)
     strict = _file_is_full_width(index, lines)
     lengths = np.fromiter(map(len, lines), dtype=np.int64, count=len(lines))
     n_time = layout.n_records
@@ -821,7 +821,7 @@ def _build_sdr(
     _sdr_qc(ds, data, beam_data, have, layout, snr_min, report)
     if keep.size < n_time:
         ds = ds.isel(time=keep)
-    report.records_flagged = _flagged_records(ds)
+    report.records_flagged = flagged_records(ds)
     return ds
 
 
@@ -834,9 +834,9 @@ def _sdr_dataset(
     include_raw: bool,
 ) -> xr.Dataset:
     """Assemble the variables (CF attributes, coordinates, header settings)."""
-    times = _to_utc(layout.local, layout.offset)
-    ave = _constant(_header_array(layout.headers, "AVE")[:, :1].ravel()) if layout.headers else None
-    cell = _interval_text(ave)
+    times = to_utc(layout.local, layout.offset)
+    ave = constant(_header_array(layout.headers, "AVE")[:, :1].ravel()) if layout.headers else None
+    cell = interval_text(ave)
     th = ("time", "height")
     thb = ("beam", "time", "height")
     variables: dict[str, xr.Variable] = {}
@@ -970,7 +970,7 @@ def _sdr_threshold(layout: _SdrLayout, snr_min: float | None) -> tuple[np.ndarra
         return np.full(n_time, snr_min), f"the descriptor's qc.snr_min_db ({snr_min:g} dB)"
     scl = _header_array(layout.headers, "SCL")
     threshold = scl[:, 0] if scl.shape[1] else np.full(n_time, np.nan)
-    value = _constant(threshold)
+    value = constant(threshold)
     source = f"the header SCL ({value:g} dB)" if value is not None else "the header SCL per record"
     return threshold, source
 
@@ -1016,13 +1016,13 @@ def _sdr_qc(
     rej_desc = "the instrument's cleaning left the value blank while the raw value exists"
     miss_desc = "the record's row was missing or dropped as damaged (value NaN)"
     snr_text = "SNR (SN, dB) of {} below the threshold from " + source
-    raws = {name: name + "_raw" for name in _PRIMARY_WINDS}
+    raws = {name: name + "_raw" for name in PRIMARY_WINDS}
     cleaned = "radial_velocity_of_scatterers_away_from_instrument"
     raws[cleaned] = cleaned + "_raw"
-    lows = {name: low_h for name in _PRIMARY_WINDS}
+    lows = {name: low_h for name in PRIMARY_WINDS}
     lows["upward_air_velocity"] = low_v
     lows[cleaned] = low_b
-    beams = {name: "a tilted beam" for name in _PRIMARY_WINDS}
+    beams = {name: "a tilted beam" for name in PRIMARY_WINDS}
     beams["upward_air_velocity"] = "the vertical beam"
     beams[cleaned] = "this beam"
     for name, raw in raws.items():
@@ -1113,7 +1113,7 @@ def _finish_sdr(
     zone_text = ", ".join(sorted(zones)) or "none"
     if option_offset is not None:
         how = (
-            f"utc_offset {option_offset:g} h ({_offset_text(option_offset)}) given by the user, "
+            f"utc_offset {option_offset:g} h ({offset_text(option_offset)}) given by the user, "
             f"overriding the file's zone token(s) {zone_text}"
         )
     elif zones:
@@ -1122,10 +1122,10 @@ def _finish_sdr(
         how = "the descriptor's reader.utc_offset_h"
     svs = sorted({h.svs for h in layout.headers if h.svs})
     svs_text = ", ".join(svs) or "unknown"
-    instrument = _instrument_text(desc, "ASC SoDAR")
+    instrument = instrument_text(desc, "ASC SoDAR")
     ds = sort_and_dedupe_time(ds, report)
     report.records_read = int(ds.sizes["time"])
-    report.records_flagged = _flagged_records(ds)
+    report.records_flagged = flagged_records(ds)
     ds.attrs = contract.global_attrs(
         title=f"{instrument} wind profiles from {name}",
         source=f"{instrument}, tagged-record .sdr written by SodarView SVS {svs_text}",

@@ -71,7 +71,13 @@ from windval.uas.kalman.discretise import DiscreteSystem
 from windval.uas.kalman.linalg import channel_components, riccati_doubling, symmetrize
 from windval.uas.kalman.steady import steady_state
 
-__all__ = ["KalmanResult", "initial_covariance", "kalman_filter", "one_blas_thread"]
+__all__ = [
+    "KalmanResult",
+    "initial_covariance",
+    "kalman_filter",
+    "one_blas_thread",
+    "periodic_prefix",
+]
 
 #: Run :func:`kalman_filter` with one BLAS thread (see the module documentation).
 LIMIT_BLAS = True
@@ -354,7 +360,7 @@ def _cov_varying(c: np.ndarray, d: np.ndarray, p_init: np.ndarray) -> np.ndarray
     return symmetrize(a @ p_init @ a.transpose(0, 2, 1) + b)
 
 
-def _periodic_prefix(m: np.ndarray, t_len: int, phase0: int) -> np.ndarray:
+def periodic_prefix(m: np.ndarray, t_len: int, phase0: int) -> np.ndarray:
     """``out[r] = M_{(phase0+r-1)%L} ... M_{phase0}`` for r = 0..t_len (out[0] = I)."""
     big_l, n, _ = m.shape
     mr = np.roll(m, -phase0, axis=0)
@@ -755,7 +761,7 @@ class _Channel:
         ``O_k = sum_{i<k} Psi_i' H_i' S_i^-1 H_i Psi_i``.
         """
         n = self.n
-        psi = _periodic_prefix(per.phibar, t_len, phase)  # (t_len+1, n, n)
+        psi = periodic_prefix(per.phibar, t_len, phase)  # (t_len+1, n, n)
         big_l = len(per.keys)
         mi = per.minfo[(phase + np.arange(t_len)) % big_l]
         terms = psi[:-1].transpose(0, 2, 1) @ mi @ psi[:-1]
@@ -904,7 +910,7 @@ class _Channel:
             if _normdiff(steady[r % big_l] + delta, steady[r % big_l]) <= self.tol:
                 break
             n_c = min(chunk, t_len - r)
-            pre = _periodic_prefix(crev, n_c, r % big_l)  # pre[i] = maps r..r+i-1
+            pre = periodic_prefix(crev, n_c, r % big_l)  # pre[i] = maps r..r+i-1
             dl = symmetrize(pre[1:] @ delta @ pre[1:].transpose(0, 2, 1))
             parts.append(steady[(r + np.arange(n_c)) % big_l] + dl)
             delta = dl[-1]

@@ -15,7 +15,7 @@ import scipy.signal
 from windval.config.aircraft import Aircraft
 from windval.errors import ModelError
 from windval.uas.kalman.discretise import ContinuousSystem, DiscreteSystem
-from windval.uas.kalman.filter import _periodic_prefix
+from windval.uas.kalman.filter import periodic_prefix
 from windval.uas.kalman.linalg import channel_components
 from windval.uas.kalman.steady import steady_state
 
@@ -199,7 +199,7 @@ def wind_step_response(
     start_pow = np.eye(len(si))
     while done < n:
         cnt = min(chunk, n - done)
-        pw = _periodic_prefix(m, cnt - 1, 0) @ start_pow  # (F a_post)^(done + j)
+        pw = periodic_prefix(m, cnt - 1, 0) @ start_pow  # (F a_post)^(done + j)
         e = (a_post @ pw @ e0)[:, w_local]
         pieces.append(1.0 - e)
         start_pow = m[0] @ pw[-1]
