@@ -47,7 +47,7 @@ __all__ = [
     "TiltFit",
     "AxisGains",
     "tilt_angle",
-    "block_average",
+    "complete_window_means",
     "fit_tilt_curve",
     "tilt_speed",
     "fit_axis_gains",
@@ -218,8 +218,13 @@ def tilt_angle(roll: np.ndarray, pitch: np.ndarray) -> np.ndarray:
     return np.arccos(np.clip(np.cos(roll) * np.cos(pitch), -1.0, 1.0))
 
 
-def block_average(time_s: np.ndarray, *columns: np.ndarray, window: float) -> list[np.ndarray]:
+def complete_window_means(
+    time_s: np.ndarray, *columns: np.ndarray, window: float
+) -> list[np.ndarray]:
     """Means of each column over consecutive windows; windows with any NaN are dropped.
+
+    Arrays on seconds from the first sample, for the calibration fits (the UTC-aligned block
+    averages of datasets are :func:`windval.validation.averages.block_average`).
 
     Parameters
     ----------
@@ -356,7 +361,7 @@ def fit_tilt_curve(
     DataError
         With fewer than 5 complete windows.
     """
-    reg, ref = block_average(
+    reg, ref = complete_window_means(
         time_s, _regressor(np.asarray(tilt, float), curve), speed, window=average_s
     )
     if reg.size < 5:
@@ -400,7 +405,7 @@ def evaluate_tilt(
         ``mean_reference`` [m/s].
     """
     est_speed = tilt_speed(fit, np.asarray(tilt, float))
-    e, ref = block_average(time_s, est_speed, speed, window=fit.average_s)
+    e, ref = complete_window_means(time_s, est_speed, speed, window=fit.average_s)
     err = e - ref
     r = float(np.corrcoef(e, ref)[0, 1]) if e.size > 2 else float("nan")
     return {
@@ -446,7 +451,7 @@ def fit_axis_gains(
     c, s = np.cos(yaw), np.sin(yaw)
     wx = c * wind_north + s * wind_east - (c * vn + s * ve)
     wy = -s * wind_north + c * wind_east - (-s * vn + c * ve)
-    theta, wxm, phi, wym = block_average(time_s, pitch, wx, roll, wy, window=average_s)
+    theta, wxm, phi, wym = complete_window_means(time_s, pitch, wx, roll, wy, window=average_s)
     if theta.size < 5:
         raise DataError(f"only {theta.size} complete {average_s:g}-s windows; need at least 5")
     fx, fy = _ols(theta, wxm), _ols(phi, wym)
@@ -626,7 +631,7 @@ def fit_attitude_trim(
     c, s = np.cos(yaw), np.sin(yaw)
     vx, vy = c * vn + s * ve, -s * vn + c * ve
     block = np.floor(ts / wind_block_s)
-    th, ph, vxm, vym, cm, sm, bm = block_average(
+    th, ph, vxm, vym, cm, sm, bm = complete_window_means(
         ts, pitch, roll, vx, vy, c, s, block, window=average_s
     )
     bm = np.floor(bm + 1e-9)
