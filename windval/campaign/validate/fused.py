@@ -1,0 +1,88 @@
+"""The fused grid of every instrument and flight (``netcdf/blocks.nc``)."""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+
+from windval.campaign.plan import Plan, local_time
+from windval.campaign.tasks import Job, Layout
+from windval.campaign.validate.rows import (
+    Part,
+    has_direction,
+    model_names,
+    open_estimate,
+    open_product,
+    time_between,
+)
+from windval.io.netcdf import to_netcdf
+from windval.validation.compare import point_height
+from windval.validation.fuse import fuse
+
+__all__ = ["fused_job", "fused_inputs"]
+
+
+def fused_job(job: Job) -> tuple[list[str], dict[str, Any]]:
+    """The fused grid job: every instrument and flight on one grid (``netcdf/blocks.nc``)."""
+    plan, layout = job.plan, job.layout
+    c = plan.campaign
+    out = c.outputs
+    part = Part(job, "fused")
+    instruments = {name: open_product(layout.instrument(name)) for name in plan.instruments}
+    model = model_names(plan)[0]
+    heights = out.fuse_heights_m
+    if heights is None:
+        heights = (
+            sorted(
+                {h for comp in c.comparisons for h in (comp.heights or [])}
+                | {f.height_m for f in plan.flights if f.kind == "hover"}
+            )
+            or None
+        )
+    days = plan.days() or [c.date]
+    for day in days:
+        # one grid per local day: fuse refuses sources days apart (a dating mistake)
+        lo = local_time(c, day, 0.0)
+        hi = lo + np.timedelta64(24, "h")
+        sources = {}
+        for n, ds in instruments.items():
+            ds = time_between(ds, lo, hi)
+            if not ds.sizes["time"]:
+                continue
+            if "height" not in ds.dims and point_height(ds) is None:
+                part.data["notes"].append(f"{n} is not on the fused grid: its height is unknown")
+                continue
+            sources[n] = ds
+        for f in plan.flights:
+            if f.kind == "hover" and f.day == day:
+                est = time_between(open_estimate(layout, f.name, model), f.start, f.end)
+                if has_direction(est):
+                    sources[f"{f.name}.{model}"] = est
+                else:
+                    part.data["notes"].append(
+                        f"{f.name}.{model} is not on the fused grid: no wind direction"
+                    )
+        if not sources:
+            continue
+        fused = fuse(sources, out.fuse_period, heights=heights)
+        fused.attrs["campaign"] = c.name
+        name = "blocks.nc" if len(days) == 1 else f"blocks-{day.isoformat()}.nc"
+        path = to_netcdf(fused, layout.netcdf / name)
+        part.outputs.append(str(path))
+        part.data["notes"].append(
+            f"netcdf/{name}: {len(sources)} sources on {fused.sizes['time']} blocks of "
+            f"{out.fuse_period} and {fused.sizes['height']} heights"
+        )
+    return part.write()
+
+
+def fused_inputs(plan: Plan, layout: Layout, *, estimates: bool = True) -> list[str]:
+    """The run's products the fused grid reads (instruments, and estimates)."""
+    files = [os.fspath(layout.instrument(n)) for n in plan.instruments]
+    if estimates:
+        files += [
+            os.fspath(layout.estimate(f.name, m)) for f in plan.flights for m in model_names(plan)
+        ]
+    return files

@@ -1,0 +1,176 @@
+"""A ``hover`` comparison: each hover's block biases against each reference,
+the absolute value average."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from windval.campaign.figures import hover_figure
+from windval.campaign.products import clean_json
+from windval.campaign.tasks import Job
+from windval.campaign.validate.rows import (
+    Part,
+    clock_span,
+    compared_flights,
+    has_direction,
+    iso_time,
+    model_names,
+    open_estimate,
+    open_product,
+    rounded,
+    speed_only,
+    summary_row,
+    time_between,
+)
+from windval.validation.averages import track_variable
+from windval.validation.compare import compare
+from windval.validation.metrics import (
+    Comparison,
+    absolute_value_average,
+    summary,
+)
+
+__all__ = ["hover_job"]
+
+
+def _blocks_view(c: Comparison, which: str) -> xr.Dataset:
+    b = c.blocks
+    out = xr.Dataset(
+        {
+            "wind_speed": b[f"wind_speed_{which}"],
+            "wind_from_direction": b[f"wind_from_direction_{which}"],
+        }
+    )
+    out.attrs["averaging_period_s"] = c.period_s
+    return out
+
+
+def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
+    """A ``hover`` comparison job: each hover's block biases against each reference."""
+    plan, layout = job.plan, job.layout
+    comp = plan.campaign.comparison(job.params["comparison"])
+    part = Part(job, "hover")
+    refs = {name: open_product(layout.instrument(name)) for name in comp.references}
+    flights = compared_flights(plan, comp)
+    table_rows: list[list[Any]] = []
+    columns = ["model", "flight", "flight_time", "height_m", "block_start_utc"]
+    columns += [f"speed_bias_{r}_m_s" for r in refs] + [f"direction_bias_{r}_deg" for r in refs]
+    for model in model_names(plan):
+        biases: dict[str, dict[str, list[float]]] = {r: {"s": [], "d": []} for r in refs}
+        pooled: dict[str, list[Comparison]] = {r: [] for r in refs}
+        for f in flights:
+            est = time_between(open_estimate(layout, f.name, model), f.start, f.end)
+            height = comp.heights[0] if comp.heights else f.height_m
+            per_block: dict[str, dict[np.datetime64, tuple[float, float]]] = {}
+            blocks_fig: dict[str, xr.Dataset] = {}
+            for ref_name, ref in refs.items():
+                scalar = not (has_direction(ref) and has_direction(est))
+                r, k = (speed_only(ref), speed_only(est)) if scalar else (ref, est)
+                c = compare(
+                    time_between(
+                        r, f.start - np.timedelta64(1, "h"), f.end + np.timedelta64(1, "h")
+                    ),
+                    k,
+                    comp.period,
+                    height=height,
+                    min_coverage=comp.min_coverage,
+                    min_speed=comp.min_speed,
+                    names=(ref_name, f"{f.name}.{model}"),
+                )
+                if scalar:
+                    c.direction_mbe = c.direction_rmse = math.nan
+                    c.reference_mean_direction = c.candidate_mean_direction = math.nan
+                    c.notes.append("speed only: the estimate has no direction")
+                pooled[ref_name].append(c)
+                b = c.blocks
+                present = b["present"].values
+                per_block[ref_name] = {
+                    t: (float(ds_), math.nan if scalar else float(dd))
+                    for t, ds_, dd, ok in zip(
+                        b["time"].values,
+                        b["wind_speed_difference"].values,
+                        b["wind_from_direction_difference"].values,
+                        present,
+                        strict=True,
+                    )
+                    if ok
+                }
+                biases[ref_name]["s"] += [v[0] for v in per_block[ref_name].values()]
+                biases[ref_name]["d"] += [
+                    v[1] for v in per_block[ref_name].values() if math.isfinite(v[1])
+                ]
+                part.data["comparisons"].append(
+                    summary_row(
+                        c,
+                        name=f"{comp.name}/{f.name}/{ref_name}/{model}",
+                        comparison=comp.name,
+                        kind="hover",
+                        flight=f.name,
+                        model=model,
+                        speed_only=scalar,
+                    )
+                )
+                blocks_fig[ref_name] = _blocks_view(c, "reference")
+                blocks_fig[f"UAS {model}"] = _blocks_view(c, "candidate")
+            times = sorted({t for d in per_block.values() for t in d})
+            shown = height if track_variable(est, "height") is not None else None
+            for t in times:
+                row = [model, f.name, clock_span(plan, f), shown, iso_time(t)]
+                row += [rounded(per_block[r].get(t, (math.nan,))[0], 2) for r in refs]
+                row += [rounded(per_block[r].get(t, (0, math.nan))[1], 1) for r in refs]
+                table_rows.append(row)
+            if model == model_names(plan)[0]:
+                ests = {
+                    m: time_between(open_estimate(layout, f.name, m), f.start, f.end)
+                    for m in model_names(plan)
+                }
+                fig = hover_figure(
+                    ests,
+                    blocks_fig,
+                    (f.start, f.end),
+                    title=f"{f.name}: UAS at {height:g} m against "
+                    + ", ".join(refs)
+                    + f" ({clock_span(plan, f)} local)",
+                )
+                part.figure(fig, f"{comp.name}_{f.name}", f"{f.name}: hover comparison")
+        avg = [model, "absolute value average", "", None, ""]
+        avg += [rounded(absolute_value_average(biases[r]["s"]), 2) for r in refs]
+        avg += [rounded(absolute_value_average(biases[r]["d"]), 1) for r in refs]
+        table_rows.append(avg)
+        for ref_name in refs:
+            cs = pooled[ref_name]
+            n, s_mbe, s_rmse = summary(biases[ref_name]["s"])
+            _, d_mbe, d_rmse = summary(biases[ref_name]["d"])
+            part.data["comparisons"].append(
+                {
+                    "name": f"{comp.name}/all/{ref_name}/{model}",
+                    "reference": ref_name,
+                    "candidate": f"hovers.{model}",
+                    "height_m": clean_json(cs[0].height_m) if cs else None,
+                    "period_s": comp.period_s,
+                    "n": n,
+                    "speed_mbe": clean_json(s_mbe),
+                    "speed_rmse": clean_json(s_rmse),
+                    "direction_mbe": clean_json(d_mbe),
+                    "direction_rmse": clean_json(d_rmse),
+                    "n_direction": len(biases[ref_name]["d"]),
+                    "speed_absolute_value_average": clean_json(
+                        absolute_value_average(biases[ref_name]["s"])
+                    ),
+                    "direction_absolute_value_average": clean_json(
+                        absolute_value_average(biases[ref_name]["d"])
+                    ),
+                    "comparison": comp.name,
+                    "kind": "hover",
+                    "flight": None,
+                    "model": model,
+                    "flights": [f.name for f in flights],
+                    "notes": ["every hover's blocks pooled; the paper's last row"],
+                }
+            )
+    part.table(comp.name, comp.title or comp.name, columns, table_rows)
+    return part.write()

@@ -1,0 +1,94 @@
+"""The SoDARs' reliability: SNR and noise during and outside flights."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from windval.campaign.plan import Plan
+from windval.campaign.products import clean_json
+from windval.campaign.tasks import Job
+from windval.campaign.validate.rows import Part, job_spans, open_product, rounded
+from windval.errors import DataError
+from windval.validation.figures import snr_noise_figure
+
+__all__ = ["RELIABILITY_HEIGHTS", "reliability_heights", "reliability_job"]
+
+
+#: Heights of the reliability tables and figures when the comparisons give none [m].
+RELIABILITY_HEIGHTS = (30.0, 70.0, 110.0)
+
+
+def reliability_heights(plan: Plan) -> list[float]:
+    """Heights of the reliability tables: series heights from 20 m, or the defaults."""
+    hs = sorted(
+        {
+            h
+            for c in plan.campaign.comparisons
+            if c.kind == "series"
+            for h in (c.heights or [])
+            if h >= 20
+        }
+    )
+    return hs or list(RELIABILITY_HEIGHTS)
+
+
+def reliability_job(job: Job) -> tuple[list[str], dict[str, Any]]:
+    """A SoDAR's reliability job: SNR and noise during and outside the flights."""
+    plan, layout = job.plan, job.layout
+    name = job.params["name"]
+    part = Part(job, "reliability")
+    ds = open_product(layout.instrument(name))
+    spans = job_spans(job)
+    heights = reliability_heights(plan)
+    try:
+        fig = snr_noise_figure(ds, spans, heights=heights)
+    except DataError as exc:
+        part.data["notes"].append(f"{name}: {exc.message}")
+    else:
+        part.figure(
+            fig, f"reliability_{name}", f"{name}: SNR and noise during (shaded) and outside flights"
+        )
+    rows: list[list[Any]] = []
+    path = layout.interference(name)
+    if path.exists():
+        jumps = open_product(path)
+        for var in [
+            str(v)[: -len("_statistic")] for v in jumps.data_vars if str(v).endswith("_statistic")
+        ]:
+            z = jumps[f"{var}_statistic"]
+            sel = z
+            if "height" in z.dims:
+                sel = z.sel(height=heights, method="nearest")
+            for idx in np.ndindex(sel.shape):
+                coords = {d: sel[d].values[i] for d, i in zip(sel.dims, idx, strict=True)}
+                pick = {d: v for d, v in coords.items() if d in jumps[f"{var}_p_value"].dims}
+                rows.append(
+                    [
+                        var,
+                        clean_json(coords.get("beam")),
+                        clean_json(coords.get("height")),
+                        rounded(float(jumps[f"{var}_median_outside"].sel(pick).values), 2),
+                        rounded(float(jumps[f"{var}_median_during"].sel(pick).values), 2),
+                        rounded(float(sel.values[idx]), 2),
+                        rounded(float(jumps[f"{var}_p_value"].sel(pick).values), 4),
+                        bool(jumps[f"{var}_interference"].sel(pick).values),
+                    ]
+                )
+    part.table(
+        f"reliability_{name}",
+        f"{name}: SNR and noise during flights against outside them",
+        (
+            "indicator",
+            "beam",
+            "height_m",
+            "median_outside",
+            "median_during",
+            "robust_z",
+            "p_value",
+            "interference",
+        ),
+        rows,
+    )
+    return part.write()

@@ -1,0 +1,203 @@
+"""What every validation job shares: reading the run's products, a summary row, a part."""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from windval import contract
+from windval.api import open_dataset
+from windval.campaign.figures import figure_bytes
+from windval.campaign.plan import FlightPlan, Plan
+from windval.campaign.products import clean_json
+from windval.campaign.schema import ComparisonEntry
+from windval.campaign.tasks import Job, Layout
+from windval.io.atomic import write_bytes, write_text
+from windval.validation.metrics import (
+    Comparison,
+    summary,
+)
+
+__all__ = [
+    "open_product",
+    "time_between",
+    "span_of",
+    "speed_only",
+    "has_direction",
+    "summary_row",
+    "rounded",
+    "Part",
+    "compared_flights",
+    "model_names",
+    "open_estimate",
+    "iso_time",
+    "clock_span",
+    "job_spans",
+    "difference_row",
+]
+
+
+def open_product(path: str | os.PathLike[str]) -> xr.Dataset:
+    """A product of the run (NetCDF), read into memory."""
+    return open_dataset(path).load()
+
+
+def time_between(ds: xr.Dataset, start: Any, end: Any) -> xr.Dataset:
+    """The samples of ``ds`` in [start, end)."""
+    t = ds["time"].values
+    keep = np.flatnonzero((t >= np.datetime64(start, "ns")) & (t < np.datetime64(end, "ns")))
+    return ds.isel(time=keep)
+
+
+def span_of(ds: xr.Dataset, prefix: str) -> tuple[np.datetime64, np.datetime64]:
+    """The UTC span ``<prefix>_start``, ``<prefix>_end`` of a dataset's attributes."""
+    return (
+        np.datetime64(str(ds.attrs[f"{prefix}_start"]).rstrip("Z"), "ns"),
+        np.datetime64(str(ds.attrs[f"{prefix}_end"]).rstrip("Z"), "ns"),
+    )
+
+
+def speed_only(ds: xr.Dataset) -> xr.Dataset:
+    """A speed-only wind dataset for comparisons whose candidate has no direction.
+
+    The tilt method without a heading gives speed but no direction; the paper's metrics need
+    the vector mean. With the direction set to one constant (0 degree, and every component
+    dropped), the vector mean's speed *is* the scalar mean of the speeds, so
+    :func:`~windval.validation.compare.compare` then compares block means of speed; both
+    sides must be made speed-only, and the direction results are meaningless (left out).
+
+    Examples
+    --------
+    >>> t = np.array(["2020-01-01T00:00", "2020-01-01T00:00:01"], "datetime64[ns]")
+    >>> ds = xr.Dataset({"wind_speed": ("time", [1.0, 3.0])}, coords={"time": t})
+    >>> ds["wind_speed"].attrs["standard_name"] = "wind_speed"
+    >>> speed_only(ds)["wind_from_direction"].values.tolist()
+    [0.0, 0.0]
+    """
+    out = ds.drop_vars(
+        [v for v in ("eastward_wind", "northward_wind", "qc_eastward_wind", "qc_northward_wind")]
+        + [v for v in ds.data_vars if str(v).startswith(("eastward_wind_", "northward_wind_"))],
+        errors="ignore",
+    )
+    speed = contract.by_standard_name(out, "wind_speed")
+    direction = xr.zeros_like(speed).assign_attrs(contract.cf_attrs("wind_from_direction"))
+    for name in list(out.data_vars):
+        if out[name].attrs.get("standard_name") == "wind_from_direction":
+            out = out.drop_vars(name)
+    out = out.drop_vars("qc_wind_from_direction", errors="ignore")
+    out["wind_from_direction"] = direction
+    return out
+
+
+def has_direction(ds: xr.Dataset) -> bool:
+    """Whether ``ds`` has any finite wind direction (components or direction)."""
+    if "eastward_wind" in ds and bool(np.isfinite(ds["eastward_wind"].values).any()):
+        return True
+    d = ds.get("wind_from_direction")
+    return d is not None and bool(np.isfinite(d.values).any())
+
+
+def summary_row(c: Comparison, **extra: Any) -> dict[str, Any]:
+    """A summary row: the comparison's figures (cleaned) with its name and extras."""
+    name = extra.pop("name")
+    return {"name": name, **clean_json(c.to_dict()), **clean_json(extra)}
+
+
+def rounded(x: Any, digits: int) -> Any:
+    """``x`` rounded to ``digits`` (None for a missing or non-finite value)."""
+    x = clean_json(x)
+    return None if x is None else round(float(x), digits)
+
+
+class Part:
+    """What a validation job writes: rows, tables, figures (see the module documentation)."""
+
+    def __init__(self, job: Job, section: str) -> None:
+        self.job = job
+        self.data: dict[str, Any] = {
+            "key": job.key,
+            "section": section,
+            "comparisons": [],
+            "truth": [],
+            "tables": {},
+            "figures": [],
+            "notes": [],
+        }
+        self.outputs: list[str] = []
+
+    def figure(self, fig: Any, stem: str, caption: str) -> None:
+        out = self.job.plan.campaign.outputs
+        if not out.figures:
+            return
+        path = self.job.layout.figures / f"{stem}.{out.figure_format}"
+        write_bytes(path, figure_bytes(fig, out.figure_format, out.dpi))
+        self.outputs.append(str(path))
+        self.data["figures"].append({"file": path.name, "caption": caption})
+
+    def table(self, name: str, title: str, columns: Sequence[str], rows: list[list[Any]]) -> None:
+        self.data["tables"][name] = {"title": title, "columns": list(columns), "rows": rows}
+
+    def write(self) -> tuple[list[str], dict[str, Any]]:
+        self.data["notes"] = list(dict.fromkeys(self.data["notes"]))
+        path = self.job.layout.parts / f"{self.job.key.replace('/', '_')}.json"
+        write_text(path, json.dumps(self.data, indent=1, default=str) + "\n")
+        return [str(path), *self.outputs], {"rows": len(self.data["comparisons"])}
+
+
+def compared_flights(plan: Plan, comp: ComparisonEntry) -> list[FlightPlan]:
+    """The flights of a comparison's kind that it names (all of them when it names none)."""
+    wanted = comp.flights
+    return [f for f in plan.flights if f.kind == comp.kind and (wanted is None or f.name in wanted)]
+
+
+def model_names(plan: Plan) -> list[str]:
+    """The models every flight is estimated with (the first is the primary)."""
+    return list(plan.campaign.estimation.models)
+
+
+def open_estimate(layout: Layout, flight: str, model: str) -> xr.Dataset:
+    """A flight's estimate with one model, read into memory."""
+    return open_product(layout.estimate(flight, model))
+
+
+def iso_time(t: Any) -> str:
+    """A time as ISO 8601 UTC to the second (``...Z``)."""
+    return str(np.datetime_as_string(np.datetime64(t, "s"), unit="s")) + "Z"
+
+
+def clock_span(plan: Plan, f: FlightPlan) -> str:
+    """A flight's local clock span as the campaign file gives it."""
+    entry = next(e for e in plan.campaign.flights if e.name == f.name)
+    return f"{entry.start}-{entry.end}" if entry.end else entry.start
+
+
+def job_spans(job: Job) -> list[tuple[np.datetime64, np.datetime64]]:
+    """The flights' UTC spans a job was given."""
+    return [(np.datetime64(a, "ns"), np.datetime64(b, "ns")) for a, b in job.params["spans"]]
+
+
+def difference_row(
+    diff: xr.Dataset, name: str, reference: str, candidate: str, **extra: Any
+) -> dict[str, Any]:
+    """A summary row from a difference dataset (speed and direction MBE and RMSE)."""
+    n, s_mbe, s_rmse = summary(diff["wind_speed_difference"].values)
+    n_d, d_mbe, d_rmse = summary(diff["wind_from_direction_difference"].values)
+    return {
+        "name": name,
+        "reference": reference,
+        "candidate": candidate,
+        "height_m": None,
+        "period_s": None,
+        "n": n,
+        "speed_mbe": clean_json(s_mbe),
+        "speed_rmse": clean_json(s_rmse),
+        "direction_mbe": clean_json(d_mbe),
+        "direction_rmse": clean_json(d_rmse),
+        "n_direction": n_d,
+        **{k: clean_json(v) for k, v in extra.items()},
+    }

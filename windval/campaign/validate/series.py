@@ -1,0 +1,122 @@
+"""A ``series`` comparison: two instruments at their heights (e.g. sonic vs SR-SoDAR at 10 m)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from windval.campaign.plan import Plan, local_time
+from windval.campaign.schema import ComparisonEntry
+from windval.campaign.tasks import Job
+from windval.campaign.validate.rows import (
+    Part,
+    has_direction,
+    open_product,
+    rounded,
+    speed_only,
+    summary_row,
+    time_between,
+)
+from windval.validation.compare import compare
+from windval.validation.figures import comparison_figure
+from windval.validation.metrics import (
+    Comparison,
+)
+
+__all__ = ["series_job"]
+
+
+def _local_window(plan: Plan, comp: ComparisonEntry) -> tuple[np.datetime64, np.datetime64] | None:
+    if comp.window is None:
+        return None
+    c = plan.campaign
+    return local_time(c, c.date, comp.window.start), local_time(c, c.date, comp.window.end)
+
+
+def _paper_row(sensor: str, height: Any, c: Comparison, which: str) -> list[Any]:
+    first = which == "reference"
+    mean_s = c.reference_mean_speed if first else c.candidate_mean_speed
+    mean_d = c.reference_mean_direction if first else c.candidate_mean_direction
+    return [
+        sensor,
+        height,
+        rounded(mean_s, 2),
+        rounded(c.speed_mbe, 2) if first else None,
+        rounded(c.speed_rmse, 2) if first else None,
+        rounded(mean_d, 1),
+        rounded(c.direction_mbe, 1) if first else None,
+        rounded(c.direction_rmse, 1) if first else None,
+        c.n if first else None,
+    ]
+
+
+_PAPER_COLUMNS = (
+    "sensor",
+    "height_m",
+    "speed_mean_m_s",
+    "speed_mbe_m_s",
+    "speed_rmse_m_s",
+    "direction_mean_deg",
+    "direction_mbe_deg",
+    "direction_rmse_deg",
+    "n_blocks",
+)
+
+
+def series_job(job: Job) -> tuple[list[str], dict[str, Any]]:
+    """A ``series`` comparison job: two instruments at their heights."""
+    plan, layout = job.plan, job.layout
+    comp = plan.campaign.comparison(job.params["comparison"])
+    part = Part(job, "series")
+    assert comp.candidate is not None
+    cand = open_product(layout.instrument(comp.candidate))
+    span = _local_window(plan, comp)
+    if span is not None:
+        cand = time_between(cand, *span)
+    rows: list[list[Any]] = []
+    for ref_name in comp.references:
+        ref = open_product(layout.instrument(ref_name))
+        if span is not None:
+            ref = time_between(ref, *span)
+        scalar = not (has_direction(ref) and has_direction(cand))
+        r, k = (speed_only(ref), speed_only(cand)) if scalar else (ref, cand)
+        for h in comp.heights or [None]:
+            c = compare(
+                r,
+                k,
+                comp.period,
+                height=h,
+                min_coverage=comp.min_coverage,
+                min_speed=comp.min_speed,
+                names=(ref_name, comp.candidate),
+            )
+            at = f"@{h:g}m" if h is not None else ""
+            if scalar:
+                c.direction_mbe = c.direction_rmse = math.nan
+                c.reference_mean_direction = c.candidate_mean_direction = math.nan
+                c.notes.append("speed only: block means of speed (no direction in a series)")
+            part.data["comparisons"].append(
+                summary_row(
+                    c,
+                    name=f"{comp.name}/{ref_name}{at}",
+                    comparison=comp.name,
+                    kind="series",
+                    speed_only=scalar,
+                )
+            )
+            height = None if h is None else float(h)
+            rows.append(_paper_row(ref_name, height, c, "reference"))
+            rows.append(_paper_row(comp.candidate, height, c, "candidate"))
+            if c.n:
+                fig = comparison_figure(c)
+                part.figure(
+                    fig,
+                    f"{comp.name}_{ref_name}{at.replace('@', '_')}",
+                    f"{comp.title or comp.name}: {comp.candidate} against {ref_name}"
+                    + (f" at {h:g} m" if h is not None else "")
+                    + f", {c.period_s:g}-s blocks (time series and differences)",
+                )
+    part.table(comp.name, comp.title or comp.name, _PAPER_COLUMNS, rows)
+    return part.write()
