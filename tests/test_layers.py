@@ -4,8 +4,8 @@ The rules are those of ``docs/architecture.md``: a module may import modules of 
 floor or of the floors below it, never above; no two parts of the package (the units of
 :data:`FLOORS`) import each other, even within a floor; the DataFlash codec imports nothing
 of windval; the estimator (``windval.uas``) opens no files; imports inside functions exist
-only where they keep start-up cheap (the command line and the xarray entry point), never to
-dodge a cycle.
+only where they keep start-up cheap (:data:`LAZY_IMPORTERS`: the command line, the xarray
+entry point, the aircraft descriptor's writer), never to dodge a cycle.
 
 The import graph is built from the source (``ast`` over every module of ``windval/``), so
 that no way of importing walks around it: absolute and relative imports, imports inside
