@@ -203,16 +203,17 @@ def test_calibrate_refuses_a_fit_that_is_not_significant_unless_forced(samples, 
     )
 
 
-def test_estimate_winds_takes_paths(samples):
-    # Finding 8: AttributeError 'str' object has no attribute 'encoding'.
+def test_estimate_winds_takes_states_and_refuses_paths_clearly(samples):
+    # Finding 8 was an AttributeError ('str' object has no attribute 'encoding') for a path;
+    # the estimator takes datasets (issue 16: opening files is the API's), and says so.
     from windval.uas.wind import estimate_winds
 
     path = samples / BIN_344
-    by_path = estimate_winds([str(path)])
-    one = estimate_winds(path)
     by_state = estimate_winds([open_state(path)])
-    np.testing.assert_array_equal(by_path["wind_speed"].values, by_state["wind_speed"].values)
+    one = estimate_winds(open_state(p) for p in [path])
     np.testing.assert_array_equal(one["wind_speed"].values, by_state["wind_speed"].values)
+    with pytest.raises(TypeError, match=r"takes UAS state datasets \(windval.open_state\)"):
+        estimate_winds([str(path)])
 
 
 @pytest.mark.parametrize(

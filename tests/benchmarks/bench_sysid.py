@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import scipy.signal
 
+import windval
 from windval.config.aircraft import load_aircraft
 from windval.simulate import write_dataflash_log
 from windval.simulate.linear import SensorNoise, identification_plan, simulate_flight
@@ -96,7 +97,7 @@ def accuracy(ac, rates, n, minutes, folder):
     for rate in rates:
         paths = flights(ac, rate, n, minutes, folder, 1000 + int(100 * rate))
         t0 = time.perf_counter()
-        res = identify(paths, rate)
+        res = identify([windval.open_dataset(p) for p in paths], rate)
         total = time.perf_counter() - t0
         for axis, r in res.axes.items():
             for name, p in r.parameters.items():
@@ -135,7 +136,7 @@ def calibration(ac, runs, folder):
                 noise=SensorNoise(gps_interval=0.1),
             )
             paths.append(write_dataflash_log(sim, folder / f"cal{k}.bin"))
-        res = identify(paths, 0.0)
+        res = identify([windval.open_dataset(p) for p in paths], 0.0)
         for r in res.axes.values():
             for name, p in r.parameters.items():
                 zs.setdefault(name, []).append(
