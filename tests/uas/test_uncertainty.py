@@ -11,7 +11,7 @@ from windval import contract
 from windval.config.aircraft import Quantity, TiltCalibration, load_aircraft
 from windval.errors import DataError
 from windval.simulate.linear import FlightPlan, power_law_wind, simulate_flight
-from windval.uas.drbwindpro import _q_w, drbwindpro
+from windval.uas.drbwindpro import drbwindpro, wind_process_noise
 from windval.uas.kalman import ObserverNoise, estimation_system, kalman_filter
 from windval.uas.models import augmented_model, linear_model, steady_tilt_gains
 from windval.uas.result import QC_FLAGS
@@ -36,7 +36,7 @@ def test_error_model_predicts_the_actual_error_of_a_mistuned_filter(solo, q_true
     q_true (not the filter's q_W), simulated here sample by sample."""
     noise = ObserverNoise.from_aircraft(solo)
     aug = augmented_model(linear_model(solo, 0.0), "reduced")
-    qw = _q_w(solo, noise, 0.1, None, None, None)
+    qw = wind_process_noise(solo, noise, 0.1, None, None, None)
     sysd = estimation_system(aug, noise, qw).discretize(0.1)
     zero = ObserverNoise(
         noise.measurement_sigma, dict.fromkeys(("position", "attitude", "velocity", "rates"), 0.0)

@@ -18,7 +18,7 @@ from pydantic import ValidationError
 
 from windval.errors import ConfigError
 
-__all__ = ["descriptor_dirs", "find_descriptor", "load_yaml", "validation_error"]
+__all__ = ["descriptor_dirs", "find_descriptor", "load_yaml", "validation_error", "line_of"]
 
 
 def descriptor_dirs() -> list[Path]:
@@ -316,7 +316,7 @@ def load_yaml(path: str | os.PathLike[str]) -> tuple[Any, yaml.Node | None]:
     return data, node
 
 
-def _line_of(node: yaml.Node | None, loc: tuple[Any, ...]) -> int | None:
+def line_of(node: yaml.Node | None, loc: tuple[Any, ...]) -> int | None:
     line = node.start_mark.line + 1 if node is not None else None
     for key in loc:
         if isinstance(node, yaml.MappingNode):
@@ -368,4 +368,4 @@ def validation_error(
     else:
         where = ".".join(str(p) for p in loc) or "(top level)"
     more = f" (and {len(exc.errors()) - 1} more problem(s))" if len(exc.errors()) > 1 else ""
-    return ConfigError(f"{where}: {msg}{more}", path=path, line=_line_of(node, loc))
+    return ConfigError(f"{where}: {msg}{more}", path=path, line=line_of(node, loc))

@@ -33,7 +33,7 @@ from windval.config.aircraft import Aircraft
 from windval.contract import wind_speed_direction
 from windval.errors import DataError
 from windval.live.filter import StepFilter
-from windval.uas.drbwindpro import _STRUCTURE_LAG, _YAW_RATE_LIMIT, _initial_state, _q_w
+from windval.uas.drbwindpro import STRUCTURE_LAG, YAW_RATE_LIMIT, initial_state, wind_process_noise
 from windval.uas.kalman import (
     ObserverNoise,
     estimation_system,
@@ -44,18 +44,18 @@ from windval.uas.models import augmented_model, linear_model, observability
 from windval.uas.result import (
     QC_FLAGS,
     WindEstimate,
-    _resolve,
-    _rotate_to_heading,
-    _rotate_to_ned,
-    _speed_direction_se,
-    _trimmed,
+    resolve_aircraft,
+    rotate_to_heading,
+    rotate_to_ned,
+    speed_direction_se,
+    trimmed_attitude,
 )
 from windval.uas.schedule import (
-    _dilate,
-    _envelope_flags,
-    _moving_average,
-    _translation_flags,
-    _velocity_gaps,
+    dilate,
+    envelope_flags,
+    moving_average,
+    translation_flags,
+    velocity_gaps,
 )
 from windval.uas.uncertainty import (
     adaptive_random_error,
@@ -132,11 +132,11 @@ class LiveEstimator:
         q_w: float | None = None,
         uncertainty_window: float = 120.0,
     ) -> None:
-        self.aircraft = ac = _resolve(aircraft)
+        self.aircraft = ac = resolve_aircraft(aircraft)
         self.dt = float(dt)
         self.noise = ObserverNoise.from_aircraft(ac)
         self.rates = np.array(sorted(ac.ascent_rates))
-        self.q_w = _q_w(ac, self.noise, self.dt, q_w, wind_time_constant, None)
+        self.q_w = wind_process_noise(ac, self.noise, self.dt, q_w, wind_time_constant, None)
         self.uncertainty_window = float(uncertainty_window)
         self.systems, self.augs, self.t63 = [], [], {}
         for rate in self.rates:
@@ -157,7 +157,7 @@ class LiveEstimator:
         self.mids = 0.5 * (self.rates[1:] + self.rates[:-1])
         self.wind_idx = list(self.augs[0].wind_states)
         zero = np.zeros(1)
-        phi_t, theta_t = _trimmed(ac, zero, zero)
+        phi_t, theta_t = trimmed_attitude(ac, zero, zero)
         self._trim = (-float(phi_t[0]), -float(theta_t[0]))  # the descriptor's attitude trim
         self._errors: dict[tuple[int, int, int], object] = {}
         # per-sample inputs as pushed, and the filter's products
@@ -223,7 +223,7 @@ class LiveEstimator:
             climb = np.interp(i, i[valid], climb[valid])
         return float(np.mean(climb[lo - base :]))
 
-    def _schedule(self, c: float) -> int:
+    def schedule_flight(self, c: float) -> int:
         if len(self.rates) == 1:
             return 0
         lo = int(np.searchsorted(self.mids + self.hysteresis, c, side="left"))
@@ -248,7 +248,7 @@ class LiveEstimator:
             psi_rel = unwrapped - self._psi_ref
         else:
             psi_rel = np.nan
-        c, s = math.cos(yaw), math.sin(yaw)  # _rotate_to_heading, one sample
+        c, s = math.cos(yaw), math.sin(yaw)  # rotate_to_heading, one sample
         vx, vy = c * vn + s * ve, -s * vn + c * ve
         z = np.array([
             roll - self._trim[0], pitch - self._trim[1], psi_rel, vx, vy,
@@ -320,7 +320,7 @@ class LiveEstimator:
         z, u = self.z.view(), self.u.view()
         mi = np.asarray(self._models)
         try:
-            x0 = _initial_state(self.augs[mi[0]], z, u, self.dt, 1.0)
+            x0 = initial_state(self.augs[mi[0]], z, u, self.dt, 1.0)
         except DataError:
             if final:
                 raise
@@ -347,7 +347,7 @@ class LiveEstimator:
         k = self.n_filtered - 1
         x = self.x.view()[k]
         yaw = self.inp.view()[k, 2]
-        wn, we = _rotate_to_ned(np.array([x[self.wind_idx[0]]]), np.array([x[self.wind_idx[1]]]),
+        wn, we = rotate_to_ned(np.array([x[self.wind_idx[0]]]), np.array([x[self.wind_idx[1]]]),
                                 np.array([yaw]))  # fmt: skip
         speed, direction = wind_speed_direction(wn, we)
         return {
@@ -390,15 +390,15 @@ class LiveEstimator:
         v_zeq = self.rates[idx]
         t63 = {float(self.rates[i]): self.t63[float(self.rates[i])] for i in used}
         wi = self.wind_idx
-        wn, we = _rotate_to_ned(xs[:, wi[0]], xs[:, wi[1]], psi)
+        wn, we = rotate_to_ned(xs[:, wi[0]], xs[:, wi[1]], psi)
         c, s = np.cos(psi), np.sin(psi)
         rot = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
         speed, direction = wind_speed_direction(wn, we)
-        vx, vy = _rotate_to_heading(vn, ve, psi)
+        vx, vy = rotate_to_heading(vn, ve, psi)
         have_v = np.isfinite(vx) & np.isfinite(vy)
         period = velocity_period(have_v)
         t63_max = max(max(v) for v in t63.values())
-        lag = int(np.ceil(_STRUCTURE_LAG * t63_max / dt))
+        lag = int(np.ceil(STRUCTURE_LAG * t63_max / dt))
         models = [self._error_model(int(i), period, lag) for i in used]
         last = np.maximum.accumulate(np.where(have_v, np.arange(n), -1))
         phase = np.where(last >= 0, np.arange(n) - last, 0)
@@ -413,7 +413,7 @@ class LiveEstimator:
         cov_ne = rot @ cov_xy @ rot.transpose(0, 2, 1)
         cov_psi = heading_noise_covariance(wn, we, self.noise.measurement_sigma["psi"])
         cov_ne = cov_ne + cov_psi
-        se_speed, se_dir = _speed_direction_se(wn, we, cov_ne)
+        se_speed, se_dir = speed_direction_se(wn, we, cov_ne)
         tau_x, tau_y = rnd["tau"]["x"] * dt, rnd["tau"]["y"] * dt
         with np.errstate(invalid="ignore", divide="ignore"):
             tau_n = (
@@ -435,7 +435,7 @@ class LiveEstimator:
                     axis=1,
                 )
             )  # fmt: skip
-        qc = _envelope_flags(ac, climb_s, roll, pitch)
+        qc = envelope_flags(ac, climb_s, roll, pitch)
         switch = np.flatnonzero(np.diff(idx)) + 1
         factor = ac.observer.switch_transient
         trans = np.zeros(n, bool)
@@ -444,11 +444,11 @@ class LiveEstimator:
             trans[k : k + span] = True
         qc[trans] |= QC_FLAGS["model_switch_transient"]
         qc[np.asarray(self._unknown[:n])] |= QC_FLAGS["input_unknown"]
-        qc[_velocity_gaps(have_v, dt)] |= QC_FLAGS["velocity_gap"]
-        yaw_rate = np.abs(_moving_average(r, max(1, int(round(1.0 / dt))) | 1))
+        qc[velocity_gaps(have_v, dt)] |= QC_FLAGS["velocity_gap"]
+        yaw_rate = np.abs(moving_average(r, max(1, int(round(1.0 / dt))) | 1))
         span = int(np.ceil(factor * t63_max / dt))
-        qc[_dilate(np.nan_to_num(yaw_rate) > _YAW_RATE_LIMIT, span)] |= QC_FLAGS["heading_change"]
-        qc[_translation_flags(ac, vn, ve, span, dt)] |= QC_FLAGS["translation"]
+        qc[dilate(np.nan_to_num(yaw_rate) > YAW_RATE_LIMIT, span)] |= QC_FLAGS["heading_change"]
+        qc[translation_flags(ac, vn, ve, span, dt)] |= QC_FLAGS["translation"]
         bad = ~np.isfinite(psi)
         wn, we = wn.copy(), we.copy()
         wn[bad] = we[bad] = np.nan

@@ -1,7 +1,7 @@
 """What arrives on a MAVLink link, checked and kept in the telemetry-log reader's form.
 
 :class:`MessageLog` takes decoded pymavlink messages one by one and keeps the ones the
-telemetry-log reader uses (:data:`windval.io.logs.tlog._FIELDS`), with the same fields, as
+telemetry-log reader uses (:data:`windval.io.logs.tlog.MESSAGE_FIELDS`), with the same fields, as
 rows of that reader; :meth:`MessageLog.window` gives a recent stretch of them as that
 reader's message arrays, which :func:`windval.live.state.window_state` assembles with
 the reader's own functions (vehicle selection, boot epochs, the boot-clock fit to UTC,
@@ -37,9 +37,9 @@ from windval.io.logs import tlog
 __all__ = ["LinkStats", "MessageLog"]
 
 #: Message types with a vehicle time field, and the field.
-_TIME_FIELD = {k: "time_boot_ms" for k, f in tlog._FIELDS.items() if "time_boot_ms" in f}
+_TIME_FIELD = {k: "time_boot_ms" for k, f in tlog.MESSAGE_FIELDS.items() if "time_boot_ms" in f}
 _TIME_FIELD["GPS_RAW_INT"] = "time_usec"
-_GETTERS = {t: operator.attrgetter(*names) for t, names in tlog._FIELDS.items()}
+_GETTERS = {t: operator.attrgetter(*names) for t, names in tlog.MESSAGE_FIELDS.items()}
 _RECENT = 256
 
 
@@ -86,8 +86,8 @@ class MessageLog:
     def __init__(self, name: str) -> None:
         self.name = name
         self.stats = LinkStats()
-        self.rows: dict[str, list[tuple]] = {t: [] for t in tlog._FIELDS}
-        self.boot: dict[str, list[float]] = {t: [] for t in tlog._FIELDS}
+        self.rows: dict[str, list[tuple]] = {t: [] for t in tlog.MESSAGE_FIELDS}
+        self.boot: dict[str, list[float]] = {t: [] for t in tlog.MESSAGE_FIELDS}
         self._recent: dict[tuple[int, int], collections.deque] = {}
         self._recent_set: dict[tuple[int, int], set] = {}
         self._seq: dict[tuple[int, int], int] = {}
@@ -141,7 +141,7 @@ class MessageLog:
                 self._seq[src] = seq
         else:
             self._seq[src] = seq
-        if kind not in tlog._FIELDS:
+        if kind not in tlog.MESSAGE_FIELDS:
             self.stats.ignored_types += 1
             return False
         t_us = _vehicle_time_us(kind, msg)
@@ -215,5 +215,5 @@ class MessageLog:
                 if kind == "HEARTBEAT":
                     cut = max(0, cut - 1)
                 sel = rows[cut:]
-            raw[kind] = tlog._to_arrays(sel, tlog._FIELDS[kind])
+            raw[kind] = tlog.message_arrays(sel, tlog.MESSAGE_FIELDS[kind])
         return raw

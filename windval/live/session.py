@@ -36,7 +36,7 @@ from windval.live.link import LinkStats, MessageLog
 from windval.live.state import window_state
 from windval.state.segments import airborne_mask
 from windval.uas.result import QC_FLAGS
-from windval.uas.wind import _add_flags, _variables
+from windval.uas.wind import add_estimate_flags, estimate_variables
 
 __all__ = ["LiveSession", "LiveSummary", "run_live", "wind_cov_message"]
 
@@ -269,8 +269,8 @@ class LiveSession:
         on_ground = ~airborne_mask(state, unknown_height=True)
         result.qc = result.qc.astype(np.uint16) | np.where(on_ground, QC_FLAGS["not_airborne"], 0)
         out = xr.Dataset(coords={"time": contract.time_coord(times)})
-        out = out.assign(_variables(result, ""))
-        _add_flags(out, result, "")
+        out = out.assign(estimate_variables(result, ""))
+        add_estimate_flags(out, result, "")
         for name in ("latitude", "longitude", "height"):
             if name in state:
                 out = out.assign_coords({name: ("time", state[name].values,

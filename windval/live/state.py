@@ -41,10 +41,10 @@ class WindowState:
 
 def _streams(raw: dict, name: str) -> UasStreams:
     report = ReadReport(path=name, format=tlog.FORMAT)
-    msgs = tlog._keep_vehicle(raw, tlog._vehicle_id(raw), report)
-    tl = tlog._timeline(msgs, tlog._boot_times(msgs))
-    fits, time_attrs = tlog._clocks(msgs, tl, None, name, report)
-    all_utc = tlog._apply(fits, tl.epoch, tl.boot_us)
+    msgs = tlog.keep_vehicle(raw, tlog.vehicle_id(raw), report)
+    tl = tlog.boot_timeline(msgs, tlog.boot_times(msgs))
+    fits, time_attrs = tlog.fit_clocks(msgs, tl, None, name, report)
+    all_utc = tlog.apply_clock_fits(fits, tl.epoch, tl.boot_us)
     utc: dict[str, np.ndarray] = {}
     for i, kind in enumerate(tl.kinds):
         sel = tl.kind_index == i
@@ -53,14 +53,14 @@ def _streams(raw: dict, name: str) -> UasStreams:
         utc[kind] = t
     for kind in msgs:
         utc.setdefault(kind, np.zeros(0, dtype="datetime64[ns]"))
-    streams, _ = tlog._streams(msgs, utc, report)
+    streams, _ = tlog.mavlink_streams(msgs, utc, report)
     return UasStreams(
         format=tlog.FORMAT,
         raw_files=[name],
         source="",
         streams=streams,
-        params=tlog._params(msgs["PARAM_VALUE"]),
-        events=tlog._events(msgs["HEARTBEAT"], utc["HEARTBEAT"]),
+        params=tlog.param_values(msgs["PARAM_VALUE"]),
+        events=tlog.heartbeat_events(msgs["HEARTBEAT"], utc["HEARTBEAT"]),
         time_attrs=time_attrs,
         report=report,
         native={},
@@ -73,7 +73,7 @@ def window_state(raw: dict, name: str, rate_hz: float) -> WindowState:
     Parameters
     ----------
     raw : dict
-        Message type -> the tlog reader's message arrays (``tlog._to_arrays``).
+        Message type -> the tlog reader's message arrays (``tlog.message_arrays``).
     name : str
         Name of the link (errors).
     rate_hz : float
@@ -85,34 +85,34 @@ def window_state(raw: dict, name: str, rate_hz: float) -> WindowState:
         When the window has no attitude, less than two grid intervals, or no UTC tie.
     """
     streams = _streams(raw, name)
-    grid = build._grid(streams, rate_hz)
+    grid = build.uniform_grid(streams, rate_hz)
     att = streams.stream("attitude")
     assert att is not None
     a: dict[str, np.ndarray] = {}
     for col in ("roll", "pitch"):
-        a[col] = np.radians(build._interp(grid, att, col))
+        a[col] = np.radians(build.interpolate_on_grid(grid, att, col))
     if "yaw" in att:
-        a["yaw"] = np.radians(build._interp(grid, att, "yaw", angle=True))
+        a["yaw"] = np.radians(build.interpolate_on_grid(grid, att, "yaw", angle=True))
     for col, key in (("des_roll", "d_roll"), ("des_pitch", "d_pitch")):
         if col in att:
-            a[key] = np.radians(build._interp(grid, att, col))
+            a[key] = np.radians(build.interpolate_on_grid(grid, att, col))
     rates = streams.stream("rates")
     for col in ("p", "q", "r"):
         a[col] = (
-            np.radians(build._interp(grid, rates, col))
+            np.radians(build.interpolate_on_grid(grid, rates, col))
             if rates is not None and col in rates
             else np.zeros(grid.size)
         )
-    vel = build._velocity(grid, streams)
+    vel = build.grid_velocity(grid, streams)
     if vel is not None:
         a.update(vel[0])
-    sticks = build._rc_sticks(grid, streams)
+    sticks = build.grid_sticks(grid, streams)
     if "throttle" in sticks:
         a["throttle"] = sticks["throttle"][0]
     if "yaw" in sticks:
         a["d_yaw"] = sticks["yaw"][0]
     extra: dict[str, np.ndarray] = {}
-    height = build._height(grid, streams, 0.0)
+    height = build.grid_height(grid, streams, 0.0)
     if height is not None:
         extra["height"] = height[0]
     pos = streams.stream("position")
@@ -120,8 +120,8 @@ def window_state(raw: dict, name: str, rate_hz: float) -> WindowState:
     for name_, col in (("latitude", "lat"), ("longitude", "lon")):
         src = pos if pos is not None and col in pos else gps
         if src is not None and col in src:
-            extra[name_] = build._interp(grid, src, col)
-    modes = build._modes(grid, streams)
+            extra[name_] = build.interpolate_on_grid(grid, src, col)
+    modes = build.grid_modes(grid, streams)
     if "armed" in modes:
         extra["armed"] = modes["armed"].values.astype(float)
     g_us = grid.astype("datetime64[us]").astype(np.int64)

@@ -1,15 +1,21 @@
 """The UAS state dataset: one flight's motion on a uniform UTC time grid.
 
-:func:`build_state` turns a :class:`~windval.io.uas_streams.UasStreams` (any
+:func:`build_state` turns a :class:`~windval.io.logs.streams.UasStreams` (any
 log format) into the dataset the estimator and the system identification use:
 attitude, body rates, inertial velocity, position and height, commanded lean
 angles, RC sticks normalised by the log's own RC parameters, throttle, flight
 mode and armed state, the autopilot's EKF wind where it is active, and the
 flight's segment table. :func:`native_dataset` gives the native streams instead.
+
+The streams are the readers' output and are only read here: the state's read report is a
+copy of the streams' one, so that building a state never writes back into what a reader
+returned (and building twice from one read gives the same dataset).
 """
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import re
 from collections.abc import Mapping
 from pathlib import Path
@@ -24,7 +30,19 @@ from windval.errors import ConfigError, DataError
 from windval.io.logs.streams import UasStreams
 from windval.state.segments import SegmentSettings, segment_flight, segments_to_dataset
 
-__all__ = ["build_state", "native_dataset", "normalise_stick", "vehicle_kind", "STATE_OPTIONS"]
+__all__ = [
+    "build_state",
+    "grid_height",
+    "grid_modes",
+    "grid_sticks",
+    "grid_velocity",
+    "interpolate_on_grid",
+    "native_dataset",
+    "normalise_stick",
+    "uniform_grid",
+    "vehicle_kind",
+    "STATE_OPTIONS",
+]
 
 #: Options of the state dataset, accepted by :func:`windval.open_dataset` for every flight log.
 STATE_OPTIONS = {
@@ -40,7 +58,7 @@ _MIN_GAP_S = 0.5
 _MAX_GRID = 1_000_000
 
 
-def _grid(streams: UasStreams, rate_hz: float) -> np.ndarray:
+def uniform_grid(streams: UasStreams, rate_hz: float) -> np.ndarray:
     att = streams.stream("attitude")
     if att is None:
         raise DataError("the log has no attitude data; a UAS state needs roll, pitch and yaw")
@@ -67,7 +85,9 @@ def _grid(streams: UasStreams, rate_hz: float) -> np.ndarray:
     )
 
 
-def _interp(grid: np.ndarray, df: pd.DataFrame, column: str, *, angle: bool = False) -> np.ndarray:
+def interpolate_on_grid(
+    grid: np.ndarray, df: pd.DataFrame, column: str, *, angle: bool = False
+) -> np.ndarray:
     """Linear interpolation of one column onto the grid; NaN across gaps and outside."""
     s = df[column].astype("float64")
     s = s[np.isfinite(s.values)]
@@ -153,7 +173,7 @@ def normalise_stick(
     return -out if reversed_ else out
 
 
-def _rc_sticks(grid: np.ndarray, streams: UasStreams) -> dict[str, tuple[np.ndarray, str]]:
+def grid_sticks(grid: np.ndarray, streams: UasStreams) -> dict[str, tuple[np.ndarray, str]]:
     rc = streams.stream("rc")
     if rc is None:
         return {}
@@ -167,7 +187,7 @@ def _rc_sticks(grid: np.ndarray, streams: UasStreams) -> dict[str, tuple[np.ndar
         col = f"c{ch}"
         if col not in rc:
             continue
-        pwm = _interp(grid, rc, col)
+        pwm = interpolate_on_grid(grid, rc, col)
         pwm[pwm <= 0] = np.nan  # 0 = no signal
         lo = float(p.get(f"RC{ch}_MIN", 1100.0))
         hi = float(p.get(f"RC{ch}_MAX", 1900.0))
@@ -188,26 +208,30 @@ def _rc_sticks(grid: np.ndarray, streams: UasStreams) -> dict[str, tuple[np.ndar
     return sticks
 
 
-def _velocity(grid: np.ndarray, streams: UasStreams) -> tuple[dict[str, np.ndarray], str] | None:
+def grid_velocity(
+    grid: np.ndarray, streams: UasStreams
+) -> tuple[dict[str, np.ndarray], str] | None:
     vel = streams.stream("velocity")
     if vel is not None and {"vn", "ve", "vd"} <= set(vel.columns):
-        return {c: _interp(grid, vel, c) for c in ("vn", "ve", "vd")}, "autopilot navigation filter"
+        return {
+            c: interpolate_on_grid(grid, vel, c) for c in ("vn", "ve", "vd")
+        }, "autopilot navigation filter"
     gps = streams.stream("gps")
     if gps is None:
         return None
     gps = gps[gps["status"] >= 3] if "status" in gps else gps
     if {"vn", "ve"} <= set(gps.columns):
-        out = {c: _interp(grid, gps, c) for c in ("vn", "ve")}
+        out = {c: interpolate_on_grid(grid, gps, c) for c in ("vn", "ve")}
     elif {"speed", "course"} <= set(gps.columns):
         course = np.radians(gps["course"].astype(float))
         tmp = pd.DataFrame(
             {"vn": gps["speed"] * np.cos(course), "ve": gps["speed"] * np.sin(course)},
             index=gps.index,
         )
-        out = {c: _interp(grid, tmp, c) for c in ("vn", "ve")}
+        out = {c: interpolate_on_grid(grid, tmp, c) for c in ("vn", "ve")}
     else:
         return None
-    out["vd"] = _interp(grid, gps, "vd") if "vd" in gps else np.full(grid.size, np.nan)
+    out["vd"] = interpolate_on_grid(grid, gps, "vd") if "vd" in gps else np.full(grid.size, np.nan)
     return out, "GPS receiver (no navigation-filter velocity in the log)"
 
 
@@ -286,14 +310,14 @@ def _relative_height(h: np.ndarray, streams: UasStreams, what: str) -> tuple[np.
     )
 
 
-def _height(
+def grid_height(
     grid: np.ndarray, streams: UasStreams, ground_offset: float
 ) -> tuple[np.ndarray, str, str] | None:
     """The height above the site's ground, its source, and how its ground was found."""
     pos = streams.stream("position")
     if pos is not None and "rel_alt" in pos and np.isfinite(pos["rel_alt"]).any():
         return (
-            _interp(grid, pos, "rel_alt") + ground_offset,
+            interpolate_on_grid(grid, pos, "rel_alt") + ground_offset,
             "height above home (autopilot)",
             "height above home (the autopilot's home, set on the ground at arming)",
         )
@@ -304,7 +328,7 @@ def _height(
         df = streams.stream(stream)
         if df is None or column not in df:
             continue
-        h = _interp(grid, df, column)
+        h = interpolate_on_grid(grid, df, column)
         if stream == "local_position":
             h = -h
         if np.isfinite(h).any():
@@ -318,7 +342,7 @@ def _var(values: np.ndarray, attrs: Mapping[str, str]) -> xr.Variable:
     return xr.Variable("time", values, attrs=dict(attrs))
 
 
-def _modes(grid: np.ndarray, streams: UasStreams) -> dict[str, xr.Variable]:
+def grid_modes(grid: np.ndarray, streams: UasStreams) -> dict[str, xr.Variable]:
     ev = streams.events
     out: dict[str, xr.Variable] = {}
     modes = ev[ev["kind"] == "mode"] if len(ev) else ev
@@ -387,19 +411,20 @@ def build_state(
         Values are interpolated linearly; gaps longer than three sampling
         intervals (and at least 0.5 s) stay NaN.
     """
-    grid = _grid(streams, rate_hz)
+    streams = dataclasses.replace(streams, report=copy.deepcopy(streams.report))
+    grid = uniform_grid(streams, rate_hz)
     data: dict[str, xr.Variable] = {}
     att = streams.stream("attitude")
     assert att is not None
     for col, name in (("roll", "platform_roll"), ("pitch", "platform_pitch")):
-        data[name] = _var(_interp(grid, att, col), contract.cf_attrs(name))
+        data[name] = _var(interpolate_on_grid(grid, att, col), contract.cf_attrs(name))
     if "yaw" in att:
         data["platform_yaw"] = _var(
-            _interp(grid, att, "yaw", angle=True), contract.cf_attrs("platform_yaw")
+            interpolate_on_grid(grid, att, "yaw", angle=True), contract.cf_attrs("platform_yaw")
         )
     for col, name in (("des_roll", "commanded_roll"), ("des_pitch", "commanded_pitch")):
         if col in att:
-            data[name] = _var(_interp(grid, att, col), contract.cf_attrs(name))
+            data[name] = _var(interpolate_on_grid(grid, att, col), contract.cf_attrs(name))
     rates = streams.stream("rates")
     if rates is not None:
         for col, std in (
@@ -408,8 +433,8 @@ def build_state(
             ("r", "platform_yaw_rate"),
         ):
             if col in rates:
-                data[std] = _var(_interp(grid, rates, col), contract.cf_attrs(std))
-    vel = _velocity(grid, streams)
+                data[std] = _var(interpolate_on_grid(grid, rates, col), contract.cf_attrs(std))
+    vel = grid_velocity(grid, streams)
     if vel is not None:
         values, source = vel
         for col, name in (
@@ -424,8 +449,8 @@ def build_state(
         col = name[:3]
         src = pos if pos is not None and col in pos else gps
         if src is not None and col in src:
-            data[name] = _var(_interp(grid, src, col), contract.cf_attrs(name))
-    height = _height(grid, streams, site_ground_offset)
+            data[name] = _var(interpolate_on_grid(grid, src, col), contract.cf_attrs(name))
+    height = grid_height(grid, streams, site_ground_offset)
     airborne_evidence = "no height in the log: the armed state, else the climb rate"
     if height is not None:
         values, source, airborne_evidence = height
@@ -437,7 +462,7 @@ def build_state(
                 comment=f"height above take-off + site ground offset {site_ground_offset:g} m",
             ),
         )
-    for axis, (values, comment) in _rc_sticks(grid, streams).items():
+    for axis, (values, comment) in grid_sticks(grid, streams).items():
         data[f"stick_{axis}"] = _var(
             values,
             contract.cf_attrs(f"stick_{axis}", comment=comment),
@@ -445,11 +470,11 @@ def build_state(
     thr = streams.stream("throttle")
     if thr is not None and "out" in thr:
         data["throttle_output"] = _var(
-            _interp(grid, thr, "out"),
+            interpolate_on_grid(grid, thr, "out"),
             contract.cf_attrs("throttle_output"),
         )
     data.update(_ekf_wind(grid, streams))
-    data.update(_modes(grid, streams))
+    data.update(grid_modes(grid, streams))
     ds = xr.Dataset(data, coords={"time": contract.time_coord(grid)})
     ds.attrs.update(_state_attrs(streams, rate_hz))
     airborne_evidence = (
@@ -483,7 +508,7 @@ def _ekf_wind(grid: np.ndarray, streams: UasStreams) -> dict[str, xr.Variable]:
         streams.report.notes.append(f"{what} inactive (all zero); not reported")
         return {}
     wind = wind[active]
-    vn, ve = _interp(grid, wind, "vwn"), _interp(grid, wind, "vwe")
+    vn, ve = interpolate_on_grid(grid, wind, "vwn"), interpolate_on_grid(grid, wind, "vwe")
     speed, direction = contract.wind_speed_direction(vn, ve)
     values = {
         "eastward_wind_ekf": ve,

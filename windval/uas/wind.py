@@ -9,7 +9,6 @@ side. It is a pure function of datasets and descriptors.
 from __future__ import annotations
 
 import itertools
-import os
 import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -19,7 +18,6 @@ import numpy as np
 import xarray as xr
 
 from windval import contract
-from windval.api import open_state
 from windval.config.aircraft import Aircraft, load_aircraft
 from windval.errors import ConfigError, DataError, ModelError, WindvalError
 from windval.io.common import OPTIONS_NOT_APPLIED
@@ -28,7 +26,7 @@ from windval.uas.baselines import steady_inversion, tilt_method
 from windval.uas.calibration import tilt_calibration_weakness
 from windval.uas.drbwindpro import drbwindpro
 from windval.uas.result import QC_DESCRIPTIONS, QC_FLAGS, WindEstimate
-from windval.uas.schedule import _grid_interval, _translation_flags
+from windval.uas.schedule import grid_interval, translation_flags
 
 __all__ = [
     "METHODS",
@@ -37,6 +35,8 @@ __all__ = [
     "concat_estimates",
     "state_arrays",
     "summarise_estimate",
+    "estimate_variables",
+    "add_estimate_flags",
 ]
 
 #: Methods of :func:`estimate_wind`.
@@ -133,7 +133,7 @@ def _in_units(ds: xr.Dataset, name: str, to: str) -> np.ndarray:
     return contract.in_units(ds[name], to, source=source).values.astype(np.float64)
 
 
-def _variables(result: WindEstimate, suffix: str) -> dict[str, xr.Variable]:
+def estimate_variables(result: WindEstimate, suffix: str) -> dict[str, xr.Variable]:
     out = {}
     for name, values in result.as_dict().items():
         if name == "qc" or (suffix and name in ("ascent_rate_model", "climb_rate")):
@@ -157,7 +157,7 @@ def _variables(result: WindEstimate, suffix: str) -> dict[str, xr.Variable]:
     return out
 
 
-def _add_flags(ds: xr.Dataset, result: WindEstimate, suffix: str) -> None:
+def add_estimate_flags(ds: xr.Dataset, result: WindEstimate, suffix: str) -> None:
     tests = {
         meaning: ((result.qc & bit) != 0, QC_DESCRIPTIONS.get(meaning, meaning))
         for meaning, bit in QC_FLAGS.items()
@@ -357,8 +357,8 @@ def estimate_wind(
             if result.info.get(key):
                 notes.append(f"{name}: {result.info[key]}")
         suffix = "" if i == 0 else _SUFFIX[name]
-        out = out.assign(_variables(result, suffix))
-        _add_flags(out, result, suffix)
+        out = out.assign(estimate_variables(result, suffix))
+        add_estimate_flags(out, result, suffix)
         if i == 0:
             primary = result
     if include_vertical:
@@ -435,7 +435,7 @@ def _forward_flight(
             known = np.isin(mode.values, list(names))
             return known & ~np.isin(mode.values, hover_modes)
     if "vn" in arrays and "ve" in arrays:
-        return _translation_flags(ac, arrays["vn"], arrays["ve"], 0, _grid_interval(arrays["time"]))
+        return translation_flags(ac, arrays["vn"], arrays["ve"], 0, grid_interval(arrays["time"]))
     return np.zeros(n, dtype=bool)
 
 
@@ -464,7 +464,7 @@ def _source_of(ds: xr.Dataset) -> str:
 
 
 def estimate_winds(
-    states: Iterable[xr.Dataset | str | os.PathLike[str]] | str | os.PathLike[str],
+    states: Iterable[xr.Dataset],
     aircraft: str | Aircraft = "3dr-solo-2018",
     method: Literal["drbwindpro", "steady", "tilt", "ekf", "all"] = "drbwindpro",
     **options: Any,
@@ -473,11 +473,10 @@ def estimate_winds(
 
     Parameters
     ----------
-    states : iterable of xarray.Dataset or path-like, or one path
+    states : iterable of xarray.Dataset
         UAS state datasets (from :func:`windval.open_dataset` or
-        :func:`windval.api.open_state`), or paths of flight logs or state NetCDF files
-        (opened with :func:`windval.api.open_state` and its defaults); consumed one at a
-        time, so a generator that opens each file keeps one log in memory.
+        :func:`windval.api.open_state`); consumed one at a time, so a generator that opens
+        each file keeps one log in memory.
     aircraft, method : see :func:`estimate_wind`
         The aircraft is loaded once for all flights.
     **options
@@ -499,15 +498,15 @@ def estimate_winds(
     >>> import windval
     >>> from windval.uas.wind import estimate_winds
     >>> logs = ["morning.bin", "noon.bin"]
-    >>> wind = estimate_winds(windval.open_dataset(p) for p in logs)  # doctest: +SKIP
-    >>> same = estimate_winds(logs)  # doctest: +SKIP
+    >>> wind = estimate_winds(windval.open_state(p) for p in logs)  # doctest: +SKIP
     """
     ac = aircraft if isinstance(aircraft, Aircraft) else load_aircraft(aircraft)
-    if isinstance(states, str | os.PathLike):
-        states = [states]
     parts = []
-    for item in states:
-        ds = item if isinstance(item, xr.Dataset) else open_state(item)
+    for ds in states:
+        if not isinstance(ds, xr.Dataset):
+            raise TypeError(
+                f"estimate_winds takes UAS state datasets (windval.open_state), not {ds!r}"
+            )
         try:
             part = estimate_wind(ds, ac, method, **options)
         except WindvalError as exc:

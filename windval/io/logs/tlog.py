@@ -63,6 +63,18 @@ from windval.io.report import ReadReport
 
 __all__ = [
     "tlog_streams",
+    # the steps of the reader, shared with windval.live (a link's messages, read the same way)
+    "MESSAGE_FIELDS",
+    "apply_clock_fits",
+    "boot_timeline",
+    "boot_times",
+    "fit_clocks",
+    "heartbeat_events",
+    "keep_vehicle",
+    "mavlink_streams",
+    "message_arrays",
+    "param_values",
+    "vehicle_id",
     "sniff_tlog",
     "parse_start_time",
     "stream_frame",
@@ -84,7 +96,7 @@ _UNIX_MAX_US = 4_102_444_800_000_000  # 2100-01-01
 _RC_RAW = tuple(f"chan{i}_raw" for i in range(1, 19))
 
 #: Numeric fields read from each message type.
-_FIELDS: dict[str, tuple[str, ...]] = {
+MESSAGE_FIELDS: dict[str, tuple[str, ...]] = {
     "ATTITUDE": ("time_boot_ms", "roll", "pitch", "yaw", "rollspeed", "pitchspeed", "yawspeed"),
     # commanded attitude: the attitude controller's target (q, rad) where the link carries
     # it, else the navigation controller's desired roll and pitch (deg)
@@ -131,7 +143,7 @@ _ARRAY_FIELDS = {"q": 4}
 _IGNORE_ATTITUDE = 128
 #: Largest gap between commanded-attitude samples bridged by interpolation [s].
 _COMMAND_GAP_S = 2.5
-_WANTED = tuple(_FIELDS)
+_WANTED = tuple(MESSAGE_FIELDS)
 
 # MAV_TYPE values that are not the vehicle (GCS, gimbal, ADS-B, onboard computer).
 _NOT_VEHICLE_TYPES = (6, 26, 27, 18)
@@ -173,7 +185,7 @@ class _Messages:
         )
 
 
-def _to_arrays(rows: list[tuple], names: tuple[str, ...]) -> _Messages:
+def message_arrays(rows: list[tuple], names: tuple[str, ...]) -> _Messages:
     n_meta = 4
     if not rows:
         empty = np.zeros(0, dtype=np.int64)
@@ -226,7 +238,7 @@ def _read_messages(path: str, report: ReadReport) -> dict[str, _Messages]:
     scan = _bound_timestamp_scan(log)
     # pymavlink decodes the first frame of each type while indexing; count only our pass.
     errors_at_open = int(getattr(log.mav, "total_receive_errors", 0) or 0)
-    getters = {t: operator.attrgetter(*names) for t, names in _FIELDS.items()}
+    getters = {t: operator.attrgetter(*names) for t, names in MESSAGE_FIELDS.items()}
     rows: dict[str, list[tuple]] = {t: [] for t in _WANTED}
     n = 0
     try:
@@ -272,7 +284,7 @@ def _read_messages(path: str, report: ReadReport) -> dict[str, _Messages]:
     report.notes.append(f"{frames} MAVLink frames indexed, {n} decoded (types windval uses)")
     if n == 0:
         raise FormatError("no MAVLink message found (not a telemetry log?)", path=path)
-    return {t: _to_arrays(r, _FIELDS[t]) for t, r in rows.items()}
+    return {t: message_arrays(r, MESSAGE_FIELDS[t]) for t, r in rows.items()}
 
 
 # --------------------------------------------------------------------------------------
@@ -280,7 +292,7 @@ def _read_messages(path: str, report: ReadReport) -> dict[str, _Messages]:
 # --------------------------------------------------------------------------------------
 
 
-def _vehicle_id(msgs: dict[str, _Messages]) -> tuple[int, int]:
+def vehicle_id(msgs: dict[str, _Messages]) -> tuple[int, int]:
     """(system, component) of the vehicle: most vehicle-like heartbeats, else most ATTITUDE."""
     hb = msgs["HEARTBEAT"]
     if len(hb):
@@ -305,7 +317,7 @@ def _vehicle_id(msgs: dict[str, _Messages]) -> tuple[int, int]:
     raise DataError("the telemetry log holds no message from a vehicle (only ground-station data)")
 
 
-def _keep_vehicle(
+def keep_vehicle(
     msgs: dict[str, _Messages], vehicle: tuple[int, int], report: ReadReport
 ) -> dict[str, _Messages]:
     out = {}
@@ -328,7 +340,7 @@ def _keep_vehicle(
     return out
 
 
-def _boot_times(msgs: dict[str, _Messages]) -> dict[str, np.ndarray]:
+def boot_times(msgs: dict[str, _Messages]) -> dict[str, np.ndarray]:
     """Vehicle boot time [µs] of each message carrying one (NaN where it has none)."""
     out = {}
     for kind, m in msgs.items():
@@ -356,7 +368,7 @@ class _Timeline:
     gcs_s: np.ndarray
 
 
-def _timeline(msgs: dict[str, _Messages], boot: dict[str, np.ndarray]) -> _Timeline:
+def boot_timeline(msgs: dict[str, _Messages], boot: dict[str, np.ndarray]) -> _Timeline:
     kinds = [k for k in msgs if len(msgs[k])]
     order = np.concatenate([msgs[k].order for k in kinds])
     kind_index = np.concatenate(
@@ -465,7 +477,7 @@ def _fits_system_time(
     attrs: dict[str, object] = {}
     if _gcs_plausible(tl.gcs_s):
         sel = np.isin(tl.epoch, list(fits)) & tl.timed & _gcs_valid(tl.gcs_s)
-        utc_fit = _apply(fits, tl.epoch[sel], tl.boot_us[sel])
+        utc_fit = apply_clock_fits(fits, tl.epoch[sel], tl.boot_us[sel])
         offset = float(np.median(tl.gcs_s[sel] - utc_fit.astype(np.int64) * 1e-9))
         attrs["time_gcs_minus_vehicle_utc_median_s"] = round(offset, 3)
         source = (
@@ -483,7 +495,7 @@ def _fits_start_time(tl: _Timeline, epochs: np.ndarray, start_time: object) -> d
     t0 = parse_start_time(start_time)
     if _gcs_plausible(tl.gcs_s):
         fits = _gcs_fits(tl, epochs, "")
-        shift = t0 - _apply(fits, tl.epoch, tl.boot_us).min()
+        shift = t0 - apply_clock_fits(fits, tl.epoch, tl.boot_us).min()
         source = (
             f"user-given start_time {start_time} at the first message; relative timing from "
             "the ground-station reception clock (no SYSTEM_TIME in the log)"
@@ -502,7 +514,7 @@ def _fits_start_time(tl: _Timeline, epochs: np.ndarray, start_time: object) -> d
     return {e0: fit}
 
 
-def _clocks(
+def fit_clocks(
     msgs: dict[str, _Messages],
     tl: _Timeline,
     start_time: object,
@@ -551,7 +563,9 @@ def _clocks(
     return fits, attrs
 
 
-def _apply(fits: Mapping[int, ClockFit], epoch: np.ndarray, boot_us: np.ndarray) -> np.ndarray:
+def apply_clock_fits(
+    fits: Mapping[int, ClockFit], epoch: np.ndarray, boot_us: np.ndarray
+) -> np.ndarray:
     """UTC of boot times, per boot epoch (NaT for epochs without a fit)."""
     out = np.full(boot_us.size, np.datetime64("NaT"), dtype="datetime64[ns]")
     for e, fit in fits.items():
@@ -572,7 +586,7 @@ def _nan_where(values: np.ndarray, bad: np.ndarray) -> np.ndarray:
     return out
 
 
-def _streams(
+def mavlink_streams(
     msgs: dict[str, _Messages], utc: dict[str, np.ndarray], report: ReadReport
 ) -> tuple[dict[str, pd.DataFrame], list[str]]:
     s: dict[str, pd.DataFrame] = {}
@@ -767,7 +781,7 @@ def _mode_names(
     return names
 
 
-def _events(hb: _Messages, utc: np.ndarray) -> pd.DataFrame:
+def heartbeat_events(hb: _Messages, utc: np.ndarray) -> pd.DataFrame:
     """Mode changes and arming changes from the vehicle's heartbeats (first state included)."""
     if not len(hb):
         return empty_events()
@@ -791,7 +805,7 @@ def _events(hb: _Messages, utc: np.ndarray) -> pd.DataFrame:
     )
 
 
-def _params(pv: _Messages) -> dict[str, float]:
+def param_values(pv: _Messages) -> dict[str, float]:
     names = [str(n).rstrip("\x00") for n in pv.fields["param_id"]]
     return dict(zip(names, pv.fields["param_value"].astype(float).tolist(), strict=True))
 
@@ -891,7 +905,7 @@ def tlog_streams(
     path = check_readable(path)
     report = ReadReport(path=path, format=FORMAT)
     raw = _read_messages(path, report)
-    msgs = _keep_vehicle(raw, _vehicle_id(raw), report)
+    msgs = keep_vehicle(raw, vehicle_id(raw), report)
     return _assemble(msgs, path, start_time, report)
 
 
@@ -900,9 +914,9 @@ def _assemble(
 ) -> UasStreams:
     if not any(len(m) for k, m in msgs.items() if k not in ("HEARTBEAT", "PARAM_VALUE")):
         raise DataError("the telemetry log holds no vehicle data message", path=path)
-    tl = _timeline(msgs, _boot_times(msgs))
-    fits, time_attrs = _clocks(msgs, tl, start_time, path, report)
-    all_utc = _apply(fits, tl.epoch, tl.boot_us)
+    tl = boot_timeline(msgs, boot_times(msgs))
+    fits, time_attrs = fit_clocks(msgs, tl, start_time, path, report)
+    all_utc = apply_clock_fits(fits, tl.epoch, tl.boot_us)
     if np.isnat(all_utc).any():
         report.drop(
             "message of a boot epoch with no UTC tie (after an autopilot reboot)",
@@ -916,7 +930,7 @@ def _assemble(
         utc[kind] = t
     for kind in msgs:
         utc.setdefault(kind, np.zeros(0, dtype="datetime64[ns]"))
-    streams, used = _streams(msgs, utc, report)
+    streams, used = mavlink_streams(msgs, utc, report)
     if "attitude" not in streams:
         report.notes.append("the log has no ATTITUDE message")
     report.notes.append("streams: " + ", ".join(used))
@@ -926,8 +940,8 @@ def _assemble(
         raw_files=[Path(path).name],
         source=_source(msgs),
         streams=streams,
-        params=_params(msgs["PARAM_VALUE"]),
-        events=_events(msgs["HEARTBEAT"], utc["HEARTBEAT"]),
+        params=param_values(msgs["PARAM_VALUE"]),
+        events=heartbeat_events(msgs["HEARTBEAT"], utc["HEARTBEAT"]),
         time_attrs=time_attrs,
         report=report,
         native=_native(msgs, utc),
