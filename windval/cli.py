@@ -745,6 +745,12 @@ def calibrate(
 )
 @click.option("--coupled", is_flag=True, help="Coupled output error instead of two steps.")
 @click.option(
+    "--allow-undetermined-drag",
+    is_flag=True,
+    help="Write a drag derivative the flights do not determine, marked as such (default: "
+    "stop and say what to fly).",
+)
+@click.option(
     "--segments",
     "segments",
     default=None,
@@ -769,6 +775,7 @@ def sysid(
     f_out: float,
     structure: str,
     coupled: bool,
+    allow_undetermined_drag: bool,
     segments: str | None,
     fmt: str | None,
     option: tuple[str, ...],
@@ -782,6 +789,7 @@ def sysid(
     from windval.api import open_dataset
     from windval.config.aircraft import load_aircraft, save_aircraft
     from windval.uas.sysid import SysidSettings, identify, merge_descriptors, write_report
+    from windval.uas.sysid.ascent import check_rates
 
     _output(output, (*logs, *validation, *([segments] if segments else [])))
     options = dict(_parse_option(o) for o in option)
@@ -791,7 +799,13 @@ def sysid(
             ds = open_dataset(path, format=fmt, **options)
             _report(ds)
             opened.append(ds)
-    settings = SysidSettings(f_in=f_in, f_out=f_out, structure=structure, two_step=not coupled)
+    settings = SysidSettings(
+        f_in=f_in,
+        f_out=f_out,
+        structure=structure,
+        two_step=not coupled,
+        undetermined_drag="mark" if allow_undetermined_drag else "error",
+    )
     chosen = tuple(a.strip() for a in axes.split(",")) if axes else None
     result = identify(
         flights,
@@ -806,6 +820,12 @@ def sysid(
     descriptor = result.aircraft
     if merge_into:
         descriptor = merge_descriptors([load_aircraft(merge_into), descriptor], name=name)
+        flags = check_rates(descriptor) if len(descriptor.rates) >= 3 else []
+        descriptor = descriptor.model_copy(
+            update={"history": [*descriptor.history, *(f"check: {f.reason}" for f in flags)]}
+        )
+        for f in flags:
+            _summary(f"FLAGGED {f.reason} (not replaced; see docs/sysid.md)")
     save_aircraft(descriptor, output)
     for axis, r in result.axes.items():
         _summary(f"{axis}: {len(r.segments)} manoeuvre(s), identified in {r.seconds:.1f} s")

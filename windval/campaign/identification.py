@@ -11,7 +11,12 @@ parameter tables: value and SE per rate; the validation RMSE; the tilt per m/s o
 At hover the four sub-models are identified; when the manoeuvres do not determine one of
 them (sysid names it), the task falls back to roll, pitch and plunge, then to roll and pitch
 (plunge and yaw then come from the base descriptor, and the summary says so). At a climb only
-roll and pitch are identified (the paper's assumption). The manoeuvres the campaign file gives
+roll and pitch are identified (the paper's assumption).  The merge checks the rates against
+each other (:func:`~windval.uas.sysid.ascent.check_rates`): a roll or pitch parameter that
+disagrees with the other rates' fit by more than three standard errors, or an axis whose
+velocity validation RMSE is more than twice the other rates' median, is replaced by the other
+rates' fit (:func:`~windval.uas.sysid.ascent.replace_flagged`); the descriptor's history, the
+parameter's note and the report's notes say so. The manoeuvres the campaign file gives
 (``identification.segments``) replace the detected ones of the flights they name.
 """
 
@@ -37,7 +42,7 @@ from windval.uas.sysid import (
     merge_descriptors,
     write_report,
 )
-from windval.uas.sysid.ascent import plot_ascent_rate_dependence
+from windval.uas.sysid.ascent import check_rates, plot_ascent_rate_dependence, replace_flagged
 from windval.uas.sysid.data import Manoeuvre
 
 __all__ = ["identification_jobs", "merge_job", "HOVER_FALLBACKS"]
@@ -262,6 +267,10 @@ def _merge(job: Job) -> tuple[list[str], dict[str, Any]]:
     infos = [json.loads(_summary_file(layout, r).read_text(encoding="utf-8")) for r in rates]
     descriptors = [load_aircraft(_rate_descriptor(layout, r)) for r in rates]
     merged = merge_descriptors(descriptors, name=descriptors[0].name)
+    # identification checks itself: a rate whose parameters disagree with the other rates'
+    # fit, or whose velocity validation is poor, takes the other rates' fit (and says so)
+    flags = check_rates(merged) if len(rates) >= 3 else []
+    merged, fallbacks = replace_flagged(merged, flags)
     path = save_aircraft(merged, layout.aircraft / "identified.yaml")
     outputs = [str(path)]
     figures = []
@@ -297,6 +306,8 @@ def _merge(job: Job) -> tuple[list[str], dict[str, Any]]:
         f"{i['rate']:g} m/s: not identified with {t}" for i in infos for t in i["not_identified"]
     ]
     notes += [f"{i['rate']:g} m/s: {n}" for i in infos for n in i["notes"]]
+    notes += [f"flagged: {f.reason}" for f in flags]
+    notes += [f"fallback: {n}" for n in fallbacks]
     part = {
         "key": job.key,
         "section": "identification",
@@ -314,6 +325,18 @@ def _merge(job: Job) -> tuple[list[str], dict[str, Any]]:
         "descriptor": "aircraft/identified.yaml",
         "rates": [float(r) for r in rates],
         "per_rate": infos,
+        "flags": [
+            {
+                "rate": f.rate,
+                "parameter": f.parameter,
+                "value": f.value,
+                "expected": f.expected,
+                "sigma": f.sigma,
+                "reason": f.reason,
+            }
+            for f in flags
+        ],
+        "fallbacks": fallbacks,
     }
     return outputs, info
 

@@ -428,3 +428,43 @@ def test_the_level_scatter_of_hover_flights_becomes_the_trims_standard_error(tru
     assert {"phi_trim", "theta_trim"} <= set(w["wind_error_source"].values.tolist())
     merged = merge_descriptors([res.aircraft.model_copy(update={"name": "x"})])
     assert merged.conventions.attitude_trim["phi"].se == trim["phi"].se
+
+
+def test_a_drag_derivative_the_flights_do_not_determine_stops_with_what_to_fly(
+    truth, tmp_path, capsys
+):
+    # the known model without drag (X_u = Y_v = 0: the wind does not enter at all): the drag
+    # derivatives are forced into the structure, found indistinguishable from zero (or of the
+    # wrong sign), and no wind model is written unless asked, marked
+    nodrag = truth.with_parameter(0.0, "X_u", 0.0).with_parameter(0.0, "Y_v", 0.0)
+    plan = identification_plan(("roll", "pitch"), duration=40.0, gap=8.0)
+    logs = [_log(nodrag, plan, 500 + k, tmp_path / f"nodrag{k}.bin") for k in range(2)]
+    with pytest.raises(DataError) as exc:
+        identify(logs, 0.0, axes=["roll", "pitch"])
+    msg = exc.value.message
+    assert "is not determined by these flights" in msg and "steady translation" in msg
+    assert msg.startswith(("roll: Y_v = ", "pitch: X_u = "))
+    out = tmp_path / "nodrag.yaml"
+    args = ["sysid", *map(str, logs), "--ascent-rate", "0", "--axes", "roll,pitch", "-o", str(out)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no wind model is written" in err and not out.exists()
+    marked = identify(logs, 0.0, axes=["roll", "pitch"],
+                      settings=SysidSettings(undetermined_drag="mark"))  # fmt: skip
+    for axis, eq, reg in (("roll", "v", "v"), ("pitch", "u", "u")):
+        assert reg in marked.axes[axis].structure[eq]  # forced in, never pruned
+    assert marked.aircraft.warning.startswith("Drag derivative(s) NOT DETERMINED")
+    entry = marked.aircraft.rate_entry(0.0).parameters
+    flagged = [n for n in ("X_u", "Y_v") if entry[n].note.startswith("NOT DETERMINED")]
+    assert flagged and all(any(u.startswith(n) for a in marked.axes.values()
+                               for u in a.undetermined) for n in flagged)  # fmt: skip
+
+
+def test_a_model_blind_to_the_wind_is_refused_in_plain_words(truth):
+    from windval.uas.sysid.identification import _require_detectable
+
+    _require_detectable(truth, 0.0)  # the known model senses the wind
+    blind = truth.with_parameter(0.0, "Y_v", 0.0)
+    msg = r"cannot sense the y wind \(its drag derivative Y_v is 0\)"
+    with pytest.raises(DataError, match=msg):
+        _require_detectable(blind, 0.0)

@@ -20,6 +20,10 @@ from windval.errors import ConfigError, DataError
 
 __all__ = [
     "RateTrend",
+    "RateFlag",
+    "check_rates",
+    "neighbour_fit",
+    "replace_flagged",
     "ascent_rate_dependence",
     "plot_ascent_rate_dependence",
     "merge_descriptors",
@@ -150,6 +154,249 @@ def ascent_rate_dependence(
     if not out:
         raise DataError("no parameter with a standard error to fit against the ascent rate")
     return out
+
+
+@dataclass(frozen=True)
+class RateFlag:
+    """A rate whose identified parameter or validation does not fit the other rates.
+
+    Attributes
+    ----------
+    rate : float
+        Ascent rate (m/s).
+    parameter : str
+        Parameter flagged, or the validation output (``rmse_u``, ``rmse_v``) when the
+        flight validation is poor.
+    value, standard_error : float
+        The rate's estimate (or RMSE) and its SE (NaN for an RMSE).
+    expected, expected_se : float
+        What the other rates' fit predicts at this rate (for an RMSE: the median of the
+        other rates' RMSE), and its SE.
+    sigma : float
+        ``|value - expected| / sqrt(SE^2 + expected_SE^2)`` (for an RMSE: the ratio to the
+        median).
+    reason : str
+        One line.
+    """
+
+    rate: float
+    parameter: str
+    value: float
+    standard_error: float
+    expected: float
+    expected_se: float
+    sigma: float
+    reason: str
+
+    @property
+    def axis(self) -> str:
+        """The sub-model the flag belongs to (``pitch`` or ``roll``)."""
+        pitch = self.parameter.startswith(("X_", "M_")) or self.parameter == "rmse_u"
+        return "pitch" if pitch else "roll"
+
+
+#: The parameters whose axis a poor velocity validation flags.
+AXIS_PARAMETERS = {
+    "pitch": ("X_theta", "X_u", "M_theta", "M_q", "M_delta"),
+    "roll": ("Y_phi", "Y_v", "L_phi", "L_p", "L_delta"),
+}
+
+
+def _rmse_points(source: Aircraft | Sequence[object], output: str) -> dict[float, float]:
+    out: dict[float, float] = {}
+    if isinstance(source, Aircraft):
+        for rate in source.ascent_rates:
+            q = source.rate_entry(rate).validation_rmse.get(output)
+            if q is not None:
+                out[float(rate)] = float(q.value)
+    else:
+        for res in source:
+            for axis in res.axes.values():  # type: ignore[attr-defined]
+                v = axis.validation_rmse.get(output)
+                if v is not None:
+                    out[float(res.ascent_rate)] = float(v)  # type: ignore[attr-defined]
+    return out
+
+
+def neighbour_fit(
+    rates: np.ndarray, values: np.ndarray, ses: np.ndarray, at: float
+) -> tuple[float, float]:
+    """Value and SE at ``at`` of a weighted straight line (a weighted mean with fewer than
+    three points) through the points, its SE inflated by the scatter about it (reduced
+    chi-square, when above 1)."""
+    w = 1.0 / ses**2
+    if rates.size >= 3 and np.ptp(rates) > 0:
+        coef, cov = np.polyfit(rates, values, 1, w=1.0 / ses, cov="unscaled")
+        pred = float(np.polyval(coef, at))
+        var = float(at**2 * cov[0, 0] + 2 * at * cov[0, 1] + cov[1, 1])
+        chi2 = float(np.sum(w * (values - np.polyval(coef, rates)) ** 2) / (rates.size - 2))
+    else:
+        pred = float(np.sum(w * values) / np.sum(w))
+        var = float(1.0 / np.sum(w))
+        chi2 = float(np.sum(w * (values - pred) ** 2) / (rates.size - 1)) if rates.size > 1 else 1
+    return pred, float(np.sqrt(var * max(1.0, chi2)))
+
+
+def check_rates(
+    source: Aircraft | Sequence[object],
+    parameters: Sequence[str] = TREND_PARAMETERS,
+    *,
+    threshold: float = 3.0,
+    rmse_ratio: float = 2.0,
+) -> list[RateFlag]:
+    """Flag rates whose parameters disagree with the other rates' fit, or whose validation
+    is poor.
+
+    For each rate and parameter the *other* rates are fitted against the ascent rate
+    (:func:`neighbour_fit`: a weighted line, its SE inflated by the scatter about it) and
+    the rate is flagged when its estimate differs from the prediction by more than
+    ``threshold`` combined standard errors.  A rate whose velocity validation RMSE (``u``
+    for pitch, ``v`` for roll) exceeds ``rmse_ratio`` times the median of the other rates'
+    is flagged too.  Needs three rates at least (two others to compare with).
+
+    Parameters
+    ----------
+    source : Aircraft or sequence of SysidResult
+        A multi-rate descriptor or single-rate identification results.
+    parameters : sequence of str
+    threshold : float, default 3
+        Combined standard errors (3: with the ten parameters at five rates a 2-SE rule
+        would flag two or three honest estimates by chance).
+    rmse_ratio : float, default 2
+
+    Returns
+    -------
+    list of RateFlag
+        In the order of rates, then parameters.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as Ns
+    >>> def run(rate, xu):
+    ...     p = Ns(value=xu, standard_error=0.005, spread=(xu, xu))
+    ...     ax = Ns(parameters={"X_u": p}, validation_rmse={"u": 0.05})
+    ...     return Ns(ascent_rate=rate, axes={"pitch": ax})
+    >>> runs = [run(r, v) for r, v in [(0, -.16), (.5, -.17), (1, -.17), (1.5, -.13), (2, -.18)]]
+    >>> [(f.rate, f.parameter) for f in check_rates(runs, ["X_u"])]
+    [(1.5, 'X_u')]
+    """
+    flags: list[RateFlag] = []
+    for name in parameters:
+        pts = _points(source, name)
+        if pts is None or pts[0].size < 3:
+            continue
+        rates, values, ses = pts[0], pts[1], pts[2]
+        for i, rate in enumerate(rates):
+            others = np.arange(rates.size) != i
+            pred, pred_se = neighbour_fit(rates[others], values[others], ses[others], rate)
+            sigma = abs(values[i] - pred) / float(np.hypot(ses[i], pred_se))
+            if sigma > threshold:
+                flags.append(
+                    RateFlag(
+                        float(rate),
+                        name,
+                        float(values[i]),
+                        float(ses[i]),
+                        pred,
+                        pred_se,
+                        float(sigma),
+                        f"{rate:g} m/s: {name} = {values[i]:.4g} ± {ses[i]:.2g} disagrees with "
+                        f"the other rates' fit {pred:.4g} ± {pred_se:.2g} ({sigma:.1f} SE)",
+                    )
+                )
+    for output in ("u", "v"):
+        pts = _rmse_points(source, output)
+        if len(pts) < 3:
+            continue
+        for rate, v in pts.items():
+            med = float(np.median([x for r, x in pts.items() if r != rate]))
+            if med > 0 and v > rmse_ratio * med:
+                flags.append(
+                    RateFlag(
+                        rate,
+                        f"rmse_{output}",
+                        v,
+                        float("nan"),
+                        med,
+                        float("nan"),
+                        v / med,
+                        f"{rate:g} m/s: validation RMSE of {output} {v:.3g} m/s is "
+                        f"{v / med:.1f} times the other rates' median {med:.3g} m/s",
+                    )
+                )
+    flags.sort(key=lambda f: f.rate)
+    return flags
+
+
+def replace_flagged(aircraft: Aircraft, flags: Sequence[RateFlag]) -> tuple[Aircraft, list[str]]:
+    """A multi-rate descriptor with every flagged parameter replaced by the other rates' fit.
+
+    A flagged parameter takes the value and SE of :func:`neighbour_fit` over the rates where
+    it is not flagged; a poor velocity validation replaces all the parameters of that
+    axis (:data:`AXIS_PARAMETERS`).  Each replacement is noted in the parameter's note and
+    in the returned notes (which the caller adds to the history).
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+        Multi-rate descriptor.
+    flags : sequence of RateFlag
+        From :func:`check_rates` on ``aircraft``.
+
+    Returns
+    -------
+    Aircraft, list of str
+    """
+    bad: dict[float, set[str]] = {}
+    for f in flags:
+        names = AXIS_PARAMETERS[f.axis] if f.parameter.startswith("rmse_") else (f.parameter,)
+        bad.setdefault(round(f.rate, 6), set()).update(names)
+    notes: list[str] = []
+    entries = list(aircraft.rates)
+    for i, rate in enumerate(aircraft.ascent_rates):
+        names = bad.get(round(rate, 6), set())
+        if not names:
+            continue
+        params = dict(entries[i].parameters)
+        for name in sorted(names):
+            q = params.get(name)
+            if q is None:
+                continue
+            good = [
+                (r, aircraft.rate_entry(r).parameters[name])
+                for r in aircraft.ascent_rates
+                if round(r, 6) != round(rate, 6)
+                and name not in bad.get(round(r, 6), set())
+                and name in aircraft.rate_entry(r).parameters
+                and aircraft.rate_entry(r).parameters[name].se
+            ]
+            if len(good) < 2:
+                notes.append(
+                    f"{rate:g} m/s: {name} flagged but kept (fewer than two unflagged rates)"
+                )
+                continue
+            pred, pred_se = neighbour_fit(
+                np.array([r for r, _ in good]),
+                np.array([p.value for _, p in good]),
+                np.array([p.se for _, p in good]),
+                rate,
+            )
+            params[name] = q.model_copy(
+                update={
+                    "value": pred,
+                    "se": pred_se,
+                    "note": f"FLAGGED: identified {q.value:.4g} ± {q.se:.2g}; replaced by the "
+                    f"fit over the rates {', '.join(f'{r:g}' for r, _ in good)} m/s",
+                }
+            )
+            notes.append(
+                f"{rate:g} m/s: {name} {q.value:.4g} ± {q.se:.2g} replaced by the fit over "
+                f"the rates {', '.join(f'{r:g}' for r, _ in good)} m/s: {pred:.4g} ± {pred_se:.2g}"
+            )
+        entries[i] = entries[i].model_copy(update={"parameters": params})
+    history = [*aircraft.history, *(f"check: {f.reason}" for f in flags)]
+    history += [f"fallback: {n}" for n in notes]
+    return aircraft.model_copy(update={"rates": entries, "history": history}), notes
 
 
 def plot_ascent_rate_dependence(trends: Sequence[RateTrend]) -> Figure:

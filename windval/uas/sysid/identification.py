@@ -51,8 +51,9 @@ from windval.config.aircraft import (
     Source,
     load_aircraft,
 )
-from windval.errors import DataError, ModelError
+from windval.errors import ConfigError, DataError, ModelError
 from windval.uas.kalman import one_blas_thread
+from windval.uas.models import augmented_model, linear_model, observability
 from windval.uas.sysid.data import (
     INPUT_SOURCES,
     FlightSignals,
@@ -155,6 +156,12 @@ class SysidSettings:
     tilt_per_wind_bounds : tuple of float
         Physically plausible steady tilt per m/s of wind (degrees): about 1 for a small
         multirotor (rotor drag; research notes section 6).
+    undetermined_drag : {"error", "mark"}
+        What to do when the manoeuvres do not determine a drag derivative (``X_u``,
+        ``Y_v``: within ``sqrt(f_out)`` standard errors of zero, or positive): stop with
+        the reason and the manoeuvre to fly (default), or write the descriptor with the
+        derivative marked as not determined (its note, the descriptor's ``warning`` and
+        history).  A model whose wind-augmented system is not detectable is never written.
     """
 
     f_in: float = 4.0
@@ -174,6 +181,7 @@ class SysidSettings:
     min_duration: float = 20.0
     ascent_rate_tolerance: float = 0.3
     tilt_per_wind_bounds: tuple[float, float] = (0.3, 4.0)
+    undetermined_drag: str = "error"
 
 
 @dataclass(frozen=True)
@@ -245,6 +253,10 @@ class AxisResult:
     ground_speed : float
         99th percentile of the horizontal ground speed in the manoeuvres (m/s; NaN if the
         sub-model has no horizontal velocity).
+    undetermined : list of str
+        Drag derivatives the manoeuvres do not determine (with
+        ``SysidSettings.undetermined_drag = "mark"``; otherwise that is an error), each with
+        its estimate and the reason.
     """
 
     axis: str
@@ -262,6 +274,7 @@ class AxisResult:
     segments: list[str] = field(default_factory=list)
     seconds: float = 0.0
     ground_speed: float = float("nan")
+    undetermined: list[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -474,6 +487,91 @@ def _validate(
     return rmse, traces
 
 
+#: Sign of each physically required term of a velocity equation, in the model's convention
+#: (heading frame, ``X_theta`` about -g, ``Y_phi`` about +g; drag opposes the motion).
+_REQUIRED_SIGN = {"X_theta": -1.0, "Y_phi": 1.0, "X_u": -1.0, "Y_v": -1.0}
+#: The drag derivatives through which the wind enters the estimator's model.
+DRAG_TERMS = ("X_u", "Y_v")
+
+
+def required_terms(spec: AxisSpec) -> dict[str, tuple[str, ...]]:
+    """The regressors physics requires in each equation of a sub-model.
+
+    The command of the attitude-rate equation (of the plunge's only equation), and in the
+    horizontal velocity equation the attitude (thrust-vector tilting, ``X_theta`` about
+    -g, ``Y_phi`` about +g) and the velocity itself (the drag derivative ``X_u`` / ``Y_v``
+    through which the wind enters).  These are forced into the stepwise regression and
+    never pruned by output error.
+
+    Parameters
+    ----------
+    spec : AxisSpec
+
+    Returns
+    -------
+    dict of str to tuple of str
+        Equation state -> forced regressors.
+
+    Examples
+    --------
+    >>> from windval.uas.sysid.submodels import AXES
+    >>> required_terms(AXES["pitch"])
+    {'q': ('d_pitch',), 'u': ('theta', 'u')}
+    >>> required_terms(AXES["plunge"])
+    {'w': ('d_plunge',)}
+    """
+    out = {spec.equations[0]: (spec.input,)}
+    if spec.velocity in ("u", "v") and spec.attitude:
+        out[spec.velocity] = (spec.attitude[0], spec.velocity)
+    return out
+
+
+def _check_required(
+    spec: AxisSpec,
+    params: Mapping[str, ParameterEstimate],
+    settings: SysidSettings,
+    leave_out: str,
+) -> list[str]:
+    """Stop (or, for a drag derivative with ``undetermined_drag="mark"``, list) the
+    physically required velocity-equation terms the manoeuvres do not determine."""
+    limit = float(np.sqrt(settings.f_out))
+    marked = []
+    for name, sign in _REQUIRED_SIGN.items():
+        p = params.get(name)
+        if p is None:
+            continue
+        t = abs(p.value) / p.standard_error if p.standard_error > 0 else np.inf
+        why = []
+        if np.sign(p.value) != sign:
+            why.append(f"its sign is wrong (physics needs {'+' if sign > 0 else '-'})")
+        if t < limit:
+            why.append(f"it lies within {limit:.3g} standard errors of zero")
+        if not why:
+            continue
+        what = (
+            f"{spec.name}: {name} = {p.value:.3g} ± {p.standard_error:.2g} "
+            f"(per flight {', '.join(f'{v:.3g}' for v in p.per_flight)}) is not determined by "
+            f"these flights: {' and '.join(why)}"
+        )
+        if name not in DRAG_TERMS:
+            raise DataError(
+                f"{what}; the attitude-to-acceleration term must be about "
+                f"{'+' if sign > 0 else '-'}g: check the attitude and velocity signals and "
+                f"excite the {spec.name} axis more ({_stick(spec)} sweeps), or {leave_out}"
+            )
+        if settings.undetermined_drag != "mark":
+            vel = spec.velocity
+            raise DataError(
+                f"{what}; the wind enters the estimator's model through {name}, so no wind "
+                f"model is written: fly a few seconds of steady translation along {vel} "
+                f"(hold {spec.name} lean of 3-5 deg for 5-10 s, several times) or the "
+                f"{spec.name} sweeps in some steady wind, then identify again (or write it "
+                "marked as not determined with --allow-undetermined-drag)"
+            )
+        marked.append(f"{name} = {p.value:.3g} ± {p.standard_error:.2g} ({' and '.join(why)})")
+    return marked
+
+
 def _identify_axis(
     spec: AxisSpec,
     est: Sequence[FlightSignals],
@@ -488,6 +586,10 @@ def _identify_axis(
     # left out by the stepwise regression nor pruned by output error
     cmd_eq = spec.equations[0]
     cmd_name = parameter_name(spec, cmd_eq, spec.input)
+    # the terms physics requires (command, gravity, drag): forced into the stepwise
+    # regression and never pruned
+    required = required_terms(spec)
+    kept = {parameter_name(spec, e, r) for e, regs in required.items() for r in regs}
     others = [a for a in AXIS_NAMES if a in requested and a != spec.name]
     leave_out = (
         f"leave {spec.name} out with --axes {','.join(others)}"
@@ -526,8 +628,15 @@ def _identify_axis(
     found: dict[str, tuple[str, ...]] = {}
     for eq in spec.equations:
         regs = [r for r in cands[eq] if all(r in s.signals for s in all_segs)]
-        force = (spec.input,) if eq == cmd_eq else ()
-        if force and spec.input not in regs:
+        force = required.get(eq, ())
+        absent = [r for r in force if r != spec.input and r not in regs]
+        if absent:
+            raise DataError(
+                f"{spec.name}: the signal(s) {', '.join(absent)} of the physically required "
+                f"term(s) {', '.join(parameter_name(spec, eq, r) for r in absent)} are missing "
+                "in the manoeuvres"
+            )
+        if eq == cmd_eq and spec.input not in regs:
             lacking = [f.label for f in est if spec.input not in f.signals]
             raise DataError(
                 f"{spec.name}: the command {spec.input} "
@@ -591,6 +700,7 @@ def _identify_axis(
             (abs(p.value) / p.standard_error, n)
             for n, p in params.items()
             if not n.startswith("tau_")
+            and (n == cmd_name or n not in kept)
             and abs(p.value) < np.sqrt(settings.f_out) * p.standard_error
         ]
         if not weak:
@@ -629,6 +739,7 @@ def _identify_axis(
             )
         structure[eq] = tuple(r for r in structure[eq] if r != reg)
         pruned.append(f"{drop} = {params[drop].value:.3g} ± {params[drop].standard_error:.2g}")
+    undetermined = _check_required(spec, params, settings, leave_out)
     # -- validation -------------------------------------------------------------------
     values = {k: p.value for k, p in params.items()}
     rmse: dict[str, list] = {}
@@ -681,6 +792,7 @@ def _identify_axis(
         segments=labels,
         seconds=_time.perf_counter() - t0,
         ground_speed=_ground_speed(all_segs),
+        undetermined=undetermined,
     )
 
 
@@ -833,6 +945,10 @@ def identify(
         raise ModelError(
             f"equation_error must be 'frequency' or 'time', not {settings.equation_error!r}"
         )
+    if settings.undetermined_drag not in ("error", "mark"):
+        raise ModelError(
+            f"undetermined_drag must be 'error' or 'mark', not {settings.undetermined_drag!r}"
+        )
     if not flights:
         raise DataError("no flight to identify from")
     source = "the manoeuvres given"
@@ -894,6 +1010,7 @@ def identify(
                 + " (the paper's structure differs)"
             )
     aircraft, notes = _descriptor(base_ac, results, tilt, est, ascent_rate, name, settings, notes)
+    _require_detectable(aircraft, ascent_rate)
     return SysidResult(
         ascent_rate=float(ascent_rate),
         axes=results,
@@ -909,6 +1026,36 @@ def identify(
 #: Outputs of the paper's validation table per sub-model.
 _PAPER_RMSE = {"pitch": ("u", "q"), "roll": ("v", "p"), "plunge": ("w",), "yaw": ("r",)}
 _SHARED_AXES = ("plunge", "yaw")
+
+
+def _require_detectable(aircraft: Aircraft, ascent_rate: float) -> None:
+    """Stop, in plain words, unless the estimator can observe the horizontal wind with the
+    descriptor's model at ``ascent_rate`` (reduced wind-augmented model, its outputs)."""
+    try:
+        model = linear_model(aircraft, ascent_rate)
+    except (ConfigError, ModelError) as exc:
+        raise ModelError(f"the identified model cannot be assembled: {exc.message}") from None
+    report = observability(augmented_model(model, "reduced"))
+    blind = [ax for ax in ("x", "y") if not report.wind_observable[ax]]
+    if blind:
+        drag = {"x": "X_u", "y": "Y_v"}
+        raise DataError(
+            "the identified model cannot sense the "
+            + " and ".join(
+                f"{ax} wind (its drag derivative {drag[ax]} is {model.parameters[drag[ax]]:.3g})"
+                for ax in blind
+            )
+            + ": no wind model is written; fly steady translations or the sweeps in some "
+            "steady wind so that the drag derivatives are determined"
+        )
+    if not report.detectable:
+        raise DataError(
+            "the identified model is not usable for wind estimation: the states "
+            f"{', '.join(report.unobservable_states)} can neither be observed from the "
+            "measured attitude, rates and velocity nor do they settle by themselves, so no "
+            "Kalman filter can track them; no wind model is written (check the identified "
+            "structure in the report)"
+        )
 
 
 def _quantity(p: ParameterEstimate) -> Quantity:
@@ -1007,6 +1154,11 @@ def _descriptor(
                 unrepresentable.append(f"{pname} = {p.value:.4g} ± {p.standard_error:.2g}")
                 continue
             target[pname] = _quantity(p)
+            if any(u.startswith(f"{pname} =") for u in r.undetermined):
+                q = target[pname]
+                target[pname] = q.model_copy(
+                    update={"note": f"NOT DETERMINED by the identification flights; {q.note}"}
+                )
         for o, v in r.validation_rmse.items():
             if o in _PAPER_RMSE[axis]:
                 units = "m s-1" if o in ("u", "v", "w") else "rad s-1"
@@ -1077,7 +1229,13 @@ def _descriptor(
         ),
     )
     implausible = [c for c in tilt.values() if not c.plausible]
+    undetermined = [u for r in results.values() for u in r.undetermined]
     warning = None
+    if undetermined:
+        notes.append(
+            "drag derivative(s) not determined by the identification flights, written as "
+            "asked (--allow-undetermined-drag): " + "; ".join(undetermined)
+        )
     if implausible:
         warning = (
             "Physical plausibility: "
@@ -1087,6 +1245,13 @@ def _descriptor(
             + f" is outside {settings.tilt_per_wind_bounds[0]:g}-"
             f"{settings.tilt_per_wind_bounds[1]:g} deg per m/s. Calibrate against a reference "
             "anemometer before trusting absolute wind speeds."
+        )
+    if undetermined:
+        warning = (
+            "Drag derivative(s) NOT DETERMINED by the identification flights: "
+            + "; ".join(undetermined)
+            + ". The wind scale of this model is a guess; identify again with steady "
+            "translations or sweeps in some wind." + (f" {warning}" if warning else "")
         )
     conventions = base.conventions
     if hover:

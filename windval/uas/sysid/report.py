@@ -20,7 +20,11 @@ from matplotlib.figure import Figure
 
 from windval.errors import ConfigError
 from windval.io.atomic import write_bytes
-from windval.uas.sysid.ascent import ascent_rate_dependence, plot_ascent_rate_dependence
+from windval.uas.sysid.ascent import (
+    ascent_rate_dependence,
+    check_rates,
+    plot_ascent_rate_dependence,
+)
 from windval.uas.sysid.identification import AxisResult, SysidResult
 
 __all__ = ["report_markdown", "plot_validation", "write_report", "parameter_table"]
@@ -223,5 +227,12 @@ def write_report(
                 f"{'yes' if t.trend_significant else 'no'} |"
             )
         text += "\n".join(lines) + "\n\n![parameters](parameters_vs_ascent_rate.png)"
+        flags = check_rates(runs)
+        text += "\n\n## Checks across rates\n\n" + (
+            "\n".join(f"* FLAGGED {f.reason}" for f in flags)
+            if flags
+            else "Every rate's parameters agree with the other rates' fit within 3 SE and no "
+            "velocity validation RMSE exceeds twice the other rates' median."
+        )
     written.insert(0, write_bytes(folder / "report.md", text.encode("utf-8")))
     return written
