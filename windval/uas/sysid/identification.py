@@ -1010,7 +1010,11 @@ def identify(
                 + " (the paper's structure differs)"
             )
     aircraft, notes = _descriptor(base_ac, results, tilt, est, ascent_rate, name, settings, notes)
-    _require_detectable(aircraft, ascent_rate)
+    _require_detectable(
+        aircraft,
+        ascent_rate,
+        [ax for ax, axis in (("x", "pitch"), ("y", "roll")) if axis in results],
+    )
     return SysidResult(
         ascent_rate=float(ascent_rate),
         axes=results,
@@ -1028,15 +1032,23 @@ _PAPER_RMSE = {"pitch": ("u", "q"), "roll": ("v", "p"), "plunge": ("w",), "yaw":
 _SHARED_AXES = ("plunge", "yaw")
 
 
-def _require_detectable(aircraft: Aircraft, ascent_rate: float) -> None:
+def _require_detectable(
+    aircraft: Aircraft, ascent_rate: float, axes: Sequence[str] = ("x", "y")
+) -> None:
     """Stop, in plain words, unless the estimator can observe the horizontal wind with the
-    descriptor's model at ``ascent_rate`` (reduced wind-augmented model, its outputs)."""
+    descriptor's model at ``ascent_rate`` (reduced wind-augmented model, its outputs).
+
+    Only the wind ``axes`` whose sub-model was identified are checked (a roll-only
+    descriptor has no pitch model yet; it is checked for the y wind), and detectability
+    only when both are."""
+    if not axes:
+        return
     try:
         model = linear_model(aircraft, ascent_rate)
     except (ConfigError, ModelError) as exc:
         raise ModelError(f"the identified model cannot be assembled: {exc.message}") from None
     report = observability(augmented_model(model, "reduced"))
-    blind = [ax for ax in ("x", "y") if not report.wind_observable[ax]]
+    blind = [ax for ax in axes if not report.wind_observable[ax]]
     if blind:
         drag = {"x": "X_u", "y": "Y_v"}
         raise DataError(
@@ -1048,7 +1060,7 @@ def _require_detectable(aircraft: Aircraft, ascent_rate: float) -> None:
             + ": no wind model is written; fly steady translations or the sweeps in some "
             "steady wind so that the drag derivatives are determined"
         )
-    if not report.detectable:
+    if not report.detectable and len(axes) == 2:
         raise DataError(
             "the identified model is not usable for wind estimation: the states "
             f"{', '.join(report.unobservable_states)} can neither be observed from the "
