@@ -156,6 +156,12 @@ class SysidSettings:
     tilt_per_wind_bounds : tuple of float
         Physically plausible steady tilt per m/s of wind (degrees): about 1 for a small
         multirotor (rotor drag; research notes section 6).
+    combine : {"weighted", "mean"}
+        How the per-flight estimates are combined: inverse-variance weighted by each
+        flight's colour-corrected Cramer-Rao bound (default), or the paper's plain mean.
+        A short manoeuvre that determines a drag derivative poorly then counts less (on the
+        twin a 45-s pitch sweep gave X_u = -0.113 ± 0.027 beside -0.163 ± 0.009 and
+        -0.159 ± 0.015; docs/sysid.md section 3).
     undetermined_drag : {"error", "mark"}
         What to do when the manoeuvres do not determine a drag derivative (``X_u``,
         ``Y_v``: within ``sqrt(f_out)`` standard errors of zero, or positive): stop with
@@ -182,6 +188,7 @@ class SysidSettings:
     ascent_rate_tolerance: float = 0.3
     tilt_per_wind_bounds: tuple[float, float] = (0.3, 4.0)
     undetermined_drag: str = "error"
+    combine: str = "weighted"
 
 
 @dataclass(frozen=True)
@@ -427,6 +434,7 @@ def _fit_flight(
 
 def _combine(
     fits: Sequence[Sequence[OutputErrorResult]],
+    weighted: bool = True,
 ) -> tuple[dict[str, ParameterEstimate], tuple[tuple[str, ...], np.ndarray]]:
     names: list[str] = []
     for f in fits[0]:
@@ -446,11 +454,21 @@ def _combine(
     for name in names:
         vals = [next(f.values[name] for f in fl if name in f.values) for fl in fits]
         ses = [next(f.standard_errors[name] for f in fl if name in f.values) for fl in fits]
-        cr = float(np.sqrt(np.sum(np.square(ses))) / n)
-        scatter = float(np.std(vals, ddof=1) / np.sqrt(n)) if n > 1 else None
+        v, e = np.asarray(vals, float), np.asarray(ses, float)
+        if weighted and n > 1 and np.all(np.isfinite(e)) and np.all(e > 0):
+            # inverse-variance weights: a flight whose manoeuvres determine the parameter
+            # poorly (its own colour-corrected Cramer-Rao bound) counts less
+            w = 1.0 / e**2
+            value = float(np.sum(w * v) / np.sum(w))
+            cr = float(1.0 / np.sqrt(np.sum(w)))
+            scatter = float(np.sqrt(np.sum(w * (v - value) ** 2) / ((n - 1) * np.sum(w))))
+        else:
+            value = float(np.mean(v))
+            cr = float(np.sqrt(np.sum(np.square(e))) / n)
+            scatter = float(np.std(v, ddof=1) / np.sqrt(n)) if n > 1 else None
         out[name] = ParameterEstimate(
             name=name,
-            value=float(np.mean(vals)),
+            value=value,
             standard_error=max(cr, scatter or 0.0),
             cramer_rao=cr,
             scatter=scatter,
@@ -691,7 +709,7 @@ def _identify_axis(
     while True:
         models = _submodels(spec, structure, settings)
         fits = [_fit_flight(spec, models, segs, initial, settings) for segs in per_flight]
-        params, corr = _combine(fits)
+        params, corr = _combine(fits, settings.combine == "weighted")
         if not settings.prune:
             break
         # output-error backward elimination: a term whose combined estimate is within
@@ -945,6 +963,8 @@ def identify(
         raise ModelError(
             f"equation_error must be 'frequency' or 'time', not {settings.equation_error!r}"
         )
+    if settings.combine not in ("weighted", "mean"):
+        raise ModelError(f"combine must be 'weighted' or 'mean', not {settings.combine!r}")
     if settings.undetermined_drag not in ("error", "mark"):
         raise ModelError(
             f"undetermined_drag must be 'error' or 'mark', not {settings.undetermined_drag!r}"
