@@ -51,8 +51,9 @@ from windval.config.aircraft import (
     load_aircraft,
 )
 from windval.contract.attrs import now_utc
-from windval.errors import DataError, ModelError
+from windval.errors import ConfigError, DataError, ModelError
 from windval.uas.kalman import one_blas_thread
+from windval.uas.models import augmented_model, linear_model, observability
 from windval.uas.sysid.data import (
     INPUT_SOURCES,
     FlightSignals,
@@ -155,6 +156,18 @@ class SysidSettings:
     tilt_per_wind_bounds : tuple of float
         Physically plausible steady tilt per m/s of wind (degrees): about 1 for a small
         multirotor (rotor drag; research notes section 6).
+    combine : {"weighted", "mean"}
+        How the per-flight estimates are combined: inverse-variance weighted by each
+        flight's colour-corrected Cramer-Rao bound (default), or the paper's plain mean.
+        A short manoeuvre that determines a drag derivative poorly then counts less (on the
+        twin a 45-s pitch sweep gave X_u = -0.113 ± 0.027 beside -0.163 ± 0.009 and
+        -0.159 ± 0.015; docs/sysid.md section 3).
+    undetermined_drag : {"error", "mark"}
+        What to do when the manoeuvres do not determine a drag derivative (``X_u``,
+        ``Y_v``: within ``sqrt(f_out)`` standard errors of zero, or positive): stop with
+        the reason and the manoeuvre to fly (default), or write the descriptor with the
+        derivative marked as not determined (its note, the descriptor's ``warning`` and
+        history).  A model whose wind-augmented system is not detectable is never written.
     """
 
     f_in: float = 4.0
@@ -174,6 +187,8 @@ class SysidSettings:
     min_duration: float = 20.0
     ascent_rate_tolerance: float = 0.3
     tilt_per_wind_bounds: tuple[float, float] = (0.3, 4.0)
+    undetermined_drag: str = "error"
+    combine: str = "weighted"
 
 
 @dataclass(frozen=True)
@@ -245,6 +260,10 @@ class AxisResult:
     ground_speed : float
         99th percentile of the horizontal ground speed in the manoeuvres (m/s; NaN if the
         sub-model has no horizontal velocity).
+    undetermined : list of str
+        Drag derivatives the manoeuvres do not determine (with
+        ``SysidSettings.undetermined_drag = "mark"``; otherwise that is an error), each with
+        its estimate and the reason.
     """
 
     axis: str
@@ -262,6 +281,7 @@ class AxisResult:
     segments: list[str] = field(default_factory=list)
     seconds: float = 0.0
     ground_speed: float = float("nan")
+    undetermined: list[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -416,6 +436,7 @@ def _fit_flight(
 
 def _combine(
     fits: Sequence[Sequence[OutputErrorResult]],
+    weighted: bool = True,
 ) -> tuple[dict[str, ParameterEstimate], tuple[tuple[str, ...], np.ndarray]]:
     names: list[str] = []
     for f in fits[0]:
@@ -435,11 +456,21 @@ def _combine(
     for name in names:
         vals = [next(f.values[name] for f in fl if name in f.values) for fl in fits]
         ses = [next(f.standard_errors[name] for f in fl if name in f.values) for fl in fits]
-        cr = float(np.sqrt(np.sum(np.square(ses))) / n)
-        scatter = float(np.std(vals, ddof=1) / np.sqrt(n)) if n > 1 else None
+        v, e = np.asarray(vals, float), np.asarray(ses, float)
+        if weighted and n > 1 and np.all(np.isfinite(e)) and np.all(e > 0):
+            # inverse-variance weights: a flight whose manoeuvres determine the parameter
+            # poorly (its own colour-corrected Cramer-Rao bound) counts less
+            w = 1.0 / e**2
+            value = float(np.sum(w * v) / np.sum(w))
+            cr = float(1.0 / np.sqrt(np.sum(w)))
+            scatter = float(np.sqrt(np.sum(w * (v - value) ** 2) / ((n - 1) * np.sum(w))))
+        else:
+            value = float(np.mean(v))
+            cr = float(np.sqrt(np.sum(np.square(e))) / n)
+            scatter = float(np.std(v, ddof=1) / np.sqrt(n)) if n > 1 else None
         out[name] = ParameterEstimate(
             name=name,
-            value=float(np.mean(vals)),
+            value=value,
             standard_error=max(cr, scatter or 0.0),
             cramer_rao=cr,
             scatter=scatter,
@@ -476,6 +507,91 @@ def _validate(
     return rmse, traces
 
 
+#: Sign of each physically required term of a velocity equation, in the model's convention
+#: (heading frame, ``X_theta`` about -g, ``Y_phi`` about +g; drag opposes the motion).
+_REQUIRED_SIGN = {"X_theta": -1.0, "Y_phi": 1.0, "X_u": -1.0, "Y_v": -1.0}
+#: The drag derivatives through which the wind enters the estimator's model.
+DRAG_TERMS = ("X_u", "Y_v")
+
+
+def required_terms(spec: AxisSpec) -> dict[str, tuple[str, ...]]:
+    """The regressors physics requires in each equation of a sub-model.
+
+    The command of the attitude-rate equation (of the plunge's only equation), and in the
+    horizontal velocity equation the attitude (thrust-vector tilting, ``X_theta`` about
+    -g, ``Y_phi`` about +g) and the velocity itself (the drag derivative ``X_u`` / ``Y_v``
+    through which the wind enters).  These are forced into the stepwise regression and
+    never pruned by output error.
+
+    Parameters
+    ----------
+    spec : AxisSpec
+
+    Returns
+    -------
+    dict of str to tuple of str
+        Equation state -> forced regressors.
+
+    Examples
+    --------
+    >>> from windval.uas.sysid.submodels import AXES
+    >>> required_terms(AXES["pitch"])
+    {'q': ('d_pitch',), 'u': ('theta', 'u')}
+    >>> required_terms(AXES["plunge"])
+    {'w': ('d_plunge',)}
+    """
+    out = {spec.equations[0]: (spec.input,)}
+    if spec.velocity in ("u", "v") and spec.attitude:
+        out[spec.velocity] = (spec.attitude[0], spec.velocity)
+    return out
+
+
+def _check_required(
+    spec: AxisSpec,
+    params: Mapping[str, ParameterEstimate],
+    settings: SysidSettings,
+    leave_out: str,
+) -> list[str]:
+    """Stop (or, for a drag derivative with ``undetermined_drag="mark"``, list) the
+    physically required velocity-equation terms the manoeuvres do not determine."""
+    limit = float(np.sqrt(settings.f_out))
+    marked = []
+    for name, sign in _REQUIRED_SIGN.items():
+        p = params.get(name)
+        if p is None:
+            continue
+        t = abs(p.value) / p.standard_error if p.standard_error > 0 else np.inf
+        why = []
+        if np.sign(p.value) != sign:
+            why.append(f"its sign is wrong (physics needs {'+' if sign > 0 else '-'})")
+        if t < limit:
+            why.append(f"it lies within {limit:.3g} standard errors of zero")
+        if not why:
+            continue
+        what = (
+            f"{spec.name}: {name} = {p.value:.3g} ± {p.standard_error:.2g} "
+            f"(per flight {', '.join(f'{v:.3g}' for v in p.per_flight)}) is not determined by "
+            f"these flights: {' and '.join(why)}"
+        )
+        if name not in DRAG_TERMS:
+            raise DataError(
+                f"{what}; the attitude-to-acceleration term must be about "
+                f"{'+' if sign > 0 else '-'}g: check the attitude and velocity signals and "
+                f"excite the {spec.name} axis more ({_stick(spec)} sweeps), or {leave_out}"
+            )
+        if settings.undetermined_drag != "mark":
+            vel = spec.velocity
+            raise DataError(
+                f"{what}; the wind enters the estimator's model through {name}, so no wind "
+                f"model is written: fly a few seconds of steady translation along {vel} "
+                f"(hold {spec.name} lean of 3-5 deg for 5-10 s, several times) or the "
+                f"{spec.name} sweeps in some steady wind, then identify again (or write it "
+                "marked as not determined with --allow-undetermined-drag)"
+            )
+        marked.append(f"{name} = {p.value:.3g} ± {p.standard_error:.2g} ({' and '.join(why)})")
+    return marked
+
+
 def _identify_axis(
     spec: AxisSpec,
     est: Sequence[FlightSignals],
@@ -490,6 +606,10 @@ def _identify_axis(
     # left out by the stepwise regression nor pruned by output error
     cmd_eq = spec.equations[0]
     cmd_name = parameter_name(spec, cmd_eq, spec.input)
+    # the terms physics requires (command, gravity, drag): forced into the stepwise
+    # regression and never pruned
+    required = required_terms(spec)
+    kept = {parameter_name(spec, e, r) for e, regs in required.items() for r in regs}
     others = [a for a in AXIS_NAMES if a in requested and a != spec.name]
     leave_out = (
         f"leave {spec.name} out with --axes {','.join(others)}"
@@ -528,8 +648,15 @@ def _identify_axis(
     found: dict[str, tuple[str, ...]] = {}
     for eq in spec.equations:
         regs = [r for r in cands[eq] if all(r in s.signals for s in all_segs)]
-        force = (spec.input,) if eq == cmd_eq else ()
-        if force and spec.input not in regs:
+        force = required.get(eq, ())
+        absent = [r for r in force if r != spec.input and r not in regs]
+        if absent:
+            raise DataError(
+                f"{spec.name}: the signal(s) {', '.join(absent)} of the physically required "
+                f"term(s) {', '.join(parameter_name(spec, eq, r) for r in absent)} are missing "
+                "in the manoeuvres"
+            )
+        if eq == cmd_eq and spec.input not in regs:
             lacking = [f.label for f in est if spec.input not in f.signals]
             raise DataError(
                 f"{spec.name}: the command {spec.input} "
@@ -584,7 +711,7 @@ def _identify_axis(
     while True:
         models = _submodels(spec, structure, settings)
         fits = [_fit_flight(spec, models, segs, initial, settings) for segs in per_flight]
-        params, corr = _combine(fits)
+        params, corr = _combine(fits, settings.combine == "weighted")
         if not settings.prune:
             break
         # output-error backward elimination: a term whose combined estimate is within
@@ -593,6 +720,7 @@ def _identify_axis(
             (abs(p.value) / p.standard_error, n)
             for n, p in params.items()
             if not n.startswith("tau_")
+            and (n == cmd_name or n not in kept)
             and abs(p.value) < np.sqrt(settings.f_out) * p.standard_error
         ]
         if not weak:
@@ -631,6 +759,7 @@ def _identify_axis(
             )
         structure[eq] = tuple(r for r in structure[eq] if r != reg)
         pruned.append(f"{drop} = {params[drop].value:.3g} ± {params[drop].standard_error:.2g}")
+    undetermined = _check_required(spec, params, settings, leave_out)
     # -- validation -------------------------------------------------------------------
     values = {k: p.value for k, p in params.items()}
     rmse: dict[str, list] = {}
@@ -683,6 +812,7 @@ def _identify_axis(
         segments=labels,
         seconds=_time.perf_counter() - t0,
         ground_speed=_ground_speed(all_segs),
+        undetermined=undetermined,
     )
 
 
@@ -835,6 +965,12 @@ def identify(
         raise ModelError(
             f"equation_error must be 'frequency' or 'time', not {settings.equation_error!r}"
         )
+    if settings.combine not in ("weighted", "mean"):
+        raise ModelError(f"combine must be 'weighted' or 'mean', not {settings.combine!r}")
+    if settings.undetermined_drag not in ("error", "mark"):
+        raise ModelError(
+            f"undetermined_drag must be 'error' or 'mark', not {settings.undetermined_drag!r}"
+        )
     if not flights:
         raise DataError("no flight to identify from")
     source = "the manoeuvres given"
@@ -896,6 +1032,11 @@ def identify(
                 + " (the paper's structure differs)"
             )
     aircraft, notes = _descriptor(base_ac, results, tilt, est, ascent_rate, name, settings, notes)
+    _require_detectable(
+        aircraft,
+        ascent_rate,
+        [ax for ax, axis in (("x", "pitch"), ("y", "roll")) if axis in results],
+    )
     return SysidResult(
         ascent_rate=float(ascent_rate),
         axes=results,
@@ -911,6 +1052,44 @@ def identify(
 #: Outputs of the paper's validation table per sub-model.
 _PAPER_RMSE = {"pitch": ("u", "q"), "roll": ("v", "p"), "plunge": ("w",), "yaw": ("r",)}
 _SHARED_AXES = ("plunge", "yaw")
+
+
+def _require_detectable(
+    aircraft: Aircraft, ascent_rate: float, axes: Sequence[str] = ("x", "y")
+) -> None:
+    """Stop, in plain words, unless the estimator can observe the horizontal wind with the
+    descriptor's model at ``ascent_rate`` (reduced wind-augmented model, its outputs).
+
+    Only the wind ``axes`` whose sub-model was identified are checked (a roll-only
+    descriptor has no pitch model yet; it is checked for the y wind), and detectability
+    only when both are."""
+    if not axes:
+        return
+    try:
+        model = linear_model(aircraft, ascent_rate)
+    except (ConfigError, ModelError) as exc:
+        raise ModelError(f"the identified model cannot be assembled: {exc.message}") from None
+    report = observability(augmented_model(model, "reduced"))
+    blind = [ax for ax in axes if not report.wind_observable[ax]]
+    if blind:
+        drag = {"x": "X_u", "y": "Y_v"}
+        raise DataError(
+            "the identified model cannot sense the "
+            + " and ".join(
+                f"{ax} wind (its drag derivative {drag[ax]} is {model.parameters[drag[ax]]:.3g})"
+                for ax in blind
+            )
+            + ": no wind model is written; fly steady translations or the sweeps in some "
+            "steady wind so that the drag derivatives are determined"
+        )
+    if not report.detectable and len(axes) == 2:
+        raise DataError(
+            "the identified model is not usable for wind estimation: the states "
+            f"{', '.join(report.unobservable_states)} can neither be observed from the "
+            "measured attitude, rates and velocity nor do they settle by themselves, so no "
+            "Kalman filter can track them; no wind model is written (check the identified "
+            "structure in the report)"
+        )
 
 
 def _quantity(p: ParameterEstimate) -> Quantity:
@@ -1009,6 +1188,11 @@ def _descriptor(
                 unrepresentable.append(f"{pname} = {p.value:.4g} ± {p.standard_error:.2g}")
                 continue
             target[pname] = _quantity(p)
+            if any(u.startswith(f"{pname} =") for u in r.undetermined):
+                q = target[pname]
+                target[pname] = q.model_copy(
+                    update={"note": f"NOT DETERMINED by the identification flights; {q.note}"}
+                )
         for o, v in r.validation_rmse.items():
             if o in _PAPER_RMSE[axis]:
                 units = "m s-1" if o in ("u", "v", "w") else "rad s-1"
@@ -1079,7 +1263,13 @@ def _descriptor(
         ),
     )
     implausible = [c for c in tilt.values() if not c.plausible]
+    undetermined = [u for r in results.values() for u in r.undetermined]
     warning = None
+    if undetermined:
+        notes.append(
+            "drag derivative(s) not determined by the identification flights, written as "
+            "asked (--allow-undetermined-drag): " + "; ".join(undetermined)
+        )
     if implausible:
         warning = (
             "Physical plausibility: "
@@ -1089,6 +1279,13 @@ def _descriptor(
             + f" is outside {settings.tilt_per_wind_bounds[0]:g}-"
             f"{settings.tilt_per_wind_bounds[1]:g} deg per m/s. Calibrate against a reference "
             "anemometer before trusting absolute wind speeds."
+        )
+    if undetermined:
+        warning = (
+            "Drag derivative(s) NOT DETERMINED by the identification flights: "
+            + "; ".join(undetermined)
+            + ". The wind scale of this model is a guess; identify again with steady "
+            "translations or sweeps in some wind." + (f" {warning}" if warning else "")
         )
     conventions = base.conventions
     if hover:
