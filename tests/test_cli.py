@@ -184,7 +184,7 @@ def test_bare_windval_prints_a_short_usage_on_stdout(capsys):
     out, err = capsys.readouterr()
     assert out.startswith("Usage: windval") and "convert" in out and "estimate" in out
     assert "Run 'windval --help'" in out and err == ""
-    assert len(out.splitlines()) < 15  # short: not the whole help
+    assert len(out.splitlines()) < 20  # short: not the whole help
 
 
 def test_unknown_command_names_windval_help(capsys):

@@ -171,9 +171,9 @@ def _progress_mode(mode: str) -> str:
 def _task_progress(mode: str, title: str, width: int) -> Iterator[Callable[[str, int, int], None]]:
     """Progress of a task runner on stderr, as ``--progress`` says.
 
-    Yields ``progress(what, done, total)``, called after each finished task: a rich bar
-    (``bar``), a first line and then one flushed line per task with the time since the
-    start (``lines``), or nothing (``none``).
+    Yields ``progress(what, done, total)``, called after each finished task (and once with
+    ``done = 0`` when the work starts): a rich bar (``bar``), a first line and then one
+    flushed line per task with the time since the start (``lines``), or nothing (``none``).
     """
     import time
 
@@ -183,9 +183,17 @@ def _task_progress(mode: str, title: str, width: int) -> Iterator[Callable[[str,
         return
     started = time.perf_counter()
     if mode == "lines":
-        click.echo(f"{title}: started (a line as each task finishes)", err=True)
+        said = False
 
         def line(what: str, done: int, total: int) -> None:
+            # the first line comes when the runner has checked its inputs and starts (done 0):
+            # bad input stays one line on stderr
+            nonlocal said
+            if done == 0:
+                if not said:
+                    click.echo(f"{title}: started (a line as each task finishes)", err=True)
+                    said = True
+                return
             elapsed = time.perf_counter() - started
             click.echo(f"{title}: [{done}/{total}] {what}, {elapsed:.0f} s elapsed", err=True)
 

@@ -55,7 +55,7 @@ def test_line_numbers_and_merge_keys_still_work(tmp_path):
     path = _write(tmp_path, "base: &b {x: 1, y: 2}\n# note\nc:\n  <<: *b\n  y: 3\n")
     data, node = load_yaml(path)
     assert data == {"base": {"x": 1, "y": 2}, "c": {"x": 1, "y": 3}}
-    assert yamlfile._line_of(node, ("c", "y")) == 5
+    assert yamlfile.line_of(node, ("c", "y")) == 5
 
 
 def test_alias_bomb_is_refused_at_the_alias(tmp_path):

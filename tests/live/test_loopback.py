@@ -123,7 +123,9 @@ def test_ctrl_c_exits_130_with_a_valid_file(excerpt, tmp_path) -> None:
     )  # fmt: skip
     tx = None
     try:
-        deadline = time.monotonic() + 30.0
+        deadline = (
+            time.monotonic() + 120.0
+        )  # the first snapshot: imports take long on a loaded machine
         while proc.poll() is None and time.monotonic() < deadline and not out.exists():
             if tx is None or not tx.is_alive():  # (re)send until the receiver has bound
                 tx = threading.Thread(

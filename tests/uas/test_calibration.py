@@ -17,9 +17,9 @@ from windval.uas.calibration import (
     aligned_tilt_and_reference,
     apply_attitude_trim,
     apply_axis_gains,
-    block_average,
     calibrate,
     calibration_transfer,
+    complete_window_means,
     effective_sample_factor,
     fit_attitude_trim,
     fit_axis_gains,
@@ -246,7 +246,7 @@ def test_tilt_standard_error_covers_the_cross_day_errors(samples, solo, fit_on, 
     state, ref = days[check_on]
     est = estimate_wind(state, new, "tilt")
     ts, _, ref_speed, _ = aligned_tilt_and_reference(state, ref)
-    speed, rand, sys_, r = block_average(
+    speed, rand, sys_, r = complete_window_means(
         ts, est["wind_speed"].values, est["wind_speed_standard_error"].values,
         est["wind_speed_systematic_error"].values, ref_speed, window=60.0,
     )  # fmt: skip

@@ -43,7 +43,7 @@ from windval.campaign.tasks import (
     estimate_job,
     instrument_job,
 )
-from windval.campaign.twin import scenario_from_campaign, simulate_campaign
+from windval.campaign.twin import scenario_from_campaign, simulate_campaign, window_seconds
 from windval.campaign.validate import validation_jobs
 from windval.errors import ConfigError
 
@@ -288,7 +288,8 @@ def run(
     force : bool
         Make every product again, up to date or not.
     progress : callable, optional
-        ``progress(description, done, total)`` after each task.
+        ``progress(description, done, total)`` after each task, and once with ``done = 0``
+        when the inputs are checked and the work begins.
 
     Returns
     -------
@@ -314,6 +315,10 @@ def run(
         except ConfigError as exc:
             raise exc.with_path(c.path) if c.path is not None else exc from None
     root = Path(out if out is not None else c.name).resolve()
+    try:
+        window_seconds(c, window)  # a wrong window is an error before anything is made
+    except ConfigError as exc:
+        raise exc.with_path(c.path) if c.path is not None else exc from None
     folder, twin = _data_folder(c, root, data)
     _check_outputs(c, Layout(root), folder if twin else None)
     if not twin and root == folder:
@@ -325,6 +330,8 @@ def run(
     root.mkdir(parents=True, exist_ok=True)
     layout = Layout(root)
     layout.make()
+    if progress is not None:
+        progress("started", 0, 0)  # the inputs are checked; the work begins
     manifest = Manifest(root)
     records: dict[str, Record] = {}
     models = list(c.estimation.models)

@@ -51,6 +51,7 @@ __all__ = [
     "simulate_campaign",
     "identification_flights",
     "check_selection",
+    "window_seconds",
     "TWIN_KINDS",
     "INSTRUMENT_DEFAULTS",
 ]
@@ -238,7 +239,10 @@ def _campaign(campaign: Campaign | str | os.PathLike[str]) -> Campaign:
     return campaign if isinstance(campaign, Campaign) else load_campaign(campaign)
 
 
-def _window(campaign: Campaign, window: tuple[str, str] | None) -> tuple[float, float] | None:
+def window_seconds(
+    campaign: Campaign, window: tuple[str, str] | None
+) -> tuple[float, float] | None:
+    """A ``--window`` as seconds after local midnight, checked (the end after the start)."""
     if window is None:
         return None
     try:
@@ -304,7 +308,7 @@ def simulate_campaign(
         Path(out),
         seed=seed,
         only=only,
-        window=_window(c, window),
+        window=window_seconds(c, window),
         progress=progress,  # type: ignore[arg-type]
     )
 

@@ -223,7 +223,7 @@ class LiveEstimator:
             climb = np.interp(i, i[valid], climb[valid])
         return float(np.mean(climb[lo - base :]))
 
-    def schedule_flight(self, c: float) -> int:
+    def _schedule(self, c: float) -> int:
         if len(self.rates) == 1:
             return 0
         lo = int(np.searchsorted(self.mids + self.hysteresis, c, side="left"))

@@ -449,8 +449,9 @@ def test_a_drag_derivative_the_flights_do_not_determine_stops_with_what_to_fly(
     nodrag = truth.with_parameter(0.0, "X_u", 0.0).with_parameter(0.0, "Y_v", 0.0)
     plan = identification_plan(("roll", "pitch"), duration=40.0, gap=8.0)
     logs = [_log(nodrag, plan, 500 + k, tmp_path / f"nodrag{k}.bin") for k in range(2)]
+    states = [windval.open_dataset(p) for p in logs]
     with pytest.raises(DataError) as exc:
-        identify(logs, 0.0, axes=["roll", "pitch"])
+        identify(states, 0.0, axes=["roll", "pitch"])
     msg = exc.value.message
     assert "is not determined by these flights" in msg and "steady translation" in msg
     assert msg.startswith(("roll: Y_v = ", "pitch: X_u = "))
@@ -459,7 +460,7 @@ def test_a_drag_derivative_the_flights_do_not_determine_stops_with_what_to_fly(
     assert main(args) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no wind model is written" in err and not out.exists()
-    marked = identify(logs, 0.0, axes=["roll", "pitch"],
+    marked = identify(states, 0.0, axes=["roll", "pitch"],
                       settings=SysidSettings(undetermined_drag="mark"))  # fmt: skip
     for axis, eq, reg in (("roll", "v", "v"), ("pitch", "u", "u")):
         assert reg in marked.axes[axis].structure[eq]  # forced in, never pruned
