@@ -55,6 +55,7 @@ def test_piped_simulate_prints_one_line_per_finished_task(tmp_path, capsys, monk
     import windval.campaign.twin
 
     def fake_simulate(*args, progress=None, **kwargs):
+        progress("started", 0, 2)  # as the twin does once its scenario is checked
         progress("sonic", 1, 2)
         progress("flight hover-1805", 2, 2)
         return type("R", (), {"raw": ["a"], "truth": ["b"]})()
@@ -82,6 +83,7 @@ def test_campaign_progress_modes(tmp_path, capsys, monkeypatch):
     import windval.campaign
 
     def fake_run(*args, progress=None, **kwargs):
+        progress("started", 0, 0)  # as the runner does once its inputs are checked
         progress("read sonic (made in 1.5 s)", 1, 2)
         progress("estimate hover-1805 published (up to date)", 2, 2)
         return _Run(tmp_path)

@@ -486,7 +486,7 @@ def run_twin(
     to_fly = [f for f in campaign_flights if f.name in fly_names or sodars]
     total = len(to_fly) + len(ident_names) + len(inst_names)
     done = 0
-    if progress is not None:
+    if progress is not None and total:
         progress("started", 0, total)  # the scenario is checked; the work begins
 
     def tick(what: str) -> None:
