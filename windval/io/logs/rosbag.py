@@ -34,11 +34,11 @@ from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field
 
-from windval.config.yamlfile import load_yaml, validation_error
 from windval.errors import ConfigError, DataError, FormatError
 from windval.io.common import check_options
+from windval.io.logs.mapping import load_mapping, merge_mappings
 from windval.io.logs.streams import (
     UasStreams,
     change_mask,
@@ -192,48 +192,8 @@ PRESETS: dict[str, dict[str, Any]] = {
 # --------------------------------------------------------------------------------------
 
 
-def _load_mapping(mapping: object) -> dict[str, Any]:
-    if mapping is None:
-        return {}
-    if isinstance(mapping, Mapping):
-        return dict(mapping)
-    if isinstance(mapping, str | os.PathLike):
-        path = Path(mapping)
-        if not path.is_file():
-            raise ConfigError("ROS topic mapping file not found", path=path)
-        data, node = load_yaml(path)
-        if not isinstance(data, dict):
-            raise ConfigError("a ROS topic mapping must be a YAML mapping", path=path, line=1)
-        try:
-            RosMapping(**data)
-        except ValidationError as exc:
-            raise validation_error(exc, path, node) from None
-        return data
-    raise ConfigError(f"mapping must be a YAML file path or a dict, not {type(mapping).__name__}")
-
-
 def _merge(*layers: Mapping[str, Any]) -> RosMapping:
-    merged: dict[str, Any] = {}
-    for layer in layers:
-        for key, value in layer.items():
-            if value is None:
-                continue
-            if key == "topics":
-                if not isinstance(value, Mapping):
-                    raise ConfigError("topics must map roles to topic names")
-                merged["topics"] = {**merged.get("topics", {}), **value}
-            elif key == "notes":
-                merged["notes"] = [*merged.get("notes", []), *value]
-            else:
-                merged[key] = value
-    try:
-        cfg = RosMapping(**merged)
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        where = ".".join(str(p) for p in err.get("loc", ())) or "mapping"
-        raise ConfigError(
-            f"invalid ROS topic mapping: {where}: {err.get('msg', 'invalid')}"
-        ) from None
+    cfg = merge_mappings(layers, RosMapping, "topics", "ROS topic", "roles to topic names")
     unknown = sorted(set(cfg.topics) - set(ROLES))
     if unknown:
         raise ConfigError(
@@ -462,7 +422,7 @@ def rosbag_streams(
     report = ReadReport(path=path, format=FORMAT)
     if preset is not None and preset not in PRESETS:
         raise ConfigError(f"unknown preset {preset!r}; known: {', '.join(sorted(PRESETS))}")
-    file_map = _load_mapping(mapping)
+    file_map = load_mapping(mapping, RosMapping, "ROS topic")
     _, types = _read_bag(path, {}, report)  # the bag's topics and types
     if preset is None and not topics and not file_map.get("topics"):
         preset, auto = _auto_topics(types)

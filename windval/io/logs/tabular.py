@@ -45,9 +45,8 @@ from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field
 
-from windval.config.yamlfile import load_yaml, validation_error
 from windval.errors import ConfigError, DataError, FormatError
 from windval.io.common import (
     OFFSET_NOT_USED,
@@ -56,6 +55,7 @@ from windval.io.common import (
     read_bytes,
     resolve_utc_offset,
 )
+from windval.io.logs.mapping import load_mapping, merge_mappings
 from windval.io.logs.streams import (
     STREAM_COLUMNS,
     STREAM_UNITS,
@@ -214,46 +214,10 @@ PRESETS: dict[str, dict[str, Any]] = {
 # --------------------------------------------------------------------------------------
 
 
-def _load_mapping(mapping: object) -> dict[str, Any]:
-    if mapping is None:
-        return {}
-    if isinstance(mapping, Mapping):
-        return dict(mapping)
-    if isinstance(mapping, str | os.PathLike):
-        path = Path(mapping)
-        if not path.is_file():
-            raise ConfigError("CSV mapping file not found", path=path)
-        data, node = load_yaml(path)
-        if not isinstance(data, dict):
-            raise ConfigError("a CSV mapping must be a YAML mapping", path=path, line=1)
-        try:
-            CsvMapping(**data)
-        except ValidationError as exc:
-            raise validation_error(exc, path, node) from None
-        return data
-    raise ConfigError(f"mapping must be a YAML file path or a dict, not {type(mapping).__name__}")
-
-
 def _merge(*layers: Mapping[str, Any]) -> CsvMapping:
-    merged: dict[str, Any] = {}
-    for layer in layers:
-        for key, value in layer.items():
-            if value is None:
-                continue
-            if key == "columns":
-                if not isinstance(value, Mapping):
-                    raise ConfigError("columns must map stream.column names to CSV columns")
-                merged["columns"] = {**merged.get("columns", {}), **value}
-            elif key == "notes":
-                merged["notes"] = [*merged.get("notes", []), *value]
-            else:
-                merged[key] = value
-    try:
-        return CsvMapping(**merged)
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        where = ".".join(str(p) for p in err.get("loc", ())) or "mapping"
-        raise ConfigError(f"invalid CSV mapping: {where}: {err.get('msg', 'invalid')}") from None
+    return merge_mappings(
+        layers, CsvMapping, "columns", "CSV", "stream.column names to CSV columns"
+    )
 
 
 def _check_key(key: str) -> tuple[str, str]:
@@ -844,7 +808,7 @@ def csv_streams(
         "sample_rate_hz": sample_rate_hz,
         "delimiter": delimiter,
     }
-    file_map = _load_mapping(mapping)
+    file_map = load_mapping(mapping, CsvMapping, "CSV")
     header, matrix, lines = _rows(
         _decode(read_bytes(path)), delimiter or file_map.get("delimiter"), report, path
     )
