@@ -113,6 +113,7 @@ def test_every_output_exists(kentland_run):
     figures = {p.name for p in (out / "figures").glob("*.png")}
     assert "sonic-vs-sr-sodar_sonic_10m.png" in figures
     assert {f"sr-vs-lr-sodar_sr-sodar_{h}m.png" for h in (30, 70, 110)} <= figures
+    assert "sonic-vs-sr-sodar_sonic_10m_scatter.png" in figures  # the IEC-style scatter
     assert "hover_hover-1805.png" in figures
     assert {"profiles_profile-1844_sr-sodar.png", "profiles_profile-1844_lr-sodar.png"} <= figures
     assert any(f.startswith("identification_") for f in figures)

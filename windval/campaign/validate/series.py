@@ -20,7 +20,7 @@ from windval.campaign.validate.rows import (
     time_between,
 )
 from windval.validation.compare import compare
-from windval.validation.figures import comparison_figure
+from windval.validation.figures import comparison_figure, scatter_figure
 from windval.validation.metrics import (
     Comparison,
 )
@@ -117,6 +117,14 @@ def series_job(job: Job) -> tuple[list[str], dict[str, Any]]:
                     f"{comp.title or comp.name}: {comp.candidate} against {ref_name}"
                     + (f" at {h:g} m" if h is not None else "")
                     + f", {c.period_s:g}-s blocks (time series and differences)",
+                )
+                part.figure(
+                    scatter_figure(c),
+                    f"{comp.name}_{ref_name}{at.replace('@', '_')}_scatter",
+                    f"{comp.title or comp.name}: {comp.candidate} against {ref_name}"
+                    + (f" at {h:g} m" if h is not None else "")
+                    + f", {c.period_s:g}-s blocks: scatter with the 1:1 and least-squares "
+                    "lines, and the bias per 1 m/s bin of the reference",
                 )
     part.table(comp.name, comp.title or comp.name, _PAPER_COLUMNS, rows)
     return part.write()
