@@ -62,7 +62,7 @@ def hover_figure(
         Source name -> block averages (:func:`~windval.validation.averages.block_average`),
         drawn as markers at the block centres.
     span : tuple
-        The hover's UTC start and end (shaded).
+        The hover's UTC start and end (shaded, and named in the legend).
     title : str
     smoothing_s : float
         Averaging of the drawn estimate lines [s].
@@ -75,7 +75,13 @@ def hover_figure(
     fig = Figure(figsize=(9, 5.5), layout="constrained")
     ax_s, ax_d = fig.subplots(2, 1, sharex=True)
     for ax in (ax_s, ax_d):
-        ax.axvspan(np.datetime64(span[0]), np.datetime64(span[1]), color=_FLIGHT_COLOUR, lw=0)
+        ax.axvspan(
+            np.datetime64(span[0]),
+            np.datetime64(span[1]),
+            color=_FLIGHT_COLOUR,
+            lw=0,
+            label="the hover's planned measurement period" if ax is ax_s else None,
+        )
     for i, (model, est) in enumerate(estimates.items()):
         t, s, d, _ = _means(est, smoothing_s)
         colour = f"C{i}"
