@@ -45,14 +45,7 @@ def _streams(raw: dict, name: str) -> UasStreams:
     tl = tlog.boot_timeline(msgs, tlog.boot_times(msgs))
     fits, time_attrs = tlog.fit_clocks(msgs, tl, None, name, report)
     all_utc = tlog.apply_clock_fits(fits, tl.epoch, tl.boot_us)
-    utc: dict[str, np.ndarray] = {}
-    for i, kind in enumerate(tl.kinds):
-        sel = tl.kind_index == i
-        t = np.full(len(msgs[kind]), np.datetime64("NaT"), dtype="datetime64[ns]")
-        t[tl.row[sel]] = all_utc[sel]
-        utc[kind] = t
-    for kind in msgs:
-        utc.setdefault(kind, np.zeros(0, dtype="datetime64[ns]"))
+    utc = tlog.utc_by_kind(msgs, tl, all_utc)
     streams, _ = tlog.mavlink_streams(msgs, utc, report)
     return UasStreams(
         format=tlog.FORMAT,

@@ -72,6 +72,7 @@ __all__ = [
     "heartbeat_events",
     "keep_vehicle",
     "mavlink_streams",
+    "utc_by_kind",
     "message_arrays",
     "param_values",
     "vehicle_id",
@@ -586,6 +587,21 @@ def _nan_where(values: np.ndarray, bad: np.ndarray) -> np.ndarray:
     return out
 
 
+def utc_by_kind(
+    msgs: dict[str, _Messages], tl: _Timeline, all_utc: np.ndarray
+) -> dict[str, np.ndarray]:
+    """UTC of every message, per message kind, from the timeline's UTC (NaT where untied)."""
+    utc: dict[str, np.ndarray] = {}
+    for i, kind in enumerate(tl.kinds):
+        sel = tl.kind_index == i
+        t = np.full(len(msgs[kind]), np.datetime64("NaT"), dtype="datetime64[ns]")
+        t[tl.row[sel]] = all_utc[sel]
+        utc[kind] = t
+    for kind in msgs:
+        utc.setdefault(kind, np.zeros(0, dtype="datetime64[ns]"))
+    return utc
+
+
 def mavlink_streams(
     msgs: dict[str, _Messages], utc: dict[str, np.ndarray], report: ReadReport
 ) -> tuple[dict[str, pd.DataFrame], list[str]]:
@@ -922,14 +938,7 @@ def _assemble(
             "message of a boot epoch with no UTC tie (after an autopilot reboot)",
             count=int(np.isnat(all_utc).sum()),
         )
-    utc: dict[str, np.ndarray] = {}
-    for i, kind in enumerate(tl.kinds):
-        sel = tl.kind_index == i
-        t = np.full(len(msgs[kind]), np.datetime64("NaT"), dtype="datetime64[ns]")
-        t[tl.row[sel]] = all_utc[sel]
-        utc[kind] = t
-    for kind in msgs:
-        utc.setdefault(kind, np.zeros(0, dtype="datetime64[ns]"))
+    utc = utc_by_kind(msgs, tl, all_utc)
     streams, used = mavlink_streams(msgs, utc, report)
     if "attitude" not in streams:
         report.notes.append("the log has no ATTITUDE message")
