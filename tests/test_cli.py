@@ -205,6 +205,20 @@ def test_help_lists_every_exit_status(capsys):
     assert (EXIT_SIGINT, EXIT_SIGPIPE, EXIT_SIGTERM) == (128 + 2, 128 + 13, 128 + 15)
 
 
+def test_a_commands_exit_code_is_the_exit_status(monkeypatch):
+    """click returns ``ctx.exit(code)``'s code under standalone_mode=False; main returns it."""
+    import click
+
+    from windval.cli import cli
+
+    @click.command("exit-3")
+    def exit_3() -> None:
+        click.get_current_context().exit(3)
+
+    monkeypatch.setitem(cli.commands, "exit-3", exit_3)
+    assert main(["exit-3"]) == 3
+
+
 @pytest.mark.parametrize("where", ["before", "after"])
 def test_debug_anywhere_on_the_line_shows_the_traceback(samples, capsys, where):
     path = str(samples / "remtech_sodar/niwe_20231207.dat")  # needs --utc-offset: a DataError

@@ -1423,8 +1423,7 @@ def live(
     )
     if summary.interrupted:  # the output is written: not the "no output written" of _run
         _error_line("interrupted; the output holds the estimate up to the interruption")
-        # click's Exit code is dropped by _run under standalone_mode=False: exit directly
-        raise SystemExit(EXIT_SIGINT)
+        click.get_current_context().exit(EXIT_SIGINT)
 
 
 # --- end of windval replay and windval live ------------------------------------------------
@@ -1461,7 +1460,7 @@ def _run(args: list[str]) -> int:
     try:
         with _signals():
             _check_source_date_epoch()
-            cli.main(args=args, prog_name="windval", standalone_mode=False)
+            status = cli.main(args=args, prog_name="windval", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return int(exc.exit_code or 0)
     except _PipeClosed:
@@ -1502,7 +1501,8 @@ def _run(args: list[str]) -> int:
             "(this is a bug in windval; rerun with --debug and report it)"
         )
         return 1
-    return 0
+    # under standalone_mode=False, click returns a ``ctx.exit(code)``'s code instead of raising
+    return status if isinstance(status, int) and not isinstance(status, bool) else 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
