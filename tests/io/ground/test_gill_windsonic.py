@@ -13,6 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import windval
+import windval.io.ground.gill_messages as gm
 import windval.io.ground.gill_windsonic as gw
 from tests.conftest import SAMPLES, cf_high_priority_failures
 from windval import contract
@@ -66,7 +67,7 @@ def qc_bits(ds: xr.Dataset, var: str, meaning: str) -> np.ndarray:
 @pytest.fixture(params=["fast", "general"])
 def parse_path(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
     """Run a test through the fixed-layout fast path and through the general regex path."""
-    monkeypatch.setattr(gw, "_MIN_TEMPLATE_LINES", 1 if request.param == "fast" else 10**9)
+    monkeypatch.setattr(gm, "MIN_TEMPLATE_LINES", 1 if request.param == "fast" else 10**9)
     return request.param
 
 
@@ -203,7 +204,7 @@ def test_cvao_fast_and_general_paths_agree(monkeypatch: pytest.MonkeyPatch) -> N
     if not CVAO.is_file():
         pytest.skip(f"real sample not found at {CVAO}")
     fast = read_gill_windsonic(CVAO)
-    monkeypatch.setattr(gw, "_MIN_TEMPLATE_LINES", 10**9)
+    monkeypatch.setattr(gm, "MIN_TEMPLATE_LINES", 10**9)
     general = read_gill_windsonic(CVAO)
     fast.attrs.pop("history")
     general.attrs.pop("history")
@@ -681,13 +682,13 @@ def test_mutated_sample_lines_give_a_dataset_or_a_windval_error(
         line = lines[i]
         k = where % (len(line) + 1)
         lines[i] = line[:k] + new + line[k + (where % 3 == 0) :]
-    old = gw._MIN_TEMPLATE_LINES
-    gw._MIN_TEMPLATE_LINES = 16 if fast else 10**9
+    old = gm.MIN_TEMPLATE_LINES
+    gm.MIN_TEMPLATE_LINES = 16 if fast else 10**9
     try:
         _read_bytes(b"".join(lines))
         _read_bytes(b"".join(lines), utc_offset=0, **UNTIMED)
     finally:
-        gw._MIN_TEMPLATE_LINES = old
+        gm.MIN_TEMPLATE_LINES = old
 
 
 @pytest.mark.parametrize(
