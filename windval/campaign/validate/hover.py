@@ -10,12 +10,12 @@ import numpy as np
 import xarray as xr
 
 from windval.campaign.figures import hover_figure
-from windval.campaign.products import clean_json
 from windval.campaign.tasks import Job
 from windval.campaign.validate.rows import (
     Part,
     clock_span,
     compared_flights,
+    figures_row,
     has_direction,
     iso_time,
     model_names,
@@ -145,32 +145,31 @@ def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
             cs = pooled[ref_name]
             n, s_mbe, s_rmse = summary(biases[ref_name]["s"])
             _, d_mbe, d_rmse = summary(biases[ref_name]["d"])
+            figures = {
+                "reference": ref_name,
+                "candidate": f"hovers.{model}",
+                "height_m": cs[0].height_m if cs else None,
+                "period_s": comp.period_s,
+                "n": n,
+                "speed_mbe": s_mbe,
+                "speed_rmse": s_rmse,
+                "direction_mbe": d_mbe,
+                "direction_rmse": d_rmse,
+            }
             part.data["comparisons"].append(
-                {
-                    "name": f"{comp.name}/all/{ref_name}/{model}",
-                    "reference": ref_name,
-                    "candidate": f"hovers.{model}",
-                    "height_m": clean_json(cs[0].height_m) if cs else None,
-                    "period_s": comp.period_s,
-                    "n": n,
-                    "speed_mbe": clean_json(s_mbe),
-                    "speed_rmse": clean_json(s_rmse),
-                    "direction_mbe": clean_json(d_mbe),
-                    "direction_rmse": clean_json(d_rmse),
-                    "n_direction": len(biases[ref_name]["d"]),
-                    "speed_absolute_value_average": clean_json(
-                        absolute_value_average(biases[ref_name]["s"])
-                    ),
-                    "direction_absolute_value_average": clean_json(
-                        absolute_value_average(biases[ref_name]["d"])
-                    ),
-                    "comparison": comp.name,
-                    "kind": "hover",
-                    "flight": None,
-                    "model": model,
-                    "flights": [f.name for f in flights],
-                    "notes": ["every hover's blocks pooled; the paper's last row"],
-                }
+                figures_row(
+                    f"{comp.name}/all/{ref_name}/{model}",
+                    figures,
+                    n_direction=len(biases[ref_name]["d"]),
+                    speed_absolute_value_average=absolute_value_average(biases[ref_name]["s"]),
+                    direction_absolute_value_average=absolute_value_average(biases[ref_name]["d"]),
+                    comparison=comp.name,
+                    kind="hover",
+                    flight=None,
+                    model=model,
+                    flights=[f.name for f in flights],
+                    notes=["every hover's blocks pooled; the paper's last row"],
+                )
             )
     part.table(comp.name, comp.title or comp.name, columns, table_rows)
     return part.write()

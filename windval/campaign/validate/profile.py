@@ -13,6 +13,7 @@ from windval.campaign.tasks import Job
 from windval.campaign.validate.rows import (
     Part,
     difference_row,
+    figures_row,
     job_spans,
     model_names,
     open_estimate,
@@ -25,7 +26,6 @@ from windval.errors import DataError
 from windval.validation.averages import block_average, profile_average
 from windval.validation.figures import profile_figure
 from windval.validation.metrics import (
-    ROW_KEYS,
     wrap_direction,
 )
 from windval.validation.windows import comparison_windows, profile_comparison, window_means
@@ -138,20 +138,17 @@ def profile_job(job: Job) -> tuple[list[str], dict[str, Any]]:
             except DataError as exc:
                 part.data["notes"].append(f"{f.name} vs {ref_name}: {exc.message}")
                 part.data["comparisons"].append(
-                    {
-                        **{k: None for k in ("name", *ROW_KEYS)},
-                        "name": f"{comp.name}/{f.name}/{ref_name}/{model}",
-                        "reference": ref_name,
-                        "candidate": f"{f.name}.{model}",
-                        "n": 0,
-                        "comparison": comp.name,
-                        "kind": "profile",
-                        "flight": f.name,
-                        "model": model,
-                        "ascent_rate": f.ascent_rate,
-                        "stationarity": "inconclusive",
-                        "stationarity_reasons": [exc.message],
-                    }
+                    figures_row(
+                        f"{comp.name}/{f.name}/{ref_name}/{model}",
+                        {"reference": ref_name, "candidate": f"{f.name}.{model}", "n": 0},
+                        comparison=comp.name,
+                        kind="profile",
+                        flight=f.name,
+                        model=model,
+                        ascent_rate=f.ascent_rate,
+                        stationarity="inconclusive",
+                        stationarity_reasons=[exc.message],
+                    )
                 )
                 continue
             row = difference_row(

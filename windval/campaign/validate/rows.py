@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -19,6 +19,7 @@ from windval.campaign.schema import ComparisonEntry
 from windval.campaign.tasks import Job, Layout
 from windval.io.atomic import write_bytes, write_text
 from windval.validation.metrics import (
+    ROW_KEYS,
     Comparison,
     summary,
 )
@@ -30,6 +31,7 @@ __all__ = [
     "speed_only",
     "has_direction",
     "summary_row",
+    "figures_row",
     "rounded",
     "Part",
     "compared_flights",
@@ -106,6 +108,32 @@ def summary_row(c: Comparison, **extra: Any) -> dict[str, Any]:
     """A summary row: the comparison's figures (cleaned) with its name and extras."""
     name = extra.pop("name")
     return {"name": name, **clean_json(c.to_dict()), **clean_json(extra)}
+
+
+def figures_row(name: str, figures: Mapping[str, Any], **extra: Any) -> dict[str, Any]:
+    """A summary row from figures worked out by hand (not a :class:`Comparison`).
+
+    Parameters
+    ----------
+    name : str
+        The row's name.
+    figures : mapping
+        Values of keys of :data:`windval.validation.metrics.ROW_KEYS`; a key it lacks is
+        None, a key not in that list is an error (the list is the one statement of a
+        row's figures).
+    **extra
+        Further keys, after the figures.
+
+    Returns
+    -------
+    dict
+        ``name``, the figures in the order of ``ROW_KEYS``, then ``extra``; NaN is None.
+    """
+    unknown = set(figures) - set(ROW_KEYS)
+    if unknown:
+        raise ValueError(f"not summary-row figures: {', '.join(sorted(unknown))}")
+    row = {"name": name, **{k: figures.get(k) for k in ROW_KEYS}, **extra}
+    return clean_json(row)
 
 
 def rounded(x: Any, digits: int) -> Any:
@@ -187,17 +215,13 @@ def difference_row(
     """A summary row from a difference dataset (speed and direction MBE and RMSE)."""
     n, s_mbe, s_rmse = summary(diff["wind_speed_difference"].values)
     n_d, d_mbe, d_rmse = summary(diff["wind_from_direction_difference"].values)
-    return {
-        "name": name,
+    figures = {
         "reference": reference,
         "candidate": candidate,
-        "height_m": None,
-        "period_s": None,
         "n": n,
-        "speed_mbe": clean_json(s_mbe),
-        "speed_rmse": clean_json(s_rmse),
-        "direction_mbe": clean_json(d_mbe),
-        "direction_rmse": clean_json(d_rmse),
-        "n_direction": n_d,
-        **{k: clean_json(v) for k, v in extra.items()},
+        "speed_mbe": s_mbe,
+        "speed_rmse": s_rmse,
+        "direction_mbe": d_mbe,
+        "direction_rmse": d_rmse,
     }
+    return figures_row(name, figures, n_direction=n_d, **extra)
