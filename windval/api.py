@@ -29,13 +29,13 @@ import dask
 import numpy as np
 import xarray as xr
 
-from windval import contract
 from windval.backend import open_lazy
 from windval.errors import ConfigError, DataError
 from windval.io.combine import concat_along_time
 from windval.io.common import OPTIONS_NOT_APPLIED
 from windval.io.registry import READERS, get_reader, sniff_format
 from windval.reading import is_uas_state, not_a_log, open_dataset
+from windval.validation.reference import point_wind, reference_dataset
 
 __all__ = [
     "open_dataset",
@@ -175,72 +175,12 @@ def open_reference(
     else:
         ds = open_dataset(path, format=reader.name, **options)
         time = ds["time"].values
-        speed, direction = _point_wind(ds, os.fspath(path))
+        speed, direction = point_wind(ds, os.fspath(path))
         what = f"reference anemometer {Path(path).name}"
         attrs = ds.attrs
-    data = {"wind_speed": ("time", speed, contract.cf_attrs("wind_speed"))}
-    if direction is not None:
-        north, east = contract.wind_components(speed, direction)
-        data["wind_from_direction"] = ("time", direction, contract.cf_attrs("wind_from_direction"))
-        data["eastward_wind"] = ("time", east, contract.cf_attrs("eastward_wind"))
-        data["northward_wind"] = ("time", north, contract.cf_attrs("northward_wind"))
-    out = xr.Dataset(data, coords={"time": ("time", time, contract.cf_attrs("time"))})
-    out.attrs = contract.global_attrs(
-        title=f"Reference wind: {what}",
-        source=str(attrs.get("source", "unknown")),
-        raw_files=[str(attrs.get("raw_files", Path(path).name))],
-        history=f"windval.open_reference ({what})",
+    return reference_dataset(
+        time, speed, direction, what=what, attrs=attrs, raw_file=Path(path).name
     )
-    return out
-
-
-def _point_series(ds: xr.Dataset, standard_name: str, source: str) -> xr.DataArray | None:
-    """The variable of a standard name on ``time`` alone, None if there is none."""
-    found = [
-        n
-        for n, v in ds.data_vars.items()
-        if v.attrs.get("standard_name") == standard_name and v.dims == ("time",)
-    ]
-    if not found:
-        return None
-    if len(found) > 1 and standard_name not in found:
-        raise ConfigError(
-            f"holds several {standard_name} variables ({', '.join(map(str, found))}); keep the "
-            "reference's in a file of its own",
-            source,
-        )
-    return ds[standard_name if standard_name in found else found[0]]
-
-
-def _point_wind(ds: xr.Dataset, source: str) -> tuple[np.ndarray, np.ndarray | None]:
-    """Speed [m/s] and from-direction [degree, 0-360) of a point anemometer's dataset."""
-    spd, dirn, east, north = (
-        _point_series(ds, n, source)
-        for n in ("wind_speed", "wind_from_direction", "eastward_wind", "northward_wind")
-    )
-    if spd is None and east is not None and north is not None:
-        return contract.wind_speed_direction(
-            contract.in_units(north, "m s-1", source=source).values,
-            contract.in_units(east, "m s-1", source=source).values,
-        )
-    if spd is None:
-        profile = [
-            f"{name.replace('_', ' ')} on ({', '.join(map(str, v.dims))})"
-            for name in ("wind_speed", "eastward_wind")
-            for v in ds.data_vars.values()
-            if v.attrs.get("standard_name") == name
-        ]
-        held = profile[0] if profile else "no wind"
-        raise ConfigError(
-            f"holds {held}, not the wind of one point anemometer over time; give a sonic "
-            "anemometer file",
-            source,
-        )
-    speed = contract.in_units(spd, "m s-1", source=source).values.astype(np.float64)
-    if dirn is None:
-        return speed, None
-    direction = contract.in_units(dirn, "degree", source=source).values.astype(np.float64)
-    return speed, np.mod(direction, 360.0)
 
 
 def open_datasets(

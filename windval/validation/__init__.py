@@ -10,6 +10,8 @@ Pure functions of datasets (numpy- or dask-backed); nothing here reads or writes
 * :mod:`~windval.validation.qc`: bit-flag tests (SNR, fill, range, Gill status).
 * :mod:`~windval.validation.interference`: the drone inside a SoDAR beam; SNR and noise jumps.
 * :mod:`~windval.validation.windows`: SoDAR windows before and after flights, stationarity.
+* :mod:`~windval.validation.reference`: a reference anemometer's wind found in a dataset and put
+  in CF form (``windval.open_reference`` opens the file).
 * :mod:`~windval.validation.figures`: matplotlib figures (no pyplot state).
 """
 
