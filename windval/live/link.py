@@ -1,12 +1,13 @@
 """What arrives on a MAVLink link, checked and kept in the telemetry-log reader's form.
 
 :class:`MessageLog` takes decoded pymavlink messages one by one and keeps the ones the
-telemetry-log reader uses (:data:`windval.io.logs.tlog.MESSAGE_FIELDS`), with the same fields, as
-rows of that reader; :meth:`MessageLog.window` gives a recent stretch of them as that
+telemetry-log reader uses (:data:`windval.io.logs.mavlink.MESSAGE_FIELDS`), with the same
+fields, as rows of that reader; :meth:`MessageLog.window` gives a recent stretch of them as that
 reader's message arrays, which :func:`windval.live.state.window_state` assembles with
 the reader's own functions (vehicle selection, boot epochs, the boot-clock fit to UTC,
 the commanded-attitude and RC mapping).
-There is one mapping from MAVLink to the UAS state: the tlog reader's.
+There is one mapping from MAVLink to the UAS state: the tlog reader's, in
+:mod:`windval.io.logs.mavlink`.
 
 What links do, and what happens here:
 
@@ -32,14 +33,14 @@ from typing import Any
 
 import numpy as np
 
-from windval.io.logs import tlog
+from windval.io.logs import mavlink
 
 __all__ = ["LinkStats", "MessageLog"]
 
 #: Message types with a vehicle time field, and the field.
-_TIME_FIELD = {k: "time_boot_ms" for k, f in tlog.MESSAGE_FIELDS.items() if "time_boot_ms" in f}
+_TIME_FIELD = {k: "time_boot_ms" for k, f in mavlink.MESSAGE_FIELDS.items() if "time_boot_ms" in f}
 _TIME_FIELD["GPS_RAW_INT"] = "time_usec"
-_GETTERS = {t: operator.attrgetter(*names) for t, names in tlog.MESSAGE_FIELDS.items()}
+_GETTERS = {t: operator.attrgetter(*names) for t, names in mavlink.MESSAGE_FIELDS.items()}
 _RECENT = 256
 
 
@@ -86,8 +87,8 @@ class MessageLog:
     def __init__(self, name: str) -> None:
         self.name = name
         self.stats = LinkStats()
-        self.rows: dict[str, list[tuple]] = {t: [] for t in tlog.MESSAGE_FIELDS}
-        self.boot: dict[str, list[float]] = {t: [] for t in tlog.MESSAGE_FIELDS}
+        self.rows: dict[str, list[tuple]] = {t: [] for t in mavlink.MESSAGE_FIELDS}
+        self.boot: dict[str, list[float]] = {t: [] for t in mavlink.MESSAGE_FIELDS}
         self._recent: dict[tuple[int, int], collections.deque] = {}
         self._recent_set: dict[tuple[int, int], set] = {}
         self._seq: dict[tuple[int, int], int] = {}
@@ -141,7 +142,7 @@ class MessageLog:
                 self._seq[src] = seq
         else:
             self._seq[src] = seq
-        if kind not in tlog.MESSAGE_FIELDS:
+        if kind not in mavlink.MESSAGE_FIELDS:
             self.stats.ignored_types += 1
             return False
         t_us = _vehicle_time_us(kind, msg)
@@ -149,7 +150,7 @@ class MessageLog:
             key = (*src, kind)
             last = self._last.get(key)
             if last is not None and t_us <= last:
-                if last - t_us <= tlog.RESET_US:
+                if last - t_us <= mavlink.RESET_US:
                     self.stats.late += 1
                     # a late frame's sequence number was counted as a loss when skipped
                     self.stats.lost = max(0, self.stats.lost - 1)
@@ -215,5 +216,5 @@ class MessageLog:
                 if kind == "HEARTBEAT":
                     cut = max(0, cut - 1)
                 sel = rows[cut:]
-            raw[kind] = tlog.message_arrays(sel, tlog.MESSAGE_FIELDS[kind])
+            raw[kind] = mavlink.message_arrays(sel, mavlink.MESSAGE_FIELDS[kind])
         return raw

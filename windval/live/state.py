@@ -2,7 +2,7 @@
 
 The same path as reading a telemetry log and building its state — the tlog reader's
 vehicle selection, boot epochs, clock fit and message-to-stream mapping
-(:mod:`windval.io.logs.tlog`), then :mod:`windval.state.build`'s grid and interpolation —
+(:mod:`windval.io.logs.mavlink`), then :mod:`windval.state.build`'s grid and interpolation —
 without what a live update does not need on every window: the per-message native frames,
 the firmware text, the segment table and the xarray dataset. The values are those
 :func:`windval.state.build_state` gives on the same grid (the grid is absolute: multiples
@@ -16,7 +16,7 @@ import dataclasses
 
 import numpy as np
 
-from windval.io.logs import tlog
+from windval.io.logs import mavlink, tlog
 from windval.io.logs.streams import UasStreams
 from windval.io.report import ReadReport
 from windval.state import build
@@ -41,19 +41,19 @@ class WindowState:
 
 def _streams(raw: dict, name: str) -> UasStreams:
     report = ReadReport(path=name, format=tlog.FORMAT)
-    msgs = tlog.keep_vehicle(raw, tlog.vehicle_id(raw), report)
-    tl = tlog.boot_timeline(msgs, tlog.boot_times(msgs))
-    fits, time_attrs = tlog.fit_clocks(msgs, tl, None, name, report)
-    all_utc = tlog.apply_clock_fits(fits, tl.epoch, tl.boot_us)
-    utc = tlog.utc_by_kind(msgs, tl, all_utc)
-    streams, _ = tlog.mavlink_streams(msgs, utc, report)
+    msgs = mavlink.keep_vehicle(raw, mavlink.vehicle_id(raw), report)
+    tl = mavlink.boot_timeline(msgs, mavlink.boot_times(msgs))
+    fits, time_attrs = mavlink.fit_clocks(msgs, tl, None, name, report)
+    all_utc = mavlink.apply_clock_fits(fits, tl.epoch, tl.boot_us)
+    utc = mavlink.utc_by_kind(msgs, tl, all_utc)
+    streams, _ = mavlink.mavlink_streams(msgs, utc, report)
     return UasStreams(
         format=tlog.FORMAT,
         raw_files=[name],
         source="",
         streams=streams,
-        params=tlog.param_values(msgs["PARAM_VALUE"]),
-        events=tlog.heartbeat_events(msgs["HEARTBEAT"], utc["HEARTBEAT"]),
+        params=mavlink.param_values(msgs["PARAM_VALUE"]),
+        events=mavlink.heartbeat_events(msgs["HEARTBEAT"], utc["HEARTBEAT"]),
         time_attrs=time_attrs,
         report=report,
         native={},
@@ -66,7 +66,7 @@ def window_state(raw: dict, name: str, rate_hz: float) -> WindowState:
     Parameters
     ----------
     raw : dict
-        Message type -> the tlog reader's message arrays (``tlog.message_arrays``).
+        Message type -> the tlog reader's message arrays (``mavlink.message_arrays``).
     name : str
         Name of the link (errors).
     rate_hz : float

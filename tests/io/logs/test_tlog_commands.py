@@ -55,6 +55,7 @@ def test_the_estimator_flags_only_samples_without_a_command(samples):
 
 def test_attitude_target_quaternion_is_preferred(samples, monkeypatch):
     """A log with ATTITUDE_TARGET uses its quaternion (roll 10 deg, pitch -5 deg here)."""
+    import windval.io.logs.mavlink as mavlink
     import windval.io.logs.tlog as tlog
 
     real = tlog._read_messages
@@ -76,7 +77,7 @@ def test_attitude_target_quaternion_is_preferred(samples, monkeypatch):
             "q_3": np.full(n, z),
             "type_mask": np.zeros(n),
         }
-        msgs["ATTITUDE_TARGET"] = tlog._Messages(att.order, att.gcs_s, att.sys, att.comp, fields)
+        msgs["ATTITUDE_TARGET"] = mavlink.Messages(att.order, att.gcs_s, att.sys, att.comp, fields)
         return msgs
 
     monkeypatch.setattr(tlog, "_read_messages", with_target)

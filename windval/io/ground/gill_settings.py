@@ -89,6 +89,10 @@ OPTIONS: dict[str, str] = {
 }
 
 
+#: The TOA5 column options (a table's column names for the WindSonic's roles).
+_COLUMN_ROLES = tuple(key for key in OPTIONS if key.endswith("_column"))
+
+
 _READER_KEYS = {
     "uv_polarity",
     "north_offset_deg",
@@ -97,12 +101,7 @@ _READER_KEYS = {
     "padding_values",
     "toa5_missing_values",
     "node_address",
-    "speed_column",
-    "direction_column",
-    "u_column",
-    "v_column",
-    "status_column",
-    "time_column",
+    *_COLUMN_ROLES,
     "speed_units",
 }
 
@@ -176,16 +175,6 @@ def _as_list(mapping: Mapping[str, Any], key: str, default: Sequence[Any]) -> li
     if not isinstance(value, list | tuple):
         raise ConfigError(f"{key} must be a list, not {value!r}")
     return list(value)
-
-
-_COLUMN_ROLES = (
-    "speed_column",
-    "direction_column",
-    "u_column",
-    "v_column",
-    "status_column",
-    "time_column",
-)
 
 
 def _descriptor_height(desc: Any) -> float | None:
