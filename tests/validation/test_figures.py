@@ -84,3 +84,82 @@ def test_scatter_figure_draws_the_blocks_and_the_lines(samples):
     xs, ys = lines["1:1"].get_data()
     assert np.array_equal(xs, ys)
     assert bx.get_xlabel().endswith("(count beside each)")
+
+
+def test_profile_figure_draws_every_model_with_its_standard_error_bars():
+    import pandas as pd
+
+    from tests.validation.helpers import wind_dataset
+    from windval.validation.figures import profile_figure
+    from windval.validation.windows import comparison_windows, window_means
+
+    heights = np.array([20.0, 30.0, 40.0])
+    profiles = {}
+    for model, speed in (("identified", 3.0), ("published", 4.0)):
+        p = wind_dataset(["2018-06-05T22:35Z"] * 3, np.full(3, speed), np.zeros(3))
+        p = p.isel(time=0, drop=True).expand_dims(height=heights).transpose("height")
+        p["wind_speed_standard_error"] = ("height", np.array([0.1, 0.2, 0.3]))
+        p["wind_from_direction_standard_error"] = ("height", np.array([2.0, 3.0, 4.0]))
+        p["height_bounds"] = (("height", "nv"), np.stack([heights - 5, heights + 5], 1))
+        profiles[model] = p
+    ts = pd.date_range("2018-06-05 22:00", "2018-06-05 23:20", freq="300s")
+    sodar = wind_dataset(ts, np.full((ts.size, 2), 3.0), np.zeros((ts.size, 2)), height=[20, 40])
+    means = window_means(comparison_windows(sodar, ("2018-06-05 22:35", "2018-06-05 22:37")))
+    fig = profile_figure(profiles, means, reference="sr-sodar")
+    ax_s, ax_d = fig.get_axes()
+    labels = ax_s.get_legend_handles_labels()[1]
+    assert {"UAS identified 10-m bins ± 1 SE", "UAS published 10-m bins ± 1 SE"} <= set(labels)
+    assert "sr-sodar before the flight" in labels and "sr-sodar after the flight" in labels
+    bars = [c for c in ax_s.containers]
+    assert len(bars) == 2
+    for bar, speed in zip(bars, (3.0, 4.0), strict=True):
+        x, y = bar.lines[0].get_data()
+        assert np.allclose(x, speed) and np.array_equal(y, heights)
+        # each bar spans the value ± its standard error (east wind: 270 deg)
+        seg = bar.lines[2][0].get_segments()
+        assert np.allclose([s[1, 0] - s[0, 0] for s in seg], [0.2, 0.4, 0.6])
+    seg = ax_d.containers[0].lines[2][0].get_segments()
+    assert np.allclose([s[:, 0] for s in seg], [[268, 272], [267, 273], [266, 274]])
+
+
+def test_time_height_figure_colours_the_speed_and_points_the_arrows_downwind():
+    import pandas as pd
+
+    from tests.validation.helpers import wind_dataset
+    from windval.validation.figures import time_height_figure
+
+    ts = pd.date_range("2018-06-05 22:00", periods=6, freq="300s")
+    east = np.array([[3.0, 0.0]] * 6)  # 30 m: from the west; 40 m: from the north
+    north = np.array([[0.0, -4.0]] * 6)
+    sodar = wind_dataset(ts, east, north, height=[30.0, 40.0])
+    flight = (np.datetime64("2018-06-05T22:10"), np.datetime64("2018-06-05T22:15"))
+    fig = time_height_figure(sodar, [flight], title="sr-sodar")
+    ax = fig.get_axes()[0]
+    mesh = ax.collections[0]
+    assert np.allclose(np.asarray(mesh.get_array()).reshape(2, 6), [[3.0] * 6, [4.0] * 6])
+    (quiver,) = [c for c in ax.collections if type(c).__name__ == "Quiver"]
+    assert np.allclose(quiver.U.reshape(6, 2), [[1.0, 0.0]] * 6)  # blowing east ...
+    assert np.allclose(quiver.V.reshape(6, 2), [[0.0, -1.0]] * 6)  # ... and south
+    labels = ax.get_legend_handles_labels()[1]
+    assert labels == ["direction (arrows point downwind)", "UAS flight (take-off to landing)"]
+    assert fig.get_axes()[1].get_ylabel() == "wind speed [m/s]"  # the colour bar
+
+
+def test_speed_bin_figure_draws_each_series_bins():
+    from windval.validation.figures import speed_bin_figure
+
+    bins = {  # worked by hand: blocks 1.2, 1.6 m/s (+0.1, +0.3) and 2.5 m/s (-0.2)
+        "UAS identified − sonic": [
+            {"low": 1.0, "high": 2.0, "n": 2, "speed_mbe": 0.2, "speed_rmse": 0.5**0.5 / 10**0.5},
+            {"low": 2.0, "high": 3.0, "n": 1, "speed_mbe": -0.2, "speed_rmse": 0.2},
+        ],
+        "UAS published − sonic": [],
+    }
+    fig = speed_bin_figure(bins, reference="sonic")
+    ax, cx = fig.get_axes()
+    (bar,) = ax.containers
+    x, y = bar.lines[0].get_data()
+    assert np.allclose(y, [0.2, -0.2]) and np.allclose(x, [1.3, 2.3])  # shifted for 2 series
+    assert [p.get_height() for p in cx.patches] == [2, 1]
+    assert cx.get_xlabel() == "sonic speed bin [m/s]"
+    assert ax.get_legend_handles_labels()[1] == ["UAS identified − sonic"]

@@ -1,7 +1,8 @@
 """Figures of a campaign run that :mod:`windval.validation.figures` does not draw.
 
-The hover comparison (the paper's hover figures: the UAS estimate and the references'
-five-minute means around each hover) and the estimate against the twin's truth. Like the
+The hover comparison (the paper's hover figures: the UAS estimate, the references' own
+short-period series and their five-minute means around each hover) and the estimate against
+the twin's truth. Like the
 validation figures, each function returns a :class:`matplotlib.figure.Figure` (object API, no
 pyplot state); :func:`figure_bytes` renders one with the Agg backend.
 """
@@ -18,7 +19,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.backends.backend_svg import FigureCanvasSVG
 from matplotlib.figure import Figure
 
-from windval.validation.averages import block_average
+from windval import contract
+from windval.validation.averages import block_average, sample_period, wind_vector
 
 __all__ = ["figure_bytes", "hover_figure", "truth_figure"]
 
@@ -44,11 +46,37 @@ def _means(ds: xr.Dataset, seconds: float) -> tuple[np.ndarray, ...]:
     return centre, b["wind_speed"].values, b["wind_from_direction"].values, height
 
 
+def _record_centres(ds: xr.Dataset) -> np.ndarray:
+    """The middle of each record's averaging interval (the time's bounds), else its stamp."""
+    bounds = ds["time"].attrs.get("bounds")
+    if bounds and bounds in ds.variables:
+        b = ds[bounds].values.astype("datetime64[ns]")
+        return b[:, 0] + (b[:, 1] - b[:, 0]) // 2
+    return ds["time"].values
+
+
+def _short_series(ds: xr.Dataset, seconds: float) -> tuple[np.ndarray, ...]:
+    """A reference's own series for drawing: ``seconds`` means of a faster sensor, the
+    records as they are (at their intervals' middles) of one as slow or slower.
+
+    Returns times, speed, direction and the period drawn [s].
+    """
+    native = sample_period(ds)
+    native_s = np.nan if native is None else native / np.timedelta64(1, "s")
+    if ds.sizes.get("time", 0) == 0 or not native_s >= seconds:
+        t, s, d, _ = _means(ds, seconds)
+        return t, s, d, seconds
+    east, north = wind_vector(ds)
+    speed, direction = contract.wind_speed_direction(north.values, east.values)
+    return _record_centres(ds), speed, direction, float(native_s)
+
+
 def hover_figure(
     estimates: Mapping[str, xr.Dataset],
     blocks: Mapping[str, xr.Dataset],
     span: tuple[Any, Any],
     *,
+    series: Mapping[str, xr.Dataset] | None = None,
     title: str = "",
     smoothing_s: float = 10.0,
 ) -> Figure:
@@ -63,14 +91,20 @@ def hover_figure(
         drawn as markers at the block centres.
     span : tuple
         The hover's UTC start and end (shaded, and named in the legend).
+    series : mapping, optional
+        Reference name -> its own series at the hover height (a point sensor, or a profiler
+        cut to one gate: :func:`~windval.validation.compare.at_height`), drawn as thin
+        lines: ``smoothing_s`` means of a faster sensor (a sonic), the records as they are,
+        at the middle of their averaging intervals, of one as slow or slower (a SoDAR).
     title : str
     smoothing_s : float
-        Averaging of the drawn estimate lines [s].
+        Averaging of the drawn estimate lines (and of fast references) [s].
 
     Returns
     -------
     matplotlib.figure.Figure
-        Speed (top) and direction (bottom) against time.
+        Speed (top) and direction (bottom) against time; every line and the shading named
+        in the legend.
     """
     fig = Figure(figsize=(9, 5.5), layout="constrained")
     ax_s, ax_d = fig.subplots(2, 1, sharex=True)
@@ -87,6 +121,11 @@ def hover_figure(
         colour = f"C{i}"
         ax_s.plot(t, s, lw=0.7, color=colour, alpha=0.7, label=f"UAS {model} ({smoothing_s:g} s)")
         ax_d.plot(t, d, ".", ms=1.5, color=colour, alpha=0.6)
+    for j, (name, ds) in enumerate((series or {}).items()):
+        t, s, d, period = _short_series(ds, smoothing_s)
+        colour = f"C{j + 3}"
+        ax_s.plot(t, s, "-", lw=0.8, color=colour, alpha=0.55, label=f"{name} ({period:g} s)")
+        ax_d.plot(t, d, ".", ms=2, color=colour, alpha=0.55)
     markers = "osD^v<>"
     for j, (name, b) in enumerate(blocks.items()):
         if b.sizes.get("time", 0) == 0:
@@ -94,7 +133,8 @@ def hover_figure(
         period = float(b.attrs.get("averaging_period_s", 300.0))
         centre = b["time"].values + np.timedelta64(int(period * 5e8), "ns")
         style = {"marker": markers[j % len(markers)], "ls": "none", "ms": 7, "mfc": "none"}
-        ax_s.plot(centre, b["wind_speed"].values, **style, color=f"C{j + 3}", label=name)
+        label = f"{name} ({period:g}-s means)"
+        ax_s.plot(centre, b["wind_speed"].values, **style, color=f"C{j + 3}", label=label)
         ax_d.plot(centre, b["wind_from_direction"].values, **style, color=f"C{j + 3}")
     ax_s.set_ylabel("wind speed [m/s]")
     ax_d.set_ylabel("wind direction [deg]")

@@ -15,7 +15,8 @@ in the paper's layout and the list of figures; this module writes them out:
   for the UAS against the ground sensors, and per pair and height for the sensors with the
   IEC-style line (``slope``, ``offset``, ``r2``); ``report.html`` opens with it;
 * ``report.html``: the tables and the figures inline (base64), one file to mail or archive,
-  from the jinja2 template shipped in ``windval/campaign/templates/``.
+  from the jinja2 template shipped in ``windval/campaign/templates/``; after the headline, the
+  list of every figure (file, section, caption) linking to it.
 """
 
 from __future__ import annotations
@@ -294,6 +295,7 @@ def assemble(job: Job) -> tuple[list[str], dict[str, Any]]:
     outputs.insert(0, str(path))
     if out.report:
         sections = []
+        figure_list = []
         for section, heading in SECTIONS.items():
             mine = [p for p in parts if p["section"] == section]
             if not mine:
@@ -303,7 +305,16 @@ def assemble(job: Job) -> tuple[list[str], dict[str, Any]]:
                 for f in p["figures"]:
                     file = layout.figures / f["file"]
                     if file.exists():
-                        figures.append({"uri": _data_uri(file), "caption": f["caption"]})
+                        number = len(figure_list) + 1
+                        entry = {
+                            "number": number,
+                            "id": f"figure-{number}",
+                            "file": f"figures/{f['file']}",
+                            "caption": f["caption"],
+                            "heading": heading,
+                        }
+                        figure_list.append(entry)
+                        figures.append({**entry, "uri": _data_uri(file)})
             sec_tables = [
                 {
                     "name": stem,
@@ -334,6 +345,7 @@ def assemble(job: Job) -> tuple[list[str], dict[str, Any]]:
                 "summary": summary,
                 "headline_tables": headline_tables(summary["headline"]),
                 "sections": sections,
+                "figure_list": figure_list,
                 "models_tables": pre,
                 "version": __version__,
             }

@@ -6,27 +6,52 @@ The computations live in the other modules; this one only draws their results.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
+import matplotlib.dates as mdates
 import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
 from windval.errors import DataError
 from windval.validation.agreement import agreement
+from windval.validation.averages import wind_vector
 from windval.validation.interference import DEFAULT_INDICATORS, flight_periods
 from windval.validation.metrics import Comparison
 from windval.validation.windows import Stationarity
 
-__all__ = ["comparison_figure", "profile_figure", "scatter_figure", "snr_noise_figure"]
+__all__ = [
+    "comparison_figure",
+    "profile_figure",
+    "scatter_figure",
+    "snr_noise_figure",
+    "speed_bin_figure",
+    "time_height_figure",
+]
 
 _FLIGHT_COLOUR = "#f4c2c2"  # the paper's rose-coloured flight bands
 
 
-def _shade(ax: Any, periods: Sequence[tuple[np.datetime64, np.datetime64]]) -> None:
+def _shade(
+    ax: Any, periods: Sequence[tuple[np.datetime64, np.datetime64]], label: str = "flight"
+) -> None:
     for i, (a, b) in enumerate(periods):
-        ax.axvspan(a, b, color=_FLIGHT_COLOUR, alpha=0.6, lw=0, label="flight" if i == 0 else None)
+        ax.axvspan(a, b, color=_FLIGHT_COLOUR, alpha=0.6, lw=0, label=label if i == 0 else None)
+
+
+def _bias_bars(
+    ax: Any, bins: Sequence[Mapping[str, Any]], label: str, colour: str, shift: float = 0.0
+) -> None:
+    """Speed bias ± RMSE per speed bin at the bin centres (``shift`` apart), counts beside."""
+    if not bins:
+        return
+    mid = np.array([(r["low"] + r["high"]) / 2 for r in bins]) + shift
+    mbe = [np.nan if r["speed_mbe"] is None else r["speed_mbe"] for r in bins]
+    rmse = [np.nan if r["speed_rmse"] is None else r["speed_rmse"] for r in bins]
+    ax.errorbar(mid, mbe, yerr=rmse, fmt="o", color=colour, capsize=3, label=label)
+    for m, r, y in zip(mid, bins, mbe, strict=True):
+        ax.annotate(f"{r['n']}", (m, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
 
 
 def snr_noise_figure(
@@ -178,21 +203,7 @@ def scatter_figure(comparison: Comparison) -> Figure:
     ax.legend(fontsize=8, loc="upper left")
     at = f" at {comparison.height_m:g} m" if comparison.height_m is not None else ""
     ax.set_title(f"{comparison.candidate} vs {comparison.reference}{at} (n = {a['n']})", fontsize=9)
-    bins = a["speed_bins"]
-    if bins:
-        mid = [(r["low"] + r["high"]) / 2 for r in bins]
-        bx.errorbar(
-            mid,
-            [r["speed_mbe"] for r in bins],
-            yerr=[r["speed_rmse"] for r in bins],
-            fmt="o",
-            color="C0",
-            capsize=3,
-            label="bias ± RMSE",
-        )
-        for m, r in zip(mid, bins, strict=True):
-            bx.annotate(f"{r['n']}", (m, r["speed_mbe"]), textcoords="offset points",
-                        xytext=(4, 4), fontsize=7)  # fmt: skip
+    _bias_bars(bx, a["speed_bins"], "bias ± RMSE", "C0")
     bx.axhline(0.0, color="0.5", lw=0.6)
     bx.set_xlabel(f"{comparison.reference} speed bin [m/s] (count beside each)")
     bx.set_ylabel("speed bias [m/s]")
@@ -200,54 +211,185 @@ def scatter_figure(comparison: Comparison) -> Figure:
     return fig
 
 
+def speed_bin_figure(
+    bins: Mapping[str, Sequence[Mapping[str, Any]]],
+    *,
+    reference: str = "reference",
+    title: str = "",
+) -> Figure:
+    """The speed bias per 1 m/s bin of the reference, one series per pair or model.
+
+    Parameters
+    ----------
+    bins : mapping
+        Series label -> the ``speed_bins`` of a comparison (``low``, ``high``, ``n``,
+        ``speed_mbe``, ``speed_rmse``: :func:`~windval.validation.agreement.binned_errors`).
+    reference : str
+        What the bins are of (the x-axis label).
+    title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Top: the bias ± RMSE per bin (the series side by side within each bin, the count
+        beside each point); bottom: the count per bin.
+    """
+    fig = Figure(figsize=(8, 5.5), layout="constrained")
+    ax, cx = fig.subplots(2, 1, sharex=True, height_ratios=(3, 1))
+    k = max(len(bins), 1)
+    width = 0.8 / k
+    for i, (label, rows) in enumerate(bins.items()):
+        shift = (i - (k - 1) / 2) * width
+        _bias_bars(ax, rows, label, f"C{i}", shift)
+        if rows:
+            mid = np.array([(r["low"] + r["high"]) / 2 for r in rows]) + shift
+            cx.bar(mid, [r["n"] for r in rows], width=width, color=f"C{i}", label=label)
+    ax.axhline(0.0, color="0.5", lw=0.6)
+    ax.set_ylabel("speed bias [m/s] (± RMSE)")
+    cx.set_ylabel("blocks")
+    cx.set_xlabel(f"{reference} speed bin [m/s]")
+    if bins:
+        ax.legend(fontsize=7)
+    fig.suptitle(title, fontsize=9)
+    return fig
+
+
+def time_height_figure(
+    ds: xr.Dataset,
+    flights: Iterable[xr.Dataset | tuple[Any, Any]] = (),
+    *,
+    title: str = "",
+    arrows: tuple[int, int] = (48, 14),
+) -> Figure:
+    """A profiler's day as a time–height view: speed in colour, direction as arrows.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A SoDAR (or any profiler) dataset on ``time`` and ``height``, drawn as recorded (its
+        QC flags are not applied: the view shows what the instrument reported).
+    flights : iterable
+        UAS datasets or ``(start, end)`` pairs; drawn as shaded bands with a labelled edge.
+    title : str
+    arrows : (int, int)
+        At most this many arrows along time and height (every n-th record and gate).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes: ``pcolormesh`` of the speed on the records' times and gates (a colour bar
+        in m/s), unit arrows pointing downwind (where the wind blows to, north up), the
+        flights shaded.
+    """
+    if "height" not in ds.dims:
+        raise DataError("a time-height view needs a profiler (a height dimension)")
+    if ds.sizes.get("time", 0) == 0 or ds.sizes["height"] == 0:
+        raise DataError("the profiler has no records to draw")
+    east, north = (v.transpose("time", "height").values for v in wind_vector(ds))
+    speed = np.hypot(east, north)
+    t = ds["time"].values
+    h = np.asarray(ds["height"].values, dtype=float)
+    fig = Figure(figsize=(11, 4.8), layout="constrained")
+    ax = fig.subplots()
+    x = mdates.date2num(t)  # numbers on a date axis: quiver takes no datetime64
+    ax.xaxis_date()
+    mesh = ax.pcolormesh(x, h, speed.T, shading="nearest", cmap="viridis")
+    fig.colorbar(mesh, ax=ax, label="wind speed [m/s]", pad=0.01)
+    st = max(1, int(np.ceil(t.size / arrows[0])))
+    sh = max(1, int(np.ceil(h.size / arrows[1])))
+    u, v, s = east[::st, ::sh], north[::st, ::sh], speed[::st, ::sh]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        uu, vv = u / s, v / s
+    tt, hh = np.meshgrid(x[::st], h[::sh], indexing="ij")
+    # flat arrays: a date axis converts 2-D positions wrongly (matplotlib 3.11)
+    ax.quiver(tt.ravel(), hh.ravel(), uu.ravel(), vv.ravel(), color="w", pivot="middle",
+              scale=60, width=0.002, headwidth=4,
+              label="direction (arrows point downwind)")  # fmt: skip
+    periods = [(mdates.date2num(a), mdates.date2num(b)) for a, b in flight_periods(flights)]
+    _shade(ax, periods, "UAS flight (take-off to landing)")
+    ax.set_xlim(x[0], x[-1])
+    ax.set_ylabel("height above ground [m]")
+    ax.set_xlabel("time (UTC)")
+    ax.legend(fontsize=7, loc="upper left", facecolor="0.85")
+    ax.set_title(title, fontsize=9)
+    return fig
+
+
+def _bin_label(profile: xr.Dataset) -> str:
+    if "height_bounds" in profile:
+        b = profile["height_bounds"].values
+        if b.size:
+            return f"{float(np.median(b[:, 1] - b[:, 0])):g}-m bins"
+    return "height bins"
+
+
 def profile_figure(
-    profile: xr.Dataset,
+    profile: xr.Dataset | Mapping[str, xr.Dataset],
     window_means: xr.Dataset | None = None,
     *,
     one_second: xr.Dataset | None = None,
     verdict: Stationarity | None = None,
     title: str = "",
+    reference: str = "SoDAR",
 ) -> Figure:
-    """A UAS wind profile beside the SoDAR's before/after means (the paper's profile figures).
+    """UAS wind profiles beside the SoDAR's before/after means (the paper's profile figures).
 
     Parameters
     ----------
-    profile : xarray.Dataset
-        UAS profile in height bins (:func:`~windval.validation.averages.profile_average`).
+    profile : xarray.Dataset or mapping
+        UAS profile in height bins (:func:`~windval.validation.averages.profile_average`), or
+        model name -> such a profile (each drawn; the first also with the 1-s points). Where
+        a profile has ``wind_speed_standard_error`` and ``wind_from_direction_standard_error``
+        they are drawn as ±1 SE bars.
     window_means : xarray.Dataset, optional
         SoDAR means per window (:func:`~windval.validation.windows.window_means`), drawn for
-        ``before`` and ``after``.
+        ``before`` and ``after`` (the two profiles bracketing the flight).
     one_second : xarray.Dataset, optional
         1-s UAS averages (:func:`~windval.validation.averages.block_average` with ``"1s"``,
         with their ``height``), drawn as points.
     verdict : Stationarity, optional
         Printed in the title (valid or inconclusive, with the reasons).
     title : str
+    reference : str
+        The profiler's name in the legend.
 
     Returns
     -------
     matplotlib.figure.Figure
         Two panels sharing the height axis: speed and direction.
     """
+    profiles = {"": profile} if isinstance(profile, xr.Dataset) else dict(profile)
     fig = Figure(figsize=(8, 6), layout="constrained")
     ax_s, ax_d = fig.subplots(1, 2, sharey=True)
     if one_second is not None:
         h1 = one_second["height"].values
         ax_s.plot(one_second["wind_speed"].values, h1, ".", ms=2, color="0.6", label="UAS 1 s")
         ax_d.plot(one_second["wind_from_direction"].values, h1, ".", ms=2, color="0.6")
-    h = profile["height"].values
-    ax_s.plot(profile["wind_speed"].values, h, "o-", color="C3", label="UAS 10 m")
-    ax_d.plot(profile["wind_from_direction"].values, h, "o-", color="C3")
+    styles = (("o", "-", "C3"), ("x", ":", "C5"), ("d", "-.", "C6"), ("v", "--", "C7"))
+    for i, (model, p) in enumerate(profiles.items()):
+        marker, ls, colour = styles[i % len(styles)]
+        h = p["height"].values
+        se_s = p.get("wind_speed_standard_error")
+        se_d = p.get("wind_from_direction_standard_error")
+        with_se = se_s is not None
+        name = f"UAS {model} " if model else "UAS "
+        label = name + _bin_label(p) + (" ± 1 SE" if with_se else "")
+        style = {"marker": marker, "ls": ls, "color": colour, "capsize": 2, "elinewidth": 0.8}
+        ax_s.errorbar(p["wind_speed"].values, h, xerr=None if se_s is None else se_s.values,
+                      label=label, **style)  # fmt: skip
+        ax_d.errorbar(p["wind_from_direction"].values, h,
+                      xerr=None if se_d is None else se_d.values, **style)  # fmt: skip
     if window_means is not None:
         for name, style in (("before", "s--"), ("after", "^--")):
             m = window_means.sel(window_name=name)
-            ax_s.plot(m["wind_speed"].values, m["height"].values, style, label=f"SoDAR {name}")
+            label = f"{reference} {name} the flight"
+            ax_s.plot(m["wind_speed"].values, m["height"].values, style, label=label)
             ax_d.plot(m["wind_from_direction"].values, m["height"].values, style)
     ax_s.set_xlabel("wind speed [m/s]")
     ax_d.set_xlabel("wind direction [deg]")
     ax_d.set_xlim(0, 360)
     ax_s.set_ylabel("height above ground [m]")
-    ax_s.legend(fontsize=8)
+    ax_s.legend(fontsize=7)
     text = title
     if verdict is not None:
         text += f" ({verdict.label}" + (

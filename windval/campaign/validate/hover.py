@@ -26,8 +26,11 @@ from windval.campaign.validate.rows import (
     summary_row,
     time_between,
 )
+from windval.errors import DataError
+from windval.validation.agreement import binned_errors
 from windval.validation.averages import track_variable
-from windval.validation.compare import compare
+from windval.validation.compare import at_height, compare
+from windval.validation.figures import speed_bin_figure
 from windval.validation.metrics import (
     Comparison,
     absolute_value_average,
@@ -35,6 +38,9 @@ from windval.validation.metrics import (
 )
 
 __all__ = ["hover_job"]
+
+#: Around a hover, the references' own series drawn in its figure.
+_MARGIN = np.timedelta64(10, "m")
 
 
 def _blocks_view(c: Comparison, which: str) -> xr.Dataset:
@@ -59,6 +65,7 @@ def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     table_rows: list[list[Any]] = []
     columns = ["model", "flight", "flight_time", "height_m", "block_start_utc"]
     columns += [f"speed_bias_{r}_m_s" for r in refs] + [f"direction_bias_{r}_deg" for r in refs]
+    bins: dict[str, dict[str, list[dict[str, Any]]]] = {r: {} for r in refs}
     for model in model_names(plan):
         biases: dict[str, dict[str, list[float]]] = {r: {"s": [], "d": []} for r in refs}
         pooled: dict[str, list[Comparison]] = {r: [] for r in refs}
@@ -128,21 +135,37 @@ def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
                     m: time_between(open_estimate(layout, f.name, m), f.start, f.end)
                     for m in model_names(plan)
                 }
+                own = {}
+                for ref_name, ref in refs.items():
+                    near = time_between(ref, f.start - _MARGIN, f.end + _MARGIN)
+                    try:
+                        own[ref_name] = at_height(near, height)[0]
+                    except DataError as exc:
+                        part.data["notes"].append(f"{f.name}: {ref_name}'s own series: {exc.message}")
                 fig = hover_figure(
                     ests,
                     blocks_fig,
                     (f.start, f.end),
+                    series=own,
                     title=f"{f.name}: UAS at {height:g} m against "
                     + ", ".join(refs)
                     + f" ({clock_span(plan, f)} local)",
                 )
-                part.figure(fig, f"{comp.name}_{f.name}", f"{f.name}: hover comparison")
+                part.figure(
+                    fig,
+                    f"{comp.name}_{f.name}",
+                    f"{f.name}: the UAS estimates ({', '.join(ests)}, 10-s means), the "
+                    "references' own series (the sonic's 10-s means, the SoDAR's records at "
+                    f"the hover height) and every source's {comp.period_s:g}-s block means; "
+                    "shaded: the hover's planned measurement period",
+                )
         avg = [model, "absolute value average", "", None, ""]
         avg += [rounded(absolute_value_average(biases[r]["s"]), 2) for r in refs]
         avg += [rounded(absolute_value_average(biases[r]["d"]), 1) for r in refs]
         table_rows.append(avg)
         for ref_name in refs:
             cs = pooled[ref_name]
+            bins[ref_name][model] = _pooled_bins(cs)
             n, s_mbe, s_rmse = summary(biases[ref_name]["s"])
             _, d_mbe, d_rmse = summary(biases[ref_name]["d"])
             part.data["comparisons"].append(
@@ -172,5 +195,29 @@ def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
                     "notes": ["every hover's blocks pooled; the paper's last row"],
                 }
             )
+    for ref_name, by_model in bins.items():
+        if any(by_model.values()):
+            part.figure(
+                speed_bin_figure(
+                    {f"UAS {m} − {ref_name}": b for m, b in by_model.items()},
+                    reference=ref_name,
+                    title=f"{comp.title or comp.name}: every hover's {comp.period_s:g}-s "
+                    f"blocks against {ref_name}",
+                ),
+                f"{comp.name}_{ref_name}_speed_bins",
+                f"Hovers against {ref_name}: the speed bias (± RMSE) of every hover's "
+                f"{comp.period_s:g}-s blocks per 1 m/s bin of {ref_name}'s speed, per model, "
+                "with the count per bin",
+            )
     part.table(comp.name, comp.title or comp.name, columns, table_rows)
     return part.write()
+
+
+def _pooled_bins(cs: list[Comparison]) -> list[dict[str, Any]]:
+    """The speed bins of the blocks of several comparisons together (every hover pooled)."""
+    x = [c.blocks["wind_speed_reference"].values[c.blocks["present"].values] for c in cs]
+    y = [c.blocks["wind_speed_candidate"].values[c.blocks["present"].values] for c in cs]
+    if not x:
+        return []
+    ref = np.concatenate(x).astype(float)
+    return binned_errors(ref, ref, np.concatenate(y).astype(float), width=1.0)

@@ -211,24 +211,20 @@ def profile_job(job: Job) -> tuple[list[str], dict[str, Any]]:
             means = window_means(windows)
             first = models[0]
             fig = profile_figure(
-                profiles[first],
+                profiles,
                 means,
                 one_second=block_average(_climb(ests[first]), "1s", min_coverage=0.0),
                 verdict=verdict,
-                title=f"{f.name} ({f.ascent_rate:g} m/s) against {ref_name}, UAS {first}",
+                title=f"{f.name} ({f.ascent_rate:g} m/s) against {ref_name}",
+                reference=ref_name,
             )
-            ax_s, ax_d = fig.axes[:2]
-            for i, m in enumerate(models[1:]):
-                p = profiles[m]
-                style = {"ls": ":", "marker": "x", "color": f"C{i + 5}"}
-                ax_s.plot(p["wind_speed"].values, p["height"].values, **style, label=f"UAS {m}")
-                ax_d.plot(p["wind_from_direction"].values, p["height"].values, **style)
-            ax_s.legend(fontsize=7)
             part.figure(
                 fig,
                 f"{comp.name}_{f.name}_{ref_name}",
-                f"{f.name}: UAS profile ({comp.bin_m:g}-m bins, 1-s points) and {ref_name} "
-                f"before/after means; {verdict.label if verdict else 'no verdict'}",
+                f"{f.name} ({f.ascent_rate:g} m/s): the UAS profiles of every model "
+                f"({', '.join(models)}; {comp.bin_m:g}-m bins with ±1 SE bars, and the "
+                f"{first} model's 1-s points) between {ref_name}'s before and after means "
+                f"(the profiles bracketing the flight); {verdict.label if verdict else 'no verdict'}",
             )
     part.table(
         f"{comp.name}/{f.name}",

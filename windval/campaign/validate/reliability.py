@@ -1,4 +1,5 @@
-"""The SoDARs' reliability: SNR and noise during and outside flights."""
+"""The SoDARs' reliability: SNR and noise during and outside flights, and each SoDAR's day
+as a time-height view with the flights marked."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from windval.campaign.products import clean_json
 from windval.campaign.tasks import Job
 from windval.campaign.validate.rows import Part, job_spans, open_product, rounded
 from windval.errors import DataError
-from windval.validation.figures import snr_noise_figure
+from windval.validation.figures import snr_noise_figure, time_height_figure
 
 __all__ = ["RELIABILITY_HEIGHTS", "reliability_heights", "reliability_job"]
 
@@ -49,6 +50,17 @@ def reliability_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     else:
         part.figure(
             fig, f"reliability_{name}", f"{name}: SNR and noise during (shaded) and outside flights"
+        )
+    try:
+        fig = time_height_figure(ds, spans, title=f"{name}: the day as recorded")
+    except DataError as exc:
+        part.data["notes"].append(f"{name}: {exc.message}")
+    else:
+        part.figure(
+            fig,
+            f"time_height_{name}",
+            f"{name}: the day as recorded (time-height view: speed in colour, arrows "
+            "pointing downwind, every UAS flight shaded; the QC flags are not applied)",
         )
     rows: list[list[Any]] = []
     path = layout.interference(name)

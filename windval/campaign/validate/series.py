@@ -20,7 +20,7 @@ from windval.campaign.validate.rows import (
     time_between,
 )
 from windval.validation.compare import compare
-from windval.validation.figures import comparison_figure, scatter_figure
+from windval.validation.figures import comparison_figure, scatter_figure, speed_bin_figure
 from windval.validation.metrics import (
     Comparison,
 )
@@ -76,6 +76,7 @@ def series_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     if span is not None:
         cand = time_between(cand, *span)
     rows: list[list[Any]] = []
+    bins: dict[str, list[dict[str, Any]]] = {}
     for ref_name in comp.references:
         ref = open_product(layout.instrument(ref_name))
         if span is not None:
@@ -110,6 +111,9 @@ def series_job(job: Job) -> tuple[list[str], dict[str, Any]]:
             rows.append(_paper_row(ref_name, height, c, "reference"))
             rows.append(_paper_row(comp.candidate, height, c, "candidate"))
             if c.n:
+                bins[f"{comp.candidate} − {ref_name}{at.replace('@', ' at ')}"] = c.agreement.get(
+                    "speed_bins", []
+                )
                 fig = comparison_figure(c)
                 part.figure(
                     fig,
@@ -126,5 +130,13 @@ def series_job(job: Job) -> tuple[list[str], dict[str, Any]]:
                     + f", {c.period_s:g}-s blocks: scatter with the 1:1 and least-squares "
                     "lines, and the bias per 1 m/s bin of the reference",
                 )
+    if any(bins.values()):
+        part.figure(
+            speed_bin_figure(bins, reference=" / ".join(comp.references), title=comp.title or ""),
+            f"{comp.name}_speed_bins",
+            f"{comp.title or comp.name}: the speed bias (± RMSE) of {comp.candidate}'s "
+            f"{comp.period_s:g}-s blocks per 1 m/s bin of the reference's speed, per pair and "
+            "height, with the count per bin",
+        )
     part.table(comp.name, comp.title or comp.name, _PAPER_COLUMNS, rows)
     return part.write()
