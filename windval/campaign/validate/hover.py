@@ -141,7 +141,8 @@ def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
                     try:
                         own[ref_name] = at_height(near, height)[0]
                     except DataError as exc:
-                        part.data["notes"].append(f"{f.name}: {ref_name}'s own series: {exc.message}")
+                        note = f"{f.name}: {ref_name}'s own series: {exc.message}"
+                        part.data["notes"].append(note)
                 fig = hover_figure(
                     ests,
                     blocks_fig,

@@ -224,7 +224,8 @@ def profile_job(job: Job) -> tuple[list[str], dict[str, Any]]:
                 f"{f.name} ({f.ascent_rate:g} m/s): the UAS profiles of every model "
                 f"({', '.join(models)}; {comp.bin_m:g}-m bins with ±1 SE bars, and the "
                 f"{first} model's 1-s points) between {ref_name}'s before and after means "
-                f"(the profiles bracketing the flight); {verdict.label if verdict else 'no verdict'}",
+                "(the profiles bracketing the flight); "
+                + (verdict.label if verdict else "no verdict"),
             )
     part.table(
         f"{comp.name}/{f.name}",
