@@ -117,6 +117,10 @@ def test_every_output_exists(kentland_run):
     assert "hover_hover-1805.png" in figures
     assert {"profiles_profile-1844_sr-sodar.png", "profiles_profile-1844_lr-sodar.png"} <= figures
     assert any(f.startswith("identification_") for f in figures)
+    # issue 18: bias per speed bin, each SoDAR's time-height view
+    assert {"sonic-vs-sr-sodar_speed_bins.png", "sr-vs-lr-sodar_speed_bins.png"} <= figures
+    assert {"hover_sonic_speed_bins.png", "hover_sr-sodar_speed_bins.png"} <= figures
+    assert {"time_height_sr-sodar.png", "time_height_lr-sodar.png"} <= figures
     assert run.summary.is_file() and run.report.is_file()
 
 
@@ -277,6 +281,11 @@ def test_report_is_self_contained(kentland_run):
     assert 'src="figures/' not in html and "<link" not in html
     for table in ("sonic-vs-sr-sodar", "hover", "profiles", "truth", "identification"):
         assert f"tables/{table}.csv" in html
+    # the list of figures: every file once, linked to the figure with its caption
+    listed = html[html.index("<h2>Figures</h2>") : html.index("<h2>Aircraft models</h2>")]
+    for f in figures:
+        assert listed.count(f">figures/{f.name}</a>") == 1, f.name
+    assert html.count('<figure id="figure-') == len(figures)
 
 
 def test_a_second_run_skips_everything_and_an_edit_remakes_what_depends_on_it(

@@ -123,7 +123,9 @@ def test_profile_figure_draws_every_model_with_its_standard_error_bars():
 
 
 def test_time_height_figure_colours_the_speed_and_points_the_arrows_downwind():
+    import matplotlib.dates as mdates
     import pandas as pd
+    import pytest
 
     from tests.validation.helpers import wind_dataset
     from windval.validation.figures import time_height_figure
@@ -134,15 +136,18 @@ def test_time_height_figure_colours_the_speed_and_points_the_arrows_downwind():
     sodar = wind_dataset(ts, east, north, height=[30.0, 40.0])
     flight = (np.datetime64("2018-06-05T22:10"), np.datetime64("2018-06-05T22:15"))
     fig = time_height_figure(sodar, [flight], title="sr-sodar")
-    ax = fig.get_axes()[0]
+    strip, ax, bar = fig.get_axes()
     mesh = ax.collections[0]
     assert np.allclose(np.asarray(mesh.get_array()).reshape(2, 6), [[3.0] * 6, [4.0] * 6])
     (quiver,) = [c for c in ax.collections if type(c).__name__ == "Quiver"]
     assert np.allclose(quiver.U.reshape(6, 2), [[1.0, 0.0]] * 6)  # blowing east ...
     assert np.allclose(quiver.V.reshape(6, 2), [[0.0, -1.0]] * 6)  # ... and south
-    labels = ax.get_legend_handles_labels()[1]
-    assert labels == ["direction (arrows point downwind)", "UAS flight (take-off to landing)"]
-    assert fig.get_axes()[1].get_ylabel() == "wind speed [m/s]"  # the colour bar
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert legend == ["direction (arrows point downwind)", "UAS flight (take-off to landing)"]
+    (band,) = strip.patches  # the flight, above the view
+    assert band.get_x() == pytest.approx(mdates.date2num(flight[0]))
+    assert band.get_width() == pytest.approx(5 / 1440)
+    assert bar.get_ylabel() == "wind speed [m/s]"  # the colour bar
 
 
 def test_speed_bin_figure_draws_each_series_bins():

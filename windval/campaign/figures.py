@@ -2,9 +2,9 @@
 
 The hover comparison (the paper's hover figures: the UAS estimate, the references' own
 short-period series and their five-minute means around each hover) and the estimate against
-the twin's truth. Like the
-validation figures, each function returns a :class:`matplotlib.figure.Figure` (object API, no
-pyplot state); :func:`figure_bytes` renders one with the Agg backend.
+the twin's truth. Like the validation figures, each function returns a
+:class:`matplotlib.figure.Figure` (object API, no pyplot state); :func:`figure_bytes` renders
+one with the Agg backend.
 """
 
 from __future__ import annotations
@@ -116,14 +116,17 @@ def hover_figure(
             lw=0,
             label="the hover's planned measurement period" if ax is ax_s else None,
         )
-    for i, (model, est) in enumerate(estimates.items()):
+    colours = {f"UAS {m}": f"C{i}" for i, m in enumerate(estimates)}
+    for name in dict.fromkeys([*(series or {}), *blocks]):  # one colour per source
+        colours.setdefault(name, f"C{len(colours) + 3 - len(estimates)}")
+    for model, est in estimates.items():
         t, s, d, _ = _means(est, smoothing_s)
-        colour = f"C{i}"
+        colour = colours[f"UAS {model}"]
         ax_s.plot(t, s, lw=0.7, color=colour, alpha=0.7, label=f"UAS {model} ({smoothing_s:g} s)")
         ax_d.plot(t, d, ".", ms=1.5, color=colour, alpha=0.6)
-    for j, (name, ds) in enumerate((series or {}).items()):
+    for name, ds in (series or {}).items():
         t, s, d, period = _short_series(ds, smoothing_s)
-        colour = f"C{j + 3}"
+        colour = colours[name]
         ax_s.plot(t, s, "-", lw=0.8, color=colour, alpha=0.55, label=f"{name} ({period:g} s)")
         ax_d.plot(t, d, ".", ms=2, color=colour, alpha=0.55)
     markers = "osD^v<>"
@@ -134,8 +137,8 @@ def hover_figure(
         centre = b["time"].values + np.timedelta64(int(period * 5e8), "ns")
         style = {"marker": markers[j % len(markers)], "ls": "none", "ms": 7, "mfc": "none"}
         label = f"{name} ({period:g}-s means)"
-        ax_s.plot(centre, b["wind_speed"].values, **style, color=f"C{j + 3}", label=label)
-        ax_d.plot(centre, b["wind_from_direction"].values, **style, color=f"C{j + 3}")
+        ax_s.plot(centre, b["wind_speed"].values, **style, color=colours[name], label=label)
+        ax_d.plot(centre, b["wind_from_direction"].values, **style, color=colours[name])
     ax_s.set_ylabel("wind speed [m/s]")
     ax_d.set_ylabel("wind direction [deg]")
     ax_d.set_ylim(0, 360)

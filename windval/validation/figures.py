@@ -6,6 +6,7 @@ The computations live in the other modules; this one only draws their results.
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
@@ -277,9 +278,9 @@ def time_height_figure(
     Returns
     -------
     matplotlib.figure.Figure
-        One axes: ``pcolormesh`` of the speed on the records' times and gates (a colour bar
-        in m/s), unit arrows pointing downwind (where the wind blows to, north up), the
-        flights shaded.
+        A thin strip with the flights shaded above the view: ``pcolormesh`` of the speed on
+        the records' times and gates (a colour bar in m/s up to the 99th percentile), unit
+        arrows pointing downwind (where the wind blows to, north up).
     """
     if "height" not in ds.dims:
         raise DataError("a time-height view needs a profiler (a height dimension)")
@@ -289,12 +290,14 @@ def time_height_figure(
     speed = np.hypot(east, north)
     t = ds["time"].values
     h = np.asarray(ds["height"].values, dtype=float)
-    fig = Figure(figsize=(11, 4.8), layout="constrained")
-    ax = fig.subplots()
+    fig = Figure(figsize=(11, 5.2), layout="constrained")
+    strip, ax = fig.subplots(2, 1, sharex=True, height_ratios=(1, 12))
     x = mdates.date2num(t)  # numbers on a date axis: quiver takes no datetime64
     ax.xaxis_date()
-    mesh = ax.pcolormesh(x, h, speed.T, shading="nearest", cmap="viridis")
-    fig.colorbar(mesh, ax=ax, label="wind speed [m/s]", pad=0.01)
+    finite = speed[np.isfinite(speed)]
+    top = float(np.percentile(finite, 99)) if finite.size else 1.0
+    mesh = ax.pcolormesh(x, h, speed.T, shading="nearest", cmap="viridis", vmin=0.0, vmax=top)
+    fig.colorbar(mesh, ax=[strip, ax], label="wind speed [m/s]", pad=0.01, extend="max")
     st = max(1, int(np.ceil(t.size / arrows[0])))
     sh = max(1, int(np.ceil(h.size / arrows[1])))
     u, v, s = east[::st, ::sh], north[::st, ::sh], speed[::st, ::sh]
@@ -306,12 +309,14 @@ def time_height_figure(
               scale=60, width=0.002, headwidth=4,
               label="direction (arrows point downwind)")  # fmt: skip
     periods = [(mdates.date2num(a), mdates.date2num(b)) for a, b in flight_periods(flights)]
-    _shade(ax, periods, "UAS flight (take-off to landing)")
-    ax.set_xlim(x[0], x[-1])
+    _shade(strip, periods, "UAS flight (take-off to landing)")  # above: the data stay visible
+    strip.set_yticks([])
+    strip.set_xlim(x[0], x[-1])
     ax.set_ylabel("height above ground [m]")
     ax.set_xlabel("time (UTC)")
-    ax.legend(fontsize=7, loc="upper left", facecolor="0.85")
-    ax.set_title(title, fontsize=9)
+    (h_ax, l_ax), (h_strip, l_strip) = (x.get_legend_handles_labels() for x in (ax, strip))
+    ax.legend(h_ax + h_strip, l_ax + l_strip, fontsize=7, loc="upper left", facecolor="0.85")
+    strip.set_title(title, fontsize=9)
     return fig
 
 
@@ -396,5 +401,5 @@ def profile_figure(
             f": {'; '.join(verdict.reasons)}" if verdict.reasons else ""
         )
         text += ")"
-    fig.suptitle(text.strip(), fontsize=9)
+    fig.suptitle(textwrap.fill(text.strip(), 120), fontsize=8)
     return fig
