@@ -316,6 +316,10 @@ def test_a_second_run_skips_everything_and_an_edit_remakes_what_depends_on_it(
     result = windval.campaign.run(edited, out)
     assert set(result.made) == {"hover/hover"}
     assert figure.read_bytes() == before
+    # so is a SoDAR's time-height view (an output of its reliability task)
+    (out / "figures" / "time_height_sr-sodar.png").unlink()
+    assert set(windval.campaign.run(edited, out).made) == {"reliability/sr-sodar"}
+    assert (out / "figures" / "time_height_sr-sodar.png").is_file()
 
 
 # --------------------------------------------------------------------------- bad input

@@ -238,7 +238,8 @@ def speed_bin_figure(
     fig = Figure(figsize=(8, 5.5), layout="constrained")
     ax, cx = fig.subplots(2, 1, sharex=True, height_ratios=(3, 1))
     k = max(len(bins), 1)
-    width = 0.8 / k
+    widths = [r["high"] - r["low"] for rows in bins.values() for r in rows]
+    width = 0.8 * (float(np.median(widths)) if widths else 1.0) / k
     for i, (label, rows) in enumerate(bins.items()):
         shift = (i - (k - 1) / 2) * width
         _bias_bars(ax, rows, label, f"C{i}", shift)
@@ -249,7 +250,7 @@ def speed_bin_figure(
     ax.set_ylabel("speed bias [m/s] (± RMSE)")
     cx.set_ylabel("blocks")
     cx.set_xlabel(f"{reference} speed bin [m/s]")
-    if bins:
+    if widths:
         ax.legend(fontsize=7)
     fig.suptitle(title, fontsize=9)
     return fig
