@@ -21,9 +21,17 @@ from __future__ import annotations
 import numpy as np
 
 from windval._numba import njit
-from windval.simulate.twin.airframe import Airframe
+from windval.simulate.twin.airframe import GRAVITY, Airframe
 
-__all__ = ["N_STATE", "RigidBody", "hover_state", "quaternion_from_euler", "euler_from_quaternion"]
+__all__ = [
+    "N_STATE",
+    "RigidBody",
+    "hover_state",
+    "climb_trim",
+    "linearisation",
+    "quaternion_from_euler",
+    "euler_from_quaternion",
+]
 
 #: Length of the state vector.
 N_STATE = 17
@@ -280,3 +288,76 @@ class RigidBody:
         return _open_loop(
             np.asarray(state, float).copy(), cmds, winds, self.params, float(dt), int(substeps)
         )
+
+
+def climb_trim(airframe: Airframe, ascent_rate: float) -> float:
+    """Rotor speed of a level, steady climb at ``ascent_rate`` [m s-1, up] in still air [rad s-1].
+
+    The four rotors carry the weight and the parasitic drag of the climb, less the induced
+    inflow's loss (``4 (k_eta w^2 - k_z w V_z) = m g + c_Dz V_z^2``), solved for ``w``.
+    """
+    vz = float(ascent_rate)
+    a, b = 4.0 * airframe.k_eta, -4.0 * airframe.k_z * vz
+    c = -(airframe.mass * GRAVITY + airframe.drag[2] * vz * abs(vz))
+    return float((-b + np.sqrt(b * b - 4.0 * a * c)) / (2.0 * a))
+
+
+#: The derivatives :func:`linearisation` returns, with the state each one perturbs.
+_LINEAR_TERMS = {
+    "X_u": ("u", 0, "a"),
+    "X_theta": ("theta", 0, "a"),
+    "Y_v": ("v", 1, "a"),
+    "Y_phi": ("phi", 1, "a"),
+    "M_u": ("u", 1, "m"),
+    "L_v": ("v", 0, "m"),
+    "Z_w": ("w", 2, "a"),
+}
+
+
+def linearisation(airframe: Airframe, ascent_rate: float, step: float = 1e-4) -> dict[str, float]:
+    """The twin's true small-perturbation derivatives at a steady climb in still air.
+
+    Central differences of :func:`derivative` about the level climb at ``ascent_rate`` with
+    the rotors at :func:`climb_trim` (held: ALT_HOLD changes the collective only to second
+    order), heading north, so that the heading frame is NED: the acceleration derivatives
+    ``X_u = d(du/dt)/du``, ``X_theta``, ``Y_v``, ``Y_phi``, ``Z_w`` and the angular ones
+    ``M_u = d(dq/dt)/du`` and ``L_v = d(dp/dt)/dv`` (the rotors' flapping), SI units, in the
+    sign convention of :mod:`windval.uas.models` (the twin imports nothing of it).
+
+    By hand, for this airframe model: ``X_u = Y_v = -(4 k_d w + c_Dx V_z) / m``,
+    ``X_theta = -g + X_u V_z``, ``Y_phi = g - Y_v V_z`` and ``M_u = 4 k_flap w / I_yy``,
+    ``L_v = -4 k_flap w / I_xx``: the drag derivatives grow with the ascent rate through the
+    rotor speed (induced inflow) and the parasitic drag of the climb.
+
+    Parameters
+    ----------
+    airframe : Airframe
+    ascent_rate : float
+        Climb rate [m s-1, positive up].
+    step : float, default 1e-4
+        Perturbation [m s-1 or rad].
+
+    Returns
+    -------
+    dict of str to float
+    """
+    w = climb_trim(airframe, ascent_rate)
+    params = airframe.params_array()
+    out: dict[str, float] = {}
+    for name, (state, row, kind) in _LINEAR_TERMS.items():
+        sides = []
+        for sign in (1.0, -1.0):
+            s = hover_state(airframe, height=50.0)
+            s[13:17] = w
+            s[5] = -float(ascent_rate)
+            angles = {"phi": 0.0, "theta": 0.0}
+            if state in angles:
+                angles[state] = sign * step
+                s[6:10] = quaternion_from_euler(angles["phi"], angles["theta"], 0.0)
+            else:
+                s[3 + "uvw".index(state)] += sign * step
+            ds = np.empty(N_STATE)
+            derivative(s, np.full(4, w), np.zeros(3), params, ds, np.empty(3))
+            sides.append(ds[3 + row] if kind == "a" else ds[10 + row])
+        out[name] = float((sides[0] - sides[1]) / (2.0 * step))
+    return out

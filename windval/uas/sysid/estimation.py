@@ -50,6 +50,7 @@ __all__ = [
     "OutputErrorResult",
     "output_error",
     "simulate",
+    "trend_degree",
 ]
 
 _INTERPOLATION = ("cubic", "linear", "previous")
@@ -244,6 +245,18 @@ def _lti_run(phi, gam, x0, w, m, n_out):  # pragma: no cover - compiled
     return out
 
 
+#: Nuisance-name prefixes of a segment's equation bias and of its trend's degrees.
+_TREND_KEYS = ("b_", "d_", *(f"d{k}_" for k in range(2, 10)))
+
+
+def trend_degree(trend: bool | int) -> int:
+    """The polynomial degree of a bias trend: ``False`` 0, ``True`` 1, an integer 0-8 itself."""
+    degree = int(trend)
+    if not 0 <= degree <= 8:
+        raise ModelError(f"the bias trend's degree must be 0-8, not {trend!r}")
+    return degree
+
+
 class _Prepared:
     """A segment's fine grid and input interpolants (built once per fit)."""
 
@@ -273,7 +286,7 @@ class _Prepared:
         )
         self._inputs_cache: tuple[float, np.ndarray] | None = None
         self.model = model
-        self.trend = bool(trend)
+        self.trend = trend_degree(trend)
 
     def inputs(self, lag: float) -> np.ndarray:
         if self._inputs_cache is not None and self._inputs_cache[0] == lag:
@@ -286,10 +299,12 @@ class _Prepared:
         )
         nd = len(self.model.dynamic)
         cols = [u, self.ext, np.ones((self.fine.size, nd))]
-        if self.trend:  # -1 at the segment's start, +1 at its end
+        if self.trend:  # Legendre polynomials of -1 at the segment's start, +1 at its end
             half = 0.5 * (self.t[-1] - self.t[0])
             ramp = (self.fine - 0.5 * (self.t[0] + self.t[-1])) / half
-            cols.append(np.repeat(ramp[:, None], nd, axis=1))
+            for k in range(1, self.trend + 1):
+                poly = np.polynomial.legendre.Legendre.basis(k)(ramp)
+                cols.append(np.repeat(poly[:, None], nd, axis=1))
         w = np.hstack(cols)
         self._inputs_cache = (lag, w)
         return w
@@ -316,8 +331,8 @@ def _run(
     n_cmd, nd = len(model.inputs) + len(model.external), len(model.dynamic)
     unit = b[:, n_cmd:]
     cols = [b[:, :n_cmd], unit * bias[None, :nd]]
-    if prep.trend:
-        cols.append(unit * bias[None, nd:])
+    for k in range(1, prep.trend + 1):
+        cols.append(unit * bias[None, k * nd : (k + 1) * nd])
     b = np.hstack(cols)
     phi, gam = zoh(a, b, prep.dt / prep.m)
     lag = float(values[model.lag]) if model.lag else 0.0
@@ -352,7 +367,10 @@ def simulate(
     dict of str to ndarray
         Every state on ``segment.time``.
     """
-    trend = any(k.startswith("d_") for k in (nuisance or {}))
+    trend = max(
+        (k for k in range(1, 10) for key in (nuisance or {}) if key.startswith(_TREND_KEYS[k])),
+        default=0,
+    )
     prep = _Prepared(model, segment, upsample, interpolation, trend)
     x0, bias = _nuisance_vectors(model, segment, nuisance, trend)
     xs = _run(model, values, prep, x0, bias)
@@ -363,11 +381,11 @@ def _nuisance_vectors(
     model: LinearSubmodel,
     segment: Segment,
     nuisance: Mapping[str, float] | None,
-    trend: bool = False,
+    trend: bool | int = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     nuisance = nuisance or {}
     x0 = np.array([nuisance.get(f"x0_{s}", _first(segment.signals.get(s))) for s in model.states])
-    keys = ("b_", "d_") if trend else ("b_",)
+    keys = _TREND_KEYS[: trend_degree(trend) + 1]
     bias = np.array([nuisance.get(f"{k}{s}", 0.0) for k in keys for s in model.dynamic])
     return x0, bias
 
@@ -414,7 +432,7 @@ def output_error(
     r_tolerance: float = 0.01,
     colour_correction: bool = True,
     fixed: Mapping[str, float] | None = None,
-    trend: bool = False,
+    trend: bool | int = False,
 ) -> OutputErrorResult:
     """Estimate a sub-model's parameters by output error over several segments.
 
@@ -440,11 +458,13 @@ def output_error(
     fixed : mapping, optional
         Model parameters held at these values (not estimated); with all of them fixed
         only the initial states and biases are fitted (model validation).
-    trend : bool, default False
-        Let each segment's equation biases change linearly over the segment
-        (``d_<state>``: the change from the middle to the end); for manoeuvres flown
-        through a slowly changing steady forcing, such as a climb through a wind that
-        grows with height.
+    trend : bool or int, default False
+        Let each segment's equation biases change over the segment: ``True`` or 1
+        linearly (``d_<state>``: the change from the middle to the end), an integer ``k``
+        as a polynomial of degree ``k`` (Legendre polynomials over the segment; the
+        coefficients of degree 2 and more are ``d2_<state>``, ``d3_<state>`` ...); for
+        manoeuvres flown through a slowly changing steady forcing, such as a climb through
+        a wind that grows with height (logarithmically: not a straight line in time).
 
     Returns
     -------
@@ -474,15 +494,15 @@ def output_error(
         raise ModelError(f"{model.name}: no starting value for {missing}")
     n_par = len(names)
     ns, nd = len(model.states), len(model.dynamic)
-    n_nui = ns + nd * (2 if trend else 1)
+    trend = trend_degree(trend)
+    n_nui = ns + nd * (1 + trend)
     theta0 = [float(initial.get(p, 0.0)) for p in names]
     start_values = {**fixed, **dict(zip(names, theta0, strict=True))}
     for seg in segments:
         x0, _ = _nuisance_vectors(model, seg, None)
         theta0.extend(x0)
         theta0.extend(_initial_bias(model, start_values, seg))
-        if trend:
-            theta0.extend([0.0] * nd)
+        theta0.extend([0.0] * nd * trend)
     theta = np.array(theta0, float)
     n_out = len(model.outputs)
     rows = [int(p.ok.sum()) for p in preps]
@@ -611,8 +631,11 @@ def output_error(
     for x0, b in nui:
         entry = {f"x0_{s}": float(v) for s, v in zip(model.states, x0, strict=True)}
         entry.update({f"b_{s}": float(v) for s, v in zip(model.dynamic, b[:nd], strict=True)})
-        if trend:
-            entry.update({f"d_{s}": float(v) for s, v in zip(model.dynamic, b[nd:], strict=True)})
+        for k in range(1, trend + 1):
+            coef = b[k * nd : (k + 1) * nd]
+            entry.update(
+                {f"{_TREND_KEYS[k]}{s}": float(v) for s, v in zip(model.dynamic, coef, strict=True)}
+            )
         nuisance.append(entry)
     simulated = []
     for p, (x0, b) in zip(preps, nui, strict=True):
