@@ -34,10 +34,11 @@ from pathlib import Path
 import numpy as np
 
 import windval
-from windval.campaign.twin import identification_flights, scenario_from_campaign
 from windval.campaign.schema import load_campaign
+from windval.campaign.twin import identification_flights, scenario_from_campaign
 from windval.simulate.twin.dynamics import linearisation
 from windval.uas.sysid import identify
+from windval.uas.sysid.identification import SysidSettings
 
 TERMS = ("X_theta", "X_u", "Y_phi", "Y_v", "M_u", "L_v")
 
@@ -53,9 +54,10 @@ def flights(seed: int, out: Path) -> dict[float, list[Path]]:
     return by_rate
 
 
-def one_rate(logs: list[Path], rate: float) -> dict[str, dict[str, object]]:
+def one_rate(logs: list[Path], rate: float, trend: int | None) -> dict[str, dict[str, object]]:
     states = [windval.open_dataset(p) for p in logs]
-    res = identify(states, ascent_rate=rate, axes=["roll", "pitch"])
+    settings = SysidSettings() if trend is None else SysidSettings(bias_trend=trend)
+    res = identify(states, ascent_rate=rate, axes=["roll", "pitch"], settings=settings)
     out: dict[str, dict[str, object]] = {}
     for axis in res.axes.values():
         for name, p in axis.parameters.items():
@@ -74,6 +76,9 @@ def main() -> None:
     parser.add_argument("--rates", default="0,0.5,1,1.5,2", help="comma-separated ascent rates")
     parser.add_argument("--out", type=Path, default=Path("/tmp/bench-sysid-twin"))
     parser.add_argument("--json", type=Path, default=None, help="write the rows as JSON")
+    parser.add_argument(
+        "--trend", type=int, default=None, help="degree of the bias trend (default: sysid's)"
+    )
     args = parser.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
     rates = [float(r) for r in args.rates.split(",")]
@@ -86,7 +91,7 @@ def main() -> None:
         t_fly = time.process_time() - t0
         for rate in rates:
             t1 = time.process_time()
-            found = one_rate(by_rate[rate], rate)
+            found = one_rate(by_rate[rate], rate, args.trend)
             t_id = time.process_time() - t1
             for name, p in found.items():
                 true = truth[rate][name]
@@ -102,26 +107,23 @@ def main() -> None:
                         "error_se": err / p["se"] if p["se"] else math.nan,
                     }
                 )
-            print(
-                f"seed {seed} rate {rate:g}: identified in {t_id:.0f} s CPU (flown in {t_fly:.0f} s CPU)"
-            )
+            print(f"seed {seed} rate {rate:g}: {t_id:.0f} s CPU to identify ({t_fly:.0f} s to fly)")
             for r in rows[-len(found) :]:
                 flights_txt = ", ".join(f"{v:.4g}" for v in r["per_flight"])
                 print(
-                    f"  {r['parameter']:8s} {r['value']:9.4f} ± {r['se']:.4f}  truth {r['truth']:9.4f}"
-                    f"  {r['error_pct']:+6.1f} %  {r['error_se']:+5.1f} SE  flights {flights_txt}"
+                    f"  {r['parameter']:8s} {r['value']:9.4f} ± {r['se']:.4f}"
+                    f"  truth {r['truth']:9.4f}  {r['error_pct']:+6.1f} %"
+                    f"  {r['error_se']:+5.1f} SE  flights {flights_txt}"
                 )
             for a, (drag, grav) in {"x": ("X_u", "X_theta"), "y": ("Y_v", "Y_phi")}.items():
                 if drag in found and grav in found:
                     tilt = math.degrees(abs(found[drag]["value"] / found[grav]["value"]))
                     ttrue = math.degrees(abs(truth[rate][drag] / truth[rate][grav]))
-                    print(
-                        f"  tilt {a}: {tilt:.3f} deg per m/s (truth {ttrue:.3f}, {100 * (tilt / ttrue - 1):+.1f} %)"
-                    )
+                    off = 100 * (tilt / ttrue - 1)
+                    print(f"  tilt {a}: {tilt:.3f} deg per m/s (truth {ttrue:.3f}, {off:+.1f} %)")
     print("\nover seeds", seeds, "(error of the identified value against the twin's truth)")
-    print(
-        f"{'rate':>5} {'param':8s} {'n':>2} {'mean %':>7} {'rms %':>6} {'max |%|':>7} {'mean SE':>7} {'rms SE':>6}"
-    )
+    head = ("rate", "param", "n", "mean %", "rms %", "max |%|", "mean SE", "rms SE")
+    print("{:>5} {:8s} {:>2} {:>7} {:>6} {:>7} {:>7} {:>6}".format(*head))
     for rate in rates:
         for name in TERMS:
             sel = [r for r in rows if r["rate"] == rate and r["parameter"] == name]
@@ -129,9 +131,10 @@ def main() -> None:
                 continue
             pct = np.array([r["error_pct"] for r in sel])
             se = np.array([r["error_se"] for r in sel])
+            rms_pct, rms_se = np.sqrt(np.mean(pct**2)), np.sqrt(np.mean(se**2))
             print(
-                f"{rate:5g} {name:8s} {len(sel):2d} {pct.mean():+7.1f} {np.sqrt(np.mean(pct**2)):6.1f}"
-                f" {np.abs(pct).max():7.1f} {se.mean():+7.2f} {np.sqrt(np.mean(se**2)):6.2f}"
+                f"{rate:5g} {name:8s} {len(sel):2d} {pct.mean():+7.1f} {rms_pct:6.1f}"
+                f" {np.abs(pct).max():7.1f} {se.mean():+7.2f} {rms_se:6.2f}"
             )
     if args.json:
         args.json.write_text(json.dumps({"truth": truth, "rows": rows}, indent=1))

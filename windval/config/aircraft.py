@@ -81,6 +81,10 @@ PARAMETER_DIMENSIONS: dict[str, dict[str, int]] = {
     "N_psi": _S2,
     "N_r": _S1,
     "N_delta": _S2,
+    # rotor terms (windval sysid; not in the paper): blade flapping turns a velocity through
+    # the rotors into a pitching (M_u, nose up for forward air speed) or rolling (L_v) moment
+    "M_u": {"m": -1, "s": -1},
+    "L_v": {"m": -1, "s": -1},
     # dead time of each command (windval sysid; not in the paper)
     "tau_roll": {"s": 1},
     "tau_pitch": {"s": 1},

@@ -7,9 +7,18 @@ all perturbations from the calm-air equilibrium of one steady ascent rate ``V_ze
     xdot = u (+ Wx)        phidot = p        udot = X_theta*theta + X_u*u
     ydot = v (+ Wy)        thetadot = q      vdot = Y_phi*phi + Y_v*v
     zdot = w (+ Wz)        psidot = r        wdot = Z_w*w + Z_delta*d_plunge
-    pdot = L_phi*phi + L_p*p + L_delta*d_roll
-    qdot = M_theta*theta + M_q*q + M_delta*d_pitch
+    pdot = L_phi*phi + L_p*p + L_delta*d_roll     (+ L_v*v)
+    qdot = M_theta*theta + M_q*q + M_delta*d_pitch (+ M_u*u)
     rdot = N_psi*psi + N_r*r + N_delta*d_yaw
+
+The rotor terms in brackets are windval's additions to the paper's structure (zero unless a
+descriptor gives them): blade flapping tilts each rotor's disc away from the air flowing
+through it, a pitching moment ``M_u`` (> 0, nose up, for air from ahead: ``u > 0``) and a
+rolling moment ``L_v`` (< 0) proportional to the air-relative velocity (RotorPy's
+``-k_flap w (v_hub x e_z)``, Folk et al. 2023: ``M_u = 4 k_flap w / I_yy`` by hand).  They act
+on the air-relative velocity, so the wind enters the attitude equations through them too.
+The ascent-rate dependence of the drag derivatives is carried by the descriptor's rates
+(one model per ascent rate, scheduled by :mod:`windval.uas.schedule`).
 
 i.e. ``dx/dt = A x + B u + Gamma W`` with ``Gamma = [I3; 0; 0; 0]``: the wind enters only
 the position kinematics, velocities are air-relative, and the measured (inertial, GPS)
@@ -86,7 +95,7 @@ class LinearModel:
     frame : {"heading", "body"}
         Frame of the velocity states (see :mod:`windval.uas.aircraft`).
     parameters : Mapping of str to float
-        All 15 parameters in SI (structurally absent ones are 0).
+        Every parameter of ``PARAMETER_DIMENSIONS`` in SI (structurally absent ones are 0).
     standard_errors : Mapping of str to float or None
         Standard errors in SI (None where unknown or absent).
     name : str
@@ -162,8 +171,8 @@ def model_from_parameters(
     a[u, th], a[u, u] = p["X_theta"], p["X_u"]
     a[v, phi], a[v, v] = p["Y_phi"], p["Y_v"]
     a[w, w] = p["Z_w"]
-    a[pp, phi], a[pp, pp] = p["L_phi"], p["L_p"]
-    a[qq, th], a[qq, qq] = p["M_theta"], p["M_q"]
+    a[pp, phi], a[pp, pp], a[pp, v] = p["L_phi"], p["L_p"], p["L_v"]
+    a[qq, th], a[qq, qq], a[qq, u] = p["M_theta"], p["M_q"], p["M_u"]
     a[rr, psi], a[rr, rr] = p["N_psi"], p["N_r"]
     b[pp, 0], b[qq, 1], b[w, 2], b[rr, 3] = p["L_delta"], p["M_delta"], p["Z_delta"], p["N_delta"]
     if frame == "body":

@@ -12,7 +12,13 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from windval.simulate.twin.airframe import GRAVITY, SOLO
-from windval.simulate.twin.dynamics import RigidBody, hover_state, quaternion_from_euler
+from windval.simulate.twin.dynamics import (
+    RigidBody,
+    climb_trim,
+    hover_state,
+    linearisation,
+    quaternion_from_euler,
+)
 
 rotorpy = pytest.importorskip("rotorpy.vehicles.multirotor")
 
@@ -128,3 +134,39 @@ def test_rotor_drag_opposes_the_air_relative_velocity():
     w = SOLO.hover_rotor_speed
     expected = -(4 * SOLO.k_d * w * 3.0 + SOLO.drag[0] * 9.0) / SOLO.mass
     assert ds[3] == pytest.approx(expected, rel=1e-9)
+
+
+@pytest.mark.parametrize("rate", [0.0, 1.0, 2.0])
+def test_linearisation_is_the_derivatives_worked_by_hand(rate):
+    af = SOLO.with_values(k_flap=0.002)
+    w = climb_trim(af, rate)
+    # the four rotors carry the weight and the climb's drag, less the induced inflow's loss
+    lift = 4 * (af.k_eta * w**2 - af.k_z * w * rate)
+    assert lift == pytest.approx(af.mass * GRAVITY + af.drag[2] * rate**2, rel=1e-12)
+    lin = linearisation(af, rate)
+    x_u = -(4 * af.k_d * w + af.drag[0] * rate) / af.mass
+    assert lin["X_u"] == pytest.approx(x_u, rel=1e-6)
+    assert lin["Y_v"] == pytest.approx(x_u, rel=1e-6)
+    assert lin["X_theta"] == pytest.approx(-GRAVITY + x_u * rate, rel=1e-6)
+    assert lin["Y_phi"] == pytest.approx(GRAVITY - x_u * rate, rel=1e-6)
+    assert lin["M_u"] == pytest.approx(4 * af.k_flap * w / af.inertia[1], rel=1e-6)
+    assert lin["L_v"] == pytest.approx(-4 * af.k_flap * w / af.inertia[0], rel=1e-6)
+
+
+def test_flapping_derivatives_agree_with_rotorpy_wrench():
+    # RotorPy's own body wrench (FLU axes), differenced by hand: d(M_y)/d(u) at hover
+    af = SOLO.with_values(k_flap=0.002)
+    w = np.full(4, climb_trim(af, 0.0))
+    mr = rotorpy.Multirotor(af.rotorpy_params(), control_abstraction="cmd_motor_speeds", aero=True)
+    h = 1e-4
+
+    def moment(air_flu):
+        return mr.compute_body_wrench(np.zeros(3), w, np.asarray(air_flu, float))[1]
+
+    # FLU: x forward, y left, z up; pitch moment about FLU y is minus the FRD one
+    m_u = -(moment([h, 0, 0])[1] - moment([-h, 0, 0])[1]) / (2 * h) / af.inertia[1]
+    l_v = (moment([0, -h, 0])[0] - moment([0, h, 0])[0]) / (2 * h) / af.inertia[0]
+    lin = linearisation(af, 0.0)
+    assert m_u > 0 and l_v < 0
+    assert lin["M_u"] == pytest.approx(m_u, rel=1e-5)
+    assert lin["L_v"] == pytest.approx(l_v, rel=1e-5)

@@ -314,7 +314,7 @@ _LINEAR_TERMS = {
 }
 
 
-def linearisation(airframe: Airframe, ascent_rate: float, step: float = 1e-4) -> dict[str, float]:
+def linearisation(airframe: Airframe, ascent_rate: float, step: float = 1e-6) -> dict[str, float]:
     """The twin's true small-perturbation derivatives at a steady climb in still air.
 
     Central differences of :func:`derivative` about the level climb at ``ascent_rate`` with
@@ -334,7 +334,7 @@ def linearisation(airframe: Airframe, ascent_rate: float, step: float = 1e-4) ->
     airframe : Airframe
     ascent_rate : float
         Climb rate [m s-1, positive up].
-    step : float, default 1e-4
+    step : float, default 1e-6
         Perturbation [m s-1 or rad].
 
     Returns

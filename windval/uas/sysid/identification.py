@@ -33,7 +33,7 @@ from __future__ import annotations
 import os
 import time as _time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -82,9 +82,18 @@ __all__ = [
     "SysidResult",
     "identify",
     "UNITS",
+    "ROTOR_TERMS",
+    "CLIMB_TREND",
 ]
 
 G = 9.80665
+
+#: Degree of the bias trend at a climb by default: the wind grows with height about
+#: logarithmically, not linearly in time (docs/sysid.md, bench_sysid_twin.py).
+CLIMB_TREND = 3
+
+#: The rotor (blade-flapping) terms of the model family, written only on request.
+ROTOR_TERMS: tuple[str, ...] = ("M_u", "L_v")
 
 #: UDUNITS string of every parameter the identification writes.
 UNITS: dict[str, str] = {
@@ -110,6 +119,14 @@ class SysidSettings:
     ----------
     f_in, f_out : float
         Partial F ratios to enter / stay in the stepwise regression (the paper's F0 = 4).
+    rotor_terms : bool
+        Write the rotor terms the regression admits (``M_u``, ``L_v``: blade flapping,
+        :data:`ROTOR_TERMS`) into the descriptor, where the estimator's model carries them
+        (:mod:`windval.uas.models`).  Off by default: they are always identified and
+        reported (their partial F in the stepwise table, value and SE in the notes), but on
+        the twin, whose rotors do not flap (``k_flap = 0``), the regression admits
+        ``M_u`` = 0.14-0.17 and ``L_v`` = -0.14 at 3-13 SE: a closed-loop artefact of the
+        logged attitude target, not a moment (docs/sysid.md).
     min_r2_gain : float
         Smallest R^2 gain for a regressor to enter (0.005 = 0.5 percentage points).
     colour_correction : bool
@@ -135,13 +152,18 @@ class SysidSettings:
         Fit a dead time of the command in each sub-model (``tau_roll`` ...): the autopilot
         samples and holds, filters and delays the command; without it the fit bends the
         other parameters.
-    bias_trend : bool
-        Let each manoeuvre's output-error equation biases change linearly over the
-        manoeuvre: a climbing aircraft drifting in ALT_HOLD through a wind that grows with
-        height feels a slowly growing steady force, which a constant bias cannot hold and
-        the drag derivatives would otherwise absorb (on the twin's identification day the
-        0.5 and 1.0 m/s climbs gave 1.2-1.6 deg per m/s without it and 0.91-1.08 with it;
-        the same flights in still air 0.90-1.02 either way; docs/sysid.md).
+    bias_trend : bool, int or None
+        Degree of a polynomial by which each manoeuvre's output-error equation biases may
+        change over the manoeuvre (``False``/0 constant, ``True``/1 linear, ``k``; default
+        ``None``: :data:`CLIMB_TREND` (3) at a climb, linear at hover).  A climbing
+        aircraft drifting in ALT_HOLD through a wind that grows with height feels a slowly
+        growing steady force, which a constant bias cannot hold and the drag derivatives
+        would otherwise absorb (on the twin's identification day the 0.5 and 1.0 m/s climbs
+        gave 1.2-1.6 deg per m/s without it and 0.91-1.08 with it; the same flights in
+        still air 0.90-1.02 either way).  The wind grows about logarithmically with height,
+        which a straight line in time holds only in part: at 0.5 m/s (220 s of climb) a
+        linear trend left ``X_u`` and ``Y_v`` 13-14 % above the twin's truth, a cubic
+        8-12 % (seed 100; docs/sysid.md).
     interpolation : {"cubic", "linear", "previous"}
         Input interpolation between samples in the simulation.
     upsample : int
@@ -172,6 +194,7 @@ class SysidSettings:
 
     f_in: float = 4.0
     f_out: float = 4.0
+    rotor_terms: bool = False
     min_r2_gain: float = 0.005
     colour_correction: bool = True
     equation_error: str = "frequency"
@@ -180,7 +203,7 @@ class SysidSettings:
     prune: bool = True
     two_step: bool = True
     command_lag: bool = True
-    bias_trend: bool = True
+    bias_trend: bool | int | None = None
     interpolation: str = "cubic"
     upsample: int = 4
     derivative_window: float = 0.7
@@ -959,6 +982,9 @@ def identify(
         Parameters the data do not determine.
     """
     settings = settings or SysidSettings()
+    if settings.bias_trend is None:
+        climb = abs(float(ascent_rate)) > settings.ascent_rate_tolerance
+        settings = replace(settings, bias_trend=CLIMB_TREND if climb else 1)
     if settings.structure not in ("stepwise", "paper"):
         raise ModelError(f"structure must be 'stepwise' or 'paper', not {settings.structure!r}")
     if settings.equation_error not in ("frequency", "time"):
@@ -1178,6 +1204,7 @@ def _descriptor(
     rate_rmse: dict[str, Quantity] = {}
     shared_rmse: dict[str, Quantity] = {}
     unrepresentable = []
+    held_out: list[str] = []
     corr_names: list[str] = []
     corr_blocks = []
     for axis, r in results.items():
@@ -1186,6 +1213,9 @@ def _descriptor(
         for pname, p in r.parameters.items():
             if pname not in PARAMETER_DIMENSIONS:
                 unrepresentable.append(f"{pname} = {p.value:.4g} ± {p.standard_error:.2g}")
+                continue
+            if pname in ROTOR_TERMS and not settings.rotor_terms:
+                held_out.append(f"{pname} = {p.value:.4g} ± {p.standard_error:.2g}")
                 continue
             target[pname] = _quantity(p)
             if any(u.startswith(f"{pname} =") for u in r.undetermined):
@@ -1199,9 +1229,14 @@ def _descriptor(
                 tr[o] = Quantity(value=v, units=units, note=f"{r.validation_kind} RMSE")
         if target is rate_params:
             names, c = r.correlation
-            keep = [i for i, n in enumerate(names) if n in PARAMETER_DIMENSIONS]
+            keep = [i for i, n in enumerate(names) if n in rate_params]
             corr_names.extend(names[i] for i in keep)
             corr_blocks.append(c[np.ix_(keep, keep)])
+    if held_out:
+        notes.append(
+            "rotor terms identified but not written (SysidSettings(rotor_terms=True) "
+            "writes them): " + "; ".join(held_out)
+        )
     if unrepresentable:
         notes.append(
             "identified but not representable in the descriptor's model (left out): "
