@@ -347,3 +347,18 @@ def test_vehicle_tilts_into_the_wind(solo: Aircraft) -> None:
     assert phi > np.radians(5) and abs(theta) < 1e-9  # right wing down, towards the east
     theta, phi = _steady_attitude(solo, 90.0, 0.0)  # nose east, wind from the north
     assert phi < -np.radians(5)  # left wing (north side) down
+
+
+def test_rotor_terms_enter_the_attitude_equations_on_the_air_relative_velocity():
+    # by hand: qdot = ... + M_u u, pdot = ... + L_v v (state order x y z phi theta psi u v w p q r)
+    m = model_from_parameters({"X_u": -0.15, "M_u": 0.4, "L_v": -0.3, "Y_v": -0.15})
+    assert m.A[10, 6] == 0.4 and m.A[9, 7] == -0.3
+    assert m.A[10, 7] == 0.0 and m.A[9, 6] == 0.0
+    # in the reduced wind-augmented system the measured velocity is u + Wx: a steady wind
+    # with the aircraft held still (V = 0) is u = -Wx, a pitching moment -M_u Wx
+    aug = augmented_model(m, form="reduced")
+    i_q = aug.state_names.index("q")
+    x = np.zeros(len(aug.state_names))
+    x[aug.state_names.index("u")] = -2.0
+    x[aug.state_names.index("Wx")] = 2.0
+    assert (aug.A @ x)[i_q] == pytest.approx(-0.8)

@@ -157,3 +157,39 @@ def test_a_bias_trend_keeps_a_growing_wind_out_of_the_drag_derivative():
     assert trend.nuisance[0]["d_u"] == pytest.approx(0.17 * 0.25, abs=0.01)
     sim = simulate(VELOCITY, trend.values, seg, trend.nuisance[0])
     np.testing.assert_allclose(sim["u"], trend.simulated[0]["u"])
+
+
+def _log_climb(seed, seconds=220.0):
+    """As :func:`_climb`, the wind growing logarithmically with height (0.5 m/s from 10 m)."""
+    tf = np.arange(0.0, seconds, 0.001)
+    theta = np.radians(3) * scipy.signal.chirp(tf, 0.05, seconds, 0.5, phi=-90)
+    height = 10.0 + 0.5 * tf
+    wind = 1.5 * np.log(height / 0.3) / np.log(120.0 / 0.3)
+    force = -DRAG["X_u"] * wind
+    sys = (np.array([[DRAG["X_u"]]]), np.array([[DRAG["X_theta"], 1.0]]), [[1.0]], [[0.0, 0.0]])
+    _, y, _ = scipy.signal.lsim(sys, np.column_stack([theta, force]), tf)
+    k = slice(None, None, 100)
+    z = y[k] + 0.05 * np.random.default_rng(seed).standard_normal(y[k].size)
+    return Segment(tf[k], {"u": z, "theta": theta[k]}, label=f"log climb {seed}")
+
+
+def test_a_cubic_bias_trend_holds_a_logarithmic_wind_profile():
+    seg = _log_climb(12)
+    start = {"X_u": -0.1, "X_theta": -9.0}
+    line = output_error(VELOCITY, [seg], start, trend=1)
+    cubic = output_error(VELOCITY, [seg], start, trend=3)
+    # a straight line in time leaves the curvature of ln(z) to the drag derivative (13 %
+    # low here), a cubic holds most of it (2.6 %; quadratic 5.8 %, quartic 1.5 %)
+    line_err = abs(line.values["X_u"] / DRAG["X_u"] - 1)
+    cubic_err = abs(cubic.values["X_u"] / DRAG["X_u"] - 1)
+    assert line_err > 0.10 and line_err > 3 * line.standard_errors["X_u"] / 0.17
+    assert cubic_err < 0.04 and cubic_err < line_err / 4
+    assert abs(cubic.values["X_theta"] - DRAG["X_theta"]) < 2 * cubic.standard_errors["X_theta"]
+    assert {"b_u", "d_u", "d2_u", "d3_u"} <= set(cubic.nuisance[0])
+    sim = simulate(VELOCITY, cubic.values, seg, cubic.nuisance[0])
+    np.testing.assert_allclose(sim["u"], cubic.simulated[0]["u"])
+
+
+def test_a_bias_trend_degree_out_of_range_is_refused():
+    with pytest.raises(ModelError, match="degree"):
+        output_error(VELOCITY, [_climb(11)], {"X_u": -0.1, "X_theta": -9.0}, trend=12)
