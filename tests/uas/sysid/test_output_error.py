@@ -130,11 +130,12 @@ VELOCITY = LinearSubmodel(
 )
 
 
-def _climb(seed, seconds=200.0):
-    """10 Hz samples of the velocity simulated at 1 kHz by scipy.signal.lsim."""
+def _climb(seed, seconds=200.0, profile=None):
+    """10 Hz samples of the velocity simulated at 1 kHz by scipy.signal.lsim; the wind
+    ``profile(t)``, by default growing linearly from 0.3 to 0.8 m/s."""
     tf = np.arange(0.0, seconds, 0.001)
     theta = np.radians(3) * scipy.signal.chirp(tf, 0.05, seconds, 0.5, phi=-90)
-    wind = 0.3 + 0.5 * tf / seconds
+    wind = 0.3 + 0.5 * tf / seconds if profile is None else profile(tf)
     force = -DRAG["X_u"] * wind
     sys = (np.array([[DRAG["X_u"]]]), np.array([[DRAG["X_theta"], 1.0]]), [[1.0]], [[0.0, 0.0]])
     _, y, _ = scipy.signal.lsim(sys, np.column_stack([theta, force]), tf)
@@ -159,22 +160,13 @@ def test_a_bias_trend_keeps_a_growing_wind_out_of_the_drag_derivative():
     np.testing.assert_allclose(sim["u"], trend.simulated[0]["u"])
 
 
-def _log_climb(seed, seconds=220.0):
-    """As :func:`_climb`, the wind growing logarithmically with height (0.5 m/s from 10 m)."""
-    tf = np.arange(0.0, seconds, 0.001)
-    theta = np.radians(3) * scipy.signal.chirp(tf, 0.05, seconds, 0.5, phi=-90)
-    height = 10.0 + 0.5 * tf
-    wind = 1.5 * np.log(height / 0.3) / np.log(120.0 / 0.3)
-    force = -DRAG["X_u"] * wind
-    sys = (np.array([[DRAG["X_u"]]]), np.array([[DRAG["X_theta"], 1.0]]), [[1.0]], [[0.0, 0.0]])
-    _, y, _ = scipy.signal.lsim(sys, np.column_stack([theta, force]), tf)
-    k = slice(None, None, 100)
-    z = y[k] + 0.05 * np.random.default_rng(seed).standard_normal(y[k].size)
-    return Segment(tf[k], {"u": z, "theta": theta[k]}, label=f"log climb {seed}")
+def _log_wind(tf):
+    """The wind of a 0.5 m/s climb from 10 m through a logarithmic profile (1.5 m/s at 120 m)."""
+    return 1.5 * np.log((10.0 + 0.5 * tf) / 0.3) / np.log(120.0 / 0.3)
 
 
 def test_a_cubic_bias_trend_holds_a_logarithmic_wind_profile():
-    seg = _log_climb(12)
+    seg = _climb(12, 220.0, _log_wind)
     start = {"X_u": -0.1, "X_theta": -9.0}
     line = output_error(VELOCITY, [seg], start, trend=1)
     cubic = output_error(VELOCITY, [seg], start, trend=3)
