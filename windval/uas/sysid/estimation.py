@@ -13,9 +13,10 @@ region least-squares fit (:func:`scipy.optimize.least_squares`) with finite-diff
 output sensitivities; each flight segment gets its own initial state and equation bias
 (nuisance parameters), so several manoeuvres of one flight share the model.  With
 ``trend=True`` each equation bias may also change linearly over its segment (one more
-nuisance per dynamic state): the steady forcing of a wind that the aircraft climbs
-through during the manoeuvre (a wind that grows with height, seen by a drifting aircraft
-in ALT_HOLD) is then not fitted into the drag derivatives (docs/sysid.md).
+nuisance per dynamic state; ``trend=k`` a polynomial of degree ``k``): the steady forcing
+of a wind that the aircraft climbs through during the manoeuvre (a wind that grows with
+height, seen by a drifting aircraft in ALT_HOLD) is then not fitted into the drag
+derivatives (docs/sysid.md).
 
 Inputs between samples: the measured signals are interpolated (cubic spline by default,
 ``"linear"`` = first-order hold, ``"previous"`` = zero-order hold) onto a grid
