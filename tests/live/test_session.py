@@ -57,16 +57,15 @@ def test_replayed_tlog_gives_the_batch_estimate(lossless, batch) -> None:
     live = lossless.dataset()
     assert live.sizes["time"] >= batch.sizes["time"] - 2
     ds, dd, r = _diffs(live, batch)
-    # sample by sample: the filter equals the batch one on equal samples (test_estimator);
-    # the windowed state differs where a stream's gap rule (3 x its median interval)
-    # differs between a 20-s window and the whole log
-    finite = np.isfinite(live.wind_speed.values) & np.isfinite(r.wind_speed.values)
-    assert np.mean(ds <= 0.05) >= 0.9  # NaN against a value counts as a miss
-    assert np.mean(ds[finite] <= 0.05) >= 0.97
-    strong = finite & (r.wind_speed.values > 0.5)
-    strong[:100] = False  # the start transient (first 10 s: the windows' first samples)
-    assert np.mean(dd[strong] <= 1.0) >= 0.9
-    assert abs(np.nanmean(live.wind_speed.values) - np.nanmean(r.wind_speed.values)) < 0.02
+    # sample by sample: the filter equals the batch one on equal samples (test_estimator),
+    # and the windowed state equals the whole log's: the gap rule is causal (3 x the median
+    # interval of the past 10 s, state.build.gap_limits), and a 20-s window holds those 10 s
+    # before every sample it gives the filter
+    assert np.array_equal(np.isnan(live.wind_speed.values), np.isnan(r.wind_speed.values))
+    assert np.all(ds <= 0.05)  # every sample (the issue's target)
+    strong = np.isfinite(dd) & (r.wind_speed.values > 0.5)
+    assert np.all(dd[strong] <= 1.0)
+    assert abs(np.nanmean(live.wind_speed.values) - np.nanmean(r.wind_speed.values)) < 0.01
     assert set(batch.data_vars) <= set(live.data_vars)
 
 

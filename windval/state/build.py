@@ -36,6 +36,7 @@ __all__ = [
     "grid_modes",
     "grid_sticks",
     "grid_velocity",
+    "gap_limits",
     "interpolate_on_grid",
     "native_dataset",
     "normalise_stick",
@@ -51,9 +52,14 @@ STATE_OPTIONS = {
     "site_ground_offset": "height of the take-off point above the site's ground [m]",
 }
 
-# Largest gap bridged by interpolation, as a multiple of the stream's median interval.
+# Largest gap bridged by interpolation, as a multiple of the stream's median interval over
+# the intervals that start in the GAP_WINDOW_S seconds up to the gap (causal: a sample's
+# state depends on nothing later than the next sample, so a live window holding at least
+# GAP_WINDOW_S s before a sample builds it as the whole log does).
 _GAP_FACTOR = 3.0
 _MIN_GAP_S = 0.5
+#: Span of the causal window of the gap rule [s] (:func:`gap_limits`).
+GAP_WINDOW_S = 10.0
 # Largest grid built (about 28 h at 10 Hz): a longer span means broken time stamps.
 _MAX_GRID = 1_000_000
 
@@ -85,6 +91,27 @@ def uniform_grid(streams: UasStreams, rate_hz: float) -> np.ndarray:
     )
 
 
+def gap_limits(x: np.ndarray) -> np.ndarray:
+    """The largest interval bridged after each sample: the causal gap rule.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Sample times [ns from any origin], float64, non-decreasing, at least two.
+
+    Returns
+    -------
+    numpy.ndarray
+        For each interval ``x[i] .. x[i + 1]`` (``x.size - 1`` values) [ns]: three times the
+        median of the intervals that start in ``[x[i] - GAP_WINDOW_S, x[i]]`` (this one
+        included), and at least 0.5 s.
+    """
+    dt = np.diff(x)
+    start = pd.to_datetime(x[:-1].astype(np.int64), unit="ns")
+    med = pd.Series(dt, index=start).rolling(f"{GAP_WINDOW_S:g}s", closed="both").median()
+    return np.maximum(_GAP_FACTOR * med.to_numpy(), _MIN_GAP_S * 1e9)
+
+
 def interpolate_on_grid(
     grid: np.ndarray, df: pd.DataFrame, column: str, *, angle: bool = False
 ) -> np.ndarray:
@@ -105,16 +132,15 @@ def interpolate_on_grid(
         near = np.abs(g - x[0]) <= _MIN_GAP_S * 1e9
         out[near] = y[0]
         return np.mod(out, 360.0) if angle else out
-    dt = np.diff(x)
-    max_gap = max(_GAP_FACTOR * float(np.median(dt)), _MIN_GAP_S * 1e9)
+    max_gap = gap_limits(x)
     out = np.interp(g, x, y, left=np.nan, right=np.nan)
-    # Blank grid points inside gaps longer than max_gap.
+    # Blank grid points inside gaps longer than their limit.
     idx = np.searchsorted(x, g, side="right")
     inside = (idx > 0) & (idx < x.size)
     gap = np.zeros(g.size, dtype=bool)
     left = x[idx[inside] - 1]
     # Points inside a long gap are blanked; a point exactly on a sample keeps its value.
-    gap[inside] = ((x[idx[inside]] - left) > max_gap) & (g[inside] > left)
+    gap[inside] = ((x[idx[inside]] - left) > max_gap[idx[inside] - 1]) & (g[inside] > left)
     out[gap] = np.nan
     return np.mod(out, 360.0) if angle else out
 
@@ -408,8 +434,9 @@ def build_state(
         ``commanded_pitch`` [degree], ``stick_roll`` ... [−1..1],
         ``throttle_output``, ``flight_mode``, ``armed``, EKF wind
         (``eastward_wind_ekf`` ...), and the segment table on ``segment``.
-        Values are interpolated linearly; gaps longer than three sampling
-        intervals (and at least 0.5 s) stay NaN.
+        Values are interpolated linearly; gaps longer than three times the median
+        sampling interval of the preceding 10 s (and at least 0.5 s; :func:`gap_limits`)
+        stay NaN.
     """
     streams = dataclasses.replace(streams, report=copy.deepcopy(streams.report))
     grid = uniform_grid(streams, rate_hz)
