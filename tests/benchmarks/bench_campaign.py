@@ -3,12 +3,16 @@
 Run on demand (not part of the test suite)::
 
     python tests/benchmarks/bench_campaign.py [--out DIR] [--workers 2] [--seed 0]
+        [--window 18:00-18:30] [--no-peer]
 
 1. ``windval.campaign.run("kentland-2018", DIR)`` in one process from an empty folder: the
    twin's day (15 flights, 15 identification flights, sonic, two SoDARs), identification at
    five ascent rates, 30 estimates (identified and published model), every comparison,
-   figures and the report. Wall time per stage and peak memory (``ru_maxrss``).
-   Targets: under 5 minutes on 2 cores, under 2 GB.
+   figures and the report. Wall time per stage, the process's CPU seconds (user + system,
+   ``getrusage``: on a shared machine the wall time says little, the CPU time is what to
+   compare between runs) and peak memory (``ru_maxrss``). Targets: under 5 minutes on
+   2 cores, under 2 GB (issue 19: the day under 90 s on two cores, under 1 GB).
+   ``--window HH:MM-HH:MM`` runs a reduced day (as ``windval campaign --window``).
 2. The peer in the same run: everything after the twin made again on a local dask cluster
    (``--workers`` processes, the twin reused), and the ratio of the two times.
 3. Accuracy on the twin: each hover's 300-s blocks against the twin's truth with the
@@ -51,10 +55,17 @@ def _stage(key: str) -> str:
     }.get(head, "validate")
 
 
+def _cpu_seconds() -> float:
+    """User + system CPU seconds of this process so far."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
 def _timed_run(out: Path, **kwargs):
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu_seconds()
     run = windval.campaign.run("kentland-2018", out, **kwargs)
     total = time.perf_counter() - t0
+    print(f"CPU time of the run in this process: {_cpu_seconds() - c0:.0f} s")
     per_stage: dict[str, float] = defaultdict(float)
     for key, record in run.records.items():
         if record.status == "made":
@@ -83,15 +94,19 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--window", default=None, help="a reduced day, HH:MM-HH:MM local")
+    parser.add_argument("--no-peer", action="store_true", help="skip the dask peer run")
     args = parser.parse_args()
+    window = tuple(args.window.split("-")) if args.window else None
     out = args.out or Path(tempfile.mkdtemp(prefix="bench-campaign-")) / "kentland-2018"
     if out.exists():
         shutil.rmtree(out)
 
-    run, total, stages = _timed_run(out, seed=args.seed)
+    run, total, stages = _timed_run(out, seed=args.seed, window=window)
     peak_gb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2
     met = "met" if total < TIME_TARGET_S else "MISSED"
-    print(f"whole day, serial, from an empty folder: {total:.0f} s "
+    what = f"window {args.window}" if args.window else "whole day"
+    print(f"{what}, serial, from an empty folder: {total:.0f} s "
           f"(target {TIME_TARGET_S:.0f} s: {met})")  # fmt: skip
     print("  task time per stage (sum over its tasks):")
     for k, v in sorted(stages.items(), key=lambda kv: -kv[1]):
@@ -101,6 +116,9 @@ def main() -> None:
     print(f"peak memory {peak_gb:.2f} GB (target {MEMORY_TARGET_GB:g} GB: "
           f"{'met' if peak_gb < MEMORY_TARGET_GB else 'MISSED'})")  # fmt: skip
     after_twin = total - run.records["twin"].seconds
+    if args.no_peer:
+        print(f"\noutputs in {out}")
+        return
 
     # the peer: the same products again on a local dask cluster, the twin reused
     peer = out.parent / "kentland-2018-dask"
@@ -111,7 +129,9 @@ def main() -> None:
     manifest = json.loads((out / "manifest.json").read_text())
     manifest["products"] = [p for p in manifest["products"] if p["key"] == "twin"]
     (peer / "manifest.json").write_text(json.dumps(manifest))
-    _, dask_total, dask_stages = _timed_run(peer, seed=args.seed, workers=args.workers)
+    _, dask_total, dask_stages = _timed_run(
+        peer, seed=args.seed, workers=args.workers, window=window
+    )
     children_gb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024**2
     print(f"\neverything after the twin: serial {after_twin:.0f} s, dask with {args.workers} "
           f"workers {dask_total:.0f} s (ratio dask/serial {dask_total / after_twin:.2f}); "
