@@ -59,7 +59,7 @@ def test_replayed_tlog_gives_the_batch_estimate(lossless, batch) -> None:
     ds, dd, r = _diffs(live, batch)
     # sample by sample: the filter equals the batch one on equal samples (test_estimator),
     # and the windowed state equals the whole log's: the gap rule is causal (3 x the median
-    # interval of the past 10 s, state.build.gap_limits), and a 20-s window holds those 10 s
+    # interval of the past 10 s, state.build.long_gaps), and a 20-s window holds those 10 s
     # before every sample it gives the filter
     assert np.array_equal(np.isnan(live.wind_speed.values), np.isnan(r.wind_speed.values))
     assert np.all(ds <= 0.05)  # every sample (the target)

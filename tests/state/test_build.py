@@ -17,7 +17,7 @@ from windval.errors import DataError
 from windval.io.logs.streams import UasStreams
 from windval.io.netcdf import to_netcdf
 from windval.io.report import ReadReport
-from windval.state.build import build_state, gap_limits, normalise_stick
+from windval.state.build import build_state, long_gaps, normalise_stick
 from windval.state.segments import segment_flight
 
 BIN_344 = "uas/ardupilot_bin/copter-3.4.4rc1_pixhawk1_althold_2016-12-23.bin"
@@ -329,21 +329,20 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 
-def test_gap_rule_is_three_local_median_intervals_of_the_past_ten_seconds():
-    # worked by hand: 30 s at 10 Hz, then 20 s at 4 Hz (a stream whose rate changes, as the
-    # 2018-09-25 tlog's ATTITUDE does), then a 1-s gap, in ns
-    x = np.concatenate([np.arange(0, 300) * 0.1, 30.0 + np.arange(0, 81) * 0.25, [51.0]]) * 1e9
-    lim = gap_limits(x) / 1e9
-    assert lim.size == x.size - 1
-    assert lim[:300] == pytest.approx(0.5)  # 3 x 0.1 s < 0.5 s: the floor
-    # 4 Hz from 29.9 s: at 35 s the window [25, 35] s holds 51 intervals of 0.1 s and
-    # 20 of 0.25 s (median 0.1); from 40.1 s on it holds more 0.25-s ones: 3 x 0.25 s
-    assert lim[np.searchsorted(x, 35e9)] == pytest.approx(0.5)
-    after = x[:-1] > 40.2e9
-    assert lim[after] == pytest.approx(0.75)
-    # the whole-log median (0.1 s) would have blanked nothing at 4 Hz and the 1-s gap alike;
-    # the 1-s gap after 20 s at 4 Hz is blanked, the 0.25-s intervals are kept
-    assert np.diff(x)[-1] / 1e9 > lim[-1]
+def test_gap_rule_is_three_median_intervals_of_the_past_ten_seconds():
+    # worked by hand (s): 30 s at 10 Hz, a 0.7-s gap, 20 s at 4 Hz (a stream whose rate
+    # changes, as the 2018-09-25 tlog's ATTITUDE does), a 0.7-s gap, 2.5 s at 4 Hz, a 1-s gap
+    ten_hz = np.arange(300) * 0.1  # 0 .. 29.9
+    four_hz = 30.6 + np.arange(81) * 0.25  # 30.6 .. 50.6
+    tail = 51.3 + np.arange(11) * 0.25  # 51.3 .. 53.8
+    x = np.round(np.concatenate([ten_hz, four_hz, tail, [54.8]]) * 1e6) * 1e3  # ns
+    long = long_gaps(x)
+    assert long.size == x.size - 1
+    # 29.9 -> 30.6: the past 10 s are 0.1-s intervals: limit max(0.3, 0.5) = 0.5 s, blanked;
+    # 50.6 -> 51.3: the past 10 s are 0.25-s intervals: limit 0.75 s, bridged (the median
+    # over the whole log, 0.1 s, would blank it); 53.8 -> 54.8: 1 s > 0.75 s, blanked
+    assert list(np.flatnonzero(np.diff(x) > 0.5e9)) == [299, 380, 391]
+    assert list(np.flatnonzero(long)) == [299, 391]
 
 
 @settings(deadline=None, max_examples=40)
@@ -353,8 +352,7 @@ def test_gap_rule_is_causal(steps, cut):
     # path's window and the whole log agree wherever the window holds the past 10 s
     x = np.round(np.cumsum([0.0, *steps]) * 1e6) * 1e3  # ns, whole µs like the logs
     cut = min(cut, x.size - 2)
-    head = gap_limits(x[: cut + 2])
-    assert np.array_equal(head, gap_limits(x)[: cut + 1])
+    assert np.array_equal(long_gaps(x[: cut + 2]), long_gaps(x)[: cut + 1])
 
 
 @settings(

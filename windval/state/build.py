@@ -36,7 +36,7 @@ __all__ = [
     "grid_modes",
     "grid_sticks",
     "grid_velocity",
-    "gap_limits",
+    "long_gaps",
     "interpolate_on_grid",
     "native_dataset",
     "normalise_stick",
@@ -58,7 +58,7 @@ STATE_OPTIONS = {
 # GAP_WINDOW_S s before a sample builds it as the whole log does).
 _GAP_FACTOR = 3.0
 _MIN_GAP_S = 0.5
-#: Span of the causal window of the gap rule [s] (:func:`gap_limits`).
+#: Span of the causal window of the gap rule [s] (:func:`long_gaps`).
 GAP_WINDOW_S = 10.0
 # Largest grid built (about 28 h at 10 Hz): a longer span means broken time stamps.
 _MAX_GRID = 1_000_000
@@ -91,8 +91,8 @@ def uniform_grid(streams: UasStreams, rate_hz: float) -> np.ndarray:
     )
 
 
-def gap_limits(x: np.ndarray) -> np.ndarray:
-    """The largest interval bridged after each sample: the causal gap rule.
+def long_gaps(x: np.ndarray) -> np.ndarray:
+    """The intervals not bridged by interpolation: the causal gap rule.
 
     Parameters
     ----------
@@ -102,14 +102,21 @@ def gap_limits(x: np.ndarray) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        For each interval ``x[i] .. x[i + 1]`` (``x.size - 1`` values) [ns]: three times the
-        median of the intervals that start in ``[x[i] - GAP_WINDOW_S, x[i]]`` (this one
-        included), and at least 0.5 s.
+        For each interval ``x[i] .. x[i + 1]`` (``x.size - 1`` booleans): True when it is
+        longer than 0.5 s and than three times the median of the intervals that start in
+        ``[x[i] - GAP_WINDOW_S, x[i]]`` (this one included).
     """
     dt = np.diff(x)
-    start = pd.to_datetime(x[:-1].astype(np.int64), unit="ns")
-    med = pd.Series(dt, index=start).rolling(f"{GAP_WINDOW_S:g}s", closed="both").median()
-    return np.maximum(_GAP_FACTOR * med.to_numpy(), _MIN_GAP_S * 1e9)
+    out = np.zeros(dt.size, dtype=bool)
+    # an interval up to the floor is always bridged: the median is needed only beyond it
+    candidates = np.flatnonzero(dt > _MIN_GAP_S * 1e9)
+    if candidates.size == 0:
+        return out
+    starts = x[:-1]
+    first = np.searchsorted(starts, starts[candidates] - GAP_WINDOW_S * 1e9, side="left")
+    for i, lo in zip(candidates, first, strict=True):
+        out[i] = dt[i] > _GAP_FACTOR * float(np.median(dt[lo : i + 1]))
+    return out
 
 
 def interpolate_on_grid(
@@ -132,7 +139,7 @@ def interpolate_on_grid(
         near = np.abs(g - x[0]) <= _MIN_GAP_S * 1e9
         out[near] = y[0]
         return np.mod(out, 360.0) if angle else out
-    max_gap = gap_limits(x)
+    long = long_gaps(x)
     out = np.interp(g, x, y, left=np.nan, right=np.nan)
     # Blank grid points inside gaps longer than their limit.
     idx = np.searchsorted(x, g, side="right")
@@ -140,7 +147,7 @@ def interpolate_on_grid(
     gap = np.zeros(g.size, dtype=bool)
     left = x[idx[inside] - 1]
     # Points inside a long gap are blanked; a point exactly on a sample keeps its value.
-    gap[inside] = ((x[idx[inside]] - left) > max_gap[idx[inside] - 1]) & (g[inside] > left)
+    gap[inside] = long[idx[inside] - 1] & (g[inside] > left)
     out[gap] = np.nan
     return np.mod(out, 360.0) if angle else out
 
@@ -435,7 +442,7 @@ def build_state(
         ``throttle_output``, ``flight_mode``, ``armed``, EKF wind
         (``eastward_wind_ekf`` ...), and the segment table on ``segment``.
         Values are interpolated linearly; gaps longer than three times the median
-        sampling interval of the preceding 10 s (and at least 0.5 s; :func:`gap_limits`)
+        sampling interval of the preceding 10 s (and at least 0.5 s; :func:`long_gaps`)
         stay NaN.
     """
     streams = dataclasses.replace(streams, report=copy.deepcopy(streams.report))
