@@ -1,0 +1,375 @@
+"""Calibrating an aircraft from many flights, each on its own clock and reference: the
+segments (hover, climbs, descents), the pooled fit, the per-vertical-speed-bin fits,
+leave-one-flight-out validation and the check flights' metrics.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from windval.config.aircraft import Aircraft
+from windval.errors import ConfigError
+from windval.state.segments import segment_flight
+from windval.uas.calibration.align import (
+    aligned_tilt_and_reference,
+    median_step,
+    reference_on_uas_time,
+)
+from windval.uas.calibration.gains import set_model_gains, with_attitude_trim
+from windval.uas.calibration.single import DEFAULT_LEVEL_SIGMA_DEG, calibrate, climb_rate_of
+from windval.uas.calibration.tilt import Curve, TiltFit, tilt_fit_of, tilt_speed
+from windval.uas.models import linear_model, static_inversion
+
+__all__ = ["CLIMB_BINS", "MIN_BIN_WINDOWS", "Flight", "calibrate_flights"]
+
+#: Vertical-speed bins of the per-kind fits [m/s, up]: hover is |climb| < 0.5.
+CLIMB_BINS = (-4.0, -3.0, -2.0, -1.0, -0.5, 0.5, 1.0, 2.0, 3.0, 4.0)
+#: Fewest windows a vertical-speed bin needs for a fit of its own.
+MIN_BIN_WINDOWS = 12
+_USED_KINDS = ("hover", "climb", "descent")
+
+
+@dataclass
+class Flight:
+    """One flight of a multi-flight calibration: its state, reference and name."""
+
+    name: str
+    state: xr.Dataset
+    reference: xr.Dataset
+
+
+def _segment_kinds(state: xr.Dataset) -> tuple[np.ndarray, str | None]:
+    """Per sample: ``hover``, ``climb``, ``descent`` or ``""`` (not used: take-off,
+    landing, translation, excitation, on the ground), from
+    :func:`windval.state.segments.segment_flight`; a log without a height or a vertical
+    velocity is all ``hover`` (said in the note)."""
+    t = state["time"].values
+    has_vertical = any(
+        v in state and np.isfinite(state[v].values).sum() > 2 for v in ("height", "velocity_down")
+    )
+    if not has_vertical:
+        return np.full(t.size, "hover", dtype=object), (
+            "no height or vertical velocity: every sample taken as hover (the segments "
+            "could not be told apart)"
+        )
+    kinds = np.full(t.size, "", dtype=object)
+    for row in segment_flight(state).itertuples():
+        if row.kind in _USED_KINDS:
+            kinds[(t >= row.start) & (t <= row.end)] = row.kind
+    return kinds, None
+
+
+def _window_table(flight: Flight, average_s: float) -> pd.DataFrame:
+    """Window means of one flight, on its own clock: tilt, attitude, heading vector,
+    climb rate, reference speed and wind components, ground velocity, segment kind."""
+    ts, tr, ref_speed, tilt = aligned_tilt_and_reference(flight.state, flight.reference)
+    st = flight.state
+    kinds, note = _segment_kinds(st)
+    roll = np.radians(st["platform_roll"].values.astype(float))
+    pitch = np.radians(st["platform_pitch"].values.astype(float))
+    nan = np.full(ts.size, np.nan)
+    yaw = np.radians(st["platform_yaw"].values.astype(float)) if "platform_yaw" in st else nan
+    climb = climb_rate_of(st, ts)
+    climb = nan if climb is None else climb
+    if "wind_from_direction" in flight.reference:
+        d = np.radians(
+            reference_on_uas_time(
+                ts, tr, flight.reference["wind_from_direction"].values, degrees=True
+            )
+        )
+    else:
+        d = nan
+    rn, re_ = -ref_speed * np.cos(d), -ref_speed * np.sin(d)
+    vn = st["velocity_north"].values.astype(float) if "velocity_north" in st else nan
+    ve = st["velocity_east"].values.astype(float) if "velocity_east" in st else nan
+    vd = st["velocity_down"].values.astype(float) if "velocity_down" in st else nan
+    idx = np.floor(ts / average_s).astype(np.int64)
+    df = pd.DataFrame(
+        {
+            "w": idx,
+            "tilt": tilt,
+            "roll": roll,
+            "pitch": pitch,
+            "cos_yaw": np.cos(yaw),
+            "sin_yaw": np.sin(yaw),
+            "climb": climb,
+            "speed_ref": ref_speed,
+            "wn_ref": rn,
+            "we_ref": re_,
+            "vn": vn,
+            "ve": ve,
+            "vd": vd,
+            "used": kinds != "",
+            "kind": kinds,
+            "time": st["time"].values,
+            "ts": ts,
+        }
+    )
+    df = df[df["used"] & np.isfinite(df["tilt"]) & np.isfinite(df["speed_ref"])]
+    num = df.drop(columns=["kind", "time", "used"]).groupby("w")
+    out = num.mean()
+    out["count"] = num.size()
+    out["kind"] = df.groupby("w")["kind"].agg(lambda k: k.value_counts().index[0])
+    out["time"] = df.groupby("w")["time"].min()
+    out = out[out["count"] >= max(2, 0.5 * average_s / max(median_step(ts), 1e-9))]
+    out["flight"] = flight.name
+    out.attrs["note"] = note
+    return out.reset_index(drop=True)
+
+
+def _tilt_windows(fit: TiltFit, w: pd.DataFrame) -> pd.DataFrame:
+    """The tilt method on window means: speed, and the direction from the mean lean and
+    heading (NaN without a heading)."""
+    speed = np.maximum(tilt_speed(fit, w["tilt"].to_numpy()), 0.0)
+    az = np.arctan2(np.sin(w["roll"]), -np.cos(w["roll"]) * np.sin(w["pitch"]))
+    frm = np.arctan2(w["sin_yaw"], w["cos_yaw"]) + az
+    return pd.DataFrame(
+        {"speed": speed, "wn": -speed * np.cos(frm), "we": -speed * np.sin(frm)}, index=w.index
+    )
+
+
+def _model_windows(aircraft: Aircraft, w: pd.DataFrame) -> pd.DataFrame | None:
+    """The steady inversion on window means (needs heading and ground velocity)."""
+    need = w[["cos_yaw", "sin_yaw", "vn", "ve"]].to_numpy()
+    if not np.isfinite(need).all(axis=1).any():
+        return None
+    trim = aircraft.conventions.attitude_trim
+    th0 = trim["theta"].si({}) if "theta" in trim else 0.0
+    ph0 = trim["phi"].si({}) if "phi" in trim else 0.0
+    rates = np.array(sorted(aircraft.ascent_rates))
+    climb = np.nan_to_num(w["climb"].to_numpy())
+    idx = np.argmin(np.abs(climb[:, None] - rates[None, :]), axis=1)
+    c, s = w["cos_yaw"].to_numpy(), w["sin_yaw"].to_numpy()
+    vx = c * w["vn"] + s * w["ve"]
+    vy = -s * w["vn"] + c * w["ve"]
+    wx, wy = np.full(len(w), np.nan), np.full(len(w), np.nan)
+    for i in np.unique(idx):
+        sel = idx == i
+        m = linear_model(aircraft, float(rates[i]))
+        wx[sel], wy[sel], _ = static_inversion(
+            m, w["pitch"].to_numpy()[sel] - th0, w["roll"].to_numpy()[sel] - ph0,
+            vx.to_numpy()[sel], vy.to_numpy()[sel],
+        )  # fmt: skip
+    wn, we = c * wx - s * wy, s * wx + c * wy
+    return pd.DataFrame({"speed": np.hypot(wn, we), "wn": wn, "we": we}, index=w.index)
+
+
+def _metrics(est: pd.DataFrame, w: pd.DataFrame) -> dict[str, float | int]:
+    """``n``, ``speed_rmse``, ``speed_mbe`` (estimate − reference), ``r`` and
+    ``direction_rmse`` [deg] (wrapped differences; NaN where either has no direction)."""
+    e = est["speed"].to_numpy()
+    ref = w["speed_ref"].to_numpy()
+    ok = np.isfinite(e) & np.isfinite(ref)
+    err = e[ok] - ref[ok]
+    d_est = np.degrees(np.arctan2(-est["we"], -est["wn"]))
+    d_ref = np.degrees(np.arctan2(-w["we_ref"], -w["wn_ref"]))
+    dd = ((d_est - d_ref + 180.0) % 360.0 - 180.0).to_numpy()
+    dd = dd[np.isfinite(dd) & ok & (ref > 1.0)]  # a direction below 1 m/s is no direction
+    r = float(np.corrcoef(e[ok], ref[ok])[0, 1]) if ok.sum() > 2 else float("nan")
+    return {
+        "n": int(ok.sum()),
+        "speed_rmse": float(np.sqrt(np.mean(err**2))) if err.size else float("nan"),
+        "speed_mbe": float(np.mean(err)) if err.size else float("nan"),
+        "r": r,
+        "direction_rmse": float(np.sqrt(np.mean(dd**2))) if dd.size else float("nan"),
+    }
+
+
+def _method_metrics(
+    fit: TiltFit, aircraft: Aircraft | None, w: pd.DataFrame
+) -> dict[str, dict[str, dict[str, float | int]]]:
+    """Per method (``tilt``; ``steady`` where heading and velocity are logged) and per
+    segment kind (and ``all``), the window metrics against the reference."""
+    ests = {"tilt": _tilt_windows(fit, w)}
+    if aircraft is not None:
+        m = _model_windows(aircraft, w)
+        if m is not None:
+            ests["steady"] = m
+    out: dict[str, dict[str, dict[str, float | int]]] = {}
+    for method, est in ests.items():
+        out[method] = {"all": _metrics(est, w)}
+        for kind in _USED_KINDS:
+            sel = (w["kind"] == kind).to_numpy()
+            if sel.any():
+                out[method][kind] = _metrics(est[sel], w[sel])
+    return out
+
+
+def calibrate_flights(
+    flights: Sequence[Flight],
+    aircraft: Aircraft,
+    *,
+    checks: Sequence[Flight] = (),
+    curve: Curve = "linear",
+    average_s: float = 10.0,
+    name: str | None = None,
+    force: bool = False,
+    level_sigma_deg: float = DEFAULT_LEVEL_SIGMA_DEG,
+) -> tuple[Aircraft, dict[str, object]]:
+    """Calibrate an aircraft from many flights, each on its own clock and reference.
+
+    Every flight is segmented (:func:`windval.state.segments.segment_flight`): its
+    hover, climb and descent segments are used, take-off, landing, translations and
+    excitations are not.  Window means of all flights are fitted together (one truth
+    per aircraft, :func:`calibrate` on the pooled windows), each vertical-speed bin of
+    :data:`CLIMB_BINS` with at least :data:`MIN_BIN_WINDOWS` windows also alone (reported,
+    so that a climb that leans differently shows), and the calibration is validated
+    leaving one flight out: fitted on the others, checked on it.
+
+    Parameters
+    ----------
+    flights : sequence of Flight
+        The calibration flights (state and reference of each).
+    aircraft : Aircraft
+        Base descriptor.
+    checks : sequence of Flight
+        Other flights: the same metrics with the calibration of all ``flights``.
+    curve, average_s, name, force, level_sigma_deg
+        As for :func:`calibrate`.
+
+    Returns
+    -------
+    aircraft : Aircraft
+    report : dict
+        As :func:`calibrate`'s, with ``flights`` (windows per flight and kind),
+        ``bins`` (per vertical-speed bin: windows, ``a``, ``b`` and their SEs, or why
+        not fitted), ``leave_one_flight_out`` and ``check`` (per method and segment
+        kind: ``n``, ``speed_rmse``, ``speed_mbe``, ``r``, ``direction_rmse``), and
+        ``notes``.
+    """
+    if not flights:
+        raise ConfigError("calibration needs at least one flight")
+    tables = []
+    notes = []
+    for f in flights:
+        w = _window_table(f, average_s)
+        if w.attrs.get("note"):
+            notes.append(f"{f.name}: {w.attrs['note']}")
+        if w.empty:
+            notes.append(f"{f.name}: no hover, climb or descent window with a reference")
+        tables.append(w)
+    allw = pd.concat(tables, ignore_index=True)
+    allw.attrs["average_s"] = average_s
+    # the pooled fit: the descriptor through calibrate() on the concatenated flights
+    state, ref = _concatenated(flights, tables, average_s)
+    new, report = calibrate(
+        state, ref, aircraft, curve=curve, average_s=average_s, name=name, force=force,
+        level_sigma_deg=level_sigma_deg,
+    )  # fmt: skip
+    report["notes"] = notes
+    report["flights"] = {
+        f.name: {k: int((t["kind"] == k).sum()) for k in _USED_KINDS}
+        for f, t in zip(flights, tables, strict=True)
+    }
+    bins = []
+    climb = allw["climb"].fillna(0.0).to_numpy()
+    for lo, hi in itertools.pairwise(CLIMB_BINS):
+        sel = (climb >= lo) & (climb < hi)
+        row: dict[str, object] = {"climb_min": lo, "climb_max": hi, "n": int(sel.sum())}
+        if sel.sum() >= MIN_BIN_WINDOWS:
+            sub = allw[sel]
+            sub.attrs["average_s"] = average_s
+            b = tilt_fit_of(sub, curve)
+            row.update(a=b.a, a_se=b.a_se, b=b.b, b_se=b.b_se, rmse=b.rmse, weakness=b.weakness())
+        else:
+            row["skipped"] = f"fewer than {MIN_BIN_WINDOWS} windows"
+        bins.append(row)
+    report["bins"] = bins
+    lofo: dict[str, object] = {}
+    if len(flights) > 1:
+        held = []
+        for f, t in zip(flights, tables, strict=True):
+            rest = allw[allw["flight"] != f.name]
+            rest.attrs["average_s"] = average_s
+            if t.empty or len(rest) < 5:
+                continue
+            fold = tilt_fit_of(rest, curve)
+            ac_fold = _fold_aircraft(aircraft, fold, rest)
+            est = _tilt_windows(fold, t)
+            m = _model_windows(ac_fold, t)
+            held.append((t, est, m))
+        lofo = _pooled_metrics(held)
+    report["leave_one_flight_out"] = lofo
+    check: dict[str, object] = {}
+    if checks:
+        fit = report["linear"] if curve == "linear" else report["tilt"]
+        cw = pd.concat([_window_table(c, average_s) for c in checks], ignore_index=True)
+        check = _method_metrics(fit, new, cw)
+    report["check"] = check
+    return new, report
+
+
+def _fold_aircraft(aircraft: Aircraft, fold: TiltFit, w: pd.DataFrame) -> Aircraft:
+    """The descriptor a fold's tilt fit gives (isotropic models, trim from ``b``)."""
+    if fold.curve != "linear":
+        w2 = w.copy()
+        w2.attrs["average_s"] = w.attrs.get("average_s")
+        fold = tilt_fit_of(w2, "linear")
+    new = set_model_gains(aircraft, fold.a, -fold.a, k_x_se=None, k_y_se=None, note="fold")
+    th, ph = w["pitch"].to_numpy(), w["roll"].to_numpy()
+    norm = np.hypot(th, ph)
+    ok = norm > 0
+    e = np.array([np.mean(th[ok] / norm[ok]), np.mean(ph[ok] / norm[ok])])
+    e /= np.hypot(*e)
+    off = -fold.b / fold.a
+    return with_attitude_trim(new, off * e[0], off * e[1], 0.0, 0.0, "fold")
+
+
+def _pooled_metrics(held: list) -> dict[str, dict[str, dict[str, float | int]]]:
+    """Metrics over all held-out flights together, per method and kind."""
+    w = pd.concat([h[0] for h in held], ignore_index=True)
+    ests = {"tilt": pd.concat([h[1] for h in held], ignore_index=True)}
+    if all(h[2] is not None for h in held):
+        ests["steady"] = pd.concat([h[2] for h in held], ignore_index=True)
+    out: dict[str, dict[str, dict[str, float | int]]] = {}
+    for method, est in ests.items():
+        out[method] = {"all": _metrics(est, w)}
+        for kind in _USED_KINDS:
+            sel = (w["kind"] == kind).to_numpy()
+            if sel.any():
+                out[method][kind] = _metrics(est[sel], w[sel])
+    return out
+
+
+def _concatenated(
+    flights: Sequence[Flight], tables: Sequence[pd.DataFrame], average_s: float
+) -> tuple[xr.Dataset, xr.Dataset]:
+    """The flights' used samples one after another on a common pseudo-clock, each flight
+    starting on a window boundary after a gap of two windows (no window spans two
+    flights), with their references shifted alike: what :func:`calibrate` fits."""
+    states, refs = [], []
+    t0 = np.datetime64("2000-01-01T00:00:00", "ns")
+    for f in flights:
+        st = f.state
+        kinds, _ = _segment_kinds(st)
+        keep = {v: st[v] for v in st.data_vars if st[v].dims == ("time",)}
+        part = xr.Dataset(keep, coords={"time": st["time"].values})
+        for v in ("platform_roll", "platform_pitch"):
+            part[v] = part[v].where(kinds != "")
+        shift = t0 - st["time"].values[0]
+        part = part.assign_coords(time=st["time"].values + shift)
+        r = f.reference
+        rt = r["time"].values
+        inside = (rt >= st["time"].values[0] - np.timedelta64(60, "s")) & (
+            rt <= st["time"].values[-1] + np.timedelta64(60, "s")
+        )
+        rkeep = {v: r[v] for v in ("wind_speed", "wind_from_direction") if v in r}
+        rpart = xr.Dataset(rkeep, coords={"time": rt}).isel(time=np.flatnonzero(inside))
+        rpart = rpart.assign_coords(time=rpart["time"].values + shift)
+        states.append(part)
+        refs.append(rpart)
+        span = float((part["time"].values[-1] - t0) / np.timedelta64(1, "s"))
+        nxt = (np.ceil(span / average_s) + 2) * average_s
+        t0 = t0 + np.timedelta64(int(nxt * 1e9), "ns")
+    kw = {"data_vars": "all", "coords": "minimal", "compat": "override", "join": "outer"}
+    state = xr.concat(states, dim="time", **kw)
+    ref = xr.concat(refs, dim="time", **kw)
+    state.attrs["raw_files"] = ", ".join(f.name for f in flights)
+    ref.attrs["raw_files"] = "the flights' references"
+    return state, ref

@@ -1,0 +1,176 @@
+"""Statistics of the calibration fits: window means on seconds, the straight-line fit
+with standard errors corrected for autocorrelated windows, and slope significance.
+
+Standard errors account for autocorrelated windows: consecutive window means of a
+hover are not independent (the wind and the aircraft's response have memories of tens
+of seconds), so the textbook least-squares errors are inflated by the effective sample
+size (Bartlett's factor ``1 + 2 sum_k rho_x(k) rho_e(k)`` for a slope, ``1 + 2 sum_k
+rho_e(k)`` for an offset, summed while both autocorrelations are positive).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from windval.config.aircraft import TiltCalibration
+
+__all__ = [
+    "MIN_T_RATIO",
+    "slope_weakness",
+    "tilt_calibration_weakness",
+    "complete_window_means",
+    "effective_sample_factor",
+    "fit_line",
+]
+
+#: A fitted slope (the tilt curve's ``a``, an axis gain ``k``) is significant when it is at
+#: least this many (autocorrelation-corrected) standard errors away from zero, with the
+#: physical sign: about the two-sided 95 % level.
+MIN_T_RATIO = 2.0
+
+
+def slope_weakness(
+    name: str, value: float, se: float | None, *, sign: float, r: float | None = None
+) -> str | None:
+    """Why a fitted slope is not significant, or None when it is.
+
+    A slope is significant when it has the physical ``sign`` and lies at least
+    :data:`MIN_T_RATIO` standard errors from zero (the standard errors of this module are
+    corrected for autocorrelated windows, so this is a test on the effective number of
+    independent windows).
+
+    Parameters
+    ----------
+    name : str
+        The slope's name in the message (``a``, ``k_x``).
+    value, se : float
+        The slope and its standard error (None or NaN: not testable, None returned).
+    sign : float
+        +1 or -1: the sign physics requires (more wind, more tilt).
+    r : float, optional
+        Correlation of the fit, quoted in the message.
+
+    Returns
+    -------
+    str or None
+
+    Examples
+    --------
+    >>> slope_weakness("a", 1.592, 1.951, sign=1.0, r=0.13)
+    'a = 1.592 ± 1.951 is within 2 standard errors of zero (r 0.13)'
+    >>> slope_weakness("a", -9.4, 4.1, sign=1.0)
+    'a = -9.4 ± 4.1 has the wrong sign (less tilt in more wind)'
+    >>> slope_weakness("a", 22.3, 1.5, sign=1.0) is None
+    True
+    """
+    if se is None or not np.isfinite(se) or not np.isfinite(value):
+        return None
+    corr = f" (r {r:.2f})" if r is not None and np.isfinite(r) else ""
+    if abs(value) < MIN_T_RATIO * se:
+        within = f"within {MIN_T_RATIO:g} standard errors of zero"
+        return f"{name} = {value:.4g} ± {se:.4g} is {within}{corr}"
+    if value * sign <= 0:
+        return f"{name} = {value:.4g} ± {se:.4g} has the wrong sign (less tilt in more wind){corr}"
+    return None
+
+
+def tilt_calibration_weakness(calibration: TiltCalibration | None) -> str | None:
+    """:func:`slope_weakness` of a descriptor's tilt calibration (None without one)."""
+    if calibration is None:
+        return None
+    return slope_weakness("a", calibration.a.value, calibration.a.se, sign=1.0)
+
+
+def complete_window_means(
+    time_s: np.ndarray, *columns: np.ndarray, window: float
+) -> list[np.ndarray]:
+    """Means of each column over consecutive windows; windows with any NaN are dropped.
+
+    Arrays on seconds from the first sample, for the calibration fits (the UTC-aligned block
+    averages of datasets are :func:`windval.validation.averages.block_average`).
+
+    Parameters
+    ----------
+    time_s : array_like
+        Time [s].
+    *columns : array_like
+        Series on ``time_s``.
+    window : float
+        Window length [s].
+
+    Returns
+    -------
+    list of numpy.ndarray
+        The window means, one array per column.
+    """
+    t = np.asarray(time_s, dtype=np.float64)
+    idx = np.floor((t - t[0]) / window).astype(np.int64)
+    out = []
+    valid = np.ones(idx.max() + 1, dtype=bool)
+    counts = np.bincount(idx, minlength=valid.size)
+    for col in columns:
+        c = np.asarray(col, dtype=np.float64)
+        bad = np.bincount(idx, weights=~np.isfinite(c), minlength=valid.size) > 0
+        valid &= ~bad
+    valid &= counts > 0
+    for col in columns:
+        c = np.nan_to_num(np.asarray(col, dtype=np.float64))
+        sums = np.bincount(idx, weights=c, minlength=valid.size)
+        out.append((sums / np.maximum(counts, 1))[valid])
+    return out
+
+
+def _autocorrelation(v: np.ndarray, max_lag: int) -> np.ndarray:
+    v = np.asarray(v, float) - np.mean(v)
+    den = float(v @ v)
+    if den <= 0 or v.size < 3:
+        return np.zeros(0)
+    return np.array([float(v[:-k] @ v[k:]) / den for k in range(1, min(max_lag, v.size - 1) + 1)])
+
+
+def effective_sample_factor(x: np.ndarray | None, residual: np.ndarray) -> float:
+    """Variance inflation of a least-squares slope (``x`` given) or mean (``x`` None)
+    from autocorrelated residuals: ``1 + 2 sum_k rho_x(k) rho_e(k)`` (Bartlett), the sum
+    truncated by Geyer's initial positive sequence (pairs of lags while their sum stays
+    positive); at least 1.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> e = np.repeat(np.random.default_rng(0).standard_normal(500), 4)  # blocks of 4
+    >>> 3.0 < effective_sample_factor(None, e) < 5.0
+    True
+    """
+    n = np.asarray(residual).size
+    lag = max(2, n // 4)
+    re = _autocorrelation(residual, lag)
+    rx = np.ones_like(re) if x is None else _autocorrelation(x, lag)[: re.size]
+    prod = np.concatenate([[1.0], rx[: re.size] * re[: rx.size]])  # lag 0 .. L
+    total = -1.0  # sum over pairs (rho_2m + rho_2m+1) counts lag 0 once in 1 + 2 sum
+    for m in range(0, prod.size - 1, 2):
+        pair = prod[m] + prod[m + 1]
+        if pair <= 0:
+            break
+        total += 2.0 * pair
+    return float(max(1.0, total))
+
+
+def fit_line(x: np.ndarray, y: np.ndarray) -> dict[str, object]:
+    """``y = a x + b``: coefficients, white and autocorrelation-corrected covariance."""
+    a_mat = np.column_stack([x, np.ones_like(x)])
+    coef, *_ = np.linalg.lstsq(a_mat, y, rcond=None)
+    res = y - a_mat @ coef
+    dof = max(x.size - 2, 1)
+    s2 = float(res @ res) / dof
+    cov = s2 * np.linalg.inv(a_mat.T @ a_mat)
+    f_a = effective_sample_factor(x, res)
+    f_b = effective_sample_factor(None, res)
+    scale = np.sqrt(np.array([f_a, f_b]))
+    return {
+        "a": float(coef[0]),
+        "b": float(coef[1]),
+        "cov_white": cov,
+        "cov": cov * np.outer(scale, scale),
+        "residual": res,
+        "n_effective": float(x.size / f_a),
+    }
