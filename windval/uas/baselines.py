@@ -32,6 +32,7 @@ from windval.uas.schedule import (
     translation_flags,
     velocity_gaps,
 )
+from windval.uas.uncertainty import systematic_components
 
 __all__ = ["steady_inversion", "tilt_method", "ekf_wind"]
 
@@ -76,7 +77,12 @@ def steady_inversion(
     Returns
     -------
     WindEstimate
-        Without standard errors.
+        With the systematic error of the descriptor's parameter, trim and level standard
+        errors (:func:`windval.uas.uncertainty.systematic_components`, as DRBWindPro's),
+        and, for a calibrated descriptor, a random error: the tilt calibration's residual
+        scatter of its window means (``residual_sigma``) per component, correlated over
+        its window (``average_s``), so that a mean over that window has it as its random
+        error.
     """
     ac = resolve_aircraft(aircraft)
     time = as_array("time", time, None)
@@ -107,7 +113,9 @@ def steady_inversion(
     speed, direction = wind_speed_direction(wn, we)
     qc = envelope_flags(ac, climb_s, roll, pitch)
     qc[translation_flags(ac, vn, ve, 0, dt)] |= QC_FLAGS["translation"]
+    errors = _steady_errors(ac, rates, idx, pitch_t, roll_t, yaw, wn, we, speed)
     return WindEstimate(
+        **errors,
         time=time,
         eastward_wind=we,
         northward_wind=wn,
@@ -333,3 +341,40 @@ def ekf_wind(vwn: np.ndarray, vwe: np.ndarray) -> Mapping[str, np.ndarray]:
         "wind_speed": speed,
         "wind_from_direction": direction,
     }
+
+
+def _steady_errors(
+    ac: Aircraft,
+    rates: np.ndarray,
+    idx: np.ndarray,
+    theta: np.ndarray,
+    phi: np.ndarray,
+    yaw: np.ndarray,
+    wn: np.ndarray,
+    we: np.ndarray,
+    speed: np.ndarray,
+) -> dict[str, object]:
+    """The steady inversion's standard errors (see :func:`steady_inversion`)."""
+    sources, comps, _ = systematic_components(ac, rates, idx, theta, phi, yaw)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        along = (wn[:, None] * comps[:, :, 0] + we[:, None] * comps[:, :, 1]) / speed[:, None]
+    out: dict[str, object] = {
+        "northward_wind_systematic_error": np.sqrt(np.sum(comps[:, :, 0] ** 2, axis=1)),
+        "eastward_wind_systematic_error": np.sqrt(np.sum(comps[:, :, 1] ** 2, axis=1)),
+        "wind_speed_systematic_error": np.sqrt(np.sum(along**2, axis=1)),
+        "systematic_sources": tuple(sources),
+        "systematic_components": comps,
+    }
+    tc = ac.tilt_calibration
+    if tc is not None and tc.residual_sigma is not None and tc.average_s:
+        n = speed.size
+        sigma = np.where(np.isfinite(speed), tc.residual_sigma.si(), np.nan)
+        tau = np.full(n, float(tc.average_s))
+        out.update(
+            eastward_wind_standard_error=sigma,
+            northward_wind_standard_error=sigma,
+            wind_speed_standard_error=sigma,
+            eastward_wind_error_correlation_time=tau,
+            northward_wind_error_correlation_time=tau,
+        )
+    return out

@@ -629,7 +629,8 @@ def systematic_components(
     Returns
     -------
     sources : list of str
-        E.g. ``"k_x@0.5"``, ``"theta_trim"``.
+        E.g. ``"k_x@0.5"``, ``"theta_trim"``, ``"theta_level"`` (the tilt calibration's
+        ``level_sigma``, the day-to-day level error, along each axis).
     components : ndarray, shape (N, n_sources, 2)
         North and east contribution of each source at one standard error (m/s).
     notes : list of str
@@ -682,6 +683,14 @@ def systematic_components(
             k_arr[model_index == j] = g.k_x if axis == "x" else g.k_y
         comps.append(_to_ne(axis, -k_arr * se, c, s))
         sources.append(f"{name}_trim")
+    level = aircraft.tilt_calibration.level_sigma if aircraft.tilt_calibration else None
+    if level is not None:  # the calibration's level error (day to day): one per axis
+        for axis, name in (("x", "theta"), ("y", "phi")):
+            k_arr = np.zeros(n)
+            for j, g in gains.items():
+                k_arr[model_index == j] = g.k_x if axis == "x" else g.k_y
+            comps.append(_to_ne(axis, k_arr * level.si({}), c, s))
+            sources.append(f"{name}_level")
     arr = np.stack(comps, axis=1) if comps else np.zeros((n, 0, 2))
     return sources, arr, notes
 

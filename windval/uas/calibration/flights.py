@@ -26,12 +26,24 @@ from windval.uas.calibration.single import DEFAULT_LEVEL_SIGMA_DEG, calibrate, c
 from windval.uas.calibration.tilt import Curve, TiltFit, tilt_fit_of, tilt_speed
 from windval.uas.models import linear_model, static_inversion
 
-__all__ = ["CLIMB_BINS", "MIN_BIN_WINDOWS", "Flight", "calibrate_flights"]
+__all__ = [
+    "CLIMB_BINS",
+    "MIN_BIN_WINDOWS",
+    "MIN_LEVEL_FLIGHTS",
+    "MIN_LEVEL_SIGMA_DEG",
+    "Flight",
+    "calibrate_flights",
+]
 
 #: Vertical-speed bins of the per-kind fits [m/s, up]: hover is |climb| < 0.5.
 CLIMB_BINS = (-4.0, -3.0, -2.0, -1.0, -0.5, 0.5, 1.0, 2.0, 3.0, 4.0)
 #: Fewest windows a vertical-speed bin needs for a fit of its own.
 MIN_BIN_WINDOWS = 12
+#: Fewest calibration flights with windows from which the level scatter is measured.
+MIN_LEVEL_FLIGHTS = 5
+#: Floor of a measured level scatter [deg] (the attitude's resolution and the windows'
+#: residual autocorrelation make a smaller one unreliable).
+MIN_LEVEL_SIGMA_DEG = 0.05
 _USED_KINDS = ("hover", "climb", "descent")
 
 
@@ -210,7 +222,7 @@ def calibrate_flights(
     average_s: float = 10.0,
     name: str | None = None,
     force: bool = False,
-    level_sigma_deg: float = DEFAULT_LEVEL_SIGMA_DEG,
+    level_sigma_deg: float | None = None,
 ) -> tuple[Aircraft, dict[str, object]]:
     """Calibrate an aircraft from many flights, each on its own clock and reference.
 
@@ -230,8 +242,15 @@ def calibrate_flights(
         Base descriptor.
     checks : sequence of Flight
         Other flights: the same metrics with the calibration of all ``flights``.
-    curve, average_s, name, force, level_sigma_deg
+    curve, average_s, name, force
         As for :func:`calibrate`.
+    level_sigma_deg : float, optional
+        The level error [deg] of the tilt method's systematic standard error.  Default:
+        measured from the flights when at least :data:`MIN_LEVEL_FLIGHTS` have windows
+        (the scatter of the flights' mean leave-one-flight-out tilt errors beyond their
+        random part, as a level offset, at least :data:`MIN_LEVEL_SIGMA_DEG`: flights on
+        several days include the day-to-day level error, flights of one day do not), else
+        :data:`DEFAULT_LEVEL_SIGMA_DEG` (assumed).
 
     Returns
     -------
@@ -256,12 +275,31 @@ def calibrate_flights(
         tables.append(w)
     allw = pd.concat(tables, ignore_index=True)
     allw.attrs["average_s"] = average_s
+    lofo: dict[str, object] = {}
+    held: list = []
+    if len(flights) > 1:
+        for f, t in zip(flights, tables, strict=True):
+            rest = allw[allw["flight"] != f.name]
+            rest.attrs["average_s"] = average_s
+            if t.empty or len(rest) < 5:
+                continue
+            fold = tilt_fit_of(rest, curve)
+            ac_fold = _fold_aircraft(aircraft, fold, rest)
+            est = _tilt_windows(fold, t)
+            m = _model_windows(ac_fold, t)
+            held.append((t, est, m))
+        lofo = _pooled_metrics(held)
+    level, level_note = _level_scatter(held, allw, level_sigma_deg)
     # the pooled fit: the descriptor through calibrate() on the concatenated flights
     state, ref = _concatenated(flights, tables, average_s)
     new, report = calibrate(
         state, ref, aircraft, curve=curve, average_s=average_s, name=name, force=force,
-        level_sigma_deg=level_sigma_deg,
+        level_sigma_deg=level,
     )  # fmt: skip
+    if level_note:
+        new, report = _measured_level(new, report, level_note)
+        notes.append(f"level error: {level_note}")
+    report["leave_one_flight_out"] = lofo
     report["notes"] = notes
     report["flights"] = {
         f.name: {k: int((t["kind"] == k).sum()) for k in _USED_KINDS}
@@ -281,20 +319,6 @@ def calibrate_flights(
             row["skipped"] = f"fewer than {MIN_BIN_WINDOWS} windows"
         bins.append(row)
     report["bins"] = bins
-    lofo: dict[str, object] = {}
-    if len(flights) > 1:
-        held = []
-        for f, t in zip(flights, tables, strict=True):
-            rest = allw[allw["flight"] != f.name]
-            rest.attrs["average_s"] = average_s
-            if t.empty or len(rest) < 5:
-                continue
-            fold = tilt_fit_of(rest, curve)
-            ac_fold = _fold_aircraft(aircraft, fold, rest)
-            est = _tilt_windows(fold, t)
-            m = _model_windows(ac_fold, t)
-            held.append((t, est, m))
-        lofo = _pooled_metrics(held)
     report["leave_one_flight_out"] = lofo
     check: dict[str, object] = {}
     if checks:
@@ -373,3 +397,52 @@ def _concatenated(
     state.attrs["raw_files"] = ", ".join(f.name for f in flights)
     ref.attrs["raw_files"] = "the flights' references"
     return state, ref
+
+
+def _level_scatter(
+    held: list, windows: pd.DataFrame, level_sigma_deg: float | None
+) -> tuple[float, str | None]:
+    """The level error [deg] for the tilt method's systematic SE and, when measured, a
+    note: the between-flight variance of the held-out flights' mean tilt errors minus
+    their random part (window variance over window count), as an angle through the
+    pooled linear slope of ``windows``."""
+    if level_sigma_deg is not None:
+        return float(level_sigma_deg), None
+    means, random_var = [], []
+    for t, est, _ in held:
+        err = (est["speed"] - t["speed_ref"]).to_numpy()
+        err = err[np.isfinite(err)]
+        if err.size < 2:
+            continue
+        means.append(err.mean())
+        random_var.append(err.var(ddof=1) / err.size)
+    if len(means) < MIN_LEVEL_FLIGHTS:
+        return DEFAULT_LEVEL_SIGMA_DEG, None
+    between = float(np.var(means, ddof=1) - np.mean(random_var))
+    a = tilt_fit_of(windows, "linear").a
+    sigma = float(np.degrees(np.sqrt(max(between, 0.0)) / a)) if a > 0 else np.nan
+    if not np.isfinite(sigma):
+        return DEFAULT_LEVEL_SIGMA_DEG, None
+    level = max(sigma, MIN_LEVEL_SIGMA_DEG)
+    return level, (
+        f"{level:.3g} deg (one sigma), measured: the scatter of {len(means)} flights' mean "
+        f"leave-one-flight-out tilt errors beyond their random part, through the slope "
+        f"{a:.4g} m/s/rad (floor {MIN_LEVEL_SIGMA_DEG:g} deg); it holds the day-to-day "
+        "level error only if the flights span days"
+    )
+
+
+def _measured_level(
+    aircraft: Aircraft, report: dict[str, object], note: str
+) -> tuple[Aircraft, dict[str, object]]:
+    """The descriptor and report with the level error listed as measured, not assumed."""
+    tc = aircraft.tilt_calibration
+    assumed = [a for a in tc.assumed if "level error" not in a]
+    calibrated = [*tc.calibrated, f"level error of the tilt method's systematic SE: {note}"]
+    tc.assumed[:] = assumed
+    tc.calibrated[:] = calibrated
+    tc.level_sigma = tc.level_sigma.model_copy(
+        update={"note": "measured flight-to-flight level scatter (systematic)"}
+    )
+    report["calibrated"], report["assumed"] = calibrated, assumed
+    return aircraft, report

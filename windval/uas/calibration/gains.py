@@ -151,7 +151,11 @@ def set_model_gains(
     k_x, k_y : float
         Calibrated steady gains [m/s per rad] (``k_x > 0``, ``k_y < 0``).
     k_x_se, k_y_se : float or None
-        Their standard errors [m/s per rad], carried to ``X_u``/``Y_v`` relatively.
+        Their standard errors [m/s per rad], carried to ``X_u``/``Y_v`` relatively; the
+        standard errors of ``X_θ``/``Y_φ`` become 0, so that the steady gain's standard
+        error is the calibrated one (the base's published SE of ``X_θ`` would otherwise be
+        counted on top, and that of ``X_u``, absolute, on a value the calibration changed).
+        None: ``X_u``/``Y_v`` keep their old relative standard errors.
     note : str
         Recorded in the history.
 
@@ -174,7 +178,14 @@ def set_model_gains(
             old = p[name]
             factor = old.si() / old.value if old.value else 1.0  # units of the old entry
             value = p[num].si() / target / factor
-            se = abs(value) * k_se / abs(k) if k_se is not None and np.isfinite(k_se) else None
+            if k_se is not None and np.isfinite(k_se):
+                # the calibrated ratio carries the steady gain's standard error, all of it in
+                # X_u (Y_v): X_theta (Y_phi) keeps its value, and its published SE, which
+                # the ratio's calibration replaces, becomes 0
+                se = abs(value) * k_se / abs(k)
+                new = new.with_parameter(rate, num, p[num].value, se=0.0)
+            else:  # no calibrated SE: the old relative SE, not its absolute one
+                se = abs(value) * old.se / abs(old.value) if old.se and old.value else None
             new = new.with_parameter(rate, name, value, se=se)
             changed.append(f"{name}({rate:g}) {old.value:.4g} -> {value:.4g}")
     return new.model_copy(

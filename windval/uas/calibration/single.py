@@ -222,7 +222,7 @@ def calibrate(
         "(M_*, L_*), plunge (Z_*) and yaw (N_*) derivatives: the base "
         f"{aircraft.name}'s, not identified (no system identification manoeuvres)",
         "one tilt-to-wind gain at every ascent rate (the calibration data's climb rates "
-        "only are covered: outside them the tilt estimate is flagged outside_envelope)",
+        "only are covered: outside them the estimates are flagged outside_envelope)",
         "the observer tuning and measurement noise of the base",
         f"a day-to-day level error of {level_sigma_deg:g} deg (one sigma), in the tilt "
         "method's systematic standard error: one day's data cannot measure it",
@@ -231,6 +231,12 @@ def calibrate(
         assumed.append(
             "the model methods use the linear relation (speed = a tilt + b); the tilt "
             "method's sqrt_tan curve matches it near the calibration's mean wind only"
+        )
+    if gains is not None or not lin_weak:  # the models get the calibration's envelope
+        calibrated.append(
+            f"envelope climb rates {tc.climb_rate_min.value:+g} to "
+            f"{tc.climb_rate_max.value:+g} m/s (the calibration data's, for every method: "
+            "outside them flagged outside_envelope)"
         )
     new.tilt_calibration.calibrated[:] = calibrated
     new.tilt_calibration.assumed[:] = assumed
@@ -248,8 +254,12 @@ def calibrate(
             )
         return new.model_copy(update={"warning": warning}), report
     # the models are calibrated now (axis gains, or the isotropic tilt gain): the base's
-    # warning about its published gains no longer applies
-    return new.model_copy(update={"warning": None}), report
+    # warning about its published gains no longer applies, and their envelope is the
+    # calibration data's climb rates, where the calibrated steady gains hold
+    env = new.envelope.model_copy(
+        update={"climb_rate_min": tc.climb_rate_min, "climb_rate_max": tc.climb_rate_max}
+    )
+    return new.model_copy(update={"warning": None, "envelope": env}), report
 
 
 def climb_rate_of(uas: xr.Dataset, ts: np.ndarray) -> np.ndarray | None:
