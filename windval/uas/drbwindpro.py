@@ -184,6 +184,9 @@ def drbwindpro(
     Returns
     -------
     WindEstimate
+        With a calibrated descriptor (``tilt_calibration.residual_sigma`` and
+        ``average_s``), the random error includes the calibration's window scatter about
+        its steady relation, correlated over its window (as the steady inversion's).
 
     Raises
     ------
@@ -331,6 +334,18 @@ def drbwindpro(
         tau_e = (
             s**2 * var_xy[:, 0] * tau_x + c**2 * var_xy[:, 1] * tau_y + cov_psi[:, 1, 1] * dt
         ) / cov_ne[:, 1, 1]
+    tc = ac.tilt_calibration
+    if tc is not None and tc.residual_sigma is not None and tc.average_s:
+        # a calibrated descriptor: the scatter of the calibration's window means about its
+        # steady relation (against the reference) is a random error of the model's wind
+        # too, correlated over the calibration's window
+        s2 = tc.residual_sigma.si() ** 2
+        with np.errstate(invalid="ignore", divide="ignore"):
+            tau_n = (cov_ne[:, 0, 0] * tau_n + s2 * tc.average_s) / (cov_ne[:, 0, 0] + s2)
+            tau_e = (cov_ne[:, 1, 1] * tau_e + s2 * tc.average_s) / (cov_ne[:, 1, 1] + s2)
+        cov_ne[:, 0, 0] += s2
+        cov_ne[:, 1, 1] += s2
+        se_speed, se_dir = speed_direction_se(wn, we, cov_ne)
     sources, comps, sys_notes = systematic_components(ac, rates[used], mi, xs[:, 1], xs[:, 0], psi)
     sys_n = np.sqrt(np.sum(comps[:, :, 0] ** 2, axis=1))
     sys_e = np.sqrt(np.sum(comps[:, :, 1] ** 2, axis=1))
