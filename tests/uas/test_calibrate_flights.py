@@ -84,6 +84,12 @@ def test_many_flights_on_their_own_clocks_lofo_and_check(pieces, tmp_path, capsy
     assert check["speed_rmse"] == pytest.approx(np.sqrt(np.mean(ec**2)), abs=0.02)
     ac = load_aircraft(out)
     assert ac.tilt_calibration.calibrated and ac.tilt_calibration.assumed
+    # one truth: the models' envelope is the calibration's (these exports have no vertical
+    # speed: a hover, widened by 0.25 m/s), not the base Solo's -0.25 to 2.25 m/s
+    assert ac.envelope.climb_rate_min.value == -0.25 and ac.envelope.climb_rate_max.value == 0.25
+    # three flights are too few to measure the level error: the default is assumed
+    assert ac.tilt_calibration.level_sigma.value == 0.5
+    assert any("level error" in a for a in ac.tilt_calibration.assumed)
     text = capsys.readouterr().out
     assert "leave one flight out, tilt, hover" in text and "assumed: X_theta" in text
 
