@@ -150,8 +150,12 @@ def drbwindpro(
         Inertial velocity north, east, down (m/s); NaN where missing.
     d_roll, d_pitch : array_like, optional
         Commanded lean angles (rad, ArduPilot ATT.DesRoll/DesPitch).  If None (or NaN)
-        the input is taken as zero and flagged ``input_unknown``; the mean wind moves
-        by less than about 1 % (notes 4.4), only the fast dynamics suffer.
+        the input is taken as zero and flagged ``input_unknown``.  The descriptor's
+        ``attitude_trim`` is removed from them as from the measured attitude: the
+        autopilot's attitude controller holds its own (level-error carrying) estimate on
+        the command, so a trim removed from one and not the other is a steady
+        command-attitude offset that the closed-loop model reads as wind (docs/estimator.md,
+        hover accuracy).
     throttle : array_like, optional
         Normalised throttle stick (-1..1); the trim (median per model segment) is
         removed.  None: zero (affects only the internal vertical wind).
@@ -242,11 +246,16 @@ def drbwindpro(
     # -- inputs -------------------------------------------------------------------------
     unknown = np.zeros(n, bool)
     u = np.zeros((n, 4))
-    for col, (name, v) in enumerate((("d_roll", d_roll), ("d_pitch", d_pitch))):
-        if v is None:
+    commands = [None if v is None else as_array(name, v, n) for name, v in (
+        ("d_roll", d_roll), ("d_pitch", d_pitch))]  # fmt: skip
+    if commands[0] is not None and commands[1] is not None:
+        # the autopilot flies its own attitude estimate onto the commanded lean, so the
+        # commands carry the same level error as the measured attitude: trim both alike
+        commands = list(trimmed_attitude(ac, commands[0], commands[1]))
+    for col, a in enumerate(commands):
+        if a is None:
             unknown[:] = True
         else:
-            a = as_array(name, v, n)
             bad = ~np.isfinite(a)
             unknown |= bad
             u[:, col] = np.where(bad, 0.0, a)
