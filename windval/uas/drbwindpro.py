@@ -340,7 +340,9 @@ def drbwindpro(
         tau_e = (
             s**2 * var_xy[:, 0] * tau_x + c**2 * var_xy[:, 1] * tau_y + cov_psi[:, 1, 1] * dt
         ) / cov_ne[:, 1, 1]
-    sources, comps, sys_notes = systematic_components(ac, rates[used], mi, xs[:, 1], xs[:, 0], psi)
+    sources, comps, sys_notes = systematic_components(
+        ac, rates[used], mi, xs[:, 1], xs[:, 0], psi, wind=(wn, we)
+    )
     sys_n = np.sqrt(np.sum(comps[:, :, 0] ** 2, axis=1))
     sys_e = np.sqrt(np.sum(comps[:, :, 1] ** 2, axis=1))
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -80,6 +80,9 @@ __all__ = [
     "systematic_components",
     "average_uncertainty",
     "DEFAULT_EXCLUDE",
+    "MEASUREMENT_CORRELATION_S",
+    "HEADING_BIAS_DEG",
+    "correlated_noise_factor",
 ]
 
 #: QC flags whose samples :func:`average_uncertainty` leaves out by default.
@@ -93,6 +96,19 @@ DEFAULT_EXCLUDE: tuple[str, ...] = (
     "forward_flight",
     "translation_unchecked",
 )
+
+#: Correlation time [s] of the measurement errors of attitude and velocity.  They are an
+#: autopilot EKF's outputs, filtered estimates, not white noise: their errors persist for
+#: about the EKF's own time constant (the digital twin draws them as 1-s Gauss-Markov
+#: noise).  The filter assumes white noise, which leaves its per-sample error right but
+#: makes the error of a long mean too small by ``sqrt((1 + a) / (1 - a))``,
+#: ``a = exp(-dt / tau)``: 4.5 at 10 Hz and 1 s (docs/estimator.md, hover accuracy).
+MEASUREMENT_CORRELATION_S = 1.0
+
+#: One-sigma heading (yaw) bias of a flight [degree]: a magnetometer-aided EKF's heading is
+#: off by a few degrees for a whole flight (declination, hard iron, mounting), which turns
+#: the wind vector by as much; no heading turn reveals it.  The twin draws 2 deg.
+HEADING_BIAS_DEG = 2.0
 
 # channel of each horizontal axis in the reduced 12-state model:
 # states [phi theta psi u v w p q r Wx Wy Wz], outputs [phi theta psi Vx Vy Vz p q r]
@@ -158,6 +174,7 @@ def error_model(
     *,
     lag: int = 1,
     max_steps: int = 20000,
+    measurement_correlation_s: float = MEASUREMENT_CORRELATION_S,
 ) -> ErrorModel:
     """The actual-error recursions of the filter of one model (see the module docstring).
 
@@ -173,6 +190,12 @@ def error_model(
         Samples per velocity fix.
     lag : int
         Lag of the structure function of :func:`adaptive_random_error` (samples).
+    measurement_correlation_s : float
+        Correlation time of the measurement errors [s] (first-order Gauss-Markov; 0:
+        white).  It multiplies the integrated autocorrelation of the noise-driven error by
+        :func:`correlated_noise_factor`: a linear filter's output has the zero-frequency
+        power ``|G(1)|^2 S_v(0)``, and ``S_v(0)`` of Gauss-Markov noise is its variance
+        times that factor, so the variance of a long mean grows by it.
 
     Returns
     -------
@@ -255,7 +278,9 @@ def error_model(
         out["wr"][axis] = np.array([rec[ph][1][wi, wi] for ph in range(period)])
         out["wu"][axis] = np.array([rec[ph][2][wi, wi] for ph in range(period)])
         out["fv"][axis] = np.array([rec[ph][0][wi, wi] for ph in range(period)])
-        out["tr"][axis] = np.maximum(tr, 1.0)
+        out["tr"][axis] = np.maximum(tr, 1.0) * correlated_noise_factor(
+            system.dt, measurement_correlation_s
+        )
         out["tu"][axis] = np.maximum(tu, 1.0)
         out["sr"][axis] = float(np.mean(s_r))
         out["su"][axis] = float(np.mean(s_u))
@@ -270,6 +295,36 @@ def error_model(
         structure_u=out["su"],  # type: ignore[arg-type]
         lag=int(lag),
     )
+
+
+def correlated_noise_factor(dt: float, correlation_s: float) -> float:
+    """Integrated autocorrelation (samples) of first-order Gauss-Markov noise.
+
+    ``sum over all lags of a^|k| = (1 + a) / (1 - a)`` with ``a = exp(-dt / tau)``: the
+    number of samples one independent sample is worth in a long mean (1 for white noise).
+
+    Parameters
+    ----------
+    dt : float
+        Sample interval [s].
+    correlation_s : float
+        Correlation time ``tau`` [s]; 0 or less: white noise.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> round(correlated_noise_factor(0.1, 1.0), 3)
+    20.017
+    >>> correlated_noise_factor(0.1, 0.0)
+    1.0
+    """
+    if not correlation_s > 0:
+        return 1.0
+    a = float(np.exp(-dt / correlation_s))
+    return (1.0 + a) / (1.0 - a)
 
 
 def smoother_error_covariance(
@@ -610,6 +665,8 @@ def systematic_components(
     psi: np.ndarray,
     *,
     frame: str | None = None,
+    wind: tuple[np.ndarray, np.ndarray] | None = None,
+    heading_bias_deg: float = HEADING_BIAS_DEG,
 ) -> tuple[list[str], np.ndarray, list[str]]:
     """Signed systematic error contributions per source and sample, north and east.
 
@@ -625,11 +682,16 @@ def systematic_components(
         Heading (rad).
     frame : str, optional
         Model frame (the gains' SEs do not depend on it).
+    wind : tuple of ndarray, optional
+        The estimate's (north, east) wind [m/s]: with it, a heading bias of
+        ``heading_bias_deg`` turns it, source ``psi_bias`` (``(-east, north) * bias``).
+    heading_bias_deg : float
+        One-sigma heading bias of the flight [degree] (:data:`HEADING_BIAS_DEG`).
 
     Returns
     -------
     sources : list of str
-        E.g. ``"k_x@0.5"``, ``"theta_trim"``.
+        E.g. ``"k_x@0.5"``, ``"theta_trim"``, ``"psi_bias"``.
     components : ndarray, shape (N, n_sources, 2)
         North and east contribution of each source at one standard error (m/s).
     notes : list of str
@@ -682,6 +744,13 @@ def systematic_components(
             k_arr[model_index == j] = g.k_x if axis == "x" else g.k_y
         comps.append(_to_ne(axis, -k_arr * se, c, s))
         sources.append(f"{name}_trim")
+    if wind is None:
+        notes.append("heading bias not included (no wind given)")
+    elif heading_bias_deg > 0:
+        bias = np.radians(heading_bias_deg)
+        wn, we = np.asarray(wind[0], float), np.asarray(wind[1], float)
+        comps.append(np.stack([-we * bias, wn * bias], axis=-1))
+        sources.append("psi_bias")
     arr = np.stack(comps, axis=1) if comps else np.zeros((n, 0, 2))
     return sources, arr, notes
 
