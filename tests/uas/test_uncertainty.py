@@ -117,7 +117,7 @@ def test_systematic_error_is_the_parameter_uncertainty_of_the_steady_gain(solo):
         d_roll=-m.parameters["L_phi"] * phi / m.parameters["L_delta"] * one,
         d_pitch=-m.parameters["M_theta"] * theta / m.parameters["M_delta"] * one,
     )  # fmt: skip
-    assert est.systematic_sources == ("k_x@0", "k_y@0", "theta_trim", "phi_trim")
+    assert est.systematic_sources == ("k_x@0", "k_y@0", "theta_trim", "phi_trim", "psi_bias")
     se = m.standard_errors
     kx_se = abs(g.k_x) * np.hypot(
         se["X_theta"] / m.parameters["X_theta"], se["X_u"] / m.parameters["X_u"]
@@ -130,6 +130,10 @@ def test_systematic_error_is_the_parameter_uncertainty_of_the_steady_gain(solo):
     # the trim contributes k * SE(trim), here along x and y
     assert np.hypot(*comps[2]) == pytest.approx(abs(g.k_x) * np.radians(0.5), rel=1e-6)
     assert np.hypot(*comps[3]) == pytest.approx(abs(g.k_y) * np.radians(0.5), rel=1e-6)
+    # a 2-deg heading bias turns the wind: (-east, north) * 2 deg, by hand from the estimate
+    wn, we = est.northward_wind[-1], est.eastward_wind[-1]
+    assert comps[4, 0] == pytest.approx(-we * np.radians(2.0), rel=1e-9)
+    assert comps[4, 1] == pytest.approx(wn * np.radians(2.0), rel=1e-9)
     total_n = np.sqrt(np.sum(comps[:, 0] ** 2))
     assert est.northward_wind_systematic_error[-1] == pytest.approx(total_n)
 
@@ -286,11 +290,13 @@ def test_attitude_trim_is_applied(solo):
         np.arange(n) * 0.1, 0 * one, bias * one, 0 * one, 0 * one, 0 * one, 0 * one,
         0 * one, 0 * one, 0 * one,
     )  # fmt: skip
-    plain = drbwindpro(solo, *args, d_roll=0 * one, d_pitch=0 * one)
-    assert abs(plain.northward_wind[-1]) == pytest.approx(g.k_x * bias, rel=0.01)
+    # the autopilot holds its own (biased) attitude on the command: the command reads 1 deg
+    # too; without the trim the steady tilt reads as wind, k_x * bias
+    plain = drbwindpro(solo, *args, d_roll=0 * one, d_pitch=bias * one)
+    assert abs(plain.northward_wind[-1]) == pytest.approx(g.k_x * bias, rel=0.05)
     trimmed = solo.model_copy(deep=True)
     trimmed.conventions.attitude_trim["theta"] = Quantity(value=1.0, units="deg")
-    fixed = drbwindpro(trimmed, *args, d_roll=0 * one, d_pitch=0 * one)
+    fixed = drbwindpro(trimmed, *args, d_roll=0 * one, d_pitch=bias * one)
     assert abs(fixed.northward_wind[-1]) < 1e-3
 
 

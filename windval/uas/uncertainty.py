@@ -278,8 +278,9 @@ def error_model(
         out["wr"][axis] = np.array([rec[ph][1][wi, wi] for ph in range(period)])
         out["wu"][axis] = np.array([rec[ph][2][wi, wi] for ph in range(period)])
         out["fv"][axis] = np.array([rec[ph][0][wi, wi] for ph in range(period)])
-        out["tr"][axis] = np.maximum(tr, 1.0) * correlated_noise_factor(
-            system.dt, measurement_correlation_s
+        # the noise-driven error may be anticorrelated (tr < 1): clip after the factor
+        out["tr"][axis] = np.maximum(
+            tr * correlated_noise_factor(system.dt, measurement_correlation_s), 1.0
         )
         out["tu"][axis] = np.maximum(tu, 1.0)
         out["sr"][axis] = float(np.mean(s_r))
