@@ -23,7 +23,8 @@ pooled over the flights and seeds:
   whose east and north errors lie within 1 and 2 of the estimate's own standard error
   (random and systematic, :func:`windval.uas.uncertainty.average_uncertainty`), read from
   the estimates (``netcdf/estimates/``) and the truth files (``twin/truth/``).  Honest
-  standard errors cover 68 % and 95 %.
+  standard errors cover 68 % and 95 %.  Split into calm and gusty blocks/bins by the
+  truth's turbulence intensity (``CALM_TI``; the count of components in brackets).
 
 Which seeds were tuned on matters: the sysid work of issue 18 was tuned on seeds 100-104;
 report held-out seeds (0, 7, 23, 200-202) separately.
@@ -72,8 +73,28 @@ def _truth_means(truth: xr.Dataset, bounds: np.ndarray) -> np.ndarray:
     return out
 
 
-def _coverage(folder: Path, seed: int, window) -> list[tuple[str, float, str, float, float]]:
-    """Per block or bin: (kind, rate, model, error/SE east, error/SE north)."""
+#: Calm or gusty: the truth's turbulence intensity over a block or bin (the RMS deviation
+#: of its components from the undisturbed mean profile, ``*_wind_mean``, over the mean
+#: speed) below or above this.
+CALM_TI = 0.15
+
+
+def _turbulence_intensity(truth: xr.Dataset, bounds: np.ndarray) -> np.ndarray:
+    """Per window: RMS of the truth's deviation from its mean profile / mean speed."""
+    t = truth["time"].values
+    out = np.full(len(bounds), np.nan)
+    for i, (a, b) in enumerate(bounds):
+        m = (t >= a) & (t < b)
+        if m.any():
+            me, mn = truth["eastward_wind_mean"].values[m], truth["northward_wind_mean"].values[m]
+            de = truth["eastward_wind"].values[m] - me
+            dn = truth["northward_wind"].values[m] - mn
+            out[i] = np.sqrt(np.mean((de**2 + dn**2) / 2)) / np.hypot(me.mean(), mn.mean())
+    return out
+
+
+def _coverage(folder: Path, seed: int, window) -> list[tuple[str, float, str, float, float, float]]:
+    """Per block or bin: (kind, rate, model, error/SE east, error/SE north, truth's TI)."""
     plan = make_plan(load_campaign(CAMPAIGN), folder / "twin", twin=True, window=window)
     rows = []
     for f in plan.flights:
@@ -114,8 +135,11 @@ def _coverage(folder: Path, seed: int, window) -> list[tuple[str, float, str, fl
                 1,
             )
             z = err / se
-            for ze, zn in z[np.isfinite(z).all(1)]:
-                rows.append((f.kind, float(f.ascent_rate or 0.0), model, float(ze), float(zn)))
+            ti = _turbulence_intensity(truth, bounds)
+            ok = np.isfinite(z).all(1)
+            for (ze, zn), tk in zip(z[ok], ti[ok], strict=True):
+                rate = float(f.ascent_rate or 0.0)
+                rows.append((f.kind, rate, model, float(ze), float(zn), float(tk)))
     return rows
 
 
@@ -172,7 +196,7 @@ def main() -> None:
     window = tuple(args.window.split("-")) if args.window else None
     args.out.mkdir(parents=True, exist_ok=True)
     groups: dict[tuple, dict[int, list[dict]]] = defaultdict(lambda: defaultdict(list))
-    cover: dict[tuple, list[tuple[float, float]]] = defaultdict(list)
+    cover: dict[tuple, list[tuple[float, float, float]]] = defaultdict(list)
     for seed in seeds:
         folder, seconds = _run(seed, args.out, window)
         if seconds:
@@ -181,12 +205,12 @@ def main() -> None:
         for r in summary["truth"]:
             key = (r["kind"], float(r.get("ascent_rate") or 0.0), r["model"])
             groups[key][seed].append(r)
-        for kind, rate, model, ze, zn in _coverage(folder, seed, window):
-            cover[(kind, rate, model)].append((ze, zn))
+        for kind, rate, model, ze, zn, ti in _coverage(folder, seed, window):
+            cover[(kind, rate, model)].append((ze, zn, ti))
     print(f"\nseeds {', '.join(map(str, seeds))}: wind speed against the twin's truth, pooled")
     head = (
         "| kind | rate (m/s) | model | n | RMSE | 95 % CI (t) | bootstrap | bias | 95 % CI (t) "
-        "| bootstrap | within 1 SE | within 2 SE |"
+        "| bootstrap | within 1 SE | within 2 SE | calm 1 / 2 SE | gusty 1 / 2 SE |"
     )
     print(head)
     print("|---" * (head.count("|") - 1) + "|")
@@ -194,9 +218,18 @@ def main() -> None:
         per_seed = [groups[key].get(s, []) for s in seeds]
         rmse, bias, n = _pooled([r for rows in per_seed for r in rows])
         ci = _intervals(per_seed)
-        z = np.abs(np.array(cover.get(key, []), float).ravel())
+        zt = np.array(cover.get(key, []), float).reshape(-1, 3)
+        z = np.abs(zt[:, :2]).ravel()
         c1 = f"{100 * np.mean(z <= 1):.0f} %" if z.size else "-"
         c2 = f"{100 * np.mean(z <= 2):.0f} %" if z.size else "-"
+
+        def split(sel, zt=zt):
+            zz = np.abs(zt[sel, :2]).ravel()
+            if not zz.size:
+                return "-"
+            return f"{100 * np.mean(zz <= 1):.0f} / {100 * np.mean(zz <= 2):.0f} % ({zz.size})"
+
+        calm, gusty = split(zt[:, 2] < CALM_TI), split(zt[:, 2] >= CALM_TI)
 
         def iv(pair):
             return "-" if not np.isfinite(pair[0]) else f"{pair[0]:.2f} .. {pair[1]:.2f}"
@@ -204,7 +237,7 @@ def main() -> None:
         print(
             f"| {key[0]} | {key[1]:g} | {key[2]} | {n} | {rmse:.2f} | {iv(ci['rmse_t'])} | "
             f"{iv(ci['rmse_boot'])} | {bias:+.2f} | {iv(ci['bias_t'])} | {iv(ci['bias_boot'])} "
-            f"| {c1} | {c2} |"
+            f"| {c1} | {c2} | {calm} | {gusty} |"
         )
     print(f"\n(coverage over {sum(len(v) for v in cover.values())} blocks/bins, east and north)")
 
