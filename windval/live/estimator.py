@@ -47,7 +47,6 @@ from windval.uas.result import (
     resolve_aircraft,
     rotate_to_heading,
     rotate_to_ned,
-    speed_direction_se,
     trimmed_attitude,
 )
 from windval.uas.schedule import (
@@ -60,9 +59,8 @@ from windval.uas.schedule import (
 from windval.uas.uncertainty import (
     adaptive_random_error,
     error_model,
-    heading_noise_covariance,
-    systematic_components,
     velocity_period,
+    wind_errors,
 )
 
 __all__ = ["LiveEstimator", "SAMPLE_FIELDS"]
@@ -260,7 +258,8 @@ class LiveEstimator:
         a = self.inp.view()
         u = np.zeros(4)
         for col in (9, 10):
-            u[col - 9] = a[k, col] if np.isfinite(a[k, col]) else 0.0
+            # the commands carry the attitude's level error too: trimmed alike (batch too)
+            u[col - 9] = a[k, col] - self._trim[col - 9] if np.isfinite(a[k, col]) else 0.0
         if self._models and self._models[-1] != model:
             self._seg_start = k
         thr = a[max(self._seg_start, k - _TRIM_SAMPLES) : k + 1, 11]
@@ -391,8 +390,6 @@ class LiveEstimator:
         t63 = {float(self.rates[i]): self.t63[float(self.rates[i])] for i in used}
         wi = self.wind_idx
         wn, we = rotate_to_ned(xs[:, wi[0]], xs[:, wi[1]], psi)
-        c, s = np.cos(psi), np.sin(psi)
-        rot = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
         speed, direction = wind_speed_direction(wn, we)
         vx, vy = rotate_to_heading(vn, ve, psi)
         have_v = np.isfinite(vx) & np.isfinite(vy)
@@ -408,33 +405,12 @@ class LiveEstimator:
         model_var = np.stack([var[:, wi[0]], var[:, wi[1]]], axis=-1)
         gap_now = (np.arange(n) - last) > period
         var_xy[gap_now] = np.maximum(var_xy[gap_now], model_var[gap_now])
-        cov_xy = np.zeros((n, 2, 2))
-        cov_xy[:, 0, 0], cov_xy[:, 1, 1] = var_xy[:, 0], var_xy[:, 1]
-        cov_ne = rot @ cov_xy @ rot.transpose(0, 2, 1)
-        cov_psi = heading_noise_covariance(wn, we, self.noise.measurement_sigma["psi"])
-        cov_ne = cov_ne + cov_psi
-        se_speed, se_dir = speed_direction_se(wn, we, cov_ne)
-        tau_x, tau_y = rnd["tau"]["x"] * dt, rnd["tau"]["y"] * dt
-        with np.errstate(invalid="ignore", divide="ignore"):
-            tau_n = (
-                c**2 * var_xy[:, 0] * tau_x + s**2 * var_xy[:, 1] * tau_y + cov_psi[:, 0, 0] * dt
-            ) / cov_ne[:, 0, 0]
-            tau_e = (
-                s**2 * var_xy[:, 0] * tau_x + c**2 * var_xy[:, 1] * tau_y + cov_psi[:, 1, 1] * dt
-            ) / cov_ne[:, 1, 1]
-        sources, comps, sys_notes = systematic_components(
-            ac, self.rates[used], mi, xs[:, 1], xs[:, 0], psi
-        )
-        sys_n = np.sqrt(np.sum(comps[:, :, 0] ** 2, axis=1))
-        sys_e = np.sqrt(np.sum(comps[:, :, 1] ** 2, axis=1))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            sys_speed = np.sqrt(
-                np.sum(
-                    ((wn[:, None] * comps[:, :, 0] + we[:, None] * comps[:, :, 1])
-                     / speed[:, None]) ** 2,
-                    axis=1,
-                )
-            )  # fmt: skip
+        err = wind_errors(
+            ac, wn=wn, we=we, psi=psi, var_xy=var_xy,
+            tau_xy=(rnd["tau"]["x"] * dt, rnd["tau"]["y"] * dt),
+            sigma_psi=self.noise.measurement_sigma["psi"], dt=dt,
+            rates=self.rates[used], model_index=mi, theta=xs[:, 1], phi=xs[:, 0],
+        )  # fmt: skip
         qc = envelope_flags(ac, climb_s, roll, pitch)
         switch = np.flatnonzero(np.diff(idx)) + 1
         factor = ac.observer.switch_transient
@@ -462,21 +438,21 @@ class LiveEstimator:
             climb_rate=climb_s,
             qc=qc,
             method="drbwindpro",
-            eastward_wind_standard_error=np.sqrt(cov_ne[:, 1, 1]),
-            northward_wind_standard_error=np.sqrt(cov_ne[:, 0, 0]),
-            wind_speed_standard_error=se_speed,
-            wind_from_direction_standard_error=se_dir,
-            eastward_wind_systematic_error=sys_e,
-            northward_wind_systematic_error=sys_n,
-            wind_speed_systematic_error=sys_speed,
-            systematic_sources=tuple(sources),
-            systematic_components=comps,
-            eastward_wind_error_correlation_time=tau_e,
-            northward_wind_error_correlation_time=tau_n,
+            eastward_wind_standard_error=np.sqrt(err["cov_ne"][:, 1, 1]),
+            northward_wind_standard_error=np.sqrt(err["cov_ne"][:, 0, 0]),
+            wind_speed_standard_error=err["se_speed"],
+            wind_from_direction_standard_error=err["se_dir"],
+            eastward_wind_systematic_error=err["sys_e"],
+            northward_wind_systematic_error=err["sys_n"],
+            wind_speed_systematic_error=err["sys_speed"],
+            systematic_sources=tuple(err["sources"]),
+            systematic_components=err["components"],
+            eastward_wind_error_correlation_time=err["tau_e"],
+            northward_wind_error_correlation_time=err["tau_n"],
             wind_random_walk_psd_estimate=0.5 * (rnd["q"]["x"] + rnd["q"]["y"]),
             q_w=self.q_w,
             wind_time_constant=t63,
             states=xs.copy(),
             state_names=self.augs[0].state_names,
-            info={"switches": len(switch), "systematic_notes": sys_notes},
+            info={"switches": len(switch), "systematic_notes": err["notes"]},
         )

@@ -46,7 +46,6 @@ from windval.uas.result import (
     resolve_aircraft,
     rotate_to_heading,
     rotate_to_ned,
-    speed_direction_se,
     trimmed_attitude,
 )
 from windval.uas.schedule import (
@@ -61,10 +60,9 @@ from windval.uas.schedule import (
 from windval.uas.uncertainty import (
     adaptive_random_error,
     error_model,
-    heading_noise_covariance,
     smoother_random_error,
-    systematic_components,
     velocity_period,
+    wind_errors,
 )
 
 __all__ = ["drbwindpro", "initial_state", "wind_process_noise", "STRUCTURE_LAG", "YAW_RATE_LIMIT"]
@@ -150,8 +148,12 @@ def drbwindpro(
         Inertial velocity north, east, down (m/s); NaN where missing.
     d_roll, d_pitch : array_like, optional
         Commanded lean angles (rad, ArduPilot ATT.DesRoll/DesPitch).  If None (or NaN)
-        the input is taken as zero and flagged ``input_unknown``; the mean wind moves
-        by less than about 1 % (notes 4.4), only the fast dynamics suffer.
+        the input is taken as zero and flagged ``input_unknown``.  The descriptor's
+        ``attitude_trim`` is removed from them as from the measured attitude: the
+        autopilot's attitude controller holds its own (level-error carrying) estimate on
+        the command, so a trim removed from one and not the other is a steady
+        command-attitude offset that the closed-loop model reads as wind (docs/estimator.md,
+        hover accuracy).
     throttle : array_like, optional
         Normalised throttle stick (-1..1); the trim (median per model segment) is
         removed.  None: zero (affects only the internal vertical wind).
@@ -245,11 +247,16 @@ def drbwindpro(
     # -- inputs -------------------------------------------------------------------------
     unknown = np.zeros(n, bool)
     u = np.zeros((n, 4))
-    for col, (name, v) in enumerate((("d_roll", d_roll), ("d_pitch", d_pitch))):
-        if v is None:
+    commands = [None if v is None else as_array(name, v, n) for name, v in (
+        ("d_roll", d_roll), ("d_pitch", d_pitch))]  # fmt: skip
+    if commands[0] is not None and commands[1] is not None:
+        # the autopilot flies its own attitude estimate onto the commanded lean, so the
+        # commands carry the same level error as the measured attitude: trim both alike
+        commands = list(trimmed_attitude(ac, commands[0], commands[1]))
+    for col, a in enumerate(commands):
+        if a is None:
             unknown[:] = True
         else:
-            a = as_array(name, v, n)
             bad = ~np.isfinite(a)
             unknown |= bad
             u[:, col] = np.where(bad, 0.0, a)
@@ -288,8 +295,6 @@ def drbwindpro(
     assert xs is not None and cov is not None
     wx, wy = xs[:, wind_idx[0]], xs[:, wind_idx[1]]
     wn, we = rotate_to_ned(wx, wy, psi)
-    c, s = np.cos(psi), np.sin(psi)
-    rot = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # (N, 2, 2): NE <- xy
     speed, direction = wind_speed_direction(wn, we)
     # -- random error adapted to the wind variability; systematic error ------------------
     have_v = np.isfinite(vx) & np.isfinite(vy)
@@ -319,44 +324,12 @@ def drbwindpro(
         # in gaps the smoother's own covariance (it interpolates across them)
         smooth_model = np.stack([res.var_smooth[:, wx_i], res.var_smooth[:, wy_i]], -1)
         var_xy = np.where(gap_now[:, None], np.maximum(smoothed, smooth_model), smoothed)
-    cov_xy = np.zeros((n, 2, 2))
-    cov_xy[:, 0, 0], cov_xy[:, 1, 1] = var_xy[:, 0], var_xy[:, 1]
-    cov_ne = rot @ cov_xy @ rot.transpose(0, 2, 1)
-    cov_psi = heading_noise_covariance(wn, we, noise.measurement_sigma["psi"])
-    cov_ne = cov_ne + cov_psi
-    se_speed, se_dir = speed_direction_se(wn, we, cov_ne)
-    tau_x, tau_y = rnd["tau"]["x"] * dt, rnd["tau"]["y"] * dt
-    with np.errstate(invalid="ignore", divide="ignore"):
-        # the heading noise is white: correlation time one sample
-        tau_n = (
-            c**2 * var_xy[:, 0] * tau_x + s**2 * var_xy[:, 1] * tau_y + cov_psi[:, 0, 0] * dt
-        ) / cov_ne[:, 0, 0]
-        tau_e = (
-            s**2 * var_xy[:, 0] * tau_x + c**2 * var_xy[:, 1] * tau_y + cov_psi[:, 1, 1] * dt
-        ) / cov_ne[:, 1, 1]
-    tc = ac.tilt_calibration
-    if tc is not None and tc.residual_sigma is not None and tc.average_s:
-        # a calibrated descriptor: the scatter of the calibration's window means about its
-        # steady relation (against the reference) is a random error of the model's wind
-        # too, correlated over the calibration's window
-        s2 = tc.residual_sigma.si() ** 2
-        with np.errstate(invalid="ignore", divide="ignore"):
-            tau_n = (cov_ne[:, 0, 0] * tau_n + s2 * tc.average_s) / (cov_ne[:, 0, 0] + s2)
-            tau_e = (cov_ne[:, 1, 1] * tau_e + s2 * tc.average_s) / (cov_ne[:, 1, 1] + s2)
-        cov_ne[:, 0, 0] += s2
-        cov_ne[:, 1, 1] += s2
-        se_speed, se_dir = speed_direction_se(wn, we, cov_ne)
-    sources, comps, sys_notes = systematic_components(ac, rates[used], mi, xs[:, 1], xs[:, 0], psi)
-    sys_n = np.sqrt(np.sum(comps[:, :, 0] ** 2, axis=1))
-    sys_e = np.sqrt(np.sum(comps[:, :, 1] ** 2, axis=1))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        sys_speed = np.sqrt(
-            np.sum(
-                ((wn[:, None] * comps[:, :, 0] + we[:, None] * comps[:, :, 1]) / speed[:, None])
-                ** 2,
-                axis=1,
-            )
-        )
+    err = wind_errors(
+        ac, wn=wn, we=we, psi=psi, var_xy=var_xy,
+        tau_xy=(rnd["tau"]["x"] * dt, rnd["tau"]["y"] * dt),
+        sigma_psi=noise.measurement_sigma["psi"], dt=dt,
+        rates=rates[used], model_index=mi, theta=xs[:, 1], phi=xs[:, 0],
+    )  # fmt: skip
 
     # -- quality flags ------------------------------------------------------------------
     qc = envelope_flags(ac, climb_s, arrays["roll"], arrays["pitch"])
@@ -386,23 +359,23 @@ def drbwindpro(
         climb_rate=climb_s,
         qc=qc,
         method="drbwindpro-smoothed" if smooth else "drbwindpro",
-        eastward_wind_standard_error=np.sqrt(cov_ne[:, 1, 1]),
-        northward_wind_standard_error=np.sqrt(cov_ne[:, 0, 0]),
-        wind_speed_standard_error=se_speed,
-        wind_from_direction_standard_error=se_dir,
-        eastward_wind_systematic_error=sys_e,
-        northward_wind_systematic_error=sys_n,
-        wind_speed_systematic_error=sys_speed,
-        systematic_sources=tuple(sources),
-        systematic_components=comps,
-        eastward_wind_error_correlation_time=tau_e,
-        northward_wind_error_correlation_time=tau_n,
+        eastward_wind_standard_error=np.sqrt(err["cov_ne"][:, 1, 1]),
+        northward_wind_standard_error=np.sqrt(err["cov_ne"][:, 0, 0]),
+        wind_speed_standard_error=err["se_speed"],
+        wind_from_direction_standard_error=err["se_dir"],
+        eastward_wind_systematic_error=err["sys_e"],
+        northward_wind_systematic_error=err["sys_n"],
+        wind_speed_systematic_error=err["sys_speed"],
+        systematic_sources=tuple(err["sources"]),
+        systematic_components=err["components"],
+        eastward_wind_error_correlation_time=err["tau_e"],
+        northward_wind_error_correlation_time=err["tau_n"],
         wind_random_walk_psd_estimate=0.5 * (rnd["q"]["x"] + rnd["q"]["y"]),
         q_w=qw,
         wind_time_constant=t63,
         states=xs,
         state_names=augs[0].state_names,
-        info={"switches": len(switch), "systematic_notes": sys_notes, **res.info},
+        info={"switches": len(switch), "systematic_notes": err["notes"], **res.info},
     )
 
 

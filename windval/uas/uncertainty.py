@@ -78,8 +78,12 @@ __all__ = [
     "smoother_random_error",
     "heading_noise_covariance",
     "systematic_components",
+    "wind_errors",
     "average_uncertainty",
     "DEFAULT_EXCLUDE",
+    "MEASUREMENT_CORRELATION_S",
+    "HEADING_BIAS_DEG",
+    "correlated_noise_factor",
 ]
 
 #: QC flags whose samples :func:`average_uncertainty` leaves out by default.
@@ -93,6 +97,19 @@ DEFAULT_EXCLUDE: tuple[str, ...] = (
     "forward_flight",
     "translation_unchecked",
 )
+
+#: Correlation time [s] of the measurement errors of attitude and velocity.  They are an
+#: autopilot EKF's outputs, filtered estimates, not white noise: their errors persist for
+#: about the EKF's own time constant (the digital twin draws them as 1-s Gauss-Markov
+#: noise).  The filter assumes white noise, which leaves its per-sample error right but
+#: makes the error of a long mean too small by ``sqrt((1 + a) / (1 - a))``,
+#: ``a = exp(-dt / tau)``: 4.5 at 10 Hz and 1 s (docs/estimator.md, hover accuracy).
+MEASUREMENT_CORRELATION_S = 1.0
+
+#: One-sigma heading (yaw) bias of a flight [degree]: a magnetometer-aided EKF's heading is
+#: off by a few degrees for a whole flight (declination, hard iron, mounting), which turns
+#: the wind vector by as much; no heading turn reveals it.  The twin draws 2 deg.
+HEADING_BIAS_DEG = 2.0
 
 # channel of each horizontal axis in the reduced 12-state model:
 # states [phi theta psi u v w p q r Wx Wy Wz], outputs [phi theta psi Vx Vy Vz p q r]
@@ -158,6 +175,7 @@ def error_model(
     *,
     lag: int = 1,
     max_steps: int = 20000,
+    measurement_correlation_s: float = MEASUREMENT_CORRELATION_S,
 ) -> ErrorModel:
     """The actual-error recursions of the filter of one model (see the module docstring).
 
@@ -173,6 +191,12 @@ def error_model(
         Samples per velocity fix.
     lag : int
         Lag of the structure function of :func:`adaptive_random_error` (samples).
+    measurement_correlation_s : float
+        Correlation time of the measurement errors [s] (first-order Gauss-Markov; 0:
+        white).  It multiplies the integrated autocorrelation of the noise-driven error by
+        :func:`correlated_noise_factor`: a linear filter's output has the zero-frequency
+        power ``|G(1)|^2 S_v(0)``, and ``S_v(0)`` of Gauss-Markov noise is its variance
+        times that factor, so the variance of a long mean grows by it.
 
     Returns
     -------
@@ -255,7 +279,10 @@ def error_model(
         out["wr"][axis] = np.array([rec[ph][1][wi, wi] for ph in range(period)])
         out["wu"][axis] = np.array([rec[ph][2][wi, wi] for ph in range(period)])
         out["fv"][axis] = np.array([rec[ph][0][wi, wi] for ph in range(period)])
-        out["tr"][axis] = np.maximum(tr, 1.0)
+        # the noise-driven error may be anticorrelated (tr < 1): clip after the factor
+        out["tr"][axis] = np.maximum(
+            tr * correlated_noise_factor(system.dt, measurement_correlation_s), 1.0
+        )
         out["tu"][axis] = np.maximum(tu, 1.0)
         out["sr"][axis] = float(np.mean(s_r))
         out["su"][axis] = float(np.mean(s_u))
@@ -270,6 +297,36 @@ def error_model(
         structure_u=out["su"],  # type: ignore[arg-type]
         lag=int(lag),
     )
+
+
+def correlated_noise_factor(dt: float, correlation_s: float) -> float:
+    """Integrated autocorrelation (samples) of first-order Gauss-Markov noise.
+
+    ``sum over all lags of a^|k| = (1 + a) / (1 - a)`` with ``a = exp(-dt / tau)``: the
+    number of samples one independent sample is worth in a long mean (1 for white noise).
+
+    Parameters
+    ----------
+    dt : float
+        Sample interval [s].
+    correlation_s : float
+        Correlation time ``tau`` [s]; 0 or less: white noise.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> round(correlated_noise_factor(0.1, 1.0), 3)
+    20.017
+    >>> correlated_noise_factor(0.1, 0.0)
+    1.0
+    """
+    if not correlation_s > 0:
+        return 1.0
+    a = float(np.exp(-dt / correlation_s))
+    return (1.0 + a) / (1.0 - a)
 
 
 def smoother_error_covariance(
@@ -610,6 +667,8 @@ def systematic_components(
     psi: np.ndarray,
     *,
     frame: str | None = None,
+    wind: tuple[np.ndarray, np.ndarray] | None = None,
+    heading_bias_deg: float = HEADING_BIAS_DEG,
 ) -> tuple[list[str], np.ndarray, list[str]]:
     """Signed systematic error contributions per source and sample, north and east.
 
@@ -625,12 +684,17 @@ def systematic_components(
         Heading (rad).
     frame : str, optional
         Model frame (the gains' SEs do not depend on it).
+    wind : tuple of ndarray, optional
+        The estimate's (north, east) wind [m/s]: with it, a heading bias of
+        ``heading_bias_deg`` turns it, source ``psi_bias`` (``(-east, north) * bias``).
+    heading_bias_deg : float
+        One-sigma heading bias of the flight [degree] (:data:`HEADING_BIAS_DEG`).
 
     Returns
     -------
     sources : list of str
         E.g. ``"k_x@0.5"``, ``"theta_trim"``, ``"theta_level"`` (the tilt calibration's
-        ``level_sigma``, the day-to-day level error, along each axis).
+        ``level_sigma``, the day-to-day level error, along each axis), ``"psi_bias"``.
     components : ndarray, shape (N, n_sources, 2)
         North and east contribution of each source at one standard error (m/s).
     notes : list of str
@@ -691,8 +755,112 @@ def systematic_components(
                 k_arr[model_index == j] = g.k_x if axis == "x" else g.k_y
             comps.append(_to_ne(axis, k_arr * level.si({}), c, s))
             sources.append(f"{name}_level")
+    if wind is None:
+        notes.append("heading bias not included (no wind given)")
+    elif heading_bias_deg > 0:
+        bias = np.radians(heading_bias_deg)
+        wn, we = np.asarray(wind[0], float), np.asarray(wind[1], float)
+        comps.append(np.stack([-we * bias, wn * bias], axis=-1))
+        sources.append("psi_bias")
     arr = np.stack(comps, axis=1) if comps else np.zeros((n, 0, 2))
     return sources, arr, notes
+
+
+def wind_errors(
+    aircraft: Aircraft,
+    *,
+    wn: np.ndarray,
+    we: np.ndarray,
+    psi: np.ndarray,
+    var_xy: np.ndarray,
+    tau_xy: tuple[np.ndarray, np.ndarray],
+    sigma_psi: float,
+    dt: float,
+    rates: np.ndarray,
+    model_index: np.ndarray,
+    theta: np.ndarray,
+    phi: np.ndarray,
+) -> dict[str, object]:
+    """The wind estimate's random and systematic errors from the filter's body-axis ones.
+
+    The one path of batch DRBWindPro and the live estimator: the body-axis random variances
+    rotated to north/east, the heading noise, a calibrated descriptor's window scatter
+    (``tilt_calibration.residual_sigma``, correlated over its ``average_s``), their
+    correlation times, and the systematic components of :func:`systematic_components`.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+        The descriptor the estimate used.
+    wn, we : ndarray, shape (N,)
+        North and east wind (m/s).
+    psi : ndarray, shape (N,)
+        Heading (rad).
+    var_xy : ndarray, shape (N, 2)
+        Random-error variances of the body-axis wind states (m2 s-2).
+    tau_xy : tuple of ndarray
+        Their correlation times (s).
+    sigma_psi : float
+        Heading measurement noise (rad).
+    dt : float
+        Sample interval (s).
+    rates, model_index, theta, phi : ndarray
+        As for :func:`systematic_components`.
+
+    Returns
+    -------
+    dict
+        ``cov_ne`` (N, 2, 2), ``se_speed``, ``se_dir``, ``tau_n``, ``tau_e``, ``sources``,
+        ``components``, ``notes``, ``sys_n``, ``sys_e``, ``sys_speed``.
+    """
+    n = wn.size
+    c, s = np.cos(psi), np.sin(psi)
+    rot = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # (N, 2, 2): NE <- xy
+    cov_xy = np.zeros((n, 2, 2))
+    cov_xy[:, 0, 0], cov_xy[:, 1, 1] = var_xy[:, 0], var_xy[:, 1]
+    cov_ne = rot @ cov_xy @ rot.transpose(0, 2, 1)
+    cov_psi = heading_noise_covariance(wn, we, sigma_psi)
+    cov_ne = cov_ne + cov_psi
+    tau_x, tau_y = tau_xy
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # the heading noise is white: correlation time one sample
+        tau_n = (
+            c**2 * var_xy[:, 0] * tau_x + s**2 * var_xy[:, 1] * tau_y + cov_psi[:, 0, 0] * dt
+        ) / cov_ne[:, 0, 0]
+        tau_e = (
+            s**2 * var_xy[:, 0] * tau_x + c**2 * var_xy[:, 1] * tau_y + cov_psi[:, 1, 1] * dt
+        ) / cov_ne[:, 1, 1]
+    tc = aircraft.tilt_calibration
+    if tc is not None and tc.residual_sigma is not None and tc.average_s:
+        # a calibrated descriptor: the scatter of the calibration's window means about its
+        # steady relation (against the reference) is a random error of the model's wind
+        # too, correlated over the calibration's window
+        s2 = tc.residual_sigma.si() ** 2
+        with np.errstate(invalid="ignore", divide="ignore"):
+            tau_n = (cov_ne[:, 0, 0] * tau_n + s2 * tc.average_s) / (cov_ne[:, 0, 0] + s2)
+            tau_e = (cov_ne[:, 1, 1] * tau_e + s2 * tc.average_s) / (cov_ne[:, 1, 1] + s2)
+        cov_ne[:, 0, 0] += s2
+        cov_ne[:, 1, 1] += s2
+    se_speed, se_dir = speed_direction_se(wn, we, cov_ne)
+    sources, comps, notes = systematic_components(
+        aircraft, rates, model_index, theta, phi, psi, wind=(wn, we)
+    )
+    speed = np.hypot(wn, we)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        along = (wn[:, None] * comps[:, :, 0] + we[:, None] * comps[:, :, 1]) / speed[:, None]
+    return {
+        "cov_ne": cov_ne,
+        "se_speed": se_speed,
+        "se_dir": se_dir,
+        "tau_n": tau_n,
+        "tau_e": tau_e,
+        "sources": sources,
+        "components": comps,
+        "notes": notes,
+        "sys_n": np.sqrt(np.sum(comps[:, :, 0] ** 2, axis=1)),
+        "sys_e": np.sqrt(np.sum(comps[:, :, 1] ** 2, axis=1)),
+        "sys_speed": np.sqrt(np.sum(along**2, axis=1)),
+    }
 
 
 def _to_ne(axis: str, d: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
