@@ -23,7 +23,7 @@ import datetime as _dt
 import importlib.resources as resources
 import os
 import re
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Annotated, Any, Literal
 from zoneinfo import ZoneInfo, ZoneInfoNotFoundError
 
@@ -67,6 +67,11 @@ __all__ = [
     "safe_name",
     "data_path",
     "resolve_descriptor",
+    "DateRange",
+    "MAX_DAYS",
+    "with_days",
+    "expand_days",
+    "day_stamp",
 ]
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
@@ -75,6 +80,8 @@ MAX_NAME = 64
 #: Shortest and longest block or window of a comparison [s] (blocks must divide 24 h).
 MIN_PERIOD_S = 1.0
 MAX_PERIOD_S = 86400.0
+#: Most days of one campaign (``dates:`` or ``--days``): a year and a day.
+MAX_DAYS = 366
 
 
 def safe_name(value: str, what: str = "a name") -> str:
@@ -663,6 +670,19 @@ class OutputsEntry(_Model):
     _durations = field_validator("fuse_period")(_period_seconds)
 
 
+class DateRange(_Model):
+    """Consecutive days, ``{start: 2018-06-05, end: 2018-07-04}`` (both included)."""
+
+    start: _dt.date
+    end: _dt.date
+
+    @property
+    def days(self) -> list[_dt.date]:
+        """Every day from ``start`` to ``end``, in order."""
+        n = (self.end - self.start).days + 1
+        return [self.start + _dt.timedelta(days=k) for k in range(max(n, 0))]
+
+
 class Campaign(_Model):
     """A campaign file (see the module documentation).
 
@@ -673,7 +693,10 @@ class Campaign(_Model):
     name, title, description, reference : str
     site : Site
     date : datetime.date
-        The campaign day.
+        The campaign day (the first day of a campaign over several days).
+    dates : list of datetime.date or DateRange, optional
+        The days of a campaign over several days, in order, the first one ``date``; every
+        flight (which then has no ``date`` of its own) is flown on each of them.
     period : Period
         The campaign's span of local time.
     data : str
@@ -701,6 +724,7 @@ class Campaign(_Model):
     reference: str = ""
     site: Site
     date: _dt.date
+    dates: list[_dt.date] | DateRange | None = None
     period: Period
     data: str
     instruments: dict[_InstrumentName, InstrumentEntry] = Field(min_length=1)
@@ -736,6 +760,13 @@ class Campaign(_Model):
         """The real-data folder (absolute)."""
         return (self.folder / self.data).resolve()
 
+    @property
+    def days(self) -> list[_dt.date]:
+        """The campaign's days: ``dates`` (a list or a range), else ``[date]``."""
+        if self.dates is None:
+            return [self.date]
+        return self.dates.days if isinstance(self.dates, DateRange) else list(self.dates)
+
     def flight_date(self, flight: FlightEntry) -> _dt.date:
         """The day of a flight (its own ``date``, else the campaign's)."""
         return flight.date or self.date
@@ -770,6 +801,7 @@ def _cross_checks(campaign: Campaign) -> list[tuple[tuple[str | int, ...], str]]
             problems.append(
                 (("flights", i, "log"), "a flight log is a " + ", ".join(LOG_SUFFIXES) + " file")
             )
+    problems.extend(_date_checks(campaign))
     start, end = campaign.period.seconds()
     if end <= start:
         problems.append((("period", "end"), "the campaign period ends before it starts"))
@@ -856,6 +888,148 @@ def _cross_checks(campaign: Campaign) -> list[tuple[tuple[str | int, ...], str]]
                 )
             )
     return problems
+
+
+def _date_checks(campaign: Campaign) -> list[tuple[tuple[str | int, ...], str]]:
+    """Problems of ``dates:`` (reversed or empty ranges, repeated or unordered days, too many,
+    a first day other than ``date``, flights with their own ``date``)."""
+    dates = campaign.dates
+    if dates is None:
+        return []
+    if isinstance(dates, DateRange):
+        if dates.end < dates.start:
+            return [(("dates", "end"), f"the range ends ({dates.end}) before it starts")]
+        span = (dates.end - dates.start).days + 1
+        if span > MAX_DAYS:
+            return [(("dates",), f"{span} days; a campaign has at most {MAX_DAYS}")]
+        first: tuple[str | int, ...] = ("dates", "start")
+    else:
+        if not dates:
+            return [(("dates",), "an empty list; give at least one day, or leave dates: out")]
+        if len(dates) > MAX_DAYS:
+            return [(("dates",), f"{len(dates)} days; a campaign has at most {MAX_DAYS}")]
+        for i in range(1, len(dates)):
+            if dates[i] == dates[i - 1] or dates[i] in dates[:i]:
+                return [(("dates", i), f"{dates[i]} is listed twice")]
+            if dates[i] < dates[i - 1]:
+                return [(("dates", i), f"{dates[i]} comes before {dates[i - 1]}: list in order")]
+        first = ("dates", 0)
+    problems: list[tuple[tuple[str | int, ...], str]] = []
+    if campaign.days[0] != campaign.date:
+        problems.append(
+            (first, f"the first day is {campaign.days[0]}, not the campaign date {campaign.date}")
+        )
+    for i, f in enumerate(campaign.flights):
+        if f.date is not None:
+            problems.append(
+                (
+                    ("flights", i, "date"),
+                    "with dates: every flight is flown on each day; give no date of its own",
+                )
+            )
+    return problems
+
+
+def with_days(campaign: Campaign, days: int | None) -> Campaign:
+    """The campaign over ``days`` consecutive days from its ``date`` (``--days N``).
+
+    Parameters
+    ----------
+    campaign : Campaign
+    days : int or None
+        Number of days; None keeps the campaign's own ``dates`` (or its one day).
+
+    Returns
+    -------
+    Campaign
+        ``dates`` set to the range (one day: ``dates`` removed, the campaign as written).
+
+    Raises
+    ------
+    ConfigError
+        Fewer than 1 or more than :data:`MAX_DAYS` days, or flights with their own date.
+
+    Examples
+    --------
+    >>> c = with_days(load_campaign("kentland-2018"), 3)
+    >>> [str(d) for d in c.days]
+    ['2018-06-05', '2018-06-06', '2018-06-07']
+    """
+    if days is None:
+        return campaign
+    if isinstance(days, bool) or not isinstance(days, int) or not 1 <= days <= MAX_DAYS:
+        raise ConfigError(
+            f"--days: {days!r} is not a whole number of days from 1 to {MAX_DAYS}",
+            path=campaign.path,
+        )
+    if days == 1:
+        dates = None
+    else:
+        dates = DateRange(start=campaign.date, end=campaign.date + _dt.timedelta(days=days - 1))
+    if dates is not None and any(f.date is not None for f in campaign.flights):
+        raise ConfigError(
+            "--days: the campaign's flights have their own dates; --days repeats every "
+            "flight on each day and needs flights without a date",
+            path=campaign.path,
+        )
+    out = campaign.model_copy(update={"dates": dates})
+    out._path = campaign._path
+    return out
+
+
+def day_stamp(day: _dt.date) -> str:
+    """The day as it appears in names and file names (``20180605``)."""
+    return f"{day:%Y%m%d}"
+
+
+def expand_days(campaign: Campaign) -> Campaign:
+    """A campaign over several days with each flight repeated on each day.
+
+    Flight ``hover-1805`` on 6 June 2018 becomes ``hover-1805-20180606`` with its log
+    ``flights/hover-1805-20180606.bin`` and its ``date``; the comparisons' ``flights:``
+    lists name every day's copy.  A campaign of one day (or one already expanded) is
+    returned as it is, so one day keeps its names, paths and products.
+
+    Parameters
+    ----------
+    campaign : Campaign
+
+    Returns
+    -------
+    Campaign
+
+    Raises
+    ------
+    ConfigError
+        A day's flight name would be longer than :data:`MAX_NAME`.
+    """
+    days = campaign.days
+    if len(days) == 1 or all(f.date is not None for f in campaign.flights):
+        return campaign
+    flights, copies = [], {}
+    for f in campaign.flights:
+        copies[f.name] = []
+        for day in days:
+            name = f"{f.name}-{day_stamp(day)}"
+            if len(name) > MAX_NAME:
+                raise ConfigError(
+                    f"flight {f.name!r}: the day's name {name!r} is longer than {MAX_NAME} "
+                    "characters",
+                    path=campaign.path,
+                )
+            log = PurePosixPath(f.log)
+            log = log.with_name(f"{name}{log.suffix}")
+            flights.append(f.model_copy(update={"name": name, "log": str(log), "date": day}))
+            copies[f.name].append(name)
+    comparisons = [
+        c
+        if c.flights is None
+        else c.model_copy(update={"flights": [n for old in c.flights for n in copies[old]]})
+        for c in campaign.comparisons
+    ]
+    out = campaign.model_copy(update={"flights": flights, "comparisons": comparisons})
+    out._path = campaign._path
+    return out
 
 
 def _unknown(what: str, name: str, known: Any) -> str:

@@ -17,6 +17,7 @@ fields.
 from __future__ import annotations
 
 import dataclasses
+import datetime as _dt
 import fnmatch
 import os
 from collections.abc import Iterable
@@ -24,7 +25,15 @@ from pathlib import Path, PurePosixPath
 
 import numpy as np
 
-from windval.campaign.schema import Campaign, InstrumentEntry, load_campaign, resolve_descriptor
+from windval.campaign.schema import (
+    Campaign,
+    InstrumentEntry,
+    day_stamp,
+    expand_days,
+    load_campaign,
+    resolve_descriptor,
+    with_days,
+)
 from windval.config.instruments import load_descriptor
 from windval.errors import ConfigError
 from windval.simulate.twin.airframe import SOLO
@@ -42,12 +51,15 @@ from windval.simulate.twin.scenario import (
     InstrumentTask,
     Scenario,
     SiteFrame,
+    day_seed,
+    day_weather,
     task_rng,
 )
 from windval.simulate.twin.spec import CALM_AIR, parse_clock
 
 __all__ = [
     "scenario_from_campaign",
+    "day_scenarios",
     "simulate_campaign",
     "identification_flights",
     "check_selection",
@@ -97,11 +109,13 @@ def _file_name(kind: str, name: str, day: object) -> str:
     return f"{day:%m%d}.sdr"  # type: ignore[str-format]
 
 
-def _output_path(campaign: Campaign, name: str, entry: InstrumentEntry, kind: str) -> str:
+def _output_path(
+    campaign: Campaign, name: str, entry: InstrumentEntry, kind: str, day: _dt.date
+) -> str:
     assert entry.files is not None
     pattern = PurePosixPath(entry.files)
     folder = PurePosixPath(*[p for p in pattern.parent.parts if not any(c in p for c in "*?[")])
-    path = str(folder / _file_name(kind, name, campaign.date))
+    path = str(folder / _file_name(kind, name, day))
     if not fnmatch.fnmatch(path, entry.files):
         raise ConfigError(
             f"instruments.{name}.files: the twin writes {path!r}, which {entry.files!r} does "
@@ -112,7 +126,13 @@ def _output_path(campaign: Campaign, name: str, entry: InstrumentEntry, kind: st
     return path
 
 
-def _instrument(campaign: Campaign, name: str, entry: InstrumentEntry) -> InstrumentTask | None:
+def _instrument(
+    campaign: Campaign,
+    name: str,
+    entry: InstrumentEntry,
+    day: _dt.date | None = None,
+    truth: str = "",
+) -> InstrumentTask | None:
     if entry.source != "files" or entry.descriptor is None or entry.files is None:
         return None  # a reference inside the flight logs: the twin has no such files
     desc = load_descriptor(resolve_descriptor(campaign, entry.descriptor))
@@ -152,9 +172,10 @@ def _instrument(campaign: Campaign, name: str, entry: InstrumentEntry) -> Instru
         setup=setup,
         begin=begin,
         end=end,
-        path=_output_path(campaign, name, entry, kind),
+        path=_output_path(campaign, name, entry, kind, day or campaign.date),
         descriptor=desc.id,
         height=entry.height_m,
+        truth=truth,
     )
 
 
@@ -235,6 +256,54 @@ def scenario_from_campaign(campaign: Campaign, seed: int = 0) -> Scenario:
     )
 
 
+def day_scenarios(campaign: Campaign, seed: int = 0) -> list[tuple[Scenario, int]]:
+    """Each day's twin scenario and seed, in order (one pair for a campaign of one day).
+
+    A campaign over several days (``dates:`` or :func:`~windval.campaign.schema.with_days`)
+    is expanded (:func:`~windval.campaign.schema.expand_days`); day ``k`` flies that day's
+    flights (the identification flights with the first day), its instruments write that
+    day's files (the date is in their names) and their truth ``truth/<name>_<YYYYMMDD>.nc``,
+    in the weather :func:`~windval.simulate.twin.scenario.day_weather` makes of the schedule,
+    seeded by :func:`~windval.simulate.twin.scenario.day_seed`.
+
+    Parameters
+    ----------
+    campaign : Campaign
+    seed : int
+        The run's seed.
+
+    Returns
+    -------
+    list of (Scenario, int)
+    """
+    c = expand_days(campaign)
+    base = scenario_from_campaign(c, seed)
+    days = c.days
+    if len(days) == 1:
+        return [(base, seed)]
+    out = []
+    for k, day in enumerate(days):
+        flights = [
+            f
+            for f in base.flights
+            if (f.identification and k == 0) or (not f.identification and f.day == day)
+        ]
+        instruments = [
+            task
+            for name, entry in c.instruments.items()
+            if (task := _instrument(c, name, entry, day, f"{name}_{day_stamp(day)}")) is not None
+        ]
+        scenario = dataclasses.replace(
+            base,
+            day=day,
+            flights=flights,
+            instruments=instruments,
+            atmosphere=day_weather(base.atmosphere, seed, k),
+        )
+        out.append((scenario, day_seed(seed, k)))
+    return out
+
+
 def _campaign(campaign: Campaign | str | os.PathLike[str]) -> Campaign:
     return campaign if isinstance(campaign, Campaign) else load_campaign(campaign)
 
@@ -275,8 +344,9 @@ def simulate_campaign(
     only: Iterable[str] | None = None,
     window: tuple[str, str] | None = None,
     progress: object = None,
+    days: int | None = None,
 ) -> TwinResult:
-    """Simulate a campaign's day (and its identification flights) into ``out``.
+    """Simulate a campaign's days (and its identification flights) into ``out``.
 
     Parameters
     ----------
@@ -292,25 +362,47 @@ def simulate_campaign(
         Local ``("HH:MM", "HH:MM")``: a reduced day (instruments inside it, flights that
         overlap it; no identification flights unless asked for by ``only``).
     progress : callable, optional
-        ``progress(description, done, total)``.
+        ``progress(description, done, total)``; over several days, per day, the description
+        starting with the day.
+    days : int, optional
+        Simulate this many consecutive days from the campaign's ``date`` (default: its
+        ``dates:``, else its one day); see :func:`day_scenarios`.
 
     Returns
     -------
     TwinResult
+        Every day's files.
     """
-    c = _campaign(campaign)
-    scenario = scenario_from_campaign(c, seed)
+    c = with_days(_campaign(campaign), days)
+    scenarios = day_scenarios(c, seed)
     if only is not None:
         only = list(only)
-        check_selection(scenario, only, c)
-    return run_twin(
-        scenario,
-        Path(out),
-        seed=seed,
-        only=only,
-        window=window_seconds(c, window),
-        progress=progress,  # type: ignore[arg-type]
-    )
+        whole = dataclasses.replace(
+            scenarios[0][0],
+            flights=[f for s, _ in scenarios for f in s.flights],
+            instruments=[i for s, _ in scenarios for i in s.instruments],
+        )
+        check_selection(whole, only, c)
+    span = window_seconds(c, window)
+    result = TwinResult()
+    for scenario, day_seed_ in scenarios:
+        tick = progress
+        if progress is not None and len(scenarios) > 1:
+
+            def tick(what: str, done: int, total: int, day: _dt.date = scenario.day) -> None:
+                progress(f"{day}: {what}", done, total)  # type: ignore[operator]
+
+        part = run_twin(
+            scenario,
+            Path(out),
+            seed=day_seed_,
+            only=only,
+            window=span,
+            progress=tick,  # type: ignore[arg-type]
+        )
+        result.raw += part.raw
+        result.truth += part.truth
+    return result
 
 
 def identification_flights(

@@ -217,7 +217,7 @@ def _run_sonic(
         campaign=scenario.name,
         station=_station(task, scenario),
     )
-    return path, _write_truth(truth, out, task.name)
+    return path, _write_truth(truth, out, task.truth_stem)
 
 
 def _station(task: InstrumentTask, scenario: Scenario) -> tuple[float, float]:
@@ -399,7 +399,7 @@ def _run_sodar(
         campaign=scenario.name,
         station=_station(task, scenario),
     )
-    return path, _write_truth(truth, out, task.name)
+    return path, _write_truth(truth, out, task.truth_stem)
 
 
 # --------------------------------------------------------------------------- the run
@@ -476,6 +476,7 @@ def run_twin(
                 task.path,
                 task.descriptor,
                 task.height,
+                task.truth,
             )
         instruments.append(task)
     fly_names = {f.name for f in campaign_flights if _selected(f.name, "flights", wanted)}

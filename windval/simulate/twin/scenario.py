@@ -21,7 +21,22 @@ from windval.simulate.twin.missions import Mission
 from windval.simulate.twin.sensors import SensorSpec
 from windval.simulate.twin.spec import CALM_AIR, AtmosphereSpec
 
-__all__ = ["SiteFrame", "InstrumentTask", "FlightTask", "Scenario", "task_rng"]
+__all__ = [
+    "SiteFrame",
+    "InstrumentTask",
+    "FlightTask",
+    "Scenario",
+    "task_rng",
+    "day_seed",
+    "day_weather",
+    "DAY_SPEED_SIGMA",
+    "DAY_DIRECTION_SIGMA_DEG",
+]
+
+#: Spread of one day's weather about the campaign file's schedule (days after the first):
+#: the log of the 10-m speed factor, and the direction change [degree].
+DAY_SPEED_SIGMA = 0.3
+DAY_DIRECTION_SIGMA_DEG = 25.0
 
 
 @dataclass(frozen=True)
@@ -87,6 +102,8 @@ class InstrumentTask:
         Instrument descriptor id (for the file's metadata and the truth).
     height : float
         Antenna or sensor height above ground [m].
+    truth : str
+        Stem of the truth file when it is not the name (a day of several: ``sonic_20180606``).
     """
 
     name: str
@@ -97,6 +114,12 @@ class InstrumentTask:
     path: str
     descriptor: str = ""
     height: float = 0.0
+    truth: str = ""
+
+    @property
+    def truth_stem(self) -> str:
+        """Stem of the truth file (``truth/<stem>.nc``): ``truth``, else the name."""
+        return self.truth or self.name
 
 
 @dataclass(frozen=True)
@@ -187,3 +210,51 @@ def task_rng(seed: int, name: str) -> np.random.Generator:
     identical files).
     """
     return np.random.default_rng([int(seed) & 0xFFFFFFFF, zlib.crc32(name.encode("utf-8"))])
+
+
+def day_seed(seed: int, index: int) -> int:
+    """The seed of day ``index`` (0 the campaign's first day) of a run seeded ``seed``.
+
+    Day 0 keeps the run's seed, so the first day of a run over several days is the one-day
+    twin; the others are independent streams of :class:`numpy.random.SeedSequence`, a
+    function of the seed and the day's place alone (day 3 is the same in a 5- and a 30-day
+    run).
+
+    Examples
+    --------
+    >>> day_seed(7, 0)
+    7
+    >>> day_seed(7, 1) == day_seed(7, 1) != day_seed(7, 2)
+    True
+    """
+    if index == 0:
+        return int(seed)
+    state = np.random.SeedSequence([int(seed) & 0xFFFFFFFF, int(index)]).generate_state(1)
+    return int(state[0] & 0x7FFFFFFF)
+
+
+def day_weather(spec: AtmosphereSpec, seed: int, index: int) -> AtmosphereSpec:
+    """The atmosphere of day ``index``: the schedule with that day's speed and direction.
+
+    Day 0 is the schedule as written.  Another day scales every scheduled 10-m speed by one
+    factor ``exp(DAY_SPEED_SIGMA * z1)`` (capped at 30 m/s) and turns every direction by
+    ``DAY_DIRECTION_SIGMA_DEG * z2`` degrees, ``z1, z2`` standard normal draws of the day's
+    generator (:func:`day_seed`); stability and variability stay as scheduled.  The
+    turbulence and mesoscale phases differ anyway, the atmosphere being seeded by
+    :func:`day_seed`.
+    """
+    if index == 0:
+        return spec
+    z = np.random.default_rng([day_seed(seed, index), 4051]).standard_normal(2)
+    factor = float(np.exp(DAY_SPEED_SIGMA * z[0]))
+    turn = float(DAY_DIRECTION_SIGMA_DEG * z[1])
+    schedule = [
+        e.model_copy(
+            update={
+                "speed_10m": min(e.speed_10m * factor, 30.0),
+                "direction_10m": float(np.mod(e.direction_10m + turn, 360.0)),
+            }
+        )
+        for e in spec.schedule
+    ]
+    return spec.model_copy(update={"schedule": schedule})
