@@ -1030,6 +1030,14 @@ def _window_option(window: str | None) -> tuple[str, str] | None:
     default=None,
     help="A reduced day: instruments and flights inside this local-time window only.",
 )
+@click.option(
+    "--days",
+    type=int,
+    default=None,
+    metavar="N",
+    help="N consecutive days from the campaign's date, each with its own weather "
+    "(default: the campaign's dates:, else its one day).",
+)
 @_progress_option
 def simulate(
     campaign: str,
@@ -1037,20 +1045,22 @@ def simulate(
     seed: int,
     only: tuple[str, ...],
     window: str | None,
+    days: int | None,
     progress_mode: str,
 ) -> None:
-    """Simulate a campaign's day with its digital twin: raw files plus truth.
+    """Simulate a campaign's days with its digital twin: raw files plus truth.
 
     Writes every flight log (ArduCopter DataFlash), every instrument's raw file (Gill,
     Remtech, ASC) where CAMPAIGN.yaml looks for them, relative to --out instead of its
-    data: folder, and DIR/truth/ (one CF NetCDF per flight and per instrument).
+    data: folder, and DIR/truth/ (one CF NetCDF per flight and per instrument; over
+    several days one per instrument and day).
     """
     import time
 
-    from windval.campaign.schema import load_campaign
-    from windval.campaign.twin import check_selection, scenario_from_campaign, simulate_campaign
+    from windval.campaign.schema import load_campaign, with_days
+    from windval.campaign.twin import check_days_selection, day_scenarios, simulate_campaign
 
-    camp = load_campaign(campaign)
+    camp = with_days(load_campaign(campaign), days)
     target = Path(out).resolve()
     if target == camp.data_dir:
         raise ConfigError(
@@ -1061,7 +1071,7 @@ def simulate(
     selection = [s.strip() for item in only for s in item.split(",") if s.strip()] or None
     span = _window_option(window)
     if selection is not None:
-        check_selection(scenario_from_campaign(camp, seed), selection, camp)
+        check_days_selection(day_scenarios(camp, seed), selection, camp)
     started = time.perf_counter()
     with _task_progress(progress_mode, f"simulating {camp.name}", 40) as progress:
         result = simulate_campaign(
@@ -1119,6 +1129,14 @@ def simulate(
     metavar="N",
     help="Run the tasks on a local dask cluster of N worker processes.",
 )
+@click.option(
+    "--days",
+    type=int,
+    default=None,
+    metavar="N",
+    help="Run over N consecutive days from the campaign's date (on the twin: an N-day twin; "
+    "default: the campaign's dates:, else its one day).",
+)
 @click.option("--force", is_flag=True, help="Make every product again, up to date or not.")
 @_progress_option
 def campaign(
@@ -1129,6 +1147,7 @@ def campaign(
     seed: int,
     scheduler: str | None,
     workers: int | None,
+    days: int | None,
     force: bool,
     progress_mode: str,
 ) -> None:
@@ -1141,13 +1160,13 @@ def campaign(
     """
     import time
 
-    from windval.campaign.schema import load_campaign
+    from windval.campaign.schema import load_campaign, with_days
 
     if scheduler is not None and workers is not None:
         raise click.UsageError("give --scheduler or --workers, not both")
     span = _window_option(window)
     # the campaign file is checked before the runner (dask, the twin) is imported
-    loaded = load_campaign(campaign_file)
+    loaded = with_days(load_campaign(campaign_file), days)
 
     from windval.campaign import run
 

@@ -126,9 +126,11 @@ class Plan:
     twin : bool
         Whether the data are the twin's (truth in ``data/truth``).
     window : tuple of numpy.datetime64 or None
-        UTC span of a reduced day.
+        UTC span of a reduced day (the first day's).
     flights : tuple of FlightPlan
     instruments : dict of InstrumentPlan
+    windows : tuple of tuple of numpy.datetime64
+        The reduced day's UTC span on each of the campaign's days (empty: no window).
     """
 
     campaign: Campaign
@@ -137,6 +139,7 @@ class Plan:
     window: tuple[np.datetime64, np.datetime64] | None
     flights: tuple[FlightPlan, ...]
     instruments: dict[str, InstrumentPlan]
+    windows: tuple[tuple[np.datetime64, np.datetime64], ...] = ()
 
     @property
     def truth(self) -> Path:
@@ -282,7 +285,7 @@ def make_plan(
     twin : bool
         The data are the twin's.
     window : tuple of str, optional
-        Local ``("HH:MM", "HH:MM")`` on the campaign day: a reduced day (flights whose span
+        Local ``("HH:MM", "HH:MM")`` on each campaign day: a reduced day (flights whose span
         overlaps it, instruments' records inside it).
 
     Raises
@@ -293,21 +296,20 @@ def make_plan(
         An instrument without files, or no flight log where the campaign says.
     """
     data = Path(data).resolve()
-    span = None
+    spans = []
     if window is not None:
-        try:
-            span = (
-                local_time(campaign, campaign.date, window[0]),
-                local_time(campaign, campaign.date, window[1]),
-            )
-        except ValueError as exc:
-            raise ConfigError(f"window: {exc}", path=campaign.path) from None
-        if span[1] <= span[0]:
-            raise ConfigError("window: the end must be after the start", path=campaign.path)
+        for day in campaign.days:
+            try:
+                span = (local_time(campaign, day, window[0]), local_time(campaign, day, window[1]))
+            except ValueError as exc:
+                raise ConfigError(f"window: {exc}", path=campaign.path) from None
+            if span[1] <= span[0]:
+                raise ConfigError("window: the end must be after the start", path=campaign.path)
+            spans.append(span)
     flights = []
     for f in campaign.flights:
         fp = _flight_plan(campaign, f, data)
-        if span is not None and not (fp.start <= span[1] and fp.end >= span[0]):
+        if spans and not any(fp.start <= b and fp.end >= a for a, b in spans):
             continue
         if not Path(fp.log).is_file():
             raise DataError(
@@ -325,4 +327,5 @@ def make_plan(
                 path=data,
             )
         instruments[name] = inst
-    return Plan(campaign, data, twin, span, tuple(flights), instruments)
+    first = spans[0] if spans else None
+    return Plan(campaign, data, twin, first, tuple(flights), instruments, tuple(spans))

@@ -276,7 +276,7 @@ def assemble(job: Job) -> tuple[list[str], dict[str, Any]]:
     summary["headline"] = headline(truth if plan.twin else [], comparisons)
     if plan.twin:
         summary["truth"] = truth
-    for key in ("identification", "calibration"):
+    for key in ("identification", "calibration", "season"):
         if job.params.get(key):
             summary[key] = job.params[key]
     summary["notes"] = [n for p in parts for n in p["notes"]]

@@ -35,7 +35,8 @@ from windval.campaign.identification import identification_jobs, merge_job
 from windval.campaign.plan import Plan, make_plan
 from windval.campaign.products import Manifest, Record, config_hash, resolve
 from windval.campaign.report import assemble
-from windval.campaign.schema import Campaign, load_campaign
+from windval.campaign.schema import Campaign, expand_days, load_campaign, with_days
+from windval.campaign.season import season_job
 from windval.campaign.tasks import (
     Job,
     Layout,
@@ -43,7 +44,7 @@ from windval.campaign.tasks import (
     estimate_job,
     instrument_job,
 )
-from windval.campaign.twin import scenario_from_campaign, simulate_campaign, window_seconds
+from windval.campaign.twin import day_scenarios, simulate_campaign, window_seconds
 from windval.campaign.validate import validation_jobs
 from windval.errors import ConfigError
 
@@ -163,7 +164,8 @@ def _twin_job(
     # the twin is made again only when its scenario changes (not the comparisons, the
     # estimation or the instruments' reader options); arrays are summarised in the repr, but
     # every value they derive from is in it
-    scenario = repr(scenario_from_campaign(c, seed))
+    scenarios = day_scenarios(c, seed)
+    scenario = repr(scenarios[0][0]) if len(scenarios) == 1 else repr(scenarios)
     config = config_hash("twin", scenario, seed, window, only)
     dummy = Plan(c, folder, True, None, (), {})
     return Job(
@@ -247,6 +249,43 @@ def _calibration_table(records: Iterable[Record]) -> dict[str, Any]:
     }
 
 
+def _season(
+    ex: Any,
+    plan: Plan,
+    layout: Layout,
+    parts: list[str],
+    manifest: Manifest,
+    force: bool,
+    progress: Progress | None,
+) -> Record:
+    """Run the season job (a campaign over several days) and return its record."""
+    job = Job(
+        key="season",
+        fn=season_job,
+        plan=plan,
+        layout=layout,
+        inputs=tuple(parts),
+        config=config_hash("season", plan.campaign.outputs.model_dump(mode="json")),
+        params={"parts": parts},
+        label="season tables and figure",
+    )
+    return ex.run([job], manifest, force=force, progress=progress)["season"]
+
+
+def _season_tables(season: dict[str, Any]) -> dict[str, Any]:
+    """The season's two tables for ``tables/`` (``season-daily``, ``season-heights``)."""
+    return {
+        "season-daily": {
+            "title": "The UAS estimates per day and model, pooled over the day's flights",
+            **season["daily"],
+        },
+        "season-heights": {
+            "title": "Every comparison pooled over the season, per height",
+            **season["heights"],
+        },
+    }
+
+
 def run(
     campaign: Campaign | str | os.PathLike[str],
     out: str | os.PathLike[str] | None = None,
@@ -260,6 +299,7 @@ def run(
     processes: bool = True,
     force: bool = False,
     progress: Progress | None = None,
+    days: int | None = None,
 ) -> CampaignRun:
     """Run a campaign: read, identify, estimate, validate, write (module documentation).
 
@@ -290,6 +330,11 @@ def run(
     progress : callable, optional
         ``progress(description, done, total)`` after each task, and once with ``done = 0``
         when the inputs are checked and the work begins.
+    days : int, optional
+        Run over this many consecutive days from the campaign's ``date`` (each flight on each
+        day; on the twin, an N-day twin); default the campaign's ``dates:``, else its day.
+        Over several days ``summary.json`` gains a ``season`` object
+        (:mod:`~windval.campaign.season`).
 
     Returns
     -------
@@ -308,6 +353,7 @@ def run(
     PosixPath('out/summary.json')
     """
     c = campaign if isinstance(campaign, Campaign) else load_campaign(campaign)
+    c = expand_days(with_days(c, days))
     if out is None:
         # the default ./<name>: inside the working folder, whatever the name
         try:
@@ -370,6 +416,7 @@ def run(
             + len(stage3)
             + len(validation_jobs(plan, layout, spans=[]))
             + 1
+            + (len(c.days) > 1)
         )
         for stage in (stage1, stage2, stage3):
             records.update(ex.run(stage, manifest, force=force, progress=progress))
@@ -391,6 +438,13 @@ def run(
             cal = [records[j.key] for j in stage2 if j.key.startswith("calibration/")]
             params["calibration"] = [r.info for r in cal]
             tables["calibration"] = _calibration_table(cal)
+        if len(c.days) > 1:
+            season = _season(ex, plan, layout, parts, manifest, force, progress)
+            params["season"] = season.info
+            tables.update(_season_tables(season.info))
+            extra_inputs = [str(resolve(o, root)) for o in season.outputs]
+        else:
+            extra_inputs = []
         params["tables"] = tables
         shown = [
             os.fspath(layout.figures / f["file"])
@@ -402,7 +456,7 @@ def run(
             fn=assemble,
             plan=plan,
             layout=layout,
-            inputs=tuple(parts) + tuple(shown),
+            inputs=tuple(parts) + tuple(shown) + tuple(extra_inputs),
             config=config_hash("report", {k: v for k, v in params.items() if k != "parts"}),
             params=params,
             label="write tables, report.html, summary.json",

@@ -7,7 +7,9 @@ files (through :func:`windval.io.netcdf.to_netcdf` and the atomic writers) and r
 small :class:`~windval.campaign.products.Record`, so a task pickles cheaply to a worker and
 back. Tasks that depend on others' products run in a later stage of the runner.
 
-Tasks here: an instrument's dataset (read, QC'd against the drone), a flight's wind estimate
+Tasks here: an instrument's dataset (opened lazily with :func:`windval.open_mfdataset`, so a
+season of files is read a file at a time as it is written; QC'd against the drone), a
+flight's wind estimate
 with one aircraft model, the calibration of the aircraft against a reference on the other
 days. System identification is in :mod:`~windval.campaign.identification`.
 """
@@ -26,7 +28,7 @@ import xarray as xr
 
 from windval import contract
 from windval._version import __version__
-from windval.api import open_dataset, open_datasets, open_reference
+from windval.api import open_dataset, open_mfdataset, open_reference
 from windval.campaign.plan import FlightPlan, InstrumentPlan, Plan
 from windval.campaign.products import Record, config_hash, relative, stamps, up_to_date
 from windval.config.aircraft import load_aircraft, save_aircraft
@@ -271,11 +273,14 @@ def stamp_bounds(ds: xr.Dataset, stamp: str, averaging_s: float | None) -> xr.Da
 
 
 def _window(ds: xr.Dataset, plan: Plan) -> xr.Dataset:
-    if plan.window is None or "time" not in ds.dims:
+    spans = plan.windows or ((plan.window,) if plan.window is not None else ())
+    if not spans or "time" not in ds.dims:
         return ds
     t = ds["time"].values
-    keep = np.flatnonzero((t >= plan.window[0]) & (t <= plan.window[1]))
-    return ds.isel(time=keep)
+    inside = np.zeros(t.shape, bool)
+    for a, b in spans:
+        inside |= (t >= a) & (t <= b)
+    return ds.isel(time=np.flatnonzero(inside))
 
 
 def _flights_of(plan: Plan) -> tuple[list[xr.Dataset], list[tuple[np.datetime64, np.datetime64]]]:
@@ -316,7 +321,8 @@ def _instrument(job: Job) -> tuple[list[str], dict[str, Any]]:
         options = dict(inst.reader)
         if inst.descriptor is not None:
             options.setdefault("descriptor", inst.descriptor)
-        ds = open_datasets(list(inst.files), **options)
+        # lazily: a file is parsed when its records are computed, as they are written
+        ds = open_mfdataset(list(inst.files), **options)
     ds = stamp_bounds(_window(ds, plan), inst.stamp, inst.averaging_s)
     if ds.sizes.get("time", 0) == 0:
         raise DataError(f"instrument {name} has no record in the run's span", inst.files[0])

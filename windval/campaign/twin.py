@@ -63,6 +63,7 @@ __all__ = [
     "simulate_campaign",
     "identification_flights",
     "check_selection",
+    "check_days_selection",
     "window_seconds",
     "TWIN_KINDS",
     "INSTRUMENT_DEFAULTS",
@@ -336,6 +337,18 @@ def check_selection(scenario: Scenario, only: Iterable[str], campaign: Campaign)
         )
 
 
+def check_days_selection(
+    scenarios: list[tuple[Scenario, int]], only: Iterable[str], campaign: Campaign
+) -> None:
+    """:func:`check_selection` against every day's flights and instruments."""
+    whole = dataclasses.replace(
+        scenarios[0][0],
+        flights=[f for s, _ in scenarios for f in s.flights],
+        instruments=[i for s, _ in scenarios for i in s.instruments],
+    )
+    check_selection(whole, only, campaign)
+
+
 def simulate_campaign(
     campaign: Campaign | str | os.PathLike[str],
     out: str | os.PathLike[str],
@@ -377,12 +390,7 @@ def simulate_campaign(
     scenarios = day_scenarios(c, seed)
     if only is not None:
         only = list(only)
-        whole = dataclasses.replace(
-            scenarios[0][0],
-            flights=[f for s, _ in scenarios for f in s.flights],
-            instruments=[i for s, _ in scenarios for i in s.instruments],
-        )
-        check_selection(whole, only, c)
+        check_days_selection(scenarios, only, c)
     span = window_seconds(c, window)
     result = TwinResult()
     for scenario, day_seed_ in scenarios:
