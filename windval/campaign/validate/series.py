@@ -28,11 +28,28 @@ from windval.validation.metrics import (
 __all__ = ["series_job"]
 
 
-def _local_window(plan: Plan, comp: ComparisonEntry) -> tuple[np.datetime64, np.datetime64] | None:
+def _local_windows(
+    plan: Plan, comp: ComparisonEntry
+) -> list[tuple[np.datetime64, np.datetime64]] | None:
+    """The comparison's window on each of the campaign's days (UTC)."""
     if comp.window is None:
         return None
     c = plan.campaign
-    return local_time(c, c.date, comp.window.start), local_time(c, c.date, comp.window.end)
+    return [
+        (local_time(c, day, comp.window.start), local_time(c, day, comp.window.end))
+        for day in c.days
+    ]
+
+
+def _within(ds: Any, spans: list[tuple[np.datetime64, np.datetime64]]) -> Any:
+    """The samples of ``ds`` in any of the spans (each ``[start, end)``)."""
+    if len(spans) == 1:
+        return time_between(ds, *spans[0])
+    t = ds["time"].values
+    keep = np.zeros(t.shape, bool)
+    for a, b in spans:
+        keep |= (t >= a) & (t < b)
+    return ds.isel(time=np.flatnonzero(keep))
 
 
 def _paper_row(sensor: str, height: Any, c: Comparison, which: str) -> list[Any]:
@@ -72,14 +89,14 @@ def series_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     part = Part(job, "series")
     assert comp.candidate is not None
     cand = open_product(layout.instrument(comp.candidate))
-    span = _local_window(plan, comp)
-    if span is not None:
-        cand = time_between(cand, *span)
+    spans = _local_windows(plan, comp)
+    if spans is not None:
+        cand = _within(cand, spans)
     rows: list[list[Any]] = []
     for ref_name in comp.references:
         ref = open_product(layout.instrument(ref_name))
-        if span is not None:
-            ref = time_between(ref, *span)
+        if spans is not None:
+            ref = _within(ref, spans)
         scalar = not (has_direction(ref) and has_direction(cand))
         r, k = (speed_only(ref), speed_only(cand)) if scalar else (ref, cand)
         for h in comp.heights or [None]:
