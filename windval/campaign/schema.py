@@ -31,8 +31,10 @@ from pydantic import (
     AfterValidator,
     BaseModel,
     ConfigDict,
+    Discriminator,
     Field,
     PrivateAttr,
+    Tag,
     ValidationError,
     field_validator,
 )
@@ -724,7 +726,13 @@ class Campaign(_Model):
     reference: str = ""
     site: Site
     date: _dt.date
-    dates: list[_dt.date] | DateRange | None = None
+    dates: (
+        Annotated[
+            Annotated[list[_dt.date], Tag("list")] | Annotated[DateRange, Tag("range")],
+            Discriminator(lambda v: "range" if isinstance(v, dict | DateRange) else "list"),
+        ]
+        | None
+    ) = None
     period: Period
     data: str
     instruments: dict[_InstrumentName, InstrumentEntry] = Field(min_length=1)

@@ -316,9 +316,38 @@ def load_yaml(path: str | os.PathLike[str]) -> tuple[Any, yaml.Node | None]:
     return data, node
 
 
+def _union_tags(node: yaml.Node | None, loc: tuple[Any, ...]) -> set[int]:
+    """Positions in a pydantic error's ``loc`` that name a union's member, not a YAML key.
+
+    Pydantic puts the member it tried (``list[date]``, ``DateRange``) into the location of an
+    error inside a union; such a name is a string that the YAML lacks at that place and that
+    is followed by more of the location, or any string where the YAML has no mapping.
+    """
+    tags = set()
+    for i, key in enumerate(loc):
+        if isinstance(node, yaml.MappingNode):
+            nxt = next((v for k, v in node.value if getattr(k, "value", None) == str(key)), None)
+        elif isinstance(node, yaml.SequenceNode) and isinstance(key, int):
+            nxt = node.value[key] if key < len(node.value) else None
+        else:
+            nxt = None
+        if isinstance(key, str) and (
+            (nxt is None and i < len(loc) - 1) or not isinstance(node, yaml.MappingNode)
+        ):
+            tags.add(i)
+            continue
+        if nxt is None:
+            break
+        node = nxt
+    return tags
+
+
 def line_of(node: yaml.Node | None, loc: tuple[Any, ...]) -> int | None:
     line = node.start_mark.line + 1 if node is not None else None
-    for key in loc:
+    skip = _union_tags(node, loc)
+    for i, key in enumerate(loc):
+        if i in skip:
+            continue
         if isinstance(node, yaml.MappingNode):
             nxt = None
             for k, v in node.value:
@@ -359,6 +388,8 @@ def validation_error(
     """
     err = exc.errors()[0]
     loc = tuple(err.get("loc", ()))
+    tags = _union_tags(node, loc)
+    loc = tuple(k for i, k in enumerate(loc) if i not in tags)
     msg = err.get("msg", "invalid")
     if len(loc) >= 2 and loc[-1] == "[key]":
         # a mapping's key itself is invalid (an instrument's name): at the key's line
