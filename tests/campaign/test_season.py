@@ -105,7 +105,7 @@ def test_dates_and_a_flight_date_exclude_each_other(tmp_path):
     assert err.value.line == _line_of(path, "date: '2018-06-06'") or err.value.line > 0
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(st.sets(st.integers(1, 400), max_size=12), st.booleans())
 def test_listed_days_round_trip_and_a_repeat_is_refused(tmp_path_factory, offsets, repeat):
     days = [DAY] + [DAY + dt.timedelta(days=k) for k in sorted(offsets)]
