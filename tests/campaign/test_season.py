@@ -254,3 +254,13 @@ def test_a_two_day_twin_campaign_has_season_products(tmp_path):
     assert sonic["n"] == 8
     one = windval.campaign.run(path, tmp_path / "one", window=("18:00", "18:20"))
     assert "season" not in json.loads(one.summary.read_text())
+
+
+def test_calibration_on_the_other_days_accepts_dates(tmp_path):
+    def edit(d):
+        d["dates"] = ["2018-06-05", "2018-06-06"]
+        d["calibration"] = {"reference": "sonic"}
+        d["estimation"]["models"] = ["published", "calibrated"]
+
+    c = load_campaign(_write(tmp_path, edit))
+    assert {f.date for f in expand_days(c).flights} == {DAY, dt.date(2018, 6, 6)}

@@ -888,6 +888,8 @@ def _cross_checks(campaign: Campaign) -> list[tuple[tuple[str | int, ...], str]]
         if ref not in campaign.instruments:
             problems.append((("calibration", "reference"), _unknown("instrument", ref, kinds)))
         days = {campaign.flight_date(f) for f in campaign.flights}
+        if campaign.dates is not None and campaign.flights:
+            days = set(campaign.days)  # every flight is flown on each day
         if len(days) < 2:
             problems.append(
                 (
