@@ -14,8 +14,9 @@ and its children), peak memory, and the task time of the twin and of the rest; t
 ratios against the one-day run, the peer measured in the same session:
 
 * peak memory within 1.2x of the one-day run (memory does not grow with days);
-* time per day within 20 % of the one-day run's (time linear in days), in CPU time and in
-  wall time;
+* time linear in days: the cost of each added day (CPU and wall) between consecutive N,
+  the last interval's within 20 % of the first's (a run's fixed cost, imports, numba and
+  the report, is not per day);
 * the largest N again on a local dask cluster of ``--workers`` workers and of one worker,
   the twin reused: the speed-up (target at least 1.6x with 2 workers on two cores).
 
@@ -26,6 +27,7 @@ are not: say which you quote.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import resource
 import shutil
@@ -142,17 +144,28 @@ def main() -> None:
     ref = results[1]
     print("\nagainst the one-day run (the peer of this session):")
     for n in days[1:]:
-        r = results[n]
-        mem = r["peak_gb"] / ref["peak_gb"]
-        cpu = r["cpu_s"] / (n * ref["cpu_s"])
-        wall = r["wall_s"] / (n * ref["wall_s"])
+        mem = results[n]["peak_gb"] / ref["peak_gb"]
         print(
             f"  {n:>3} days: peak memory x{mem:.2f} (target <= {MEMORY_RATIO}: "
-            f"{'met' if mem <= MEMORY_RATIO else 'MISSED'}); CPU per day x{cpu:.2f}, wall per "
-            f"day x{wall:.2f} of one day's (target within {LINEAR_TOLERANCE:.0%}: CPU "
-            f"{'met' if abs(cpu - 1) <= LINEAR_TOLERANCE else 'MISSED'}, wall "
-            f"{'met' if abs(wall - 1) <= LINEAR_TOLERANCE else 'MISSED'})"
+            f"{'met' if mem <= MEMORY_RATIO else 'MISSED'})"
         )
+    # linear in days: T(N) = fixed + N * per_day; each interval's cost per added day
+    print("cost of each added day (a run has a fixed cost: imports, numba, the report):")
+    marginal = {}
+    for a, b in itertools.pairwise(days):
+        cpu = (results[b]["cpu_s"] - results[a]["cpu_s"]) / (b - a)
+        wall = (results[b]["wall_s"] - results[a]["wall_s"]) / (b - a)
+        marginal[b] = cpu
+        print(f"  {a:>3} -> {b:>3} days: CPU {cpu:6.1f} s/day, wall {wall:6.1f} s/day")
+    if len(marginal) >= 2:
+        costs = list(marginal.values())
+        ratio = costs[-1] / costs[0]
+        print(
+            f"  last interval / first: x{ratio:.2f} in CPU time (linear within "
+            f"{LINEAR_TOLERANCE:.0%}: {'met' if abs(ratio - 1) <= LINEAR_TOLERANCE else 'MISSED'})"
+        )
+    else:
+        print("  (give three or more --days to test linearity)")
     if args.workers and args.workers > 1:
         n = days[-1]
         timed = {}
