@@ -68,6 +68,8 @@ from xarray.core import indexing
 
 __all__ = [
     "WindvalBackendEntrypoint",
+    "ENGINE_PREFIX",
+    "format_engine",
     "PARSED_CACHE_SIZE",
     "cache_info",
     "cache_clear",
@@ -135,6 +137,71 @@ class WindvalBackendEntrypoint(BackendEntrypoint):
             return sniff_format(filename_or_obj) != "netcdf"
         except WindvalError:
             return False
+
+
+# --------------------------------------------------------------------------- one engine per format
+
+#: Module attribute of a format's engine: ``windval.backend:engine_<format>`` (the entry
+#: points of ``pyproject.toml``, one per reader of :data:`windval.io.registry.READERS`).
+ENGINE_PREFIX = "engine_"
+
+_ENGINES: dict[str, type[WindvalBackendEntrypoint]] = {}
+
+
+def format_engine(name: str) -> type[WindvalBackendEntrypoint]:
+    """The xarray engine of one windval format (``xr.open_dataset(path, engine=name)``).
+
+    Every engine is this one class made for a reader's name, so the engines follow the
+    registry's table: the engine reads with that reader (no sniffing; a file of another
+    format is the reader's :class:`~windval.errors.FormatError`) and takes the same keywords
+    as ``engine="windval"``. Making the class imports nothing: the reader is looked up when a
+    file is opened, so that xarray's listing of engines stays cheap.
+
+    Parameters
+    ----------
+    name : str
+        A format of :data:`windval.io.registry.READERS` (``"asc_sdr"``, ``"tlog"`` ...).
+
+    Returns
+    -------
+    type
+        A :class:`WindvalBackendEntrypoint` subclass (one per name, cached).
+    """
+    if name not in _ENGINES:
+
+        class FormatEngine(WindvalBackendEntrypoint):
+            description = f"{name} files read by windval's {name} reader (docs/formats.md)"
+
+            def open_dataset(  # type: ignore[override]
+                self,
+                filename_or_obj: str | os.PathLike[str],
+                *,
+                format: str | None = None,  # noqa: A002
+                **options: Any,
+            ) -> xr.Dataset:
+                from windval.errors import ConfigError
+                from windval.io.registry import READERS
+
+                if name not in READERS:
+                    raise ConfigError(f"engine {name!r}: windval has no reader named {name!r}")
+                if format not in (None, name):
+                    raise ConfigError(f"engine {name!r} reads {name} files, not format={format!r}")
+                return super().open_dataset(filename_or_obj, format=name, **options)
+
+            def guess_can_open(self, filename_or_obj: Any) -> bool:
+                """False: a format engine is chosen by name, never guessed."""
+                return False
+
+        FormatEngine.__name__ = FormatEngine.__qualname__ = f"{name.title()}BackendEntrypoint"
+        _ENGINES[name] = FormatEngine
+    return _ENGINES[name]
+
+
+def __getattr__(attr: str) -> Any:
+    """``engine_<format>``: the engine class of that format (:func:`format_engine`)."""
+    if attr.startswith(ENGINE_PREFIX) and len(attr) > len(ENGINE_PREFIX):
+        return format_engine(attr[len(ENGINE_PREFIX) :])
+    raise AttributeError(f"module {__name__!r} has no attribute {attr!r}")
 
 
 # --------------------------------------------------------------------------- lazy reading
