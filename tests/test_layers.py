@@ -43,7 +43,7 @@ FLOORS = [
     {"windval.reading"},
     {"windval.validation"},
     {"windval.uas"},
-    {"windval.api", "windval.backend"},
+    {"windval.api", "windval.backend", "windval.accessor"},
     {"windval.simulate", "windval.live"},
     {"windval.campaign"},
     {"windval.cli", "windval"},

@@ -29,6 +29,7 @@ import dask
 import numpy as np
 import xarray as xr
 
+import windval.accessor  # noqa: F401 (registers the ds.windval accessor)
 from windval import contract
 from windval.backend import open_lazy
 from windval.errors import ConfigError, DataError

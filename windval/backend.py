@@ -116,6 +116,8 @@ class WindvalBackendEntrypoint(BackendEntrypoint):
         are reader options (``rate_hz`` ... for flight logs).
         """
         del mask_and_scale  # nothing is masked or scaled on disk: see the module docstring
+        import windval.accessor  # noqa: F401 (registers ds.windval on the datasets it returns)
+
         if utc_offset is not None:
             options["utc_offset"] = utc_offset
         if descriptor is not None:

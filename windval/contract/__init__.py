@@ -12,8 +12,10 @@ that follows the contract documented in ``docs/architecture.md``:
   always finds it.
 * Quality: ``qc_<var>`` bit-packed integer variables with ``flag_masks`` (same
   integer type), ``flag_meanings`` (space separated tokens) and
-  ``flag_descriptions``; the data variable names its QC variable in
-  ``ancillary_variables``. Raw values are kept; flags say what is wrong.
+  ``flag_descriptions``, with ACT's ``flag_assessments`` (``Bad``/``Suspect``) and the
+  thresholds used, each test declared once in ``contract/qc_tests.yaml``; the data variable
+  names its QC variable in ``ancillary_variables``. Raw values are kept; flags say what is
+  wrong.
 * Uncertainty as ``<var>_standard_error``.
 """
 
@@ -29,7 +31,7 @@ from windval.contract.catalogue import (
 from windval.contract.checks import by_standard_name, in_units, validate
 from windval.contract.coords import height_coord, time_coord, to_utc_datetime64
 from windval.contract.dsg import station_layout, trajectory_layout
-from windval.contract.qc import add_qc, qc_mask
+from windval.contract.qc import QC_TESTS, add_qc, qc_mask, qc_tests
 from windval.contract.wind import wind_components, wind_speed_direction
 
 __all__ = [
@@ -45,6 +47,8 @@ __all__ = [
     "height_coord",
     "add_qc",
     "qc_mask",
+    "qc_tests",
+    "QC_TESTS",
     "by_standard_name",
     "in_units",
     "global_attrs",

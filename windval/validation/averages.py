@@ -38,6 +38,7 @@ import pandas as pd
 import xarray as xr
 
 from windval import contract
+from windval.contract.indicator import indicator
 from windval.errors import ConfigError, DataError
 
 __all__ = [
@@ -48,6 +49,7 @@ __all__ = [
     "parse_period",
     "parse_timespan",
     "sample_period",
+    "speed_direction",
     "wind_vector",
     "wind_flags",
     "yamartino_std",
@@ -76,6 +78,7 @@ WIND_VARIABLES = (
 )
 
 
+@indicator("vector_mean")
 def vector_mean(
     ds: xr.Dataset,
     dim: str = "time",
@@ -105,14 +108,15 @@ def vector_mean(
     """
     work, descriptions = _work(ds, exclude_flagged=exclude_flagged)
     sums = work.sum(dim)
-    return _finish(
+    out = _finish(
         sums,
         descriptions,
         coverage=None,
         enough=sums["valid"] >= int(min_samples),
-        cell_methods=f"{dim}: mean (comment: vector mean of the samples)",
+        limit={"fail_samples_min": int(min_samples)},
         scalar_speed=scalar_speed,
     )
+    return out, {}
 
 
 def parse_timespan(value: str | float | np.timedelta64 | pd.Timedelta) -> np.timedelta64:
@@ -417,6 +421,33 @@ def yamartino_std(mean_resultant_length: xr.DataArray) -> xr.DataArray:
     return np.degrees(np.arcsin(eps) * (1.0 + (2.0 / np.sqrt(3.0) - 1.0) * eps**3))
 
 
+@indicator("speed_direction")
+def speed_direction(ds: xr.Dataset) -> xr.Dataset:
+    """Speed and from-direction of each sample's wind vector.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Any windval wind dataset (components, or speed and direction, by standard name).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``wind_speed`` (m s-1) and ``wind_from_direction`` (degrees) on the wind's
+        dimensions, with the catalogue's attributes and the input's global attributes.
+    """
+    east, north = wind_vector(ds)
+    speed, direction = _speed_direction(north, east)
+    out = xr.Dataset(
+        {
+            "wind_speed": _bare(speed, contract.cf_attrs("wind_speed")),
+            "wind_from_direction": _bare(direction, contract.cf_attrs("wind_from_direction")),
+        },
+        attrs=dict(ds.attrs),
+    )
+    return out, {}
+
+
 def _speed_direction(north: xr.DataArray, east: xr.DataArray) -> tuple[xr.DataArray, xr.DataArray]:
     return xr.apply_ufunc(
         contract.wind_speed_direction,
@@ -506,10 +537,13 @@ def _finish(
     *,
     coverage: xr.DataArray | None,
     enough: xr.DataArray,
-    cell_methods: str,
+    limit: Mapping[str, float],
     scalar_speed: bool,
 ) -> xr.Dataset:
-    """Means, speed and direction, circular statistics, counts and QC from block sums."""
+    """Means, speed and direction, circular statistics, counts and QC from block sums.
+
+    ``limit`` is the threshold of ``insufficient_coverage`` (``contract/qc_tests.yaml``).
+    """
     n = sums["valid"]
     per = n.where(n > 0)  # dividing by NaN (no samples) gives NaN without a warning
     east = sums["east"] / per
@@ -519,13 +553,14 @@ def _finish(
     r, unit_dir = _speed_direction(sums["north_unit"] / m, sums["east_unit"] / m)
     out = xr.Dataset()
 
-    def put(name: str, values: xr.DataArray, **attrs: str) -> None:
-        out[name] = _bare(values, contract.cf_attrs(name, **attrs))
+    def put(name: str, values: xr.DataArray) -> None:
+        out[name] = _bare(values, contract.cf_attrs(name))
 
-    put("eastward_wind", east, cell_methods=cell_methods)
-    put("northward_wind", north, cell_methods=cell_methods)
-    put("wind_speed", speed, cell_methods=cell_methods)  # speed of the vector mean
-    put("wind_from_direction", direction, cell_methods=cell_methods)
+    # cell_methods, units and history: the indicator declarations (contract/indicators.yaml)
+    put("eastward_wind", east)
+    put("northward_wind", north)
+    put("wind_speed", speed)  # speed of the vector mean
+    put("wind_from_direction", direction)
     if scalar_speed:
         put("wind_speed_scalar_mean", sums["speed"] / per)
     put("wind_from_direction_unit_vector_mean", unit_dir)
@@ -550,11 +585,12 @@ def _finish(
                 "qc_test", np.array(meanings, dtype=object), contract.cf_attrs("qc_test_meaning")
             )
         ).set_xindex("qc_test_meaning")
-    tests = {
+    tests: dict[str, tuple] = {
         COVERAGE_FLAG: (
             ~enough,
             "valid samples cover less of the block than the minimum coverage; the block is "
             "not used by the metrics",
+            limit,
         )
     }
     for meaning in meanings:
@@ -611,6 +647,7 @@ def _uncertainty(
         )
 
 
+@indicator("block_average")
 def block_average(
     ds: xr.Dataset,
     period: str | float | np.timedelta64 = "300s",
@@ -700,16 +737,12 @@ def block_average(
         coverage = np.minimum(1.0, sums["valid"] * (_seconds(native) / _seconds(step)))
     enough = coverage >= float(min_coverage) - 1e-9
     native_text = f"{_seconds(native):g} s" if native is not None else "unknown"
-    cell_methods = (
-        f"time: mean (interval: {native_text} comment: vector mean of the samples in blocks "
-        f"[start, start + {_seconds(step):g} s) aligned to 00:00 UTC)"
-    )
     out = _finish(
         sums,
         descriptions,
         coverage=coverage,
         enough=enough,
-        cell_methods=cell_methods,
+        limit={"fail_coverage_min": float(min_coverage)},
         scalar_speed=scalar_speed,
     )
     out = out.assign_coords(
@@ -729,14 +762,10 @@ def block_average(
     out.attrs = dict(ds.attrs)
     out.attrs["averaging_period_s"] = _seconds(step)
     out.attrs["minimum_coverage"] = float(min_coverage)
-    contract.append_history(
-        out,
-        f"block_average(period={_seconds(step):g} s, min_coverage={float(min_coverage):g}, "
-        f"exclude_flagged={exclude_flagged})",
-    )
-    return out
+    return out, {"interval": native_text, "period_s": _seconds(step)}
 
 
+@indicator("profile_average")
 def profile_average(
     ds: xr.Dataset,
     bin_size: float = 10.0,
@@ -817,7 +846,7 @@ def profile_average(
         descriptions,
         coverage=None,
         enough=enough,
-        cell_methods="height: mean (comment: vector mean of the samples in the height bin)",
+        limit={"fail_samples_min": int(min_samples)},
         scalar_speed=scalar_speed,
     )
     n = sums["valid"].values
@@ -843,5 +872,4 @@ def profile_average(
     out["time_bounds"] = xr.Variable(("height", "nv"), bounds)
     out.attrs = dict(ds.attrs)
     out.attrs["featureType"] = "profile"
-    contract.append_history(out, f"profile_average(bin_size={bin_size:g} m, origin={origin:g} m)")
-    return out
+    return out, {}

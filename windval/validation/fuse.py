@@ -309,6 +309,7 @@ def fuse(
             descriptions.get(
                 COVERAGE_FLAG, "valid samples cover less of the block than the minimum coverage"
             ),
+            {"fail_coverage_min": float(min_coverage)},
         )
     }
     if meanings:

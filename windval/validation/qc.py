@@ -8,21 +8,10 @@ the same bit. Every function returns a new dataset (the input is not modified); 
 cannot run (no threshold, no SNR variable) leaves the flags alone and says why in
 ``windval_notes``.
 
-=============================== ============================================================
-meaning                         test
-=============================== ============================================================
-``snr_below_threshold``         per-gate SNR of a beam used below the threshold (ASC
-                                ``.sdr``: tilted beams for u, v, speed, direction, the
-                                vertical beam for w; MiniSoDAR: SNRU/SNRV, SNRW)
-``profile_snr_below_threshold`` Remtech profile SNR (SNRn) of a tested beam below the
-                                threshold (whole profile)
-``few_validations``             Remtech VALn of a tested beam below the threshold
-``fill_value``                  value equal to a fill value (undecoded fills)
-``outside_valid_range``         value outside ``[valid_min, valid_max]``
-``sensor_status_not_ok``        Gill status code not among the OK codes
-``drone_interference``          the drone was in the beam volume or SNR/noise jumped
-                                (:mod:`windval.validation.interference`)
-=============================== ============================================================
+Each test (its meaning, its assessment ``Bad`` or ``Suspect``, the thresholds it records)
+is declared once in ``windval/contract/qc_tests.yaml`` (:data:`windval.contract.QC_TESTS`);
+``qc_<var>`` carries the assessments (``flag_assessments``) and the thresholds a run used
+(``fail_min``/``fail_max`` of :func:`range_test`, ``fail_snr_min`` of :func:`snr_test` ...).
 """
 
 from __future__ import annotations
@@ -36,6 +25,7 @@ import xarray as xr
 from windval import contract
 from windval.config.instruments import InstrumentDescriptor, load_descriptor
 from windval.errors import ConfigError
+from windval.io.ground.remtech_dat import PROFILE_THRESHOLDS
 
 __all__ = [
     "HORIZONTAL_WIND",
@@ -89,6 +79,7 @@ def flag(
     meaning: str,
     mask: xr.DataArray | np.ndarray,
     description: str,
+    thresholds: Mapping[str, float | None] | None = None,
 ) -> xr.Dataset:
     """Set one QC bit on several variables (a new dataset; broadcasting the mask).
 
@@ -102,6 +93,9 @@ def flag(
     mask : DataArray or array
         True where the test failed; broadcast against each variable by dimension name.
     description : str
+    thresholds : mapping, optional
+        The test's declared threshold attributes and the values used
+        (``windval/contract/qc_tests.yaml``).
 
     Returns
     -------
@@ -115,7 +109,7 @@ def flag(
         m = mask if isinstance(mask, xr.DataArray) else xr.DataArray(mask, dims=target.dims)
         m = m.fillna(False).astype(bool) if m.dtype != bool else m
         m = m.broadcast_like(target).transpose(*target.dims)
-        contract.add_qc(out, name, {meaning: (m, description)})  # lazy where the data are
+        contract.add_qc(out, name, {meaning: (m, description, thresholds)})  # lazy as the data
     return out
 
 
@@ -159,6 +153,7 @@ def snr_test(
     desc = descriptor_of(ds, descriptor)
     if "signal_to_noise_ratio" in ds and "beam" in ds["signal_to_noise_ratio"].dims:
         limit = threshold if threshold is not None else _qc_value(desc, "snr_min_db")
+        used = {"fail_snr_min": None if limit is None else float(limit)}
         if limit is not None:
             level: xr.DataArray | float = float(limit)
             source = f"{float(limit):g} dB"
@@ -178,6 +173,7 @@ def snr_test(
             "snr_below_threshold",
             (below & tilted).any("beam"),
             f"SNR (dB) of a tilted beam below {source}",
+            used,
         )
         return flag(
             out,
@@ -185,6 +181,7 @@ def snr_test(
             "snr_below_threshold",
             (below & ~tilted).any("beam"),
             f"SNR (dB) of the vertical beam below {source}",
+            used,
         )
     if "snr_u" in ds or "snr_w" in ds:
         limit = threshold if threshold is not None else _qc_value(desc, "snr_min")
@@ -193,12 +190,15 @@ def snr_test(
             add_note(out, "snr_test not run: no threshold given and no qc.snr_min")
             return out
         text = f"SNR as reported below {float(limit):g}"
+        used = {"fail_snr_min": float(limit)}
         out = ds
         if "snr_u" in ds and "snr_v" in ds:
             low = (ds["snr_u"] < limit) | (ds["snr_v"] < limit)
-            out = flag(out, HORIZONTAL_WIND, "snr_below_threshold", low, text + " (SNRU or SNRV)")
+            text_h = text + " (SNRU or SNRV)"
+            out = flag(out, HORIZONTAL_WIND, "snr_below_threshold", low, text_h, used)
         if "snr_w" in ds:
-            out = flag(out, _VERTICAL, "snr_below_threshold", ds["snr_w"] < limit, text + " (SNRW)")
+            low = ds["snr_w"] < limit
+            out = flag(out, _VERTICAL, "snr_below_threshold", low, text + " (SNRW)", used)
         return out
     if "beam_snr" in ds:
         return _profile_test(
@@ -255,7 +255,7 @@ def _profile_test(
             f"{source} of beam(s) {' '.join(map(str, beams))} ({role}) below "
             f"{float(limit):g}; applies to the whole profile"
         )
-        out = flag(out, variables, meaning, low, text)
+        out = flag(out, variables, meaning, low, text, {PROFILE_THRESHOLDS[meaning]: float(limit)})
     return out
 
 
@@ -359,7 +359,9 @@ def range_test(
             mask = mask | (values > float(hi))
         lo_text = "-inf" if lo is None else f"{float(lo):g}"
         hi_text = "inf" if hi is None else f"{float(hi):g}"
-        out = flag(out, [name], "outside_valid_range", mask, f"outside [{lo_text}, {hi_text}]")
+        limits = {"fail_min": lo, "fail_max": hi}
+        text = f"outside [{lo_text}, {hi_text}]"
+        out = flag(out, [name], "outside_valid_range", mask, text, limits)
     return out
 
 

@@ -325,7 +325,12 @@ def test_qc_profile_flags_with_thresholds(niwe):
     for var in ("wind_speed", "wind_from_direction", "eastward_wind", "northward_wind"):
         qc = ds[f"qc_{var}"]
         assert qc.attrs["flag_meanings"] == "profile_snr_below_threshold few_validations"
-        assert qc.attrs["qc_snr_min"] == 135.0 and qc.attrs["qc_val_min"] == 50.0
+        assert (
+            qc.attrs["fail_profile_snr_min"] == 135.0 and qc.attrs["fail_validations_min"] == 50.0
+        )
+        assert qc.attrs["flag_assessments"].split() == ["Bad"] * len(
+            qc.attrs["flag_meanings"].split()
+        )
         # Beam 4 is unused all day (VAL4 = SNR4 = 0), so only beams 1-3 are tested.
         np.testing.assert_array_equal(qc.attrs["few_validations_beams"], [1, 2, 3])
         assert var in ds[var].attrs["ancillary_variables"]

@@ -593,7 +593,8 @@ def _mini_qc(ds: xr.Dataset, snr_min: float | None) -> None:
         ("upward_air_velocity", low_v),
     ):
         if name in ds and low is not None:
-            contract.add_qc(ds, name, {"snr_below_threshold": (low, text)})
+            used = {"fail_snr_min": snr_min}
+            contract.add_qc(ds, name, {"snr_below_threshold": (low, text, used)})
 
 
 def _damaged_rows_qc(ds: xr.Dataset, records: Sequence[_MiniRecord]) -> None:

@@ -1031,14 +1031,18 @@ def _sdr_qc(
         values = beam_data[name] if name == cleaned else data[name]
         raw_values = beam_data.get(raw) if name == cleaned else data.get(raw)
         rows = have[name][..., None]
-        tests: dict[str, tuple[np.ndarray, str]] = {}
+        tests: dict[str, tuple[Any, ...]] = {}
         if raw_values is not None:
             tests["rejected_by_instrument"] = (
                 rows & np.isnan(values) & np.isfinite(raw_values),
                 rej_desc,
             )
         if lows[name] is not None:
-            tests["snr_below_threshold"] = (lows[name], snr_text.format(beams[name]))
+            tests["snr_below_threshold"] = (
+                lows[name],
+                snr_text.format(beams[name]),
+                {"fail_snr_min": constant(threshold)},  # None: it differs between records
+            )
         if not rows.all():
             tests["row_missing"] = (np.broadcast_to(~rows, values.shape), miss_desc)
         if tests:

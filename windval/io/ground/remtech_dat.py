@@ -66,7 +66,14 @@ from windval.io.common import (
 from windval.io.reader import Reader
 from windval.io.report import ReadReport
 
-__all__ = ["read_remtech_dat", "sniff_remtech_dat", "READER", "FORMAT", "DEFAULT_DESCRIPTOR"]
+__all__ = [
+    "read_remtech_dat",
+    "sniff_remtech_dat",
+    "READER",
+    "FORMAT",
+    "DEFAULT_DESCRIPTOR",
+    "PROFILE_THRESHOLDS",
+]
 
 #: Registered format name.
 FORMAT = "remtech_dat"
@@ -100,6 +107,12 @@ _SNIFF_ALT = re.compile(r"^\s*ALT(?:\s+(?:CT|SPEED|DIR|W|SW|SU|SV|ETAM))+\s*$", 
 _SNIFF_OTHER = re.compile(r"^\s*(?:SPU1\s+SPU2|FE11\s+FE12)\b", re.MULTILINE)
 
 _RAW_SCALE = "raw value as written by the instrument; scale and units not documented"
+
+#: The threshold attribute of ``qc_<var>`` (``contract/qc_tests.yaml``) of each profile test.
+PROFILE_THRESHOLDS = {
+    "profile_snr_below_threshold": "fail_profile_snr_min",
+    "few_validations": "fail_validations_min",
+}
 
 
 def _cf(name: str, comment: str = _RAW_SCALE, **fields: str) -> tuple[str, dict[str, str]]:
@@ -799,9 +812,9 @@ def _add_profile_qc(ds: xr.Dataset, settings: _Settings, report: ReadReport) -> 
                 f"below qc.{key} = {threshold:g}; applies to the whole profile"
             )
             for var in present:
-                contract.add_qc(ds, var, {meaning: (mask, text)})
+                used = {PROFILE_THRESHOLDS[meaning]: float(threshold)}
+                contract.add_qc(ds, var, {meaning: (mask, text, used)})
                 attrs = extra.setdefault(f"qc_{var}", {})
-                attrs[f"qc_{key}"] = float(threshold)
                 attrs[f"{meaning}_beams"] = np.array(beams, dtype=np.int32)
     for name, attrs in extra.items():
         ds[name].attrs.update(attrs)
