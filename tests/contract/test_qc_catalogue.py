@@ -86,10 +86,21 @@ def test_cf_xarray_decodes_the_flags(tmp_path):
         (2, "my_own_test", "Suspect"),
     ]
     assert tests[0]["thresholds"] == {"fail_min": 0.0, "fail_max": 40.0}
-    # the NetCDF round trip keeps them, and the file stays CF compliant
+    # the NetCDF round trip keeps them
     path = to_netcdf(ds, tmp_path / "qc.nc")
     back = windval.open_dataset(path)
     assert contract.qc_tests(back, "wind_speed") == tests
+
+
+def test_real_file_with_assessments_and_thresholds_stays_cf_compliant(samples, tmp_path):
+    sonic = windval.open_dataset(samples / "gill_windsonic" / "ncas_cvao_sonic_2017-08-30.txt")
+    sonic = vqc.range_test(sonic, {"wind_speed": (0.0, 5.0)})
+    qc = sonic["qc_wind_speed"]
+    assert qc.attrs["fail_max"] == 5.0
+    assert qc.attrs["flag_assessments"].split()[-1] == "Bad"
+    flagged = contract.qc_mask(sonic, "wind_speed", ["outside_valid_range"])
+    np.testing.assert_array_equal(flagged.values, (sonic["wind_speed"] > 5.0).values)
+    path = to_netcdf(sonic, tmp_path / "sonic.nc")
     assert cf_high_priority_failures(path, tmp_path) == []
 
 
