@@ -43,6 +43,10 @@ def test_methods_are_the_api(samples):
         ranged.windval.qc_mask("wind_speed", ["outside_valid_range"]),
         contract.qc_mask(ranged, "wind_speed", ["outside_valid_range"]),
     )
+    xr.testing.assert_identical(
+        ranged.windval.qc_mask("wind_speed", assessments=["Suspect"]),
+        contract.qc_mask(ranged, "wind_speed", assessments=["Suspect"]),
+    )
     assert ranged.windval.qc_tests("wind_speed") == contract.qc_tests(ranged, "wind_speed")
     shifted = ds.copy()
     shifted["eastward_wind"] = ds["eastward_wind"] + 0.5

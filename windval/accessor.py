@@ -48,10 +48,16 @@ class WindvalAccessor:
         """:func:`windval.validation.averages.profile_average` of this dataset (a UAS track)."""
         return profile_average(self._ds, bin_size, **options)
 
-    def qc_mask(self, var: str, meanings: Iterable[str] | None = None) -> xr.DataArray:
+    def qc_mask(
+        self,
+        var: str,
+        meanings: Iterable[str] | None = None,
+        *,
+        assessments: Iterable[str] | None = None,
+    ) -> xr.DataArray:
         """:func:`windval.contract.qc_mask`: True where any (or the given) QC tests of ``var``
-        failed."""
-        return contract.qc_mask(self._ds, var, meanings)
+        failed (only tests of the given ``assessments``, e.g. ``["Bad"]``, when given)."""
+        return contract.qc_mask(self._ds, var, meanings, assessments=assessments)
 
     def qc_tests(self, var: str) -> list[dict[str, Any]]:
         """:func:`windval.contract.qc_tests`: the QC tests of ``var`` as written on

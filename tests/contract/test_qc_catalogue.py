@@ -34,14 +34,8 @@ def _sonic() -> xr.Dataset:
             ),
         },
         coords={"time": contract.time_coord(times)},
-        attrs=contract.global_attrs(
-            title="test",
-            source="synthetic",
-            raw_files=["a.txt"],
-            history="made in a test",
-            featureType="timeSeries",
-        ),
     )
+    ds.attrs = contract.global_attrs(title="t", source="s", raw_files=["a"], history="test")
     return ds
 
 
