@@ -6,11 +6,12 @@
 # carry directions: the sonic's (sonic_wind_dir, read as the reference direction) and the
 # authors' own Solo direction (solo_wind_dir), which equals the tilt azimuth at heading 0
 # (north) on 96 % of the Solo's rows (2428 March, 2300 June; the mav's March file: 10 %).
-# This campaign still compares speed only: the preset does not read that implied heading
-# yet (issue 17, item 4, left open: a hover estimate with a direction but no height is
-# refused by the fused grid).  The tilt method gives speed, calibrated against the sonic on
-# the *other* day and compared on this one, both ways; cross-day numbers and the standard
-# error's coverage: docs/estimator.md section 5.
+# So each flight reads the log with a heading of 0 assumed (reader option heading_deg, said
+# in the read report: an assumption, not a measurement), which gives the tilt method's
+# direction, and the campaign compares directions with the sonic's.  The hover estimates
+# have no height, so they stay off the fused grid (a note says so).  The tilt method's
+# speed is calibrated against the sonic on the *other* day and compared on this one, both
+# ways; cross-day numbers and the standard error's coverage: docs/estimator.md section 5.
 #
 #   windval campaign campaigns/crowe-2020.yaml --data ../shared/samples/uas/crowe2020_solo_sonic
 #
@@ -58,13 +59,14 @@ flights:
     start: "17:56"
     end: "18:48"
     log: data_032620-concat-solo.csv
+    reader: {heading_deg: 0}      # assumed: see the note at the top
   - name: solo-0602
     kind: hover
     date: 2020-06-02
     start: "19:36"
     end: "20:24"
     log: drone_and_sonic_data_060320-concat-solo.csv
-    reader: {utc_offset: 0}       # zone-less stamps, read as UTC
+    reader: {utc_offset: 0, heading_deg: 0}   # zone-less stamps, read as UTC; heading assumed
 
 estimation:
   method: tilt

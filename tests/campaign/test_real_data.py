@@ -50,22 +50,35 @@ def test_crowe_calibrates_on_one_day_and_compares_on_the_other(crowe_run):
         est = xr.open_dataset(run.out / "netcdf" / "estimates" / f"{flight}.calibrated.nc")
         lo_t, hi_t = np.datetime64(lo), np.datetime64(hi)
         est = est.isel(time=np.flatnonzero((est.time.values >= lo_t) & (est.time.values < hi_t)))
+        # both have a direction (the tilt azimuth at the assumed heading 0, reader option
+        # heading_deg, and the sonic's): 300-s vector means, speed and direction from them
         means = []
-        for d, step in ((sonic, 1.0), (est, 1.0)):
-            ok = np.isfinite(d["wind_speed"].values)
+        for d in (sonic, est):
+            ok = np.isfinite(d["eastward_wind"].values) & np.isfinite(d["northward_wind"].values)
             if "qc_wind_speed" in d:
                 ok &= d["qc_wind_speed"].values == 0
-            s = pd.Series(d["wind_speed"].values[ok], index=pd.DatetimeIndex(d.time.values[ok]))
-            g = s.resample("300s", origin="epoch")
-            m, n = g.mean(), g.count()
-            means.append(m[np.minimum(n * step / PERIOD, 1.0) >= 0.75])
-        both = pd.concat(means, axis=1, join="inner")
-        diff = both.iloc[:, 1].values - both.iloc[:, 0].values
+            idx = pd.DatetimeIndex(d.time.values[ok])
+            uv = pd.DataFrame(
+                {"u": d["eastward_wind"].values[ok], "v": d["northward_wind"].values[ok]}, idx
+            )
+            g = uv.resample("300s", origin="epoch")
+            m, n = g.mean(), g.count()["u"]
+            means.append(m[np.minimum(n * 1.0 / PERIOD, 1.0) >= 0.75])
+        both = pd.concat(means, axis=1, join="inner", keys=["ref", "uas"])
+        speed = {k: np.hypot(both[k]["u"], both[k]["v"]).values for k in ("ref", "uas")}
+        frm = {
+            k: np.degrees(np.arctan2(-both[k]["u"], -both[k]["v"])).values for k in ("ref", "uas")
+        }
+        diff = speed["uas"] - speed["ref"]
+        ddir = (frm["uas"] - frm["ref"] + 180.0) % 360.0 - 180.0
         row = rows[f"hover-300s/{flight}/sonic/calibrated"]
         assert row["n"] == diff.size > 3
         assert row["speed_mbe"] == pytest.approx(diff.mean(), abs=1e-9)
         assert row["speed_rmse"] == pytest.approx(np.sqrt(np.mean(diff**2)), abs=1e-9)
-        assert row["direction_mbe"] is None and row["speed_only"] is True
+        assert row["speed_only"] is False and row["n_direction"] == row["n"]
+        assert row["direction_rmse"] == pytest.approx(np.sqrt(np.mean(ddir**2)), abs=1e-6)
+        # the tilt method beside a sonic: within 1 m/s and 20 deg, as on the real Solo data
+        assert row["speed_rmse"] < 1.0 and row["direction_rmse"] < 20.0
         # the tilt method beside a sonic: within 1 m/s, as on the real Solo data
         assert row["speed_rmse"] < 1.0
 

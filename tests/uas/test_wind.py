@@ -268,8 +268,9 @@ def test_each_flights_translation_note_survives_concatenation(samples, tmp_path,
     seeing = windval.open_dataset(tlogs / "copter-3.5.7_pixhawk_auto_2018-09-25.tlog")
     both = estimate_winds([seeing, blind], str(cal), "tilt")
     notes = both.attrs["windval_notes"].split(" | ")
-    # one flight has a velocity (its gaps > 1 s flagged), the other none: each said, named
-    assert any("2018-09-25: tilt: translation not checked on 188 of 13938" in n for n in notes)
+    # one flight has a velocity (its gaps > 1 s flagged; the gaps are the state grid's causal
+    # rule, state.build.long_gaps), the other none: each said, named
+    assert any("2018-09-25: tilt: translation not checked on 195 of 13938" in n for n in notes)
     assert any("2018-09-17: tilt: translation not checked on any sample" in n for n in notes)
     capsys.readouterr()
     out = tmp_path / "w.nc"

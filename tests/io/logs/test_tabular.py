@@ -110,6 +110,43 @@ def test_open_dataset_crowe():
     assert float(ds["platform_roll"].isel(time=0)) == pytest.approx(1.26)
 
 
+def test_assumed_heading_gives_the_authors_own_solo_direction():
+    """heading_deg=0: the tilt azimuth is the authors' ``solo_wind_dir`` (their oracle)."""
+    from windval.uas.baselines import tilt_method
+
+    s = csv_streams(_need(MARCH_SOLO), heading_deg=0)
+    att = s.streams["attitude"]
+    assert (att["yaw"] == 0.0).all()
+    assert any("heading assumed 0 deg" in n and "not measured" in n for n in s.report.notes)
+    est = tilt_method(
+        np.arange(len(att), dtype=float),
+        np.radians(att["roll"].to_numpy()),
+        np.radians(att["pitch"].to_numpy()),
+        np.radians(att["yaw"].to_numpy()),
+        curve="linear",
+        a=50.0,
+    )
+    theirs = s.native["reference"]["solo_wind_dir"].to_numpy()
+    ok = np.isfinite(theirs) & np.isfinite(est.wind_from_direction)
+    diff = (est.wind_from_direction[ok] - theirs[ok] + 180.0) % 360.0 - 180.0
+    assert ok.sum() > 2000 and np.mean(np.abs(diff) < 1.0) > 0.9
+
+
+@pytest.mark.parametrize("value", ["north", float("nan"), float("inf"), True])
+def test_assumed_heading_must_be_a_number(value):
+    with pytest.raises(ConfigError, match="heading_deg must be a"):
+        csv_streams(_need(MARCH_SOLO), heading_deg=value)
+
+
+def test_assumed_heading_is_refused_when_the_log_has_one():
+    text = "time,roll,pitch,yaw\n2021-07-01T10:00:00Z,1,2,3\n2021-07-01T10:00:01Z,1,2,3\n"
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "f.csv"
+        path.write_text(text)
+        with pytest.raises(ConfigError, match="without a heading"):
+            csv_streams(path, heading_deg=90)
+
+
 # ---------------------------------------------------------------------------------------
 # Synthetic CSVs
 # ---------------------------------------------------------------------------------------

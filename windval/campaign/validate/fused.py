@@ -58,12 +58,16 @@ def fused_job(job: Job) -> tuple[list[str], dict[str, Any]]:
         for f in plan.flights:
             if f.kind == "hover" and f.day == day:
                 est = time_between(open_estimate(layout, f.name, model), f.start, f.end)
-                if has_direction(est):
-                    sources[f"{f.name}.{model}"] = est
-                else:
+                if not has_direction(est):
                     part.data["notes"].append(
                         f"{f.name}.{model} is not on the fused grid: no wind direction"
                     )
+                elif "height" not in est.dims and point_height(est) is None:
+                    part.data["notes"].append(
+                        f"{f.name}.{model} is not on the fused grid: its height is unknown"
+                    )
+                else:
+                    sources[f"{f.name}.{model}"] = est
         if not sources:
             continue
         fused = fuse(sources, out.fuse_period, heights=heights)

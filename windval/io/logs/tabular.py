@@ -750,6 +750,7 @@ def csv_streams(
     utc_offset: float | str | None = None,
     sample_rate_hz: float | None = None,
     delimiter: str | None = None,
+    heading_deg: float | None = None,
     **options: object,
 ) -> UasStreams:
     """Read a tabular UAS export (CSV) into UAS streams on UTC.
@@ -775,6 +776,12 @@ def csv_streams(
     time_column, time_format, utc_offset, sample_rate_hz, delimiter
         See :class:`CsvMapping`. ``sample_rate_hz`` is the file's row rate
         (the state grid's ``rate_hz`` is a different option).
+    heading_deg : float, optional
+        A heading (degrees from north) assumed on every row, for a log that has none
+        (e.g. an export of roll and pitch only, flown facing one way). It is an
+        assumption, not a measurement: the read report says so, and every direction
+        derived from it (the tilt method's) rests on it. Refused when the mapping has a
+        heading (``attitude.yaw`` or a quaternion).
     **options
         None other are accepted.
 
@@ -833,6 +840,7 @@ def csv_streams(
     report.notes.extend(cfg.notes)
     targets = _resolve(cfg, header, path)
     _check_frame_targets(targets, cfg, path)
+    heading = _assumed_heading(heading_deg, targets, path)
     if not any(stream == "attitude" for stream, _ in targets):
         raise DataError(
             "no attitude column is mapped (attitude.roll / attitude.pitch / attitude.yaw)",
@@ -844,9 +852,36 @@ def csv_streams(
     times, time_attrs, time_cols = _times(
         cfg, header, matrix, start_time, explicit_time, path, report
     )
-    return _assemble(
+    streams = _assemble(
         header, matrix, lines, times, time_attrs, time_cols, targets, cfg, path, report
     )
+    if heading is not None:
+        streams.streams["attitude"]["yaw"] = heading
+        report.notes.append(
+            f"heading assumed {heading:g} deg on every row (option heading_deg): not measured"
+        )
+    return streams
+
+
+def _assumed_heading(
+    heading_deg: object, targets: Mapping[tuple[str, str], object], path: str
+) -> float | None:
+    """The ``heading_deg`` option checked: a finite number, for a log without a heading."""
+    if heading_deg is None:
+        return None
+    try:
+        value = float(heading_deg)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ConfigError(f"heading_deg must be a number, not {heading_deg!r}") from None
+    if not np.isfinite(value) or isinstance(heading_deg, bool):
+        raise ConfigError(f"heading_deg must be a finite number, not {heading_deg!r}")
+    if {("attitude", "yaw"), ("attitude", "qw")} & set(targets):
+        raise ConfigError(
+            "heading_deg is for a log without a heading; this mapping reads one "
+            "(attitude.yaw or a quaternion)",
+            path=path,
+        )
+    return float(np.mod(value, 360.0))
 
 
 def _assemble(
@@ -981,5 +1016,6 @@ READER = Reader(
         "utc_offset": "hours, local = UTC + offset, for time stamps without a zone",
         "sample_rate_hz": "row rate [Hz] of files without a time column (with start_time)",
         "delimiter": "field separator (default: guessed)",
+        "heading_deg": "a heading [deg] assumed on every row, for a log without one",
     },
 )
