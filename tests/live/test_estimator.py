@@ -19,14 +19,26 @@ def arrays(samples) -> dict[str, np.ndarray]:
     return state_arrays(ds.isel(time=slice(2000, 5000)))  # 5 minutes of the flight
 
 
-def test_live_estimator_equals_drbwindpro_on_the_same_samples(arrays) -> None:
+def _trimmed() -> object:
+    """The published Solo with a level error of 0.4 deg pitch and -0.3 deg roll."""
+    from windval.config.aircraft import load_aircraft
+    from windval.uas.calibration.gains import with_attitude_trim
+
+    solo = load_aircraft("3dr-solo-2018")
+    return with_attitude_trim(solo, np.radians(0.4), np.radians(-0.3), 0.001, 0.001, "test")
+
+
+@pytest.mark.parametrize("trim", [False, True])
+def test_live_estimator_equals_drbwindpro_on_the_same_samples(arrays, trim) -> None:
+    """Also with an attitude trim: both remove it from the attitude and the commands."""
     a = arrays
+    aircraft = _trimmed() if trim else "3dr-solo-2018"
     batch = drbwindpro(
-        "3dr-solo-2018", a["time"], a["roll"], a["pitch"], a["yaw"], a["p"], a["q"], a["r"],
+        aircraft, a["time"], a["roll"], a["pitch"], a["yaw"], a["p"], a["q"], a["r"],
         a["vn"], a["ve"], a["vd"], d_roll=a.get("d_roll"), d_pitch=a.get("d_pitch"),
         throttle=a.get("throttle"), d_yaw=a.get("d_yaw"), smooth=False,
     )  # fmt: skip
-    est = LiveEstimator("3dr-solo-2018", 0.1)
+    est = LiveEstimator(aircraft, 0.1)
     keys = [k for k in SAMPLE_FIELDS if k in a]
     for i in range(a["time"].size):
         est.push({k: a[k][i] for k in keys})
@@ -42,3 +54,18 @@ def test_live_estimator_equals_drbwindpro_on_the_same_samples(arrays) -> None:
     np.testing.assert_allclose(
         live.wind_speed_standard_error, batch.wind_speed_standard_error, rtol=1e-9
     )
+
+
+def test_a_step_interrupted_between_its_appends_gives_a_whole_result(arrays) -> None:
+    """Ctrl-C between a filter step's appends and its count: the result is the counted part."""
+    a = arrays
+    est = LiveEstimator("3dr-solo-2018", 0.1)
+    keys = [k for k in SAMPLE_FIELDS if k in a]
+    for i in range(600):
+        est.push({k: a[k][i] for k in keys})
+    n = est.n_filtered
+    assert n > 0
+    est.x.append(est.x.view()[-1])  # a step's first append landed, its count did not
+    live = est.result()
+    assert live is not None and live.time.size == n
+    assert live.states.shape[0] == n and live.wind_speed_standard_error.shape == (n,)

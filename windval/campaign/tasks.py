@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -313,6 +314,22 @@ def _geometry(inst: InstrumentPlan, ds: xr.Dataset, plan: Plan) -> SodarGeometry
 
 
 def _instrument(job: Job) -> tuple[list[str], dict[str, Any]]:
+    # The records are read lazily and computed when written. Computed in this thread (dask's
+    # synchronous scheduler inside the task), the computations' missing-data arithmetic (NaN
+    # blocks: empty means, NaN divisions, whose results are NaN by design) stays quiet here
+    # as it is on eager data; on dask's threads each warning was printed to the user.
+    import dask
+
+    with (
+        dask.config.set(scheduler="synchronous"),
+        np.errstate(invalid="ignore", divide="ignore"),
+        warnings.catch_warnings(),
+    ):
+        warnings.filterwarnings("ignore", r"(All-NaN slice|Mean of empty slice)", RuntimeWarning)
+        return _instrument_records(job)
+
+
+def _instrument_records(job: Job) -> tuple[list[str], dict[str, Any]]:
     plan, name = job.plan, job.params["name"]
     inst = plan.instruments[name]
     if inst.source == "flight_logs":

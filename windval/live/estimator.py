@@ -59,6 +59,7 @@ from windval.uas.schedule import (
 from windval.uas.uncertainty import (
     adaptive_random_error,
     error_model,
+    estimate_error_fields,
     velocity_period,
     wind_errors,
 )
@@ -379,7 +380,8 @@ class LiveEstimator:
         ac, dt = self.aircraft, self.dt
         a = self.inp.view()[:n]
         roll, pitch, psi, r, vn, ve = a[:, 0], a[:, 1], a[:, 2], a[:, 5], a[:, 6], a[:, 7]
-        xs, var = self.x.view(), self.var.view()
+        # [:n]: an interruption (Ctrl-C) may land between a step's appends and its count
+        xs, var = self.x.view()[:n], self.var.view()[:n]
         idx = np.asarray(self._models[:n])
         climb_s = np.asarray(self._climbs[:n])
         used = np.unique(idx)
@@ -438,17 +440,7 @@ class LiveEstimator:
             climb_rate=climb_s,
             qc=qc,
             method="drbwindpro",
-            eastward_wind_standard_error=np.sqrt(err["cov_ne"][:, 1, 1]),
-            northward_wind_standard_error=np.sqrt(err["cov_ne"][:, 0, 0]),
-            wind_speed_standard_error=err["se_speed"],
-            wind_from_direction_standard_error=err["se_dir"],
-            eastward_wind_systematic_error=err["sys_e"],
-            northward_wind_systematic_error=err["sys_n"],
-            wind_speed_systematic_error=err["sys_speed"],
-            systematic_sources=tuple(err["sources"]),
-            systematic_components=err["components"],
-            eastward_wind_error_correlation_time=err["tau_e"],
-            northward_wind_error_correlation_time=err["tau_n"],
+            **estimate_error_fields(err),
             wind_random_walk_psd_estimate=0.5 * (rnd["q"]["x"] + rnd["q"]["y"]),
             q_w=self.q_w,
             wind_time_constant=t63,

@@ -79,6 +79,7 @@ __all__ = [
     "heading_noise_covariance",
     "systematic_components",
     "wind_errors",
+    "estimate_error_fields",
     "average_uncertainty",
     "DEFAULT_EXCLUDE",
     "MEASUREMENT_CORRELATION_S",
@@ -860,6 +861,24 @@ def wind_errors(
         "sys_n": np.sqrt(np.sum(comps[:, :, 0] ** 2, axis=1)),
         "sys_e": np.sqrt(np.sum(comps[:, :, 1] ** 2, axis=1)),
         "sys_speed": np.sqrt(np.sum(along**2, axis=1)),
+    }
+
+
+def estimate_error_fields(errors: dict[str, object]) -> dict[str, object]:
+    """:func:`wind_errors` as the error fields of a :class:`~windval.uas.result.WindEstimate`."""
+    cov = errors["cov_ne"]
+    return {
+        "eastward_wind_standard_error": np.sqrt(cov[:, 1, 1]),
+        "northward_wind_standard_error": np.sqrt(cov[:, 0, 0]),
+        "wind_speed_standard_error": errors["se_speed"],
+        "wind_from_direction_standard_error": errors["se_dir"],
+        "eastward_wind_systematic_error": errors["sys_e"],
+        "northward_wind_systematic_error": errors["sys_n"],
+        "wind_speed_systematic_error": errors["sys_speed"],
+        "systematic_sources": tuple(errors["sources"]),
+        "systematic_components": errors["components"],
+        "eastward_wind_error_correlation_time": errors["tau_e"],
+        "northward_wind_error_correlation_time": errors["tau_n"],
     }
 
 

@@ -203,6 +203,13 @@ def _method_metrics(
         m = _model_windows(aircraft, w)
         if m is not None:
             ests["steady"] = m
+    return _metrics_by_kind(ests, w)
+
+
+def _metrics_by_kind(
+    ests: dict[str, pd.DataFrame], w: pd.DataFrame
+) -> dict[str, dict[str, dict[str, float | int]]]:
+    """Per method, the window metrics over all windows and per segment kind."""
     out: dict[str, dict[str, dict[str, float | int]]] = {}
     for method, est in ests.items():
         out[method] = {"all": _metrics(est, w)}
@@ -351,14 +358,7 @@ def _pooled_metrics(held: list) -> dict[str, dict[str, dict[str, float | int]]]:
     ests = {"tilt": pd.concat([h[1] for h in held], ignore_index=True)}
     if all(h[2] is not None for h in held):
         ests["steady"] = pd.concat([h[2] for h in held], ignore_index=True)
-    out: dict[str, dict[str, dict[str, float | int]]] = {}
-    for method, est in ests.items():
-        out[method] = {"all": _metrics(est, w)}
-        for kind in _USED_KINDS:
-            sel = (w["kind"] == kind).to_numpy()
-            if sel.any():
-                out[method][kind] = _metrics(est[sel], w[sel])
-    return out
+    return _metrics_by_kind(ests, w)
 
 
 def _concatenated(
