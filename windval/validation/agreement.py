@@ -73,8 +73,9 @@ def linear_agreement(reference: Any, candidate: Any) -> dict[str, float | int]:
         "slope_origin": math.nan,
         "r2": math.nan,
     }
-    if n >= 1 and np.any(x != 0):
-        out["slope_origin"] = float(np.dot(x, y) / np.dot(x, x))
+    sxx0 = float(np.dot(x, x)) if n else 0.0
+    if sxx0 > 0.0:  # (values so small that their squares underflow to 0 count as 0)
+        out["slope_origin"] = float(np.dot(x, y) / sxx0)
     if n < 2:
         return out
     dx = x - x.mean()
