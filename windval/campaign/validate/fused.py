@@ -6,6 +6,7 @@ import os
 from typing import Any
 
 import numpy as np
+import xarray as xr
 
 from windval.campaign.plan import Plan, local_time
 from windval.campaign.tasks import Job, Layout
@@ -51,7 +52,7 @@ def fused_job(job: Job) -> tuple[list[str], dict[str, Any]]:
             ds = time_between(ds, lo, hi)
             if not ds.sizes["time"]:
                 continue
-            if "height" not in ds.dims and point_height(ds) is None:
+            if not _has_height(ds):
                 part.data["notes"].append(f"{n} is not on the fused grid: its height is unknown")
                 continue
             sources[n] = ds
@@ -62,7 +63,7 @@ def fused_job(job: Job) -> tuple[list[str], dict[str, Any]]:
                     part.data["notes"].append(
                         f"{f.name}.{model} is not on the fused grid: no wind direction"
                     )
-                elif "height" not in est.dims and point_height(est) is None:
+                elif not _has_height(est):
                     part.data["notes"].append(
                         f"{f.name}.{model} is not on the fused grid: its height is unknown"
                     )
@@ -80,6 +81,11 @@ def fused_job(job: Job) -> tuple[list[str], dict[str, Any]]:
             f"{out.fuse_period} and {fused.sizes['height']} heights"
         )
     return part.write()
+
+
+def _has_height(ds: xr.Dataset) -> bool:
+    """Whether a source can go on the fused grid: a height dimension or a point height."""
+    return "height" in ds.dims or point_height(ds) is not None
 
 
 def fused_inputs(plan: Plan, layout: Layout, *, estimates: bool = True) -> list[str]:
