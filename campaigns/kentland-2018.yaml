@@ -92,6 +92,9 @@ identification:
   ascent_rates: [0.0, 0.5, 1.0, 1.5, 2.0]
   repeats: 3
   folder: identification
+  # one drag flight after the sweeps: steady translations at 3-5 m/s in calm air, from
+  # which the drag's growth with airspeed is fitted (docs/sysid.md, "The drag curve")
+  drag_flights: 1
 
 # The digital twin's day (`windval simulate`); see docs/twin.md.  Values between schedule
 # times are interpolated.  The seed: north-westerly, 5-minute means 1-8 m/s increasing with

@@ -44,6 +44,7 @@ from windval.uas.sysid import (
 )
 from windval.uas.sysid.ascent import check_rates, plot_ascent_rate_dependence, replace_flagged
 from windval.uas.sysid.data import Manoeuvre
+from windval.uas.sysid.drag import DragFit, fit_drag_curve
 
 __all__ = ["identification_jobs", "merge_job", "HOVER_FALLBACKS"]
 
@@ -271,6 +272,10 @@ def _merge(job: Job) -> tuple[list[str], dict[str, Any]]:
     # fit, or whose velocity validation is poor, takes the other rates' fit (and says so)
     flags = check_rates(merged) if len(rates) >= 3 else []
     merged, fallbacks = replace_flagged(merged, flags)
+    drag_logs = job.params.get("drag_logs", [])
+    drag, drag_notes = _drag(drag_logs)
+    if drag is not None and drag.significant:
+        merged = merged.model_copy(update={"drag": drag.curve()})
     path = save_aircraft(merged, layout.aircraft / "identified.yaml")
     outputs = [str(path)]
     figures = []
@@ -308,12 +313,16 @@ def _merge(job: Job) -> tuple[list[str], dict[str, Any]]:
     notes += [f"{i['rate']:g} m/s: {n}" for i in infos for n in i["notes"]]
     notes += [f"flagged: {f.reason}" for f in flags]
     notes += [f"fallback: {n}" for n in fallbacks]
+    notes += drag_notes
+    tables = _tables(infos)
+    if drag is not None:
+        tables["identification_drag"] = _drag_table(drag)
     part = {
         "key": job.key,
         "section": "identification",
         "comparisons": [],
         "truth": [],
-        "tables": _tables(infos),
+        "tables": tables,
         "figures": figures,
         "notes": notes,
     }
@@ -337,8 +346,63 @@ def _merge(job: Job) -> tuple[list[str], dict[str, Any]]:
             for f in flags
         ],
         "fallbacks": fallbacks,
+        "drag": None
+        if drag is None
+        else {
+            "k2": drag.k2,
+            "k2_se": drag.k2_se,
+            "k1": drag.k1,
+            "k1_se": drag.k1_se,
+            "max_airspeed": drag.max_airspeed,
+            "significant": drag.significant,
+            "per_axis": drag.per_axis,
+        },
     }
     return outputs, info
+
+
+def _drag(logs: list[str]) -> tuple[DragFit | None, list[str]]:
+    """The drag curve of the drag flights, and what the report says of it."""
+    if not logs:
+        return None, [
+            "drag curve: no drag flights (identification.drag_flights: 0); the drag is taken "
+            "as linear in airspeed"
+        ]
+    try:
+        fit = fit_drag_curve([open_dataset(p) for p in logs])
+    except (DataError, ModelError) as exc:
+        return None, [f"drag curve not fitted: {exc.message}"]
+    notes = [
+        f"drag curve: k_2 = {fit.k2:.4g} ± {fit.k2_se:.2g} m-1, k_1 = {fit.k1:.4g} ± "
+        f"{fit.k1_se:.2g} s-1, up to {fit.max_airspeed:.1f} m/s, from "
+        f"{', '.join(fit.flights)}",
+        *fit.notes,
+    ]
+    return fit, notes
+
+
+def _drag_table(fit: DragFit) -> dict[str, Any]:
+    rows: list[list[Any]] = [
+        [
+            {"x": "pitch (u)", "y": "roll (v)"}[axis],
+            round(v["k2"], 5),
+            round(v["k2_se"], 5),
+            round(v["k1"], 4),
+            round(v["k1_se"], 4),
+            round(v["gravity"], 3),
+            v["n"],
+        ]
+        for axis, v in fit.per_axis.items()
+    ]
+    rows.append(
+        ["combined", round(fit.k2, 5), round(fit.k2_se, 5), round(fit.k1, 4),
+         round(fit.k1_se, 4), None, fit.n]
+    )  # fmt: skip
+    return {
+        "title": "Drag curve from the drag flights: drag -(k1 + k2 |V|) u on each horizontal axis",
+        "columns": ["axis", "k2_per_m", "k2_se", "k1_per_s", "k1_se", "attitude_term_m_s2", "n"],
+        "rows": rows,
+    }
 
 
 def merge_job(plan: Plan, layout: Layout, jobs: list[Job]) -> Job:
@@ -347,6 +411,19 @@ def merge_job(plan: Plan, layout: Layout, jobs: list[Job]) -> Job:
     inputs = []
     for r in rates:
         inputs += [os.fspath(_rate_descriptor(layout, r)), os.fspath(_summary_file(layout, r))]
+    ident = plan.campaign.identification
+    drag_logs = []
+    if ident is not None:
+        folder = plan.data / ident.folder
+        drag_logs = [os.fspath(folder / f"{stem}.bin") for stem, _ in ident.drag_logs()]
+        missing = [p for p in drag_logs if not Path(p).is_file()]
+        if missing:
+            raise DataError(
+                f"{len(missing)} drag flight log(s) missing in {folder}, e.g. "
+                f"{Path(missing[0]).name} (or set identification.drag_flights: 0)",
+                path=missing[0],
+            )
+    inputs += drag_logs
     return Job(
         key="identification",
         fn=_merge,
@@ -354,6 +431,6 @@ def merge_job(plan: Plan, layout: Layout, jobs: list[Job]) -> Job:
         layout=layout,
         inputs=tuple(inputs),
         config=config_hash("identification-merge", rates, plan.campaign.outputs.model_dump()),
-        params={"rates": rates},
-        label="merge the identified models",
+        params={"rates": rates, "drag_logs": drag_logs},
+        label="merge the identified models and fit the drag curve",
     )

@@ -401,6 +401,11 @@ class IdentificationEntry(_Model):
         The manoeuvres to use instead of the detected ones: a flight named here uses only
         the manoeuvres listed for it (of every sub-model), the others keep their detected
         ones (``windval.uas.sysid.identify(segments=...)``).
+    drag_flights : int
+        Drag flights after the sweep flights (``ident-drag-<n>.bin``): steady translations
+        in calm air at 3-5 m/s, from which the drag's growth with airspeed is fitted
+        (:func:`windval.uas.sysid.drag.fit_drag_curve`); 0: none, the drag is taken as
+        linear (the models' derivatives) and the descriptor says so.
     """
 
     date: _dt.date
@@ -411,6 +416,7 @@ class IdentificationEntry(_Model):
     folder: str = "identification"
     hover_axes: list[Literal["plunge", "yaw", "roll", "pitch"]] | None = None
     segments: list[ManoeuvreEntry] = Field(default_factory=list)
+    drag_flights: int = Field(default=0, ge=0, le=20)
 
     _start = field_validator("start")(_clock)
     _lines: list[int | None] = PrivateAttr(default_factory=list)
@@ -433,6 +439,14 @@ class IdentificationEntry(_Model):
                 out.append((f"ident-{rate:.1f}-{k}", float(rate), t))
                 t += self.interval_min * 60.0
         return out
+
+    def drag_logs(self) -> list[tuple[str, float]]:
+        """(log stem, start [s after local midnight]) of every drag flight, after the others."""
+        t = parse_clock(self.start) + len(self.ascent_rates) * self.repeats * self.interval_min * 60
+        return [
+            (f"ident-drag-{k}", t + (k - 1) * self.interval_min * 60.0)
+            for k in range(1, self.drag_flights + 1)
+        ]
 
 
 def _period_seconds(value: str) -> str:

@@ -41,6 +41,7 @@ from windval.simulate.twin.controller import DEFAULT_GAINS
 from windval.simulate.twin.instruments import SodarSetup, SonicSetup
 from windval.simulate.twin.missions import (
     TrimSweep,
+    drag_mission,
     hover_mission,
     identification_mission,
     profile_mission,
@@ -237,6 +238,14 @@ def scenario_from_campaign(campaign: Campaign, seed: int = 0) -> Scenario:
             flights.append(
                 FlightTask(stem, mission, ident.date, path, origin, twin.heading_deg, True)
             )
+        for stem, start in ident.drag_logs():
+            mission = drag_mission(
+                start, task_rng(seed, stem + "/pilot"), angle_max_deg=twin.angle_max_deg
+            )
+            path = str(PurePosixPath(ident.folder) / f"{stem}.bin")
+            flights.append(
+                FlightTask(stem, mission, ident.date, path, origin, twin.heading_deg, True)
+            )
     instruments = [
         task
         for name, entry in campaign.instruments.items()
@@ -419,6 +428,7 @@ def identification_flights(
     *,
     seed: int = 0,
     ascent_rates: Iterable[float] | None = None,
+    drag: bool = False,
 ) -> list[Path]:
     """Simulate the campaign's identification flights and return their logs.
 
@@ -430,7 +440,9 @@ def identification_flights(
         Output folder (the logs go to its identification folder, truth to ``truth/``).
     seed : int
     ascent_rates : iterable of float, optional
-        Only the flights of these ascent rates.
+        Only the flights of these ascent rates (an empty list: none of the sweep flights).
+    drag : bool
+        Also the drag flights (``identification.drag_flights``), last.
 
     Returns
     -------
@@ -449,5 +461,7 @@ def identification_flights(
         for stem, rate, _ in c.identification.flights()
         if ascent_rates is None or any(abs(rate - r) < 1e-9 for r in ascent_rates)
     ]
+    if drag:
+        names += [stem for stem, _ in c.identification.drag_logs()]
     result = simulate_campaign(c, out, seed=seed, only=names)
     return [p for p in result.raw if p.suffix == ".bin"]

@@ -45,6 +45,7 @@ __all__ = [
     "ObserverDefaults",
     "Envelope",
     "TiltCalibration",
+    "DragCurve",
     "Source",
     "Aircraft",
     "load_aircraft",
@@ -248,10 +249,16 @@ class RateModel(ParameterSet):
         Equilibrium climb rate, positive up (m/s).
     notes : str or None
         Free text (identification runs, data used).
+    drag_reference_airspeed : Quantity or None
+        The airspeed the rate's drag derivatives were identified at (m/s): ``E[|V_a| u^2] /
+        E[u^2]`` over the identification manoeuvres (``windval sysid``); with a drag curve,
+        ``|X_u| = k_1 + k_2`` times it (:mod:`windval.uas.drag`).  None: ``|V_z|`` (the
+        small-perturbation derivative).
     """
 
     ascent_rate: Quantity
     notes: str | None = None
+    drag_reference_airspeed: Quantity | None = None
 
 
 class InputDefinition(_Base):
@@ -432,6 +439,29 @@ class TiltCalibration(_Base):
     assumed: list[str] = Field(default_factory=list)
 
 
+class DragCurve(_Base):
+    """The drag's growth with airspeed (:mod:`windval.uas.drag`).
+
+    Attributes
+    ----------
+    quadratic : Quantity
+        ``k_2`` [m-1]: the horizontal drag acceleration is ``-(k_1 + k_2 |V_a|) u_a`` along
+        each body axis (parasitic drag ``c_D |V_a| V_a / m``).
+    linear : Quantity or None
+        ``k_1`` of the same fit [s-1] (a check on the models' ``X_u``, not used).
+    max_airspeed : Quantity or None
+        Largest airspeed of the fit's data (99th percentile) [m/s]: beyond it the curve is
+        extrapolated.
+    source : str or None
+        Where the curve comes from (the flights, or an assumption).
+    """
+
+    quadratic: Quantity
+    linear: Quantity | None = None
+    max_airspeed: Quantity | None = None
+    source: str | None = None
+
+
 class Source(_Base):
     """Bibliographic source of the model."""
 
@@ -463,6 +493,7 @@ class Aircraft(_Base):
     observer: ObserverDefaults
     envelope: Envelope
     tilt_calibration: TiltCalibration | None = None
+    drag: DragCurve | None = None
     source: Source
     warning: str | None = None
     history: list[str] = Field(default_factory=list)
@@ -603,6 +634,18 @@ class Aircraft(_Base):
                 q = getattr(t, key)
                 if q is not None:
                     yield from _check_quantity(("tilt_calibration", key), q, dims)
+        if self.drag is not None:
+            d = self.drag
+            yield from _check_quantity(("drag", "quadratic"), d.quadratic, {"m": -1}, positive=True)
+            for key, dims in (("linear", {"s": -1}), ("max_airspeed", _SPEED)):
+                q = getattr(d, key)
+                if q is not None:
+                    yield from _check_quantity(("drag", key), q, dims)
+        for i, rate in enumerate(self.rates):
+            if rate.drag_reference_airspeed is not None:
+                yield from _check_quantity(
+                    ("rates", i, "drag_reference_airspeed"), rate.drag_reference_airspeed, _SPEED
+                )
 
     # -- access -------------------------------------------------------------------------
     @property

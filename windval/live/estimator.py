@@ -33,6 +33,7 @@ from windval.config.aircraft import Aircraft
 from windval.contract import wind_speed_direction
 from windval.errors import DataError
 from windval.live.filter import StepFilter
+from windval.uas.drag import wind_from_states
 from windval.uas.drbwindpro import STRUCTURE_LAG, YAW_RATE_LIMIT, initial_state, wind_process_noise
 from windval.uas.kalman import (
     ObserverNoise,
@@ -46,7 +47,6 @@ from windval.uas.result import (
     WindEstimate,
     resolve_aircraft,
     rotate_to_heading,
-    rotate_to_ned,
     trimmed_attitude,
 )
 from windval.uas.schedule import (
@@ -345,10 +345,12 @@ class LiveEstimator:
         if self.n_filtered == 0:
             return None
         k = self.n_filtered - 1
-        x = self.x.view()[k]
-        yaw = self.inp.view()[k, 2]
-        wn, we = rotate_to_ned(np.array([x[self.wind_idx[0]]]), np.array([x[self.wind_idx[1]]]),
-                                np.array([yaw]))  # fmt: skip
+        x = self.x.view()[k : k + 1]
+        yaw = self.inp.view()[k : k + 1, 2]
+        model = np.asarray(self._models[k : k + 1])
+        wn, we, _ = wind_from_states(
+            self.aircraft, self.rates, model, x, self.augs[0].state_names, yaw
+        )
         speed, direction = wind_speed_direction(wn, we)
         return {
             "northward_wind": float(wn[0]),
@@ -391,7 +393,7 @@ class LiveEstimator:
         v_zeq = self.rates[idx]
         t63 = {float(self.rates[i]): self.t63[float(self.rates[i])] for i in used}
         wi = self.wind_idx
-        wn, we = rotate_to_ned(xs[:, wi[0]], xs[:, wi[1]], psi)
+        wn, we, drag = wind_from_states(ac, self.rates, idx, xs, self.augs[0].state_names, psi)
         speed, direction = wind_speed_direction(wn, we)
         vx, vy = rotate_to_heading(vn, ve, psi)
         have_v = np.isfinite(vx) & np.isfinite(vy)
@@ -411,7 +413,7 @@ class LiveEstimator:
             ac, wn=wn, we=we, psi=psi, var_xy=var_xy,
             tau_xy=(rnd["tau"]["x"] * dt, rnd["tau"]["y"] * dt),
             sigma_psi=self.noise.measurement_sigma["psi"], dt=dt,
-            rates=self.rates[used], model_index=mi, theta=xs[:, 1], phi=xs[:, 0],
+            rates=self.rates[used], model_index=mi, theta=xs[:, 1], phi=xs[:, 0], drag=drag,
         )  # fmt: skip
         qc = envelope_flags(ac, climb_s, roll, pitch)
         switch = np.flatnonzero(np.diff(idx)) + 1

@@ -12,6 +12,7 @@ import numpy as np
 from windval.config.aircraft import Aircraft, TiltCalibration
 from windval.contract import wind_speed_direction
 from windval.errors import DataError, ModelError
+from windval.uas.drag import drag_correction
 from windval.uas.models import (
     linear_model,
     static_inversion,
@@ -109,11 +110,14 @@ def steady_inversion(
         sel = idx == i
         model = linear_model(ac, float(rates[i]), frame=frame)
         wx[sel], wy[sel], _ = static_inversion(model, pitch_t[sel], roll_t[sel], vx[sel], vy[sel])
+    drag = drag_correction(ac, rates, idx, vx - wx, vy - wy, wx, wy)
+    if drag is not None:
+        wx, wy = drag["wx"], drag["wy"]
     wn, we = rotate_to_ned(wx, wy, yaw)
     speed, direction = wind_speed_direction(wn, we)
     qc = envelope_flags(ac, climb_s, roll, pitch)
     qc[translation_flags(ac, vn, ve, 0, dt)] |= QC_FLAGS["translation"]
-    errors = _steady_errors(ac, rates, idx, pitch_t, roll_t, yaw, wn, we, speed)
+    errors = _steady_errors(ac, rates, idx, pitch_t, roll_t, yaw, wn, we, speed, drag)
     return WindEstimate(
         **errors,
         time=time,
@@ -353,9 +357,10 @@ def _steady_errors(
     wn: np.ndarray,
     we: np.ndarray,
     speed: np.ndarray,
+    drag: Mapping[str, np.ndarray] | None,
 ) -> dict[str, object]:
     """The steady inversion's standard errors (see :func:`steady_inversion`)."""
-    sources, comps, _ = systematic_components(ac, rates, idx, theta, phi, yaw)
+    sources, comps, _ = systematic_components(ac, rates, idx, theta, phi, yaw, drag=drag)
     with np.errstate(invalid="ignore", divide="ignore"):
         along = (wn[:, None] * comps[:, :, 0] + we[:, None] * comps[:, :, 1]) / speed[:, None]
     out: dict[str, object] = {

@@ -23,6 +23,7 @@ import numpy as np
 from windval.config.aircraft import Aircraft
 from windval.contract import wind_speed_direction
 from windval.errors import DataError, ModelError
+from windval.uas.drag import wind_from_states
 from windval.uas.kalman import (
     DiscreteSystem,
     ObserverNoise,
@@ -45,7 +46,6 @@ from windval.uas.result import (
     as_array,
     resolve_aircraft,
     rotate_to_heading,
-    rotate_to_ned,
     trimmed_attitude,
 )
 from windval.uas.schedule import (
@@ -294,8 +294,8 @@ def drbwindpro(
     xs = res.x_smooth if smooth else res.x
     cov = res.cov_smooth if smooth else res.cov
     assert xs is not None and cov is not None
-    wx, wy = xs[:, wind_idx[0]], xs[:, wind_idx[1]]
-    wn, we = rotate_to_ned(wx, wy, psi)
+    # the drag's growth with airspeed, which the linear models lack (windval.uas.drag)
+    wn, we, drag = wind_from_states(ac, rates, idx, xs, augs[0].state_names, psi)
     speed, direction = wind_speed_direction(wn, we)
     # -- random error adapted to the wind variability; systematic error ------------------
     have_v = np.isfinite(vx) & np.isfinite(vy)
@@ -329,7 +329,7 @@ def drbwindpro(
         ac, wn=wn, we=we, psi=psi, var_xy=var_xy,
         tau_xy=(rnd["tau"]["x"] * dt, rnd["tau"]["y"] * dt),
         sigma_psi=noise.measurement_sigma["psi"], dt=dt,
-        rates=rates[used], model_index=mi, theta=xs[:, 1], phi=xs[:, 0],
+        rates=rates[used], model_index=mi, theta=xs[:, 1], phi=xs[:, 0], drag=drag,
     )  # fmt: skip
 
     # -- quality flags ------------------------------------------------------------------

@@ -56,7 +56,7 @@ systematic and total standard errors.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,6 +66,7 @@ import xarray as xr
 from windval import contract
 from windval.config.aircraft import Aircraft
 from windval.errors import DataError
+from windval.uas.drag import LINEAR_DRAG_NOTE
 from windval.uas.kalman import DiscreteSystem, ObserverNoise, estimation_system
 from windval.uas.models import linear_model, steady_tilt_gains
 from windval.uas.result import QC_FLAGS, speed_direction_se
@@ -670,6 +671,7 @@ def systematic_components(
     frame: str | None = None,
     wind: tuple[np.ndarray, np.ndarray] | None = None,
     heading_bias_deg: float = HEADING_BIAS_DEG,
+    drag: Mapping[str, np.ndarray] | None = None,
 ) -> tuple[list[str], np.ndarray, list[str]]:
     """Signed systematic error contributions per source and sample, north and east.
 
@@ -690,6 +692,11 @@ def systematic_components(
         ``heading_bias_deg`` turns it, source ``psi_bias`` (``(-east, north) * bias``).
     heading_bias_deg : float
         One-sigma heading bias of the flight [degree] (:data:`HEADING_BIAS_DEG`).
+    drag : mapping, optional
+        :func:`windval.uas.drag.drag_correction` of the estimate: the gains' and trims'
+        contributions (linear-model wind) are scaled by its ``gain``, and its ``dx``, ``dy``
+        (one SE of ``k_2``) are the source ``drag_curve``.  Without it, a descriptor without
+        a drag curve gets :data:`~windval.uas.drag.LINEAR_DRAG_NOTE` in the notes.
 
     Returns
     -------
@@ -756,6 +763,14 @@ def systematic_components(
                 k_arr[model_index == j] = g.k_x if axis == "x" else g.k_y
             comps.append(_to_ne(axis, k_arr * level.si({}), c, s))
             sources.append(f"{name}_level")
+    if drag is not None:
+        comps = [v * drag["gain"][:, None] for v in comps]
+        comps.append(
+            np.stack([c * drag["dx"] - s * drag["dy"], s * drag["dx"] + c * drag["dy"]], -1)
+        )
+        sources.append("drag_curve")
+    elif aircraft.drag is None:
+        notes.append(LINEAR_DRAG_NOTE)
     if wind is None:
         notes.append("heading bias not included (no wind given)")
     elif heading_bias_deg > 0:
@@ -781,6 +796,7 @@ def wind_errors(
     model_index: np.ndarray,
     theta: np.ndarray,
     phi: np.ndarray,
+    drag: Mapping[str, np.ndarray] | None = None,
 ) -> dict[str, object]:
     """The wind estimate's random and systematic errors from the filter's body-axis ones.
 
@@ -807,6 +823,10 @@ def wind_errors(
         Sample interval (s).
     rates, model_index, theta, phi : ndarray
         As for :func:`systematic_components`.
+    drag : mapping, optional
+        :func:`windval.uas.drag.drag_correction` of the estimate (``wn``, ``we`` are the
+        corrected wind): the body-axis variances are scaled by its ``gain`` squared, and
+        :func:`systematic_components` gets it.
 
     Returns
     -------
@@ -815,6 +835,8 @@ def wind_errors(
         ``components``, ``notes``, ``sys_n``, ``sys_e``, ``sys_speed``.
     """
     n = wn.size
+    if drag is not None:
+        var_xy = var_xy * drag["gain"][:, None] ** 2
     c, s = np.cos(psi), np.sin(psi)
     rot = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # (N, 2, 2): NE <- xy
     cov_xy = np.zeros((n, 2, 2))
@@ -844,7 +866,7 @@ def wind_errors(
         cov_ne[:, 1, 1] += s2
     se_speed, se_dir = speed_direction_se(wn, we, cov_ne)
     sources, comps, notes = systematic_components(
-        aircraft, rates, model_index, theta, phi, psi, wind=(wn, we)
+        aircraft, rates, model_index, theta, phi, psi, wind=(wn, we), drag=drag
     )
     speed = np.hypot(wn, we)
     with np.errstate(invalid="ignore", divide="ignore"):

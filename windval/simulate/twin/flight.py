@@ -13,7 +13,9 @@ The pilot
     (ALT_HOLD or LOITER); the throttle stick is the climb rate through the dead band (the
     pilot eases off in the last 1.5 m).  In ALT_HOLD the pilot corrects the horizontal drift
     by eye (a soft proportional-derivative hold on the position, as a human does) and adds
-    the mission's excitation (sinusoidal stick inputs of the identification flights).  The
+    the mission's excitation (sinusoidal stick inputs of the identification flights); an
+    optional fifth excitation column scales that hold (0: the pilot lets the aircraft go, as
+    in the steady translations of a drag flight, and takes it back to the target after).  The
     final leg lands; after touch-down the motors are disarmed.
 """
 
@@ -352,13 +354,14 @@ def _fly(
         pil_ve += a_pilot * (ve_e - pil_ve)
         cy, sy = math.cos(yaw_e), math.sin(yaw_e)
         stick[:] = 0.0
-        if mode == MODE_ALT_HOLD and not landed:
+        if mode == MODE_ALT_HOLD and not landed and excite[k50, 4] > 0.0:
+            hold = excite[k50, 4]
             xf = cy * (pil_n - pos_t_n) + sy * (pil_e - pos_t_e)
             yr = -sy * (pil_n - pos_t_n) + cy * (pil_e - pos_t_e)
             vf = cy * pil_vn + sy * pil_ve
             vr = -sy * pil_vn + cy * pil_ve
-            stick[1] = min(max(0.03 * xf + 0.12 * vf, -0.15), 0.15) / ang_max
-            stick[0] = min(max(-(0.03 * yr + 0.12 * vr), -0.15), 0.15) / ang_max
+            stick[1] = hold * min(max(0.03 * xf + 0.12 * vf, -0.15), 0.15) / ang_max
+            stick[0] = hold * min(max(-(0.03 * yr + 0.12 * vr), -0.15), 0.15) / ang_max
         stick[0] += excite[k50, 0]
         stick[1] += excite[k50, 1]
         stick[2] = min(max(st + excite[k50, 2], -1.0), 1.0)
@@ -605,7 +608,9 @@ def fly(
     heading : float
         Initial heading [rad from true north].
     excitation : ndarray, optional
-        ``(n50, 4)`` stick excitation (roll, pitch, throttle, yaw; -1..1) at 50 Hz.
+        ``(n50, 4)`` stick excitation (roll, pitch, throttle, yaw; -1..1) at 50 Hz, or
+        ``(n50, 5)`` with the pilot's horizontal hold as a fifth column (1: holds the
+        position in ALT_HOLD, 0: lets go; default 1).
     navigation_error : ndarray, optional
         ``(n50, 9)`` errors of the autopilot's estimates at 50 Hz: position N, E, D [m],
         velocity N, E, D [m s-1], roll, pitch, yaw [rad].
@@ -622,7 +627,16 @@ def fly(
     n_steps = int(round(duration * _HZ))
     n50 = n_steps // _REC_EVERY + 1
     leg_array = np.array([[lg.height, lg.rate, lg.until, lg.mode] for lg in legs], dtype=float)
-    exc = np.zeros((n50, 4)) if excitation is None else np.asarray(excitation, float)
+    exc = np.zeros((n50, 5))
+    exc[:, 4] = 1.0
+    if excitation is not None:
+        given = np.asarray(excitation, float)
+        if given.ndim != 2 or given.shape[1] not in (4, 5):
+            raise ValueError("excitation needs 4 or 5 columns")
+        rows = min(given.shape[0], n50)
+        exc[:rows, : given.shape[1]] = given[:rows]
+        if given.shape[0] < n50:
+            raise ValueError("excitation and navigation_error need one row per 50 Hz record")
     nav = np.zeros((n50, 9)) if navigation_error is None else np.asarray(navigation_error, float)
     if exc.shape[0] < n50 or nav.shape[0] < n50:
         raise ValueError("excitation and navigation_error need one row per 50 Hz record")

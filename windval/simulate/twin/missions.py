@@ -20,6 +20,12 @@ Identification (calm air, ALT_HOLD, the pilot's sticks are the inputs)
     during the second.  The sweeps are pilot-like: a logarithmic chirp 0.1 -> 1.2 Hz with
     ramps at both ends and a slowly wandering amplitude and phase (a human's inputs, not a
     signal generator's).
+Drag flight (calm air, ALT_HOLD: :func:`drag_mission`)
+    Steady translations at 10 m: the pilot lets go of the position hold, holds the pitch
+    stick at a fixed lean forward, then backward, at two leans, then the same on roll, and
+    flies back to the take-off point between them.  The airspeed reaches 3-5 m/s, where the
+    drag's growth with airspeed shows (a linear drag derivative from the sweeps' 1 m/s does
+    not hold in 3-6 m/s of wind); :func:`windval.uas.sysid.drag.fit_drag_curve` fits it.
 """
 
 from __future__ import annotations
@@ -38,6 +44,7 @@ __all__ = [
     "hover_mission",
     "profile_mission",
     "identification_mission",
+    "drag_mission",
     "sweep",
 ]
 
@@ -62,7 +69,8 @@ class Mission:
     duration : float
         Length of the log [s].
     excitation : numpy.ndarray
-        ``(n50, 4)`` stick excitation (roll, pitch, throttle, yaw) at 50 Hz.
+        ``(n50, 5)`` stick excitation (roll, pitch, throttle, yaw) and the pilot's horizontal
+        hold (1 on, 0 off) at 50 Hz.
     windows : dict
         Name -> (begin, end) [s after local midnight] of the mission's parts (``hover``,
         ``climb``, ``excite_roll`` ...), for the truth file and the tests.
@@ -80,7 +88,10 @@ class Mission:
 
 
 def _blank(duration: float) -> np.ndarray:
-    return np.zeros((int(round(duration * _REC_HZ)) + 2, 4))
+    """Sticks at rest and the pilot's horizontal hold on (the fifth column) at 50 Hz."""
+    out = np.zeros((int(round(duration * _REC_HZ)) + 2, 5))
+    out[:, 4] = 1.0
+    return out
 
 
 @dataclass(frozen=True)
@@ -285,3 +296,65 @@ def identification_mission(
     windows["climb_1"] = (t0 + c1, t0 + c1 + climb)
     windows["climb_2"] = (t0 + c2, t0 + c2 + climb)
     return Mission("identification", t0, legs, duration, exc, windows, ascent_rate)
+
+
+def drag_mission(
+    start: float,
+    rng: np.random.Generator,
+    *,
+    height: float = 10.0,
+    leans_deg: tuple[float, ...] = (3.0, 5.0),
+    hold_s: float = 20.0,
+    ramp_s: float = 4.0,
+    return_s: float = 25.0,
+    angle_max_deg: float = 30.0,
+) -> Mission:
+    """A drag flight: steady translations in calm air at fixed leans (ALT_HOLD).
+
+    Per axis (pitch, then roll) and lean: the pilot lets go of the position hold, ramps the
+    stick to the lean over ``ramp_s``, holds it ``hold_s`` (the aircraft accelerates until
+    its drag balances the lean: 3-5 m/s), ramps back, then flies back to the take-off point
+    for ``return_s``; the same the other way.  The held lean wanders by about 5 % (a pilot).
+
+    Parameters
+    ----------
+    start : float
+        Time of the first translation [s after local midnight].
+    rng : numpy.random.Generator
+        Draws the pilot's irregularity.
+    leans_deg : tuple of float
+        The leans held [deg].
+    angle_max_deg : float
+        ANGLE_MAX, the lean of a full stick [deg].
+
+    Examples
+    --------
+    >>> m = drag_mission(7 * 3600.0, np.random.default_rng(0))
+    >>> m.kind, sorted(m.windows)[:2]
+    ('identification', ['translate_pitch_-3', 'translate_pitch_-5'])
+    """
+    lead = _TAKEOFF_S + height / _CLIMB_TO_START + 25.0
+    t0 = start - lead
+    one = 2 * ramp_s + hold_s + return_s
+    parts = [(axis, sign * lean) for axis in (1, 0) for lean in leans_deg for sign in (1, -1)]
+    t_end = lead + len(parts) * one
+    legs = [
+        Leg(0.0, 0.0, _TAKEOFF_S, MODE_ALT_HOLD),
+        Leg(height, _CLIMB_TO_START, t_end, MODE_ALT_HOLD),
+        Leg(0.0, _DESCENT, 0.0, MODE_ALT_HOLD),
+    ]
+    duration = t_end + height / _DESCENT + 25.0
+    exc = _blank(duration)
+    t = np.arange(exc.shape[0]) / _REC_HZ
+    windows = {}
+    for i, (axis, lean) in enumerate(parts):
+        b = lead + i * one
+        e = b + 2 * ramp_s + hold_s
+        edge = np.clip(np.minimum(t - b, e - t) / ramp_s, 0.0, 1.0)
+        level = lean / angle_max_deg * (1.0 + 0.05 * _wander(t, rng, 8.0))
+        inside = (t >= b) & (t <= e)
+        exc[:, axis] += np.where(inside, level * edge, 0.0)
+        exc[inside, 4] = 0.0
+        name = f"translate_{'pitch' if axis == 1 else 'roll'}_{lean:+g}".replace("+", "")
+        windows[name] = (t0 + b, t0 + e)
+    return Mission("identification", t0, legs, duration, exc, windows, 0.0)

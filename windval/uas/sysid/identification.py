@@ -52,6 +52,7 @@ from windval.config.aircraft import (
 )
 from windval.contract.attrs import now_utc
 from windval.errors import ConfigError, DataError, ModelError
+from windval.uas.drag import reference_airspeed
 from windval.uas.kalman import one_blas_thread
 from windval.uas.models import augmented_model, linear_model, observability
 from windval.uas.sysid.data import (
@@ -287,6 +288,9 @@ class AxisResult:
         Drag derivatives the manoeuvres do not determine (with
         ``SysidSettings.undetermined_drag = "mark"``; otherwise that is an error), each with
         its estimate and the reason.
+    drag_airspeed : float
+        The airspeed the axis's drag derivative belongs to (m/s, NaN for plunge and yaw):
+        :func:`windval.uas.drag.reference_airspeed` of its manoeuvres.
     """
 
     axis: str
@@ -305,6 +309,7 @@ class AxisResult:
     seconds: float = 0.0
     ground_speed: float = float("nan")
     undetermined: list[str] = field(default_factory=list)
+    drag_airspeed: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -836,6 +841,36 @@ def _identify_axis(
         seconds=_time.perf_counter() - t0,
         ground_speed=_ground_speed(all_segs),
         undetermined=undetermined,
+        drag_airspeed=_drag_airspeed(spec, all_segs, ascent_rate),
+    )
+
+
+def _drag_airspeed(spec: AxisSpec, segments: Sequence[Segment], ascent_rate: float) -> float:
+    """The airspeed this axis's drag derivative belongs to (:func:`reference_airspeed`)."""
+    x_name = spec.velocity
+    if x_name is None or spec.name not in ("roll", "pitch"):
+        return float("nan")
+    xs, speeds = [], []
+    for s in segments:
+        if not {"u", "v", x_name} <= set(s.signals):
+            continue
+        x = s.signals[x_name]
+        xs.append(x - np.nanmean(x))
+        speeds.append(np.sqrt(s.signals["u"] ** 2 + s.signals["v"] ** 2 + ascent_rate**2))
+    if not xs:
+        return float("nan")
+    return reference_airspeed(np.concatenate(xs), np.concatenate(speeds))
+
+
+def _reference_quantity(results: Mapping[str, AxisResult]) -> Quantity | None:
+    """The rate's drag reference airspeed: the mean over its roll and pitch axes."""
+    vals = [r.drag_airspeed for r in results.values() if np.isfinite(r.drag_airspeed)]
+    if not vals:
+        return None
+    return Quantity(
+        value=round(float(np.mean(vals)), 4),
+        units="m s-1",
+        note="E[|V| u^2]/E[u^2] of the roll and pitch manoeuvres (windval.uas.drag)",
     )
 
 
@@ -1284,6 +1319,7 @@ def _descriptor(
         validation_rmse=rate_rmse,
         correlation=correlation,
         notes=f"identified by windval sysid from {flights}" + (f"; {checks}" if checks else ""),
+        drag_reference_airspeed=_reference_quantity(results),
     )
     speeds = np.array([r.ground_speed for r in results.values()])
     vmax = float(np.nanmax(speeds)) if np.isfinite(speeds).any() else 1.5

@@ -38,6 +38,7 @@ __all__ = [
     "stepwise_regression",
     "residual_autocovariance",
     "coloured_information",
+    "least_squares",
 ]
 
 
@@ -198,11 +199,24 @@ def coloured_information(x: np.ndarray, c: np.ndarray, y: np.ndarray | None = No
     return x.T @ ty
 
 
-def _fit(
+def least_squares(
     x: np.ndarray, z: np.ndarray, colour: bool, extra: int = 0
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Least squares with covariance: (coef, cov, residual, sse); ``extra`` parameters
-    (the biases removed by centring) count against the degrees of freedom."""
+    """Least squares with covariance: (coef, cov, residual, sse).
+
+    Parameters
+    ----------
+    x : ndarray, shape (N, p)
+        Regressors.
+    z : ndarray, shape (N,)
+        Measured response.
+    colour : bool
+        Correct the covariance for coloured residuals (:func:`coloured_information`; never
+        below the white-noise covariance).
+    extra : int
+        Parameters removed before the fit (biases removed by centring): they count against
+        the degrees of freedom.
+    """
     coef, *_ = np.linalg.lstsq(x, z, rcond=None)
     res = z - x @ coef
     sse = float(res @ res)
@@ -339,7 +353,9 @@ def stepwise_regression(
     def evaluate(sel: list[int]) -> tuple[np.ndarray, np.ndarray, float]:
         if not sel:
             return np.zeros(0), np.zeros((0, 0)), sst
-        coef, cov, _, sse = _fit(xc[:, sel], zc, colour_correction, n_groups if intercept else 0)
+        coef, cov, _, sse = least_squares(
+            xc[:, sel], zc, colour_correction, n_groups if intercept else 0
+        )
         return coef, cov, sse
 
     def record(number: int, action: str, reg: str | None, f: float, sel: list[int]) -> StepwiseStep:

@@ -1,0 +1,148 @@
+"""The drag curve (issue 18): from a linear model's airspeed to the true one.
+
+Oracles: the quadratic formula (hover), scipy's ``brentq`` on the defining equation (climb),
+numerical derivatives, and the steady state of a vehicle whose tilt follows a quadratic drag
+law written here from its physics (``g tan(theta) = (k_1 + k_2 |V|) V``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+from scipy.optimize import brentq
+
+from windval.config.aircraft import Aircraft, DragCurve, Quantity, load_aircraft
+from windval.errors import ModelError
+from windval.uas.baselines import steady_inversion
+from windval.uas.drag import airspeed_from_linear, drag_correction, reference_airspeed
+from windval.uas.drbwindpro import drbwindpro
+from windval.uas.models import linear_model, steady_tilt_gains
+
+K2 = 0.01
+
+
+def _with_drag(base: Aircraft, k2: float = K2, se: float | None = 0.001) -> Aircraft:
+    curve = DragCurve(quadratic=Quantity(value=k2, se=se, units="m-1"))
+    return base.model_copy(update={"drag": curve})
+
+
+def test_hover_airspeed_is_the_root_of_the_quadratic():
+    x_u = -0.15
+    for u_lin in (0.5, 2.0, 3.0, 6.0):
+        ax, ay, _ = airspeed_from_linear(
+            np.array([u_lin]), np.array([0.0]), np.array([x_u]), np.array([x_u]), K2,
+            np.array([0.0]), np.array([0.0]),
+        )  # fmt: skip
+        k1 = 0.15
+        want = (-k1 + np.sqrt(k1**2 + 4 * K2 * 0.15 * u_lin)) / (2 * K2)
+        assert ax[0] == pytest.approx(want, rel=1e-9)
+        assert ay[0] == 0.0
+
+
+def test_climb_airspeed_solves_the_drag_balance_in_both_axes():
+    x_u, y_v, ref, vz = -0.16, -0.17, 1.3, 1.0
+    ux, uy = 2.0, -3.0
+    ax, ay, gain = airspeed_from_linear(
+        np.array([ux]), np.array([uy]), np.array([x_u]), np.array([y_v]), K2,
+        np.array([ref]), np.array([vz]),
+    )  # fmt: skip
+    k1x, k1y = 0.16 - K2 * ref, 0.17 - K2 * ref
+    # the same speed along both axes: solve the x balance for a given |V| by brentq
+    va = np.sqrt(ax[0] ** 2 + ay[0] ** 2 + vz**2)
+    bx = brentq(lambda a: (k1x + K2 * va) * a - 0.16 * ux, 0, 10)
+    by = brentq(lambda a: (k1y + K2 * va) * a - 0.17 * uy, -10, 0)
+    assert ax[0] == pytest.approx(bx, rel=1e-9)
+    assert ay[0] == pytest.approx(by, rel=1e-9)
+    assert abs(ax[0]) < abs(ux) and abs(ay[0]) < abs(uy)
+
+
+def test_gain_is_the_derivative_of_the_map():
+    x_u = np.array([-0.15])
+    h = 1e-6
+
+    def speed(u):
+        ax, ay, _ = airspeed_from_linear(
+            np.array([u]), np.array([0.0]), x_u, x_u, K2, np.array([0.0]), np.array([0.0])
+        )
+        return float(np.hypot(ax[0], ay[0]))
+
+    _, _, g = airspeed_from_linear(
+        np.array([3.0]), np.array([0.0]), x_u, x_u, K2, np.array([0.0]), np.array([0.0])
+    )
+    assert g[0] == pytest.approx((speed(3.0 + h) - speed(3.0 - h)) / (2 * h), rel=1e-5)
+
+
+def test_reference_airspeed_by_hand():
+    x = np.array([0.5, -0.5, 1.0, np.nan])
+    a = np.array([1.0, 1.0, 2.0, 5.0])
+    # (1 * 0.25 + 1 * 0.25 + 2 * 1) / (0.25 + 0.25 + 1) = 2.5 / 1.5
+    assert reference_airspeed(x, a) == pytest.approx(2.5 / 1.5)
+    assert np.isnan(reference_airspeed(np.zeros(3), np.ones(3)))
+
+
+def test_a_curve_that_leaves_no_linear_drag_is_refused():
+    with pytest.raises(ModelError, match="no linear drag"):
+        airspeed_from_linear(
+            np.array([1.0]), np.array([0.0]), np.array([-0.01]), np.array([-0.01]), K2,
+            np.array([2.0]), np.array([0.0]),
+        )  # fmt: skip
+
+
+def test_no_curve_no_correction():
+    base = load_aircraft("3dr-solo-2018")
+    z = np.zeros(3)
+    assert drag_correction(base, np.array([0.0]), np.zeros(3, int), z, z, z, z) is None
+
+
+def test_descriptor_checks_the_curve_units_and_sign():
+    base = load_aircraft("3dr-solo-2018")
+    data = base.model_dump(mode="json")
+    data["drag"] = {"quadratic": {"value": 0.01, "units": "m/s"}}
+    with pytest.raises(ValidationError, match="dimension"):
+        Aircraft.model_validate(data)
+    data["drag"] = {"quadratic": {"value": -0.01, "units": "m-1"}}
+    with pytest.raises(ValidationError, match="positive"):
+        Aircraft.model_validate(data)
+
+
+def _hover_in_quadratic_drag(ac: Aircraft, wind: float, n: int = 900):
+    """A noise-free hover heading north in a wind from the south (blowing north at
+    ``wind``), its tilt from the quadratic drag law: the linear model's tilt relation
+    ``theta = -W_lin / k_x`` holds for the linear airspeed ``W_lin`` whose linear drag
+    ``|X_u| W_lin`` equals ``(k_1 + k_2 W) W``."""
+    m = linear_model(ac, 0.0)
+    p = m.parameters
+    gx = abs(p["X_u"])
+    k1 = gx  # reference airspeed 0 for the published descriptor (V_z = 0)
+    w_lin = (k1 + K2 * wind) * wind / gx
+    theta = w_lin / steady_tilt_gains(m).k_x
+    one = np.ones(n)
+    return dict(
+        time=np.arange(n) * 0.1, roll=0 * one, pitch=theta * one, yaw=0 * one,
+        p=0 * one, q=0 * one, r=0 * one, vn=0 * one, ve=0 * one, vd=0 * one,
+        d_roll=0 * one, d_pitch=-p["M_theta"] * theta / p["M_delta"] * one,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("wind", [1.0, 3.0, 6.0])
+def test_both_models_read_the_true_wind_of_a_quadratic_drag_hover(wind):
+    base = load_aircraft("3dr-solo-2018")
+    ac = _with_drag(base)
+    a = _hover_in_quadratic_drag(ac, wind)
+    keys = ("roll", "pitch", "yaw", "p", "q", "r", "vn", "ve", "vd")
+    est = drbwindpro(ac, a["time"], *(a[k] for k in keys), d_roll=a["d_roll"],
+                     d_pitch=a["d_pitch"])  # fmt: skip
+    inv = steady_inversion(ac, a["time"], a["roll"], a["pitch"], a["yaw"], a["vn"], a["ve"],
+                           a["vd"])  # fmt: skip
+    np.testing.assert_allclose(inv.northward_wind, wind, rtol=1e-9)
+    np.testing.assert_allclose(est.northward_wind, wind, rtol=1e-6)
+    np.testing.assert_allclose(est.eastward_wind, 0.0, atol=1e-6)
+    # without the curve both read the linear airspeed, high by k_2 W / k_1
+    lin = steady_inversion(base, a["time"], a["roll"], a["pitch"], a["yaw"], a["vn"],
+                           a["ve"], a["vd"])  # fmt: skip
+    gx = abs(linear_model(base, 0.0).parameters["X_u"])
+    np.testing.assert_allclose(lin.northward_wind, wind * (1 + K2 * wind / gx), rtol=1e-9)
+    # the curve's standard error is a systematic source of both
+    assert "drag_curve" in est.systematic_sources and "drag_curve" in inv.systematic_sources
+    assert "drag assumed linear" not in " ".join(est.info["systematic_notes"])

@@ -1,0 +1,273 @@
+"""The drag's growth with airspeed: from a linear model's airspeed to the true one.
+
+The models of :mod:`windval.uas.models` are linear: the horizontal drag acceleration is
+``X_u u_a`` (``Y_v v_a``), a derivative identified from small perturbations at one ascent
+rate.  A multirotor's drag is not linear: beside the rotors' H-force and induced drag
+(proportional to the airspeed) the airframe has parasitic drag ``c_D |V_a| V_a``, so that
+the tilt per m/s of wind grows with the wind (the twin's Solo: 0.84 deg per m/s near calm,
+about 1.0 at 2-3 m/s).  A model identified from sweeps at about 1 m/s therefore reads a
+hover in 3 m/s of wind 10-25 % high, growing with the wind.
+
+The drag curve of a descriptor (``drag.quadratic``, ``k_2`` [m-1], fitted by
+:func:`windval.uas.sysid.drag.fit_drag_curve` from steady translations) writes the drag
+acceleration along each horizontal body axis as::
+
+    D_x = -(k_1x + k_2 |V_a|) u_a,    |V_a| = sqrt(u_a^2 + v_a^2 + V_z^2)
+
+and a rate's identified ``X_u`` as the same curve's least-squares slope over the airspeeds
+of its own identification manoeuvres, ``|X_u| = k_1x + k_2 A_r`` with ``A_r`` the rate's
+``drag_reference_airspeed`` (``E[|V_a| u^2] / E[u^2]`` over the manoeuvres; without it, the
+small-perturbation value ``|V_z|``).  The linear filter explains the drag force it sees with
+the airspeed ``u_lin``: ``X_u u_lin = D_x``.  At steady state (and for the slow part of the
+wind that a block mean keeps) the true airspeed solves::
+
+    (k_1x + k_2 |V_a|) u_a = |X_u| u_lin  (and the same for v)
+
+which :func:`airspeed_from_linear` solves by fixed-point iteration on ``|V_a|`` (a
+contraction: ``k_2 |V_a|`` is a fraction of the drag).  The wind is then the ground velocity
+less that airspeed.  Without a drag curve nothing changes (the linear drag is assumed, and
+the estimate's ``windval_notes`` say so).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from windval.config.aircraft import Aircraft
+from windval.errors import ModelError
+from windval.uas.models import linear_model
+from windval.uas.result import rotate_to_ned
+
+__all__ = [
+    "reference_airspeed",
+    "airspeed_from_linear",
+    "drag_correction",
+    "wind_from_states",
+    "LINEAR_DRAG_NOTE",
+]
+
+#: What an estimate says when its descriptor has no drag curve.
+LINEAR_DRAG_NOTE = (
+    "drag assumed linear in airspeed (no drag curve in the descriptor: fly a drag flight, "
+    "docs/sysid.md 'The drag curve'); in winds well above the identification flights' "
+    "airspeeds the wind reads high"
+)
+
+_ITERATIONS = 30
+
+
+def reference_airspeed(x: np.ndarray, airspeed: np.ndarray) -> float:
+    """The airspeed a linear drag derivative fitted on these samples belongs to.
+
+    The least-squares slope of ``k_2 |V_a| x`` on ``x`` is ``k_2 E[|V_a| x^2] / E[x^2]``:
+    a linear fit over manoeuvres with these airspeeds sees the quadratic drag as
+    ``k_2`` times this airspeed.
+
+    Parameters
+    ----------
+    x : ndarray
+        The velocity perturbation of the equation (``u`` or ``v``, m/s).
+    airspeed : ndarray
+        The magnitude of the air-relative velocity at the same samples (m/s).
+
+    Returns
+    -------
+    float
+        ``E[|V_a| x^2] / E[x^2]`` over the finite samples (m/s; NaN without any).
+
+    Examples
+    --------
+    >>> x = np.array([1.0, -1.0, 2.0, -2.0])
+    >>> float(reference_airspeed(x, np.abs(x)))  # (1 + 1 + 8 + 8) / (1 + 1 + 4 + 4)
+    1.8
+    """
+    x = np.asarray(x, float)
+    a = np.asarray(airspeed, float)
+    ok = np.isfinite(x) & np.isfinite(a)
+    den = float(np.sum(x[ok] ** 2))
+    if den <= 0:
+        return float("nan")
+    return float(np.sum(a[ok] * x[ok] ** 2) / den)
+
+
+def airspeed_from_linear(
+    ux: np.ndarray,
+    uy: np.ndarray,
+    x_u: np.ndarray,
+    y_v: np.ndarray,
+    k2: float,
+    reference: np.ndarray,
+    v_z: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The horizontal airspeed whose nonlinear drag equals a linear model's drag.
+
+    Parameters
+    ----------
+    ux, uy : ndarray
+        Horizontal airspeed of the linear model along the body (heading) axes (m/s).
+    x_u, y_v : ndarray
+        The linear model's drag derivatives (s-1, negative).
+    k2 : float
+        The drag curve's quadratic coefficient (m-1, >= 0).
+    reference : ndarray
+        The airspeed the derivatives were identified at (m/s): ``|X_u| = k_1 + k2 ref``.
+    v_z : ndarray
+        Vertical airspeed (m/s; the climb rate of the model).
+
+    Returns
+    -------
+    ax, ay : ndarray
+        The airspeed (m/s).
+    gain : ndarray
+        ``d|a| / d|u_lin|`` along the airspeed: how a small error of the linear airspeed
+        maps into the true one (for the random error).
+
+    Raises
+    ------
+    windval.errors.ModelError
+        If ``k2 * reference`` is not smaller than ``|X_u|`` (no positive linear part).
+
+    Examples
+    --------
+    Hover (``V_z = 0``), one axis: ``(k_1 + k_2 a) a = |X_u| u_lin`` is a quadratic,
+    ``a = (-k_1 + sqrt(k_1^2 + 4 k_2 |X_u| u_lin)) / (2 k_2)``; with ``|X_u| = 0.15``,
+    ``k_2 = 0.01``, reference 0: ``u_lin = 3`` gives ``a = (-0.15 + sqrt(0.0225 + 0.018))
+    / 0.02 = 2.5623``.
+
+    >>> ax, ay, g = airspeed_from_linear(
+    ...     np.array([3.0]), np.array([0.0]), np.array([-0.15]), np.array([-0.15]),
+    ...     0.01, np.array([0.0]), np.array([0.0]))
+    >>> round(float(ax[0]), 4), float(ay[0])
+    (2.5623, 0.0)
+    """
+    ux, uy = np.asarray(ux, float), np.asarray(uy, float)
+    gx, gy = np.abs(np.asarray(x_u, float)), np.abs(np.asarray(y_v, float))
+    ref = np.asarray(reference, float)
+    k1x, k1y = gx - k2 * ref, gy - k2 * ref
+    if np.any(k1x <= 0) or np.any(k1y <= 0):
+        raise ModelError(
+            f"drag curve k_2 = {k2:g} m-1 at the reference airspeed leaves no linear drag "
+            f"(|X_u| = {float(np.min(gx)):.3g} s-1): the curve and the model disagree"
+        )
+    vz2 = np.square(np.asarray(v_z, float))
+    fx, fy = gx * ux, gy * uy  # the drag the linear model explains
+    ax, ay = ux.copy(), uy.copy()
+    for _ in range(_ITERATIONS):
+        va = np.sqrt(ax**2 + ay**2 + vz2)
+        ax = fx / (k1x + k2 * va)
+        ay = fy / (k1y + k2 * va)
+    va = np.sqrt(ax**2 + ay**2 + vz2)
+    a = np.hypot(ax, ay)
+    g = 0.5 * (gx + gy)
+    k1 = 0.5 * (k1x + k1y)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        gain = g / (k1 + k2 * va + k2 * np.where(va > 0, a**2 / va, 0.0))
+    return ax, ay, gain
+
+
+def drag_correction(
+    aircraft: Aircraft,
+    rates: np.ndarray,
+    model_index: np.ndarray,
+    ux: np.ndarray,
+    uy: np.ndarray,
+    wx: np.ndarray,
+    wy: np.ndarray,
+) -> dict[str, np.ndarray] | None:
+    """The wind of a linear-model estimate with the descriptor's drag curve applied.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    rates : ndarray
+        Ascent rates of the model indices (m/s, positive up).
+    model_index : ndarray of int
+        Model of each sample.
+    ux, uy : ndarray
+        The linear model's horizontal airspeed along the heading frame's axes (m/s): the
+        filter's air-relative velocity states, or the ground velocity less the wind.
+    wx, wy : ndarray
+        The linear model's wind in the same axes (m/s).
+
+    Returns
+    -------
+    dict or None
+        None without a drag curve; else ``wx``, ``wy`` (the corrected wind), ``gain``
+        (see :func:`airspeed_from_linear`) and ``dx``, ``dy``: the wind's change for a
+        one-standard-error larger ``k_2`` (the drag curve's systematic error; zero when
+        its SE is unknown).
+    """
+    curve = aircraft.drag
+    if curve is None:
+        return None
+    k2 = curve.quadratic.si({"m": -1})
+    k2_se = curve.quadratic.se_si({"m": -1}) or 0.0
+    n = model_index.size
+    x_u, y_v, ref, vz = (np.zeros(n) for _ in range(4))
+    for j, rate in enumerate(rates):
+        sel = model_index == j
+        if not sel.any():
+            continue
+        model = linear_model(aircraft, float(rate))
+        x_u[sel] = model.parameters["X_u"]
+        y_v[sel] = model.parameters["Y_v"]
+        entry = aircraft.rate_entry(float(rate))
+        a_ref = entry.drag_reference_airspeed
+        ref[sel] = abs(float(rate)) if a_ref is None else a_ref.si({"m": 1, "s": -1})
+        vz[sel] = float(rate)
+    # the ground velocity is wind + airspeed for either model: W = W_lin + u_lin - a
+    ok = np.isfinite(ux) & np.isfinite(uy) & np.isfinite(wx) & np.isfinite(wy)
+    out_x, out_y, gain = np.full(n, np.nan), np.full(n, np.nan), np.ones(n)
+    args = (x_u[ok], y_v[ok])
+    ax, ay, g = airspeed_from_linear(ux[ok], uy[ok], *args, k2, ref[ok], vz[ok])
+    out_x[ok], out_y[ok], gain[ok] = wx[ok] + ux[ok] - ax, wy[ok] + uy[ok] - ay, g
+    dx, dy = np.zeros(n), np.zeros(n)
+    if k2_se > 0:
+        bx, by, _ = airspeed_from_linear(ux[ok], uy[ok], *args, k2 + k2_se, ref[ok], vz[ok])
+        dx[ok], dy[ok] = ax - bx, ay - by
+    return {"wx": out_x, "wy": out_y, "gain": gain, "dx": dx, "dy": dy}
+
+
+def wind_from_states(
+    aircraft: Aircraft,
+    rates: np.ndarray,
+    model_index: np.ndarray,
+    states: np.ndarray,
+    state_names: tuple[str, ...],
+    psi: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray] | None]:
+    """North and east wind of a DRBWindPro filter's states, with the drag curve applied.
+
+    The one path of the batch filter and smoother (:func:`windval.uas.drbwindpro`) and the
+    live estimator: the wind states (``Wx``, ``Wy``, heading frame) corrected with the
+    air-relative velocity states (``u``, ``v``) by :func:`drag_correction`, rotated to
+    north/east with each sample's heading.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    rates : ndarray
+        Ascent rates of the model indices (m/s).
+    model_index : ndarray of int
+        Model of each sample (into ``rates``).
+    states : ndarray, shape (N, n_states)
+    state_names : tuple of str
+        Names of the state columns (``u``, ``v``, ``Wx``, ``Wy`` among them).
+    psi : ndarray
+        Heading (rad).
+
+    Returns
+    -------
+    wn, we : ndarray
+    drag : dict or None
+        :func:`drag_correction`'s result (None without a drag curve).
+    """
+    col = {name: i for i, name in enumerate(state_names)}
+    wx, wy = states[:, col["Wx"]], states[:, col["Wy"]]
+    drag = drag_correction(
+        aircraft, rates, model_index, states[:, col["u"]], states[:, col["v"]], wx, wy
+    )
+    if drag is not None:
+        wx, wy = drag["wx"], drag["wy"]
+    wn, we = rotate_to_ned(wx, wy, psi)
+    return wn, we, drag
