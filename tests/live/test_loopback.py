@@ -71,8 +71,11 @@ def test_replay_onto_udp_with_loss_and_wind_cov_forwarded(excerpt, tmp_path) -> 
     # WIND_COV carries the air's velocity (towards), as the file's northward/eastward wind
     t = np.datetime64(int(last.time_usec), "us").astype("datetime64[ns]")
     row = ds.sel(time=t)
-    assert abs(last.wind_x - float(row.northward_wind)) < 1e-4
-    assert abs(last.wind_y - float(row.eastward_wind)) < 1e-4
+    # (both NaN alike where the sample's heading was lost: a heavily loaded machine drops
+    # more packets, and the last sample can be such a one)
+    np.testing.assert_allclose(last.wind_x, float(row.northward_wind), atol=1e-4)
+    np.testing.assert_allclose(last.wind_y, float(row.eastward_wind), atol=1e-4)
+    assert any(np.isfinite(m.wind_x) for m in got)
 
 
 def test_cli_replay_refuses_a_missing_log(tmp_path, capsys) -> None:

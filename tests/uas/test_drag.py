@@ -146,3 +146,12 @@ def test_both_models_read_the_true_wind_of_a_quadratic_drag_hover(wind):
     # the curve's standard error is a systematic source of both
     assert "drag_curve" in est.systematic_sources and "drag_curve" in inv.systematic_sources
     assert "drag assumed linear" not in " ".join(est.info["systematic_notes"])
+
+
+def test_calibrated_gains_drop_the_curve():
+    from windval.uas.calibration import set_model_gains
+
+    ac = set_model_gains(_with_drag(load_aircraft("3dr-solo-2018")), 50.0, -50.0, k_x_se=None,
+                         k_y_se=None, note="test")  # fmt: skip
+    assert ac.drag is None
+    assert "drag curve is dropped" in ac.history[-1]

@@ -104,6 +104,26 @@ def test_unknown_input_barely_moves_the_mean_wind(solo: Aircraft) -> None:
     assert np.mean(est.wind_from_direction[600:]) == pytest.approx(200.0, abs=1.0)
 
 
+def test_a_log_without_commands_takes_the_attitude_for_them(solo: Aircraft) -> None:
+    # a closed loop that tracks its command (M_delta = -M_theta, L_delta = -L_phi), as an
+    # identified model is: the steady command equals the attitude, so the attitude standing
+    # in for a command the log lacks gives the commanded estimate; zero commands would make
+    # this model explain the whole tilt as wind-free (the twin read 1.3-3.3 m/s low)
+    tight = solo
+    for rate in solo.ascent_rates:
+        p = solo.parameters(rate)
+        tight = tight.with_parameter(rate, "M_delta", -p["M_theta"].value)
+        tight = tight.with_parameter(rate, "L_delta", -p["L_phi"].value)
+    a = _steady(tight, speed=3.0, wind_from=250.0, heading=40.0, n=1200)
+    np.testing.assert_allclose(a["d_pitch"], a["pitch"])
+    with_cmd = _run(tight, a)
+    del a["d_roll"], a["d_pitch"]
+    without = _run(tight, a)
+    assert without.flag("input_unknown").all()
+    np.testing.assert_allclose(without.northward_wind, with_cmd.northward_wind, atol=1e-9)
+    np.testing.assert_allclose(without.wind_speed[600:], 3.0, atol=1e-6)
+
+
 @pytest.mark.parametrize(
     ("wind_from", "heading"), [(0.0, 0.0), (90.0, 0.0), (0.0, 90.0), (225.0, 300.0)]
 )

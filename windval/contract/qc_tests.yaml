@@ -90,7 +90,7 @@ model_switch_transient:
   description: within a few wind time constants after a model switch
 input_unknown:
   assessment: Suspect
-  description: commanded lean angle unknown; zero input used
+  description: commanded lean angle unknown; the measured attitude used as the command
 velocity_gap:
   assessment: Suspect
   description: no GPS velocity for more than one second; wind predicted only

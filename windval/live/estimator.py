@@ -259,8 +259,10 @@ class LiveEstimator:
         a = self.inp.view()
         u = np.zeros(4)
         for col in (9, 10):
-            # the commands carry the attitude's level error too: trimmed alike (batch too)
-            u[col - 9] = a[k, col] - self._trim[col - 9] if np.isfinite(a[k, col]) else 0.0
+            # the commands carry the attitude's level error too: trimmed alike (batch too);
+            # an unknown command is the measured attitude (the autopilot tracks it; batch too)
+            value = a[k, col] if np.isfinite(a[k, col]) else a[k, col - 9]
+            u[col - 9] = value - self._trim[col - 9] if np.isfinite(value) else 0.0
         if self._models and self._models[-1] != model:
             self._seg_start = k
         thr = a[max(self._seg_start, k - _TRIM_SAMPLES) : k + 1, 11]

@@ -149,7 +149,9 @@ def drbwindpro(
         Inertial velocity north, east, down (m/s); NaN where missing.
     d_roll, d_pitch : array_like, optional
         Commanded lean angles (rad, ArduPilot ATT.DesRoll/DesPitch).  If None (or NaN)
-        the input is taken as zero and flagged ``input_unknown``.  The descriptor's
+        the measured (trimmed) attitude stands in for the command and the sample is flagged
+        ``input_unknown``: the autopilot tracks its command, and zero instead would make a
+        closed-loop model read the wind low.  The descriptor's
         ``attitude_trim`` is removed from them as from the measured attitude: the
         autopilot's attitude controller holds its own (level-error carrying) estimate on
         the command, so a trim removed from one and not the other is a steady
@@ -254,13 +256,18 @@ def drbwindpro(
         # the autopilot flies its own attitude estimate onto the commanded lean, so the
         # commands carry the same level error as the measured attitude: trim both alike
         commands = list(trimmed_attitude(ac, commands[0], commands[1]))
-    for col, a in enumerate(commands):
+    # where no command is known, the measured attitude stands in for it: the autopilot
+    # tracks its command, and a closed-loop model given zero instead reads the wind 1-3 m/s
+    # low (the twin: docs/estimator.md, "Logs without commands")
+    for col, (a, att) in enumerate(zip(commands, (roll_t, pitch_t), strict=True)):
+        stand_in = np.where(np.isfinite(att), att, 0.0)
         if a is None:
             unknown[:] = True
+            u[:, col] = stand_in
         else:
             bad = ~np.isfinite(a)
             unknown |= bad
-            u[:, col] = np.where(bad, 0.0, a)
+            u[:, col] = np.where(bad, stand_in, a)
     if throttle is not None:
         thr = as_array("throttle", throttle, n)
         for j in range(len(systems)):

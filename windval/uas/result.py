@@ -48,7 +48,7 @@ QC_DESCRIPTIONS = {
     "(descent or climb above the fastest model); nearest model used",
     "tilt_beyond_linear_range": "tilt larger than the linear range of the models",
     "model_switch_transient": "within a few wind time constants after a model switch",
-    "input_unknown": "commanded lean angle unknown; zero input used",
+    "input_unknown": "commanded lean angle unknown; the measured attitude used as the command",
     "velocity_gap": "no GPS velocity for more than one second: wind is predicted only",
     "heading_change": "yaw rate above 5 deg/s (or shortly after): heading-frame wind lags",
     "translation": "ground speed above the envelope's max_ground_speed (or within a few wind "

@@ -142,7 +142,10 @@ def set_model_gains(
     Scaling each rate's published ratio by the hover's factor would keep the published
     rate-to-rate differences (5.7 to 8.2 m/s per rad for the Solo's k_x), which no
     calibration measured. ``X_θ``, ``Y_φ`` and every other derivative stay as they were
-    (assumed, not calibrated): at steady state only the ratios matter.
+    (assumed, not calibrated): at steady state only the ratios matter.  A drag curve of the
+    base (``drag``, :mod:`windval.uas.drag`) is dropped: the calibrated relation already
+    holds the drag's growth with airspeed over the calibration's range, and the models must
+    reproduce it, not bend it again.
 
     Parameters
     ----------
@@ -188,14 +191,21 @@ def set_model_gains(
                 se = abs(value) * old.se / abs(old.value) if old.se and old.value else None
             new = new.with_parameter(rate, name, value, se=se)
             changed.append(f"{name}({rate:g}) {old.value:.4g} -> {value:.4g}")
+    dropped = (
+        "; the base's drag curve is dropped (the calibrated relation is the steady truth, "
+        "windval.uas.drag)"
+        if aircraft.drag is not None
+        else ""
+    )
     return new.model_copy(
         update={
+            "drag": None,
             "history": [
                 *new.history,
                 f"{note}: steady gains k_x {k_x:.4g}, k_y {k_y:.4g} m/s/rad at every ascent "
                 f"rate ({'; '.join(changed)}); X_theta, Y_phi and the attitude, plunge and "
-                "yaw derivatives are the base's (assumed, not calibrated)",
-            ]
+                "yaw derivatives are the base's (assumed, not calibrated)" + dropped,
+            ],
         }
     )
 
