@@ -43,7 +43,7 @@ def test_hover_airspeed_is_the_root_of_the_quadratic():
 def test_climb_airspeed_solves_the_drag_balance_in_both_axes():
     x_u, y_v, ref, vz = -0.16, -0.17, 1.3, 1.0
     ux, uy = 2.0, -3.0
-    ax, ay, gain = airspeed_from_linear(
+    ax, ay, _ = airspeed_from_linear(
         np.array([ux]), np.array([uy]), np.array([x_u]), np.array([y_v]), K2,
         np.array([ref]), np.array([vz]),
     )  # fmt: skip
