@@ -16,8 +16,13 @@ each other (:func:`~windval.uas.sysid.ascent.check_rates`): a roll or pitch para
 disagrees with the other rates' fit by more than three standard errors, or an axis whose
 velocity validation RMSE is more than twice the other rates' median, is replaced by the other
 rates' fit (:func:`~windval.uas.sysid.ascent.replace_flagged`); the descriptor's history, the
-parameter's note and the report's notes say so. The manoeuvres the campaign file gives
-(``identification.segments``) replace the detected ones of the flights they name.
+parameter's note and the report's notes say so. Then every rate's translational
+derivatives (``X_u``, ``Y_v``, ``X_theta``, ``Y_phi``) take the first-order fit over the rates
+(``identification.pool_rates``, :func:`~windval.uas.sysid.ascent.pool_rates`), and the drag
+flights (``identification.drag_flights``) give the drag curve
+(:func:`~windval.uas.sysid.drag.fit_drag_curve`), both noted in the report. The manoeuvres
+the campaign file gives (``identification.segments``) replace the detected ones of the
+flights they name.
 """
 
 from __future__ import annotations
@@ -42,7 +47,12 @@ from windval.uas.sysid import (
     merge_descriptors,
     write_report,
 )
-from windval.uas.sysid.ascent import check_rates, plot_ascent_rate_dependence, replace_flagged
+from windval.uas.sysid.ascent import (
+    check_rates,
+    plot_ascent_rate_dependence,
+    pool_rates,
+    replace_flagged,
+)
 from windval.uas.sysid.data import Manoeuvre
 from windval.uas.sysid.drag import DragFit, fit_drag_curve
 
@@ -272,6 +282,9 @@ def _merge(job: Job) -> tuple[list[str], dict[str, Any]]:
     # fit, or whose velocity validation is poor, takes the other rates' fit (and says so)
     flags = check_rates(merged) if len(rates) >= 3 else []
     merged, fallbacks = replace_flagged(merged, flags)
+    pooled: list[str] = []
+    if job.params.get("pool_rates") and len(rates) >= 3:
+        merged, pooled = pool_rates(merged)
     drag_logs = job.params.get("drag_logs", [])
     drag, drag_notes = _drag(drag_logs)
     if drag is not None and drag.significant:
@@ -313,6 +326,7 @@ def _merge(job: Job) -> tuple[list[str], dict[str, Any]]:
     notes += [f"{i['rate']:g} m/s: {n}" for i in infos for n in i["notes"]]
     notes += [f"flagged: {f.reason}" for f in flags]
     notes += [f"fallback: {n}" for n in fallbacks]
+    notes += [f"pooling: {n}" for n in pooled]
     notes += drag_notes
     tables = _tables(infos)
     if drag is not None:
@@ -346,6 +360,7 @@ def _merge(job: Job) -> tuple[list[str], dict[str, Any]]:
             for f in flags
         ],
         "fallbacks": fallbacks,
+        "pooled": pooled,
         "drag": None
         if drag is None
         else {
@@ -424,13 +439,14 @@ def merge_job(plan: Plan, layout: Layout, jobs: list[Job]) -> Job:
                 path=missing[0],
             )
     inputs += drag_logs
+    pool = bool(ident.pool_rates) if ident is not None else False
     return Job(
         key="identification",
         fn=_merge,
         plan=plan,
         layout=layout,
         inputs=tuple(inputs),
-        config=config_hash("identification-merge", rates, plan.campaign.outputs.model_dump()),
-        params={"rates": rates, "drag_logs": drag_logs},
+        config=config_hash("identification-merge", rates, plan.campaign.outputs.model_dump(), pool),
+        params={"rates": rates, "drag_logs": drag_logs, "pool_rates": pool},
         label="merge the identified models and fit the drag curve",
     )

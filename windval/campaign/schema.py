@@ -406,6 +406,11 @@ class IdentificationEntry(_Model):
         in calm air at 3-5 m/s, from which the drag's growth with airspeed is fitted
         (:func:`windval.uas.sysid.drag.fit_drag_curve`); 0: none, the drag is taken as
         linear (the models' derivatives) and the descriptor says so.
+    pool_rates : bool
+        Take every rate's translational derivatives (``X_u``, ``Y_v``, ``X_theta``,
+        ``Y_phi``) from the first-order fit over the rates
+        (:func:`windval.uas.sysid.ascent.pool_rates`), as the paper's parameter figure
+        fits them; False: each rate as identified (after the checks across rates).
     """
 
     date: _dt.date
@@ -417,6 +422,7 @@ class IdentificationEntry(_Model):
     hover_axes: list[Literal["plunge", "yaw", "roll", "pitch"]] | None = None
     segments: list[ManoeuvreEntry] = Field(default_factory=list)
     drag_flights: int = Field(default=0, ge=0, le=20)
+    pool_rates: bool = True
 
     _start = field_validator("start")(_clock)
     _lines: list[int | None] = PrivateAttr(default_factory=list)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from windval.config.aircraft import Quantity, load_aircraft
-from windval.uas.sysid.ascent import check_rates, neighbour_fit, replace_flagged
+from windval.uas.sysid.ascent import check_rates, neighbour_fit, pool_rates, replace_flagged
 from windval.uas.sysid.identification import required_terms
 from windval.uas.sysid.submodels import AXES
 
@@ -80,6 +80,35 @@ def test_a_flagged_parameter_takes_the_other_rates_fit_and_says_so():
     assert fixed.rate_entry(1.0).parameters["X_u"].value == pytest.approx(-0.18)
     assert any(h.startswith("check: 1.5 m/s: X_u") for h in fixed.history)
     assert notes and "replaced by the fit over the rates 0, 0.5, 1, 2 m/s" in notes[0]
+
+
+def test_pooled_rates_take_the_weighted_line_through_all_rates():
+    ac = load_aircraft("3dr-solo-2018")
+    rates = np.array(ac.ascent_rates)
+    values = -0.15 - 0.01 * rates + np.array([0.004, -0.006, 0.008, -0.003, 0.0])[: rates.size]
+    ses = np.array([0.004, 0.005, 0.008, 0.004, 0.006])[: rates.size]
+    entries = [
+        e.model_copy(
+            update={"parameters": {**e.parameters, "X_u": Quantity(value=v, se=s, units="s-1")}}
+        )
+        for e, v, s in zip(ac.rates, values, ses, strict=True)
+    ]
+    ac = ac.model_copy(update={"rates": entries})
+    pooled, notes = pool_rates(ac, ["X_u"])
+    # the oracle: numpy's weighted least-squares line and its covariance, scaled by the
+    # reduced chi-square when above 1
+    coef, cov = np.polyfit(rates, values, 1, w=1 / ses, cov="unscaled")
+    resid = values - np.polyval(coef, rates)
+    chi2 = np.sum((resid / ses) ** 2) / (rates.size - 2)
+    for r in rates:
+        q = pooled.rate_entry(float(r)).parameters["X_u"]
+        assert q.value == pytest.approx(np.polyval(coef, r), rel=1e-12)
+        var = r**2 * cov[0, 0] + 2 * r * cov[0, 1] + cov[1, 1]
+        assert q.se == pytest.approx(np.sqrt(var * max(1.0, chi2)), rel=1e-9)
+        assert q.note.startswith("pooled: the first-order fit over the rates")
+    assert notes[0].startswith("pooled X_u over the rates") and notes[0] in pooled.history
+    # parameters not named stay as identified
+    assert pooled.rate_entry(0.5).parameters["X_theta"] == ac.rate_entry(0.5).parameters["X_theta"]
 
 
 def test_required_terms_are_command_gravity_and_drag():

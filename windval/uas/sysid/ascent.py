@@ -24,11 +24,18 @@ __all__ = [
     "check_rates",
     "neighbour_fit",
     "replace_flagged",
+    "pool_rates",
+    "POOLED_PARAMETERS",
     "ascent_rate_dependence",
     "plot_ascent_rate_dependence",
     "merge_descriptors",
     "TREND_PARAMETERS",
 ]
+
+#: The translational derivatives :func:`pool_rates` takes from the fit over the rates: the
+#: gravity and drag terms through which the wind enters (physics makes them smooth in the
+#: ascent rate: ``X_u = -(4 k_d w + c_D V_z) / m`` on the twin, linear in ``V_z``).
+POOLED_PARAMETERS = ("X_u", "Y_v", "X_theta", "Y_phi")
 
 #: The paper's roll and pitch parameters (its parameter figure).
 TREND_PARAMETERS = (
@@ -396,6 +403,71 @@ def replace_flagged(aircraft: Aircraft, flags: Sequence[RateFlag]) -> tuple[Airc
         entries[i] = entries[i].model_copy(update={"parameters": params})
     history = [*aircraft.history, *(f"check: {f.reason}" for f in flags)]
     history += [f"fallback: {n}" for n in notes]
+    return aircraft.model_copy(update={"rates": entries, "history": history}), notes
+
+
+def pool_rates(
+    aircraft: Aircraft, parameters: Sequence[str] = POOLED_PARAMETERS
+) -> tuple[Aircraft, list[str]]:
+    """Every rate's translational derivatives from the first-order fit over all the rates.
+
+    A rate's ``X_u`` comes from its own few minutes of sweeps and scatters from day to day by
+    5-10 % about the smooth dependence on the ascent rate that physics gives it (on the twin,
+    seed 7: up to 2.2 of its SEs), and a 10 % error is 0.4 m/s in 4 m/s of wind.  The
+    weighted straight line through all the rates (:func:`neighbour_fit`, its SE inflated by
+    the scatter about it) uses every rate's flights for each: each parameter named takes the
+    line's value and SE at its rate; the identified value stays in the note.  Needs three
+    rates with standard errors; a parameter with fewer is left as identified.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+        Multi-rate descriptor (after :func:`replace_flagged`: a flagged value is already the
+        other rates' fit).
+    parameters : sequence of str
+        Default :data:`POOLED_PARAMETERS`.
+
+    Returns
+    -------
+    Aircraft, list of str
+        The descriptor and one note per parameter pooled (also added to its history).
+    """
+    rates = aircraft.ascent_rates
+    entries = list(aircraft.rates)
+    notes: list[str] = []
+    for name in parameters:
+        pts = [
+            (r, aircraft.rate_entry(r).parameters[name])
+            for r in rates
+            if name in aircraft.rate_entry(r).parameters
+            and aircraft.rate_entry(r).parameters[name].se
+        ]
+        if len(pts) < 3:
+            continue
+        x = np.array([r for r, _ in pts])
+        v = np.array([q.value for _, q in pts])
+        se = np.array([q.se for _, q in pts], float)
+        changed = []
+        for i, rate in enumerate(rates):
+            q = entries[i].parameters.get(name)
+            if q is None:
+                continue
+            pred, pred_se = neighbour_fit(x, v, se, rate)
+            params = dict(entries[i].parameters)
+            params[name] = q.model_copy(
+                update={
+                    "value": pred,
+                    "se": pred_se,
+                    "note": f"pooled: the first-order fit over the rates "
+                    f"{', '.join(f'{r:g}' for r in x)} m/s; identified at this rate "
+                    f"{q.value:.4g} ± {q.se or float('nan'):.2g}"
+                    + (f" ({q.note})" if q.note else ""),
+                }
+            )
+            entries[i] = entries[i].model_copy(update={"parameters": params})
+            changed.append(f"{rate:g}: {q.value:.4g} -> {pred:.4g} ± {pred_se:.2g}")
+        notes.append(f"pooled {name} over the rates ({'; '.join(changed)})")
+    history = [*aircraft.history, *notes]
     return aircraft.model_copy(update={"rates": entries, "history": history}), notes
 
 
