@@ -226,6 +226,16 @@ def _wander(t: np.ndarray, rng: np.random.Generator, period: float) -> np.ndarra
     return np.sum(np.cos(2 * math.pi * f[:, None] * t[None, :] + ph[:, None]), 0) / math.sqrt(3)
 
 
+def _held_at(height: float, t_end: float) -> tuple[list[Leg], float]:
+    """ALT_HOLD legs of a flight held at ``height`` until ``t_end``, and its log length."""
+    legs = [
+        Leg(0.0, 0.0, _TAKEOFF_S, MODE_ALT_HOLD),
+        Leg(height, _CLIMB_TO_START, t_end, MODE_ALT_HOLD),
+        Leg(0.0, _DESCENT, 0.0, MODE_ALT_HOLD),
+    ]
+    return legs, t_end + height / _DESCENT + 25.0
+
+
 def identification_mission(
     start: float,
     ascent_rate: float,
@@ -257,12 +267,7 @@ def identification_mission(
         parts = [("excite_roll", 0), ("excite_pitch", 1), ("excite_yaw", 3), ("excite_plunge", 2)]
         amp = {0: stick, 1: stick, 3: 0.25, 2: 0.35}
         t_end = lead + 4 * 70.0
-        legs = [
-            Leg(0.0, 0.0, _TAKEOFF_S, MODE_ALT_HOLD),
-            Leg(height, _CLIMB_TO_START, t_end, MODE_ALT_HOLD),
-            Leg(0.0, _DESCENT, 0.0, MODE_ALT_HOLD),
-        ]
-        duration = t_end + height / _DESCENT + 25.0
+        legs, duration = _held_at(height, t_end)
         exc = _blank(duration)
         t = np.arange(exc.shape[0]) / _REC_HZ
         windows = {}
@@ -338,12 +343,7 @@ def drag_mission(
     one = 2 * ramp_s + hold_s + return_s
     parts = [(axis, sign * lean) for axis in (1, 0) for lean in leans_deg for sign in (1, -1)]
     t_end = lead + len(parts) * one
-    legs = [
-        Leg(0.0, 0.0, _TAKEOFF_S, MODE_ALT_HOLD),
-        Leg(height, _CLIMB_TO_START, t_end, MODE_ALT_HOLD),
-        Leg(0.0, _DESCENT, 0.0, MODE_ALT_HOLD),
-    ]
-    duration = t_end + height / _DESCENT + 25.0
+    legs, duration = _held_at(height, t_end)
     exc = _blank(duration)
     t = np.arange(exc.shape[0]) / _REC_HZ
     windows = {}

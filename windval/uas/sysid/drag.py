@@ -200,6 +200,15 @@ def _fit_axes(
     return per_axis, deltas.mean(axis=0)
 
 
+def _combine(per_axis: dict[str, dict[str, float]], key: str) -> tuple[float, float]:
+    """Inverse-variance mean of the two axes' ``key``; its SE, or half their difference
+    when that is larger."""
+    w = {a: 1.0 / v[f"{key}_se"] ** 2 for a, v in per_axis.items()}
+    value = sum(w[a] * per_axis[a][key] for a in w) / sum(w.values())
+    spread = abs(per_axis["x"][key] - per_axis["y"][key]) / 2
+    return float(value), max(float(np.sqrt(1.0 / sum(w.values()))), spread)
+
+
 def fit_drag_curve(
     states: Sequence[xr.Dataset],
     *,
@@ -253,16 +262,8 @@ def fit_drag_curve(
         per_axis, delta = _fit_axes(segs, winds, window_s)
         winds = np.clip(winds + delta, -_MAX_WIND, _MAX_WIND)
     n_used = per_axis["x"]["n"]
-    w = {a: 1.0 / v["k2_se"] ** 2 for a, v in per_axis.items()}
-    k2 = sum(w[a] * per_axis[a]["k2"] for a in w) / sum(w.values())
-    spread = abs(per_axis["x"]["k2"] - per_axis["y"]["k2"]) / 2
-    k2_se = max(float(np.sqrt(1.0 / sum(w.values()))), spread)
-    wl = {a: 1.0 / v["k1_se"] ** 2 for a, v in per_axis.items()}
-    k1 = sum(wl[a] * per_axis[a]["k1"] for a in wl) / sum(wl.values())
-    k1_se = max(
-        float(np.sqrt(1.0 / sum(wl.values()))),
-        abs(per_axis["x"]["k1"] - per_axis["y"]["k1"]) / 2,
-    )
+    k2, k2_se = _combine(per_axis, "k2")
+    k1, k1_se = _combine(per_axis, "k1")
     notes = []
     significant = k2 > 0 and k2 >= MIN_T_VALUE * k2_se
     if not significant:
