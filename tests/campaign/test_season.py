@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import base64
+import csv
 import datetime as dt
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from windval.campaign.schema import MAX_DAYS, expand_days, load_campaign, with_days
+from windval.campaign.season import DAILY_COLUMNS, FIGURE_CAPTION
 from windval.campaign.twin import day_scenarios, simulate_campaign
 from windval.errors import ConfigError
 from windval.simulate.twin.scenario import DAY_SPEED_SIGMA, day_seed, day_weather
@@ -216,20 +220,32 @@ def test_two_day_twin_sonic_files_first_day_as_the_one_day_twin(tmp_path):
 # --------------------------------------------------------------------------- the season
 
 
-@pytest.mark.slow
-def test_a_two_day_twin_campaign_has_season_products(tmp_path):
+@pytest.fixture(scope="module")
+def two_day_run(tmp_path_factory):
+    """The reduced Kentland campaign over two days of its twin, 18:00-18:20: (path, run)."""
     import windval.campaign
     from tests.campaign.conftest import reduced_kentland
 
-    path = reduced_kentland(tmp_path, models=["published"])
-    result = windval.campaign.run(path, tmp_path / "out", window=("18:00", "18:20"), days=2)
+    folder = tmp_path_factory.mktemp("season")
+    path = reduced_kentland(folder, models=["published"])
+    return path, windval.campaign.run(path, folder / "out", window=("18:00", "18:20"), days=2)
+
+
+@pytest.mark.slow
+def test_a_two_day_twin_campaign_has_season_products(two_day_run, tmp_path):
+    import windval.campaign
+
+    path, result = two_day_run
     summary = json.loads(result.summary.read_text())
     assert summary["flights"] == ["hover-1805-20180605", "hover-1805-20180606"]
     season = summary["season"]
     assert season["days"] == ["2018-06-05", "2018-06-06"]
     assert (result.out / "tables" / "season-daily.csv").is_file()
     assert (result.out / "tables" / "season-heights.csv").is_file()
-    assert (result.out / "figures" / season["figures"][0]).is_file()
+    [figure] = season["figures"]
+    assert figure["caption"] == FIGURE_CAPTION
+    assert (result.out / "figures" / figure["file"]).is_file()
+    assert summary["products"]["figures"][0] == figure["file"]
     # the daily rows pool that day's hover rows: block-weighted MBE, RMSE from mean squares
     cols = season["daily"]["columns"]
     for row in season["daily"]["rows"]:
@@ -254,6 +270,40 @@ def test_a_two_day_twin_campaign_has_season_products(tmp_path):
     assert sonic["n"] == 8
     one = windval.campaign.run(path, tmp_path / "one", window=("18:00", "18:20"))
     assert "season" not in json.loads(one.summary.read_text())
+
+
+@pytest.mark.slow
+def test_report_html_shows_the_season_after_the_headline(two_day_run):
+    _, result = two_day_run
+    summary = json.loads(result.summary.read_text())
+    season = summary["season"]
+    html = result.report.read_text()
+    order = [html.index(f"<h2{h}") for h in (">Headline", ' id="season">Season', ">Figures")]
+    assert order == sorted(order)
+    section = html[order[1] : order[2]]
+    assert "2 days, 2018-06-05 .. 2018-06-06" in section
+    assert "tables/season-daily.csv" in section and "tables/season-heights.csv" in section
+    # the daily table: every row of tables/season-daily.csv, cell for cell (the CSV written
+    # from the same rows: an oracle for the HTML, not for the numbers)
+    with (result.out / "tables" / "season-daily.csv").open(newline="") as f:
+        header, *rows = list(csv.reader(f))
+    assert header == list(DAILY_COLUMNS) == season["daily"]["columns"]
+    assert len(rows) == len(season["daily"]["rows"]) >= 2
+    cells = re.findall(r"<td>([^<]*)</td>", section)
+    assert len(cells) == len(rows) * len(header)
+    for got, want in zip(cells, (v for row in rows for v in row), strict=True):
+        assert got == want or float(got) == pytest.approx(float(want), rel=1e-3)
+    # the figure inline, the report's figure 1, listed under Figures with its section
+    file = result.out / "figures" / season["figures"][0]["file"]
+    uri = "data:image/png;base64," + base64.b64encode(file.read_bytes()).decode("ascii")
+    assert f'<figure id="figure-1"><img src="{uri}"' in section
+    listed = html[order[2] : html.index("<h2>Aircraft models</h2>")]
+    assert f'<a href="#figure-1">figures/{file.name}</a> (Season): {FIGURE_CAPTION}' in listed
+    # every figure once, none of the season's tables under the aircraft models
+    figures = list((result.out / "figures").glob("*.png"))
+    assert html.count('<figure id="figure-') == len(figures) == len(summary["products"]["figures"])
+    models = html[html.index("<h2>Aircraft models</h2>") :]
+    assert "season-daily" not in models and "season-heights" not in models
 
 
 def test_calibration_on_the_other_days_accepts_dates(tmp_path):

@@ -15,8 +15,9 @@ in the paper's layout and the list of figures; this module writes them out:
   for the UAS against the ground sensors, and per pair and height for the sensors with the
   IEC-style line (``slope``, ``offset``, ``r2``); ``report.html`` opens with it;
 * ``report.html``: the tables and the figures inline (base64), one file to mail or archive,
-  from the jinja2 template shipped in ``windval/campaign/templates/``; after the headline, the
-  list of every figure (file, section, caption) linking to it.
+  from the jinja2 template shipped in ``windval/campaign/templates/``; after the headline, over
+  several days, the season (:mod:`~windval.campaign.season`: the daily table and the figure),
+  then the list of every figure (file, section, caption) linking to it.
 """
 
 from __future__ import annotations
@@ -33,12 +34,13 @@ import jinja2
 
 from windval._version import __version__
 from windval.campaign.products import clean_json
+from windval.campaign.season import season_tables
 from windval.campaign.tasks import Job
 from windval.contract.attrs import utc_stamp
 from windval.io.atomic import write_text
 from windval.validation.agreement import pooled
 
-__all__ = ["assemble", "csv_text", "headline", "render_html", "SECTIONS"]
+__all__ = ["assemble", "csv_text", "headline", "render_html", "SECTIONS", "SEASON_HEADING"]
 
 #: Report sections in order: part section -> heading.
 SECTIONS = {
@@ -50,6 +52,9 @@ SECTIONS = {
     "truth": "UAS estimates against the digital twin's truth",
     "fused": "All sources on one grid",
 }
+
+#: Heading of the season section (a campaign over several days), after the headline.
+SEASON_HEADING = "Season"
 
 _MIME = {"png": "image/png", "svg": "image/svg+xml"}
 
@@ -243,6 +248,45 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+def _html_table(name: str, table: Mapping[str, Any]) -> dict[str, Any]:
+    """A table for the template: its file stem, title, columns and formatted rows."""
+    return {
+        "name": name,
+        "title": table["title"],
+        "columns": table["columns"],
+        "rows": [[_fmt(v) for v in row] for row in table["rows"]],
+    }
+
+
+def _figure_entries(
+    figures: Sequence[Mapping[str, str]],
+    heading: str,
+    folder: Path,
+    figure_list: list[dict[str, Any]],
+) -> list[dict[str, Any]]:
+    """The figures of one report section that exist in ``folder``, numbered on.
+
+    Each is appended to ``figure_list`` (the report's list of figures) and returned with its
+    image inline (``uri``).
+    """
+    out = []
+    for f in figures:
+        file = folder / f["file"]
+        if not file.exists():
+            continue
+        number = len(figure_list) + 1
+        entry = {
+            "number": number,
+            "id": f"figure-{number}",
+            "file": f"figures/{f['file']}",
+            "caption": f["caption"],
+            "heading": heading,
+        }
+        figure_list.append(entry)
+        out.append({**entry, "uri": _data_uri(file)})
+    return out
+
+
 def assemble(job: Job) -> tuple[list[str], dict[str, Any]]:
     """Write ``summary.json``, the CSV tables and ``report.html`` from the parts."""
     plan, layout = job.plan, job.layout
@@ -261,6 +305,8 @@ def assemble(job: Job) -> tuple[list[str], dict[str, Any]]:
             outputs.append(str(path))
     comparisons = [r for p in parts for r in p["comparisons"]]
     truth = [r for p in parts for r in p["truth"]]
+    season = job.params.get("season")
+    season_files = season_tables(season) if season else {}
     summary: dict[str, Any] = {
         "campaign": c.name,
         "title": c.title,
@@ -286,7 +332,8 @@ def assemble(job: Job) -> tuple[list[str], dict[str, Any]]:
             str(p.relative_to(layout.root)) for p in layout.netcdf.rglob("*.nc") if p.is_file()
         ),
         "tables": sorted(str(p.relative_to(layout.root)) for p in table_files.values()),
-        "figures": [f["file"] for p in parts for f in p["figures"]],
+        "figures": [f["file"] for f in (season or {}).get("figures", [])]
+        + [f["file"] for p in parts for f in p["figures"]],
     }
     summary = clean_json(summary)
     path = write_text(
@@ -294,56 +341,48 @@ def assemble(job: Job) -> tuple[list[str], dict[str, Any]]:
     )
     outputs.insert(0, str(path))
     if out.report:
+        figure_list: list[dict[str, Any]] = []
+        season_section = None
+        if season:
+            # after the headline: its figure is the report's first
+            figures = _figure_entries(
+                season["figures"], SEASON_HEADING, layout.figures, figure_list
+            )
+            season_section = {
+                "heading": SEASON_HEADING,
+                "days": season["days"],
+                "days_with_flights": season["days_with_flights"],
+                "flights": season["flights"],
+                "daily": _html_table("season-daily", season_files["season-daily"]),
+                "heights": "season-heights",
+                "figures": figures,
+            }
         sections = []
-        figure_list = []
         for section, heading in SECTIONS.items():
             mine = [p for p in parts if p["section"] == section]
             if not mine:
                 continue
-            figures = []
-            for p in mine:
-                for f in p["figures"]:
-                    file = layout.figures / f["file"]
-                    if file.exists():
-                        number = len(figure_list) + 1
-                        entry = {
-                            "number": number,
-                            "id": f"figure-{number}",
-                            "file": f"figures/{f['file']}",
-                            "caption": f["caption"],
-                            "heading": heading,
-                        }
-                        figure_list.append(entry)
-                        figures.append({**entry, "uri": _data_uri(file)})
+            figures = _figure_entries(
+                [f for p in mine for f in p["figures"]], heading, layout.figures, figure_list
+            )
             sec_tables = [
-                {
-                    "name": stem,
-                    "title": t["title"],
-                    "columns": t["columns"],
-                    "rows": [[_fmt(v) for v in row] for row in t["rows"]],
-                }
-                for stem, t in tables.items()
-                if t["section"] == section
+                _html_table(stem, t) for stem, t in tables.items() if t["section"] == section
             ]
             notes = [n for p in mine for n in p["notes"]]
             sections.append(
                 {"heading": heading, "tables": sec_tables, "figures": figures, "notes": notes}
             )
-        pre = []
-        for name, t in job.params.get("tables", {}).items():
-            pre.append(
-                {
-                    "name": name,
-                    "title": t["title"],
-                    "columns": t["columns"],
-                    "rows": [[_fmt(v) for v in row] for row in t["rows"]],
-                }
-            )
+        pre = [
+            _html_table(name, t)
+            for name, t in job.params.get("tables", {}).items()
+            if name not in season_files
+        ]
         html = render_html(
             {
                 "campaign": c,
                 "summary": summary,
                 "headline_tables": headline_tables(summary["headline"]),
+                "season": season_section,
                 "sections": sections,
                 "figure_list": figure_list,
                 "models_tables": pre,

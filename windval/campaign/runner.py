@@ -36,7 +36,7 @@ from windval.campaign.plan import Plan, make_plan
 from windval.campaign.products import Manifest, Record, config_hash, resolve
 from windval.campaign.report import assemble
 from windval.campaign.schema import Campaign, expand_days, load_campaign, with_days
-from windval.campaign.season import season_job
+from windval.campaign.season import season_job, season_tables
 from windval.campaign.tasks import (
     Job,
     Layout,
@@ -272,20 +272,6 @@ def _season(
     return ex.run([job], manifest, force=force, progress=progress)["season"]
 
 
-def _season_tables(season: dict[str, Any]) -> dict[str, Any]:
-    """The season's two tables for ``tables/`` (``season-daily``, ``season-heights``)."""
-    return {
-        "season-daily": {
-            "title": "The UAS estimates per day and model, pooled over the day's flights",
-            **season["daily"],
-        },
-        "season-heights": {
-            "title": "Every comparison pooled over the season, per height",
-            **season["heights"],
-        },
-    }
-
-
 def run(
     campaign: Campaign | str | os.PathLike[str],
     out: str | os.PathLike[str] | None = None,
@@ -441,7 +427,7 @@ def run(
         if len(c.days) > 1:
             season = _season(ex, plan, layout, parts, manifest, force, progress)
             params["season"] = season.info
-            tables.update(_season_tables(season.info))
+            tables.update(season_tables(season.info))
             extra_inputs = [str(resolve(o, root)) for o in season.outputs]
         else:
             extra_inputs = []

@@ -13,7 +13,9 @@ statistics of the comparisons):
   day and model, against the references and the truth;
 
 and returns the ``season`` object of ``summary.json`` (days, the two tables' rows, the
-figure).  A campaign of one day has no season: its products are those of one day.
+figure with its caption).  ``report.html`` shows them in its "Season" section, after the
+headline (:func:`windval.campaign.report.assemble`).  A campaign of one day has no season:
+its products are those of one day.
 """
 
 from __future__ import annotations
@@ -33,7 +35,15 @@ from windval.campaign.tasks import Job
 from windval.io.atomic import write_bytes
 from windval.validation.agreement import pooled
 
-__all__ = ["season_job", "daily_rows", "height_rows", "DAILY_COLUMNS", "HEIGHT_COLUMNS"]
+__all__ = [
+    "season_job",
+    "season_tables",
+    "daily_rows",
+    "height_rows",
+    "DAILY_COLUMNS",
+    "HEIGHT_COLUMNS",
+    "FIGURE_CAPTION",
+]
 
 #: Columns of ``season-daily.csv``.
 DAILY_COLUMNS = (
@@ -47,6 +57,12 @@ DAILY_COLUMNS = (
     "speed_rmse_m_s",
     "direction_mbe_deg",
     "direction_rmse_deg",
+)
+
+#: Caption of ``figures/season_speed_error.<fmt>`` (``summary.json`` and ``report.html``).
+FIGURE_CAPTION = (
+    "The speed error of the UAS estimates per day and model (MBE, the RMSE as error bar), "
+    "against the ground references and, on the twin, against the truth"
 )
 
 #: Columns of ``season-heights.csv``.
@@ -216,7 +232,7 @@ def season_job(job: Job) -> tuple[list[str], dict[str, Any]]:
         path = layout.figures / f"season_speed_error.{c.outputs.figure_format}"
         write_bytes(path, figure_bytes(fig, c.outputs.figure_format, c.outputs.dpi))
         outputs.append(str(path))
-        figures.append(path.name)
+        figures.append({"file": path.name, "caption": FIGURE_CAPTION})
     season = {
         "days": [d.isoformat() for d in c.days],
         "days_with_flights": [d.isoformat() for d in plan.days()],
@@ -226,3 +242,28 @@ def season_job(job: Job) -> tuple[list[str], dict[str, Any]]:
         "figures": figures,
     }
     return outputs, clean_json(season)
+
+
+def season_tables(season: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """The season's two tables for ``tables/``, by file stem.
+
+    Parameters
+    ----------
+    season : mapping
+        The ``season`` object of :func:`season_job`.
+
+    Returns
+    -------
+    dict
+        ``season-daily`` and ``season-heights``: ``title``, ``columns``, ``rows``.
+    """
+    return {
+        "season-daily": {
+            "title": "The UAS estimates per day and model, pooled over the day's flights",
+            **season["daily"],
+        },
+        "season-heights": {
+            "title": "Every comparison pooled over the season, per height",
+            **season["heights"],
+        },
+    }
