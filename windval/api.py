@@ -32,7 +32,7 @@ import xarray as xr
 import windval.accessor  # noqa: F401 (registers the ds.windval accessor)
 from windval.backend import open_lazy
 from windval.errors import ConfigError, DataError
-from windval.io.combine import concat_along_time
+from windval.io.combine import concat_along_time, file_labels
 from windval.io.common import OPTIONS_NOT_APPLIED
 from windval.io.registry import READERS, get_reader, sniff_format
 from windval.reading import is_uas_state, not_a_log, open_dataset
@@ -280,9 +280,9 @@ def check_one_instrument(parts: Sequence[xr.Dataset]) -> None:
     """
     if len(parts) < 2:
         return
-    names = [
-        Path(str(ds.encoding.get("source") or ds.attrs.get("raw_files", "?"))).name for ds in parts
-    ]
+    names = file_labels(
+        [str(ds.encoding.get("source") or ds.attrs.get("raw_files", "?")) for ds in parts]
+    )
     flights = [ds.attrs.get("featureType") == "trajectory" or is_uas_state(ds) for ds in parts]
     if any(flights):
         raise ConfigError(_several_flights(names, "UAS datasets (flight states or estimates)"))

@@ -35,7 +35,7 @@ from windval.campaign.products import Record, config_hash, relative, stamps, up_
 from windval.config.aircraft import load_aircraft, save_aircraft
 from windval.config.yamlfile import find_descriptor
 from windval.errors import ConfigError, DataError, WindvalError
-from windval.io.combine import concat_along_time
+from windval.io.combine import concat_along_time, file_labels
 from windval.io.netcdf import to_netcdf
 from windval.uas.calibration import calibrate
 from windval.uas.trim import flight_trim
@@ -369,7 +369,7 @@ def _instrument_records(job: Job) -> tuple[list[str], dict[str, Any]]:
                     contract.global_attrs(
                         title=f"SNR and noise during and outside flights: {name}",
                         source=str(ds.attrs.get("source", "unknown")),
-                        raw_files=[Path(p).name for p in inst.files],
+                        raw_files=file_labels(inst.files),
                         history="windval.validation.interference.noise_snr_jumps "
                         "(windval campaign)",
                     )

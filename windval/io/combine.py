@@ -1,9 +1,17 @@
-"""Several datasets of one instrument into one dataset along time, with their read reports."""
+"""Several datasets of one instrument into one dataset along time, with their read reports.
+
+Files are told apart by their paths, never by their names alone: an ASC SoDAR names its
+daily files ``MMDD.sdr``, so an archive of two years holds two ``0605.sdr`` (in ``2018/`` and
+``2019/``).  Both are kept (their records' own time stamps carry the year), and every listing
+of the files in the merged dataset (``raw_files``, the title, the drop reasons and notes per
+file) names each by :func:`file_labels`: ``2018/0605.sdr``, ``2019/0605.sdr``.
+"""
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
-from pathlib import Path
+from pathlib import Path, PurePath
 
 import numpy as np
 import xarray as xr
@@ -12,7 +20,7 @@ from windval.contract import append_history
 from windval.contract.qc import unify_qc
 from windval.errors import DataError
 
-__all__ = ["concat_along_time", "CONCAT_OPTIONS"]
+__all__ = ["concat_along_time", "file_labels", "CONCAT_OPTIONS"]
 
 #: How files are concatenated along ``time`` (also for ``xr.open_mfdataset(paths,
 #: engine="windval", combine="nested", concat_dim="time", **CONCAT_OPTIONS)``): variables
@@ -26,6 +34,60 @@ CONCAT_OPTIONS: dict[str, str] = {
 }
 
 _COUNT_ATTRS = ("windval_records_read", "windval_records_flagged", "windval_records_dropped")
+
+
+def file_labels(paths: Sequence[str | os.PathLike[str]]) -> list[str]:
+    """Names that tell the files apart: each file's name, with as many of its folders as
+    it takes to be unique among ``paths``.
+
+    Parameters
+    ----------
+    paths : sequence of path-like
+
+    Returns
+    -------
+    list of str
+        One label per path (POSIX separators); a path given twice keeps its whole text.
+
+    Examples
+    --------
+    >>> file_labels(["sodar/2018/0605.sdr", "sodar/2019/0605.sdr", "sodar/2019/0606.sdr"])
+    ['2018/0605.sdr', '2019/0605.sdr', '0606.sdr']
+    >>> file_labels(["a/0605.sdr", "a/0605.sdr"])
+    ['a/0605.sdr', 'a/0605.sdr']
+    """
+    parts = [PurePath(os.fspath(p)).parts for p in paths]
+
+    def tail(i: int, k: int) -> tuple[str, ...]:
+        return parts[i][-k:]
+
+    labels = []
+    for i, own in enumerate(parts):
+        for k in range(1, len(own) + 1):
+            if all(tail(j, k) != tail(i, k) for j in range(len(parts)) if j != i):
+                labels.append("/".join(tail(i, k)))
+                break
+        else:
+            labels.append(PurePath(os.fspath(paths[i])).as_posix())
+    return labels
+
+
+def _part_labels(parts: Sequence[xr.Dataset]) -> list[str]:
+    """Each dataset's files as :func:`file_labels` names them, from the path it was read
+    from (``encoding["source"]``); a dataset already merged keeps its ``raw_files``."""
+    sources = []
+    for ds in parts:
+        raw = str(ds.attrs.get("raw_files", ""))
+        source = ds.encoding.get("source")
+        sources.append(
+            os.fspath(source) if source and raw in ("", PurePath(os.fspath(source)).name) else None
+        )
+    known = [s for s in sources if s is not None]
+    labels = iter(file_labels(known))
+    return [
+        next(labels) if s is not None else str(ds.attrs.get("raw_files", "?"))
+        for ds, s in zip(parts, sources, strict=True)
+    ]
 
 
 def concat_along_time(parts: Sequence[xr.Dataset]) -> xr.Dataset:
@@ -43,15 +105,20 @@ def concat_along_time(parts: Sequence[xr.Dataset]) -> xr.Dataset:
         and the drop reasons list each file. Repeated time stamps across files are dropped
         (first kept) and counted. The QC variables are put on the union of the files' tests
         (:func:`windval.contract.qc.unify_qc`). Notes that differ between files are listed
-        per file. Variables without ``time`` and the station coordinates are the first
-        file's. Dask-backed parts stay lazy: only the time coordinates are read.
+        per file. Files are named by :func:`file_labels` of the paths they were read from
+        (``raw_files``, title, drop reasons, notes): two of one name in different folders
+        are both kept and told apart. Variables without ``time`` and the station
+        coordinates are the first file's. Dask-backed parts stay lazy: only the time
+        coordinates are read.
     """
     parts = list(parts)
     if len(parts) == 1:
         return parts[0]
     if any("time" not in ds.dims for ds in parts):
         raise DataError("these files have no time dimension and cannot be concatenated")
-    parts.sort(key=lambda ds: ds["time"].values[0])
+    by_time = sorted(range(len(parts)), key=lambda i: parts[i]["time"].values[0])
+    labels = _part_labels(parts)
+    parts, labels = [parts[i] for i in by_time], [labels[i] for i in by_time]
     parts = unify_qc(parts)
     t = np.concatenate([ds["time"].values for ds in parts])
     order = np.argsort(t, kind="stable")
@@ -72,19 +139,20 @@ def concat_along_time(parts: Sequence[xr.Dataset]) -> xr.Dataset:
     for key in _COUNT_ATTRS:
         merged.attrs[key] = int(sum(int(ds.attrs.get(key, 0)) for ds in parts))
     reasons = [
-        f"{Path(str(ds.attrs.get('raw_files', '?'))).name}: {ds.attrs['windval_drop_reasons']}"
-        for ds in parts
+        f"{label}: {ds.attrs['windval_drop_reasons']}"
+        for ds, label in zip(parts, labels, strict=True)
         if ds.attrs.get("windval_drop_reasons", "none") != "none"
     ]
     merged.attrs["windval_drop_reasons"] = "; ".join(reasons) or "none"
-    merged.attrs["raw_files"] = "; ".join(str(ds.attrs.get("raw_files", "")) for ds in parts)
+    merged.attrs["raw_files"] = "; ".join(labels)
     if "windval_read_report_of" in merged.attrs:  # the report now covers every file
         merged.attrs["windval_read_report_of"] = merged.attrs["raw_files"]
-    _merge_notes(merged, parts)
-    first, last = (Path(str(ds.attrs.get("raw_files", ""))).name for ds in (parts[0], parts[-1]))
+    _merge_notes(merged, parts, labels)
+    first = Path(str(parts[0].attrs.get("raw_files", ""))).name
     title = str(merged.attrs.get("title", ""))
     if first and title.endswith(f" from {first}"):
-        merged.attrs["title"] = f"{title} to {last} ({len(parts)} files)"
+        title = title.removesuffix(first) + labels[0]
+        merged.attrs["title"] = f"{title} to {labels[-1]} ({len(parts)} files)"
     if not in_order:
         merged = merged.isel(time=order)
         t = merged["time"].values
@@ -102,8 +170,8 @@ def concat_along_time(parts: Sequence[xr.Dataset]) -> xr.Dataset:
     return merged
 
 
-def _merge_notes(merged: xr.Dataset, parts: Sequence[xr.Dataset]) -> None:
-    """Notes every file has once; the others with the name of their file (in place)."""
+def _merge_notes(merged: xr.Dataset, parts: Sequence[xr.Dataset], labels: Sequence[str]) -> None:
+    """Notes every file has once; the others with the label of their file (in place)."""
     per_file = [
         [n.strip() for n in str(ds.attrs.get("windval_notes", "")).split(" | ") if n.strip()]
         for ds in parts
@@ -112,7 +180,6 @@ def _merge_notes(merged: xr.Dataset, parts: Sequence[xr.Dataset]) -> None:
         return
     common = [n for n in per_file[0] if all(n in notes for notes in per_file)]
     notes = list(common)
-    for ds, own in zip(parts, per_file, strict=True):
-        name = Path(str(ds.attrs.get("raw_files", "?"))).name
-        notes.extend(f"{name}: {n}" for n in own if n not in common)
+    for label, own in zip(labels, per_file, strict=True):
+        notes.extend(f"{label}: {n}" for n in own if n not in common)
     merged.attrs["windval_notes"] = " | ".join(notes)

@@ -22,10 +22,12 @@ from tests.conftest import SAMPLES
 from windval import contract
 from windval.config.instruments import InstrumentDescriptor, load_descriptor
 from windval.errors import ConfigError, DataError, WindvalError
+from windval.io.combine import CONCAT_OPTIONS
 from windval.io.ground.asc_minisodar import read_asc_minisodar, sniff_asc_minisodar
 from windval.io.ground.asc_sdr import read_asc_sdr, sniff_asc_sdr
 from windval.io.netcdf import to_netcdf
 from windval.io.registry import sniff_format
+from windval.io.writers.asc_sdr import write_asc_sdr
 
 ASC = SAMPLES / "asc_sodar"
 MCRAE = ASC / "valcex_mcrae_20120101_first24records.sdr"
@@ -636,6 +638,103 @@ def test_many_records_keep_their_stamps_and_values(tmp_path):
     first = read_asc_sdr(MCRAE)
     for name in ("wind_speed", "wind_from_direction"):
         np.testing.assert_array_equal(ds[name].values[24:48], first[name].values)
+
+
+# --------------------------------------------------------------------------------------
+# Daily files MMDD.sdr of several years: the date is the records', two names are two files
+# --------------------------------------------------------------------------------------
+
+
+def _year_file(folder: Path, year: int, east: float, *, name: str = "0605.sdr") -> Path:
+    """Four 30-s records of 5 June ``year`` (UTC-04) at three gates, east = ``east``."""
+    n, heights = 4, np.array([30.0, 35.0, 40.0])
+    times = [
+        np.datetime64(f"{year}-06-05T13:00:30") + np.timedelta64(30 * i, "s") for i in range(n)
+    ]
+    speed = float(np.hypot(east, 0.5))
+    rows = {
+        "VCU": np.full((n, 3), east),
+        "VCV": np.full((n, 3), 0.5),
+        "VCL": np.full((n, 3), round(speed, 1)),
+        "DCL": np.full((n, 3), 250.0),
+    }
+    folder.mkdir(parents=True, exist_ok=True)
+    header = {"AVE": [30], "NOI": [1000], "STP": [5]}
+    return write_asc_sdr(folder / name, times, -4, header, heights, rows)
+
+
+@pytest.fixture
+def two_years(tmp_path) -> list[Path]:
+    """``sodar/2018/0605.sdr`` and ``sodar/2019/0605.sdr`` (east 1 and 2 m/s), written by
+    windval's ASC writer; the 2019 file ends with a damaged line (a drop reason of its own)."""
+    paths = [_year_file(tmp_path / "sodar" / str(y), y, e) for y, e in ((2018, 1.0), (2019, 2.0))]
+    with paths[1].open("a", encoding="ascii") as f:
+        f.write("damaged line\n")
+    return paths
+
+
+def _year_stamps(year: int) -> np.ndarray:
+    # 13:00:30 local at UTC-04 is 17:00:30 UTC; every 30 s
+    return np.datetime64(f"{year}-06-05T17:00:30", "ns") + np.arange(4) * np.timedelta64(30, "s")
+
+
+def test_the_date_of_a_sdr_file_is_its_records_not_its_name(tmp_path):
+    # a file named as another day of another year, in a folder of a third: 2018's records
+    path = _year_file(tmp_path / "2020", 2018, 1.0, name="1231.sdr")
+    ds = read_asc_sdr(path)
+    np.testing.assert_array_equal(ds["time"].values, _year_stamps(2018))
+
+
+def test_files_of_one_name_in_two_year_folders_are_both_read(two_years):
+    a, b = (read_asc_sdr(p) for p in two_years)
+    np.testing.assert_array_equal(a["time"].values, _year_stamps(2018))
+    np.testing.assert_array_equal(b["time"].values, _year_stamps(2019))
+    expected = np.concatenate([_year_stamps(2018), _year_stamps(2019)])
+    east = np.repeat([1.0, 2.0], 4)  # what the writer wrote
+    folder = two_years[0].parents[1]
+    eager = windval.open_datasets(list(reversed(two_years)))  # any order: sorted by time
+    lazy = windval.open_mfdataset(str(folder / "*" / "0605.sdr"))
+    for ds in (eager, lazy):
+        np.testing.assert_array_equal(ds["time"].values, expected)
+        np.testing.assert_array_equal(ds["eastward_wind"].values[:, 0], east)
+        # every listing of the files tells them apart by their folder
+        assert ds.attrs["raw_files"] == "2018/0605.sdr; 2019/0605.sdr"
+        assert ds.attrs["title"].endswith(" from 2018/0605.sdr to 2019/0605.sdr (2 files)")
+        assert ds.attrs["windval_drop_reasons"].startswith("2019/0605.sdr: unrecognised line")
+        assert ds.attrs["windval_records_dropped"] == 1
+        assert ds.attrs["windval_records_read"] == 8
+    computed = lazy.compute()
+    xr.testing.assert_identical(computed.drop_attrs(deep=False), eager.drop_attrs(deep=False))
+    assert lazy.attrs["windval_read_report_of"] == "2018/0605.sdr; 2019/0605.sdr"
+    # xarray's own open_mfdataset on the windval engine keeps both files too
+    xds = xr.open_mfdataset(
+        two_years, engine="windval", combine="nested", concat_dim="time", **CONCAT_OPTIONS
+    )
+    np.testing.assert_array_equal(xds["time"].values, expected)
+    np.testing.assert_array_equal(xds["eastward_wind"].values[:, 0], east)
+
+
+@needs_samples
+def test_real_files_of_one_name_in_two_year_folders(tmp_path):
+    # the McRae day as 2012/0101.sdr and, its stamps moved to 2013 (nothing else changed),
+    # as 2013/0101.sdr: both years read, each record's values those of its day
+    lines = mcrae_lines()
+    (tmp_path / "2012").mkdir()
+    (tmp_path / "2013").mkdir()
+    shutil.copyfile(MCRAE, tmp_path / "2012" / "0101.sdr")
+    moved = ["SDR 13" + line[6:] if line.startswith("SDR 12") else line for line in lines]
+    (tmp_path / "2013" / "0101.sdr").write_text("".join(moved), encoding="latin-1")
+    ds = windval.open_mfdataset(str(tmp_path / "*" / "0101.sdr"))
+    first = read_asc_sdr(MCRAE)
+    assert ds.sizes["time"] == 48
+    year = np.timedelta64(366, "D")  # 2012-01-01 to 2013-01-01: 2012 has a 29 February
+    np.testing.assert_array_equal(ds["time"].values[:24], first["time"].values)
+    np.testing.assert_array_equal(ds["time"].values[24:], first["time"].values + year)
+    assert str(ds["time"].values[24])[:19] == "2013-01-01T08:00:00"  # 00:00 at UTC-08
+    for name in ("wind_speed", "wind_from_direction"):
+        np.testing.assert_array_equal(ds[name].values[:24], first[name].values)
+        np.testing.assert_array_equal(ds[name].values[24:], first[name].values)
+    assert ds.attrs["raw_files"] == "2012/0101.sdr; 2013/0101.sdr"
 
 
 # --------------------------------------------------------------------------------------
