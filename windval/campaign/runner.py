@@ -36,7 +36,7 @@ from windval.campaign.plan import Plan, make_plan
 from windval.campaign.products import Manifest, Record, config_hash, resolve
 from windval.campaign.report import assemble
 from windval.campaign.schema import Campaign, expand_days, load_campaign, with_days
-from windval.campaign.season import season_job, season_tables
+from windval.campaign.season import SEASON_LAYOUT, season_job, season_tables
 from windval.campaign.tasks import (
     Job,
     Layout,
@@ -265,7 +265,7 @@ def _season(
         plan=plan,
         layout=layout,
         inputs=tuple(parts),
-        config=config_hash("season", plan.campaign.outputs.model_dump(mode="json")),
+        config=config_hash("season", plan.campaign.outputs.model_dump(mode="json"), SEASON_LAYOUT),
         params={"parts": parts},
         label="season tables and figure",
     )

@@ -43,7 +43,12 @@ __all__ = [
     "DAILY_COLUMNS",
     "HEIGHT_COLUMNS",
     "FIGURE_CAPTION",
+    "SEASON_LAYOUT",
 ]
+
+#: The layout of the ``season`` object (2: figures with their captions); part of the season
+#: job's configuration, so a run folder made before a change makes its season again.
+SEASON_LAYOUT = 2
 
 #: Columns of ``season-daily.csv``.
 DAILY_COLUMNS = (
