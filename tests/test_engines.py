@@ -5,6 +5,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 import xarray as xr
 
@@ -88,3 +89,21 @@ def test_engine_refuses_another_format(samples):
         xr.open_dataset(sdr, engine="asc_sdr", format="tlog")
     with pytest.raises(WindvalError, match="no valid Gill WindSonic messages"):
         xr.open_dataset(sdr, engine="gill_windsonic")
+
+
+def test_open_mfdataset_of_the_engine_closes(tmp_path):
+    # xarray's own open_mfdataset calls every dataset's closer on close() and on leaving a
+    # with block (it was a TypeError: no closer was set)
+    from windval.io.writers.gill_windsonic import write_gill_windsonic
+
+    paths = []
+    for k in range(2):
+        t = np.datetime64("2018-06-05T18:00:00") + np.arange(5) * np.timedelta64(1, "s")
+        t = t + np.timedelta64(k * 10, "s")
+        status = np.full(5, "00")
+        path = tmp_path / f"sonic{k}.txt"
+        paths.append(write_gill_windsonic(path, t, np.full(5, 90.0), np.full(5, 2.0), status))
+    with xr.open_mfdataset(paths, engine="windval", combine="nested", concat_dim="time") as ds:
+        assert ds.sizes["time"] == 10
+    ds = xr.open_mfdataset(paths, engine="windval", combine="nested", concat_dim="time")
+    ds.close()

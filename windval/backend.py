@@ -126,6 +126,9 @@ class WindvalBackendEntrypoint(BackendEntrypoint):
         ds = _lazy(source, _parsed(source))
         if drop_variables:
             ds = ds.drop_vars(drop_variables, errors="ignore")
+        # the reader has read and closed the file; xarray's open_mfdataset calls every
+        # dataset's closer on close(), and a missing one was a TypeError there
+        ds.set_close(_nothing_to_close)
         return ds
 
     def guess_can_open(self, filename_or_obj: Any) -> bool:
@@ -139,6 +142,10 @@ class WindvalBackendEntrypoint(BackendEntrypoint):
             return sniff_format(filename_or_obj) != "netcdf"
         except WindvalError:
             return False
+
+
+def _nothing_to_close() -> None:
+    """The closer of a dataset whose file the reader has already closed."""
 
 
 # --------------------------------------------------------------------------- one engine per format

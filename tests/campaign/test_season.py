@@ -217,16 +217,21 @@ def test_two_day_twin_sonic_files_first_day_as_the_one_day_twin(tmp_path):
     assert two.raw[0].read_bytes() != two.raw[1].read_bytes()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="campaign/twin.py names the ASC day MMDD.sdr: a twin over more than a year "
-    "writes 5 June 2018 and 5 June 2019 to one lr-sodar/0605.sdr (refuse it, or a year folder)",
-)
 def test_no_two_days_of_a_twin_write_one_file(tmp_path):
-    # as --days 366 (2018-06-05 .. 2019-06-05) does, in two days
+    # as --days 366 (2018-06-05 .. 2019-06-05) does, in two days: an ASC day is MMDD.sdr as
+    # the instrument names it, YYYYMMDD.sdr when the days span more than one year
     c = load_campaign(_write(tmp_path, lambda d: d.update(dates=["2018-06-05", "2019-06-05"])))
     paths = [task.path for scenario, _ in day_scenarios(c, 0) for task in scenario.instruments]
     assert len(paths) == len(set(paths))
+    assert {p for p in paths if p.endswith(".sdr")} == {
+        "lr-sodar/20180605.sdr",
+        "lr-sodar/20190605.sdr",
+    }
+    one_year = load_campaign(_write(tmp_path, lambda d: d.update(dates=["2018-06-05"])))
+    ((scenario, _),) = day_scenarios(one_year, 0)
+    assert [t.path for t in scenario.instruments if t.path.endswith(".sdr")] == [
+        "lr-sodar/0605.sdr"
+    ]
 
 
 # --------------------------------------------------------------------------- the season

@@ -103,11 +103,16 @@ INSTRUMENT_DEFAULTS: dict[str, dict[str, float]] = {
 }
 
 
-def _file_name(kind: str, name: str, day: object) -> str:
+def _file_name(kind: str, name: str, day: object, years: int = 1) -> str:
+    """The instrument's daily file name; an ASC day is ``MMDD.sdr`` as the instrument names
+    it, ``YYYYMMDD.sdr`` when the campaign's days span more than one year (two years'
+    0605.sdr would be one file; the reader dates the records by their own stamps)."""
     if kind == "sonic":
         return f"{name}_{day:%Y%m%d}.txt"  # type: ignore[str-format]
     if kind == "remtech":
         return f"{day:%Y%m%d}.dat"  # type: ignore[str-format]
+    if years > 1:
+        return f"{day:%Y%m%d}.sdr"  # type: ignore[str-format]
     return f"{day:%m%d}.sdr"  # type: ignore[str-format]
 
 
@@ -117,7 +122,8 @@ def _output_path(
     assert entry.files is not None
     pattern = PurePosixPath(entry.files)
     folder = PurePosixPath(*[p for p in pattern.parent.parts if not any(c in p for c in "*?[")])
-    path = str(folder / _file_name(kind, name, day))
+    years = len({d.year for d in campaign.days})
+    path = str(folder / _file_name(kind, name, day, years))
     if not fnmatch.fnmatch(path, entry.files):
         raise ConfigError(
             f"instruments.{name}.files: the twin writes {path!r}, which {entry.files!r} does "
