@@ -98,7 +98,10 @@ def test_unknown_input_barely_moves_the_mean_wind(solo: Aircraft) -> None:
     a = _steady(solo, speed=2.0, wind_from=200.0, heading=10.0, n=1200)
     del a["d_roll"], a["d_pitch"]
     est = _run(solo, a)
-    assert est.flag("input_unknown").all()
+    # a log without any command: no bit on every sample (nothing would be left unflagged),
+    # a note that the attitude stood in for the command
+    assert not est.flag("input_unknown").any()
+    assert "measured attitude stands in" in est.info["input_note"]
     speed = np.mean(est.wind_speed[600:])
     assert speed == pytest.approx(2.0, rel=0.02)
     assert np.mean(est.wind_from_direction[600:]) == pytest.approx(200.0, abs=1.0)
@@ -119,7 +122,7 @@ def test_a_log_without_commands_takes_the_attitude_for_them(solo: Aircraft) -> N
     with_cmd = _run(tight, a)
     del a["d_roll"], a["d_pitch"]
     without = _run(tight, a)
-    assert without.flag("input_unknown").all()
+    assert without.info["input_note"] and not without.flag("input_unknown").any()
     np.testing.assert_allclose(without.northward_wind, with_cmd.northward_wind, atol=1e-9)
     np.testing.assert_allclose(without.wind_speed[600:], 3.0, atol=1e-6)
 

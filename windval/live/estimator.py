@@ -34,7 +34,13 @@ from windval.contract import wind_speed_direction
 from windval.errors import DataError
 from windval.live.filter import StepFilter
 from windval.uas.drag import wind_from_states
-from windval.uas.drbwindpro import STRUCTURE_LAG, YAW_RATE_LIMIT, initial_state, wind_process_noise
+from windval.uas.drbwindpro import (
+    STRUCTURE_LAG,
+    YAW_RATE_LIMIT,
+    initial_state,
+    unknown_input_flags,
+    wind_process_noise,
+)
 from windval.uas.kalman import (
     ObserverNoise,
     estimation_system,
@@ -425,7 +431,8 @@ class LiveEstimator:
             span = int(np.ceil(factor * max(t63[float(self.rates[idx[k]])]) / dt))
             trans[k : k + span] = True
         qc[trans] |= QC_FLAGS["model_switch_transient"]
-        qc[np.asarray(self._unknown[:n])] |= QC_FLAGS["input_unknown"]
+        unknown, input_note = unknown_input_flags(np.asarray(self._unknown[:n]))
+        qc[unknown] |= QC_FLAGS["input_unknown"]
         qc[velocity_gaps(have_v, dt)] |= QC_FLAGS["velocity_gap"]
         yaw_rate = np.abs(moving_average(r, max(1, int(round(1.0 / dt))) | 1))
         span = int(np.ceil(factor * t63_max / dt))
@@ -450,5 +457,9 @@ class LiveEstimator:
             wind_time_constant=t63,
             states=xs.copy(),
             state_names=self.augs[0].state_names,
-            info={"switches": len(switch), "systematic_notes": err["notes"]},
+            info={
+                "switches": len(switch),
+                "systematic_notes": err["notes"],
+                "input_note": input_note,
+            },
         )

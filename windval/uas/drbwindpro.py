@@ -66,7 +66,14 @@ from windval.uas.uncertainty import (
     wind_errors,
 )
 
-__all__ = ["drbwindpro", "initial_state", "wind_process_noise", "STRUCTURE_LAG", "YAW_RATE_LIMIT"]
+__all__ = [
+    "drbwindpro",
+    "initial_state",
+    "wind_process_noise",
+    "unknown_input_flags",
+    "STRUCTURE_LAG",
+    "YAW_RATE_LIMIT",
+]
 
 
 YAW_RATE_LIMIT = np.radians(5.0)
@@ -75,6 +82,34 @@ YAW_RATE_LIMIT = np.radians(5.0)
 #: constants (t63): long enough for the estimate's errors to decorrelate, short enough
 #: to see the turbulence at the filter's own time scale.
 STRUCTURE_LAG = 1.0
+
+
+def unknown_input_flags(unknown: np.ndarray) -> tuple[np.ndarray, str | None]:
+    """Where to set ``input_unknown``, and the note of a log without any command.
+
+    A log that carries no commanded lean angle at all (a ROS bag, a DJI export) gets no bit
+    (the measured attitude stands in for the command on every sample, and a bit on every
+    sample would leave no estimate unflagged: the precedent of a log without velocity) but a
+    note; a log whose commands are missing on some samples gets the bit there.
+
+    Parameters
+    ----------
+    unknown : ndarray of bool
+        Samples without a command.
+
+    Returns
+    -------
+    mask : ndarray of bool
+    note : str or None
+    """
+    unknown = np.asarray(unknown, bool)
+    if unknown.size and unknown.all():
+        return np.zeros_like(unknown), (
+            "no commanded lean angle in the log: the measured attitude stands in for the "
+            "command on every sample (QC bit input_unknown marks samples whose logged "
+            "command is missing)"
+        )
+    return unknown, None
 
 
 def wind_process_noise(
@@ -348,6 +383,7 @@ def drbwindpro(
         span = int(np.ceil(factor * max(t63[float(rates[idx[k]])]) / dt))
         trans[k : k + span] = True
     qc[trans] |= QC_FLAGS["model_switch_transient"]
+    unknown, input_note = unknown_input_flags(unknown)
     qc[unknown] |= QC_FLAGS["input_unknown"]
     qc[velocity_gaps(np.isfinite(vx) & np.isfinite(vy), dt)] |= QC_FLAGS["velocity_gap"]
     yaw_rate = np.abs(moving_average(arrays["r"], max(1, int(round(1.0 / dt))) | 1))
@@ -373,7 +409,12 @@ def drbwindpro(
         wind_time_constant=t63,
         states=xs,
         state_names=augs[0].state_names,
-        info={"switches": len(switch), "systematic_notes": err["notes"], **res.info},
+        info={
+            "switches": len(switch),
+            "systematic_notes": err["notes"],
+            "input_note": input_note,
+            **res.info,
+        },
     )
 
 

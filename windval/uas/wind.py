@@ -353,7 +353,7 @@ def estimate_wind(
                 f"{name}: translation not checked on {unchecked} of {result.qc.size} samples "
                 "(no GPS velocity for more than 1 s): QC bit translation_unchecked"
             )
-        for key in ("translation_note", "envelope_note"):
+        for key in ("translation_note", "envelope_note", "input_note"):
             if result.info.get(key):
                 notes.append(f"{name}: {result.info[key]}")
         suffix = "" if i == 0 else _SUFFIX[name]
