@@ -17,6 +17,7 @@ pooled over the flights and seeds:
 * ``RMSE`` and ``bias`` of the wind speed against the twin's truth (the campaign's own truth
   comparisons, ``summary.json`` rows ``truth``: 300-s blocks for hovers, 10-m bins for
   profiles; pooled as RMSE^2 and bias weighted by each flight's count);
+* the pooled direction RMSE and the worst flight (speed and direction RMSE, with its seed);
 * their 95 % confidence interval over seeds: the t-interval of the per-seed values (with
   fewer than two seeds: none) and a percentile bootstrap over seeds (2000 resamples);
 * the standard-error coverage: the fraction of the same blocks (hovers) or bins (profiles)
@@ -156,6 +157,23 @@ def _pooled(rows: list[dict]) -> tuple[float, float, int]:
     )
 
 
+def _direction_and_worst(rows: list[dict]) -> tuple[float, str, str]:
+    """Pooled direction RMSE (deg), and the worst flight's speed and direction RMSE."""
+    nd = np.array([r.get("n_direction") or 0 for r in rows], float)
+    dr = np.array([r.get("direction_rmse") or np.nan for r in rows], float)
+    ok = (nd > 0) & np.isfinite(dr)
+    pooled = float(np.sqrt(np.sum(nd[ok] * dr[ok] ** 2) / nd[ok].sum())) if ok.any() else np.nan
+    if not rows:
+        return pooled, "-", "-"
+    ws = max(rows, key=lambda r: r["speed_rmse"])
+    wd = max(rows, key=lambda r: r.get("direction_rmse") or -1.0)
+    return (
+        pooled,
+        f"{ws['speed_rmse']:.2f} ({ws['flight']}, seed {ws['seed']})",
+        f"{(wd.get('direction_rmse') or np.nan):.1f} ({wd['flight']}, seed {wd['seed']})",
+    )
+
+
 def _intervals(per_seed: list[list[dict]]) -> dict[str, tuple[float, float]]:
     """t-interval of the per-seed values and a bootstrap over seeds, for RMSE and bias."""
     vals = [_pooled(rows) for rows in per_seed if rows]
@@ -204,19 +222,23 @@ def main() -> None:
         summary = json.loads((folder / "summary.json").read_text())
         for r in summary["truth"]:
             key = (r["kind"], float(r.get("ascent_rate") or 0.0), r["model"])
-            groups[key][seed].append(r)
+            groups[key][seed].append({**r, "seed": seed})
         for kind, rate, model, ze, zn, ti in _coverage(folder, seed, window):
             cover[(kind, rate, model)].append((ze, zn, ti))
     print(f"\nseeds {', '.join(map(str, seeds))}: wind speed against the twin's truth, pooled")
     head = (
         "| kind | rate (m/s) | model | n | RMSE | 95 % CI (t) | bootstrap | bias | 95 % CI (t) "
-        "| bootstrap | within 1 SE | within 2 SE | calm 1 / 2 SE | gusty 1 / 2 SE |"
+        "| bootstrap | within 1 SE | within 2 SE | calm 1 / 2 SE | gusty 1 / 2 SE "
+        "| direction RMSE (deg) | worst flight, speed RMSE | worst flight, direction RMSE |"
     )
     print(head)
     print("|---" * (head.count("|") - 1) + "|")
     for key in sorted(groups, key=lambda k: (k[0], k[1], k[2])):
         per_seed = [groups[key].get(s, []) for s in seeds]
         rmse, bias, n = _pooled([r for rows in per_seed for r in rows])
+        direction, worst_speed, worst_dir = _direction_and_worst(
+            [r for rows in per_seed for r in rows]
+        )
         ci = _intervals(per_seed)
         zt = np.array(cover.get(key, []), float).reshape(-1, 3)
         z = np.abs(zt[:, :2]).ravel()
@@ -237,7 +259,7 @@ def main() -> None:
         print(
             f"| {key[0]} | {key[1]:g} | {key[2]} | {n} | {rmse:.2f} | {iv(ci['rmse_t'])} | "
             f"{iv(ci['rmse_boot'])} | {bias:+.2f} | {iv(ci['bias_t'])} | {iv(ci['bias_boot'])} "
-            f"| {c1} | {c2} | {calm} | {gusty} |"
+            f"| {c1} | {c2} | {calm} | {gusty} | {direction:.1f} | {worst_speed} | {worst_dir} |"
         )
     print(f"\n(coverage over {sum(len(v) for v in cover.values())} blocks/bins, east and north)")
 
