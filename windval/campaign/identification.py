@@ -282,13 +282,19 @@ def _merge(job: Job) -> tuple[list[str], dict[str, Any]]:
     # fit, or whose velocity validation is poor, takes the other rates' fit (and says so)
     flags = check_rates(merged) if len(rates) >= 3 else []
     merged, fallbacks = replace_flagged(merged, flags)
-    pooled: list[str] = []
-    if job.params.get("pool_rates") and len(rates) >= 3:
-        merged, pooled = pool_rates(merged)
     drag_logs = job.params.get("drag_logs", [])
     drag, drag_notes = _drag(drag_logs)
+    extra = None
     if drag is not None and drag.significant:
         merged = merged.model_copy(update={"drag": drag.curve()})
+        hover = next((e for e in merged.rates if abs(e.ascent_rate.si()) < 1e-9), None)
+        if hover is not None and hover.drag_reference_airspeed is not None:
+            # the drag flight's steady translations measure the hover's drag derivatives
+            # too: one more point of the fit over the rates
+            extra = drag.hover_derivatives(hover.drag_reference_airspeed.si())
+    pooled: list[str] = []
+    if job.params.get("pool_rates") and len(rates) >= 3:
+        merged, pooled = pool_rates(merged, extra=extra)
     path = save_aircraft(merged, layout.aircraft / "identified.yaml")
     outputs = [str(path)]
     figures = []

@@ -84,6 +84,17 @@ def test_the_fit_recovers_a_known_drag_law():
     assert fit.max_airspeed > 3.0
 
 
+def test_the_hover_derivatives_of_a_fit_by_hand():
+    fit = fit_drag_curve([_state(0.15, 0.01)])
+    d = fit.hover_derivatives(0.8)
+    x = fit.per_axis["x"]
+    assert d["X_u"][0] == 0.0
+    assert d["X_u"][1] == pytest.approx(-(x["k1"] + 0.8 * fit.k2))
+    assert d["X_u"][2] == pytest.approx(np.hypot(x["k1_se"], 0.8 * fit.k2_se))
+    # the drag law's hover secant over 0.8 m/s: k1 + k2 * 0.8 = 0.158
+    assert -d["Y_v"][1] == pytest.approx(0.158, rel=0.03)
+
+
 def test_a_linear_drag_is_not_taken_for_a_curve():
     fit = fit_drag_curve([_state(0.17, 0.0)])
     assert not fit.significant

@@ -109,6 +109,15 @@ def test_pooled_rates_take_the_weighted_line_through_all_rates():
     assert notes[0].startswith("pooled X_u over the rates") and notes[0] in pooled.history
     # parameters not named stay as identified
     assert pooled.rate_entry(0.5).parameters["X_theta"] == ac.rate_entry(0.5).parameters["X_theta"]
+    # one more point measured otherwise (the drag flight's hover derivative) joins the fit
+    extra = {"X_u": (0.0, -0.149, 0.002, "the drag flight")}
+    anchored, notes = pool_rates(ac, ["X_u"], extra=extra)
+    x2, v2, s2 = np.append(rates, 0.0), np.append(values, -0.149), np.append(ses, 0.002)
+    coef2 = np.polyfit(x2, v2, 1, w=1 / s2)
+    for r in rates:
+        q = anchored.rate_entry(float(r)).parameters["X_u"]
+        assert q.value == pytest.approx(np.polyval(coef2, r), rel=1e-12)
+    assert "with the drag flight at 0 m/s" in notes[0]
 
 
 def test_required_terms_are_command_gravity_and_drag():

@@ -9,7 +9,7 @@ puts the descriptors of single-rate identification runs into one multi-rate desc
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -407,7 +407,10 @@ def replace_flagged(aircraft: Aircraft, flags: Sequence[RateFlag]) -> tuple[Airc
 
 
 def pool_rates(
-    aircraft: Aircraft, parameters: Sequence[str] = POOLED_PARAMETERS
+    aircraft: Aircraft,
+    parameters: Sequence[str] = POOLED_PARAMETERS,
+    *,
+    extra: Mapping[str, tuple[float, float, float, str]] | None = None,
 ) -> tuple[Aircraft, list[str]]:
     """Every rate's translational derivatives from the first-order fit over all the rates.
 
@@ -426,6 +429,10 @@ def pool_rates(
         other rates' fit).
     parameters : sequence of str
         Default :data:`POOLED_PARAMETERS`.
+    extra : mapping, optional
+        Parameter -> ``(rate, value, se, source)``: one more point of the fit measured
+        otherwise (the drag flight's hover drag derivative, :meth:`DragFit.hover_derivatives
+        <windval.uas.sysid.drag.DragFit.hover_derivatives>`).
 
     Returns
     -------
@@ -447,6 +454,9 @@ def pool_rates(
         x = np.array([r for r, _ in pts])
         v = np.array([q.value for _, q in pts])
         se = np.array([q.se for _, q in pts], float)
+        more = (extra or {}).get(name)
+        if more is not None:
+            x, v, se = np.append(x, more[0]), np.append(v, more[1]), np.append(se, more[2])
         changed = []
         for i, rate in enumerate(rates):
             q = entries[i].parameters.get(name)
@@ -466,7 +476,8 @@ def pool_rates(
             )
             entries[i] = entries[i].model_copy(update={"parameters": params})
             changed.append(f"{rate:g}: {q.value:.4g} -> {pred:.4g} ± {pred_se:.2g}")
-        notes.append(f"pooled {name} over the rates ({'; '.join(changed)})")
+        with_extra = f", with {more[3]} at {more[0]:g} m/s" if more is not None else ""
+        notes.append(f"pooled {name} over the rates{with_extra} ({'; '.join(changed)})")
     history = [*aircraft.history, *notes]
     return aircraft.model_copy(update={"rates": entries, "history": history}), notes
 

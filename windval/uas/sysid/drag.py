@@ -92,6 +92,33 @@ class DragFit:
     significant: bool
     notes: list[str] = field(default_factory=list)
 
+    def hover_derivatives(self, reference_airspeed: float) -> dict[str, tuple]:
+        """The hover's ``X_u`` and ``Y_v`` this fit implies, as one more point for
+        :func:`~windval.uas.sysid.ascent.pool_rates`.
+
+        A rate's identified derivative is the curve's slope over its manoeuvres' airspeeds,
+        ``-(k_1 + k_2 A_0)`` at hover (``A_0`` its ``drag_reference_airspeed``); the drag
+        flight measures ``k_1`` per axis from steady flight, where the sweeps' few minutes
+        leave it 5-10 % uncertain.
+
+        Parameters
+        ----------
+        reference_airspeed : float
+            The hover rate's ``drag_reference_airspeed`` (m/s).
+
+        Returns
+        -------
+        dict
+            ``{"X_u": (0.0, value, se, source), "Y_v": ...}`` (s-1).
+        """
+        out = {}
+        for name, axis in (("X_u", "x"), ("Y_v", "y")):
+            v = self.per_axis[axis]
+            value = -(v["k1"] + self.k2 * reference_airspeed)
+            se = float(np.hypot(v["k1_se"], reference_airspeed * self.k2_se))
+            out[name] = (0.0, float(value), se, "the drag flight's -(k1 + k2 A_0)")
+        return out
+
     def curve(self) -> DragCurve:
         """The descriptor's ``drag`` section of this fit."""
         return DragCurve(
