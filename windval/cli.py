@@ -892,6 +892,15 @@ def calibrate(
     help="Manoeuvres to use instead of the detected ones: CSV flight,axis,start,end "
     "(seconds from the log's start; docs/sysid.md).",
 )
+@click.option(
+    "--drag",
+    "drag_logs",
+    multiple=True,
+    type=click.Path(dir_okay=False),
+    metavar="LOG",
+    help="Drag flight (steady translations at 3-5 m/s in calm air) to fit the drag curve "
+    "from (repeatable; docs/sysid.md 'The drag curve').",
+)
 @_format_opt
 @_option_opt
 def sysid(
@@ -910,6 +919,7 @@ def sysid(
     coupled: bool,
     allow_undetermined_drag: bool,
     segments: str | None,
+    drag_logs: tuple[str, ...],
     fmt: str | None,
     option: tuple[str, ...],
 ) -> None:
@@ -924,10 +934,10 @@ def sysid(
     from windval.uas.sysid import SysidSettings, identify, merge_descriptors, write_report
     from windval.uas.sysid.ascent import check_rates
 
-    _output(output, (*logs, *validation, *([segments] if segments else [])))
+    _output(output, (*logs, *validation, *drag_logs, *([segments] if segments else [])))
     options = dict(_parse_option(o) for o in option)
-    flights, held = [], []
-    for paths, opened in ((logs, flights), (validation, held)):
+    flights, held, drags = [], [], []
+    for paths, opened in ((logs, flights), (validation, held), (drag_logs, drags)):
         for path in _tracked(paths, "reading"):
             ds = open_dataset(path, format=fmt, **options)
             _report(ds)
@@ -959,6 +969,15 @@ def sysid(
         )
         for f in flags:
             _summary(f"FLAGGED {f.reason} (not replaced; see docs/sysid.md)")
+    if drags:
+        from windval.uas.sysid.drag import with_drag_curve
+
+        descriptor, fit = with_drag_curve(descriptor, drags)
+        _summary(
+            f"drag curve: k2 = {fit.k2:.4g} ± {fit.k2_se:.2g} m-1, k1 = {fit.k1:.4g} ± "
+            f"{fit.k1_se:.2g} s-1, up to {fit.max_airspeed:.1f} m/s"
+            + ("" if fit.significant else "  (not significant: not written)")
+        )
     save_aircraft(descriptor, output)
     for axis, r in result.axes.items():
         _summary(f"{axis}: {len(r.segments)} manoeuvre(s), identified in {r.seconds:.1f} s")

@@ -123,6 +123,7 @@ def test_the_twins_drag_flight_gives_its_airframes_drag(drag_flight):
     assert fit.significant
     # the twin's parasitic drag c_D |V| V over its mass (RotorPy's model, SOLO's numbers)
     assert fit.k2 == pytest.approx(SOLO.drag[0] / SOLO.mass, rel=0.15)
+    assert abs(fit.k2 - SOLO.drag[0] / SOLO.mass) < 3 * fit.k2_se
     # and the low-speed drag its small-perturbation derivative (rotor drag at hover)
     assert fit.k1 == pytest.approx(-linearisation(SOLO, 0.0)["X_u"], rel=0.05)
     assert 4.0 < fit.max_airspeed < 9.0

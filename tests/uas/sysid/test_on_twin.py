@@ -92,3 +92,26 @@ def test_a_yaw_the_flights_do_not_determine_stops_before_anything_is_written(
     assert err.startswith("windval: error: yaw: the command term N_delta is not determined")
     assert err.rstrip().endswith("or leave yaw out with --axes plunge,roll,pitch")
     assert not out.exists()
+
+
+def test_sysid_fits_the_drag_curve_of_a_drag_flight(hover_logs, tmp_path, capsys):
+    # the twin's drag flight (steady translations at 3-6 m/s); the oracle is the airframe's
+    # parasitic drag c_D / m (RotorPy's model, which imports nothing of windval.uas)
+    from windval.config.aircraft import load_aircraft
+    from windval.simulate.twin.airframe import SOLO
+
+    (drag,) = identification_flights(out=tmp_path / "twin", ascent_rates=[], drag=True)
+    out = tmp_path / "with-drag.yaml"
+    first, second, _ = map(str, hover_logs)
+    args = ["sysid", first, second, "--ascent-rate", "0", "--axes", "roll,pitch",
+            "--drag", str(drag), "-o", str(out)]  # fmt: skip
+    assert main(args) == 0
+    assert "drag curve: k2 = " in capsys.readouterr().out
+    ac = load_aircraft(out)
+    assert ac.drag is not None
+    q = ac.drag.quadratic
+    # one flight's two axes trade k1 against k2 (seed 0: roll 0.0066, pitch 0.0099 m-1); the
+    # SE takes their difference, and must hold the truth
+    assert abs(q.value - SOLO.drag[0] / SOLO.mass) < 3 * q.se
+    assert q.value == pytest.approx(SOLO.drag[0] / SOLO.mass, rel=0.3)
+    assert ac.rate_entry(0.0).drag_reference_airspeed is not None

@@ -34,13 +34,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import xarray as xr
 
-from windval.config.aircraft import DragCurve, Quantity
+from windval.config.aircraft import Aircraft, DragCurve, Quantity
 from windval.errors import DataError, ModelError
 from windval.uas.sysid.data import equation_error_data, flight_signals
 from windval.uas.sysid.estimation import Segment
 from windval.uas.sysid.stepwise import least_squares
 
-__all__ = ["DragFit", "fit_drag_curve", "MIN_AIRSPEED", "MIN_T_VALUE"]
+__all__ = ["DragFit", "fit_drag_curve", "with_drag_curve", "MIN_AIRSPEED", "MIN_T_VALUE"]
 
 #: The flights must reach this airspeed (99th percentile, m/s) for a drag curve.
 MIN_AIRSPEED = 2.5
@@ -312,3 +312,36 @@ def fit_drag_curve(
         significant=significant,
         notes=notes,
     )
+
+
+def with_drag_curve(aircraft: Aircraft, states: Sequence[xr.Dataset]) -> tuple[Aircraft, DragFit]:
+    """The descriptor with the drag curve of these drag flights (when significant).
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+        An identified (or any) descriptor.
+    states : sequence of xarray.Dataset
+        UAS states of the drag flights.
+
+    Returns
+    -------
+    Aircraft, DragFit
+        The descriptor with ``drag`` set and a history line (unchanged, but for the history
+        line, when the curve is not significant), and the fit.
+
+    Raises
+    ------
+    windval.errors.DataError, windval.errors.ModelError
+        As :func:`fit_drag_curve`.
+    """
+    fit = fit_drag_curve(states)
+    line = (
+        f"drag curve k2 = {fit.k2:.4g} ± {fit.k2_se:.2g} m-1 from {', '.join(fit.flights)}"
+        if fit.significant
+        else f"drag curve not significant ({'; '.join(fit.notes)}): the drag is taken as linear"
+    )
+    update: dict[str, object] = {"history": [*aircraft.history, line]}
+    if fit.significant:
+        update["drag"] = fit.curve()
+    return aircraft.model_copy(update=update), fit
