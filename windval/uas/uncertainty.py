@@ -857,13 +857,19 @@ def wind_errors(
     if tc is not None and tc.residual_sigma is not None and tc.average_s:
         # a calibrated descriptor: the scatter of the calibration's window means about its
         # steady relation (against the reference) is a random error of the model's wind
-        # too, correlated over the calibration's window
+        # too, correlated over the calibration's window. It already holds the noise the
+        # filter's own random error describes (both are the scatter of a window mean), so
+        # the larger of the two at the calibration's window is taken, not their sum (the
+        # sum made the held-out airframe's SE 1.9 times its median error)
         s2 = tc.residual_sigma.si() ** 2
-        with np.errstate(invalid="ignore", divide="ignore"):
-            tau_n = (cov_ne[:, 0, 0] * tau_n + s2 * tc.average_s) / (cov_ne[:, 0, 0] + s2)
-            tau_e = (cov_ne[:, 1, 1] * tau_e + s2 * tc.average_s) / (cov_ne[:, 1, 1] + s2)
-        cov_ne[:, 0, 0] += s2
-        cov_ne[:, 1, 1] += s2
+        window = float(tc.average_s)
+        for k, tau in ((0, tau_n), (1, tau_e)):
+            with np.errstate(invalid="ignore"):
+                own = cov_ne[:, k, k] * np.minimum(1.0, 2.0 * tau / window)
+            calibration = ~(own > s2)  # NaN: the calibration's
+            cov_ne[calibration, k, k] = s2
+            cov_ne[calibration, 0, 1] = cov_ne[calibration, 1, 0] = 0.0  # stays PSD
+            tau[calibration] = window
     se_speed, se_dir = speed_direction_se(wn, we, cov_ne)
     sources, comps, notes = systematic_components(
         aircraft, rates, model_index, theta, phi, psi, wind=(wn, we), drag=drag
