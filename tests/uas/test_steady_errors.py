@@ -54,3 +54,28 @@ def test_an_uncalibrated_descriptor_has_no_random_error():
     est = steady_inversion(base, t, zero, np.full(n, 0.01), zero, zero, zero, zero)
     assert est.eastward_wind_standard_error is None
     assert est.systematic_components is not None
+
+
+def test_drbwindpros_random_error_takes_the_larger_at_the_calibrations_window():
+    # the filter's own error of a 10-s mean is var * 2 tau / 10 (tau the correlation time);
+    # the calibration's window scatter is 0.3 m/s over 10 s: the larger one is the random
+    # error (both are the scatter of a window mean), never their sum
+    from windval.uas.uncertainty import wind_errors
+
+    ac = _calibrated(None)
+    n = 4
+    zero = np.zeros(n)
+    var = np.array([[0.04, 0.04], [0.04, 0.04], [1.0, 1.0], [1.0, 1.0]])  # per sample, m2/s2
+    tau = np.full(n, 1.0)  # s
+    err = wind_errors(
+        ac, wn=np.full(n, 2.0), we=zero, psi=zero, var_xy=var, tau_xy=(tau, tau),
+        sigma_psi=0.0, dt=0.1, rates=np.array([0.0]), model_index=np.zeros(n, int),
+        theta=zero, phi=zero,
+    )  # fmt: skip
+    cov = err["cov_ne"]
+    # 0.04 * 2 / 10 = 0.008 < 0.09: the calibration's, correlated over its window
+    np.testing.assert_allclose(cov[:2, 0, 0], 0.09)
+    np.testing.assert_allclose(err["tau_n"][:2], 10.0)
+    # 1.0 * 2 / 10 = 0.2 > 0.09: the filter's own, with its own correlation time
+    np.testing.assert_allclose(cov[2:, 0, 0], 1.0)
+    np.testing.assert_allclose(err["tau_n"][2:], 1.0)
