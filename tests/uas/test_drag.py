@@ -57,20 +57,27 @@ def test_climb_airspeed_solves_the_drag_balance_in_both_axes():
     assert abs(ax[0]) < abs(ux) and abs(ay[0]) < abs(uy)
 
 
-def test_gain_is_the_derivative_of_the_map():
+def test_jacobian_is_the_derivative_of_the_map_along_and_across():
     x_u = np.array([-0.15])
+    y_v = np.array([-0.16])
     h = 1e-6
+    ref, vz = np.array([1.0]), np.array([0.5])
 
-    def speed(u):
-        ax, ay, _ = airspeed_from_linear(
-            np.array([u]), np.array([0.0]), x_u, x_u, K2, np.array([0.0]), np.array([0.0])
-        )
-        return float(np.hypot(ax[0], ay[0]))
+    def air(ux, uy):
+        ax, ay, _ = airspeed_from_linear(np.array([ux]), np.array([uy]), x_u, y_v, K2, ref, vz)
+        return np.array([ax[0], ay[0]])
 
-    _, _, g = airspeed_from_linear(
-        np.array([3.0]), np.array([0.0]), x_u, x_u, K2, np.array([0.0]), np.array([0.0])
-    )
-    assert g[0] == pytest.approx((speed(3.0 + h) - speed(3.0 - h)) / (2 * h), rel=1e-5)
+    u = (3.0, 1.0)
+    _, _, jac = airspeed_from_linear(np.array([u[0]]), np.array([u[1]]), x_u, y_v, K2, ref, vz)
+    numeric = np.column_stack([
+        (air(u[0] + h, u[1]) - air(u[0] - h, u[1])) / (2 * h),
+        (air(u[0], u[1] + h) - air(u[0], u[1] - h)) / (2 * h),
+    ])  # fmt: skip
+    np.testing.assert_allclose(jac[0], numeric, rtol=1e-5, atol=1e-8)
+    # across the airspeed the map is steeper than along it (|V_a| does not change there)
+    along = np.array(u) / np.hypot(*u)
+    across = np.array([-along[1], along[0]])
+    assert across @ jac[0] @ across > along @ jac[0] @ along
 
 
 def test_reference_airspeed_by_hand():

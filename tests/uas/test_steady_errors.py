@@ -57,25 +57,32 @@ def test_an_uncalibrated_descriptor_has_no_random_error():
 
 
 def test_drbwindpros_random_error_takes_the_larger_at_the_calibrations_window():
-    # the filter's own error of a 10-s mean is var * 2 tau / 10 (tau the correlation time);
-    # the calibration's window scatter is 0.3 m/s over 10 s: the larger one is the random
-    # error (both are the scatter of a window mean), never their sum
+    # the filter's own error of a 10-s mean is var * tau / 10 (tau its integrated
+    # correlation time); the calibration's window scatter is 0.3 m/s over 10 s: the larger
+    # one is the random error at that window (both are the scatter of a window mean), never
+    # their sum, and the per-sample error never drops below the filter's own
     from windval.uas.uncertainty import wind_errors
 
     ac = _calibrated(None)
-    n = 4
+    n = 6
     zero = np.zeros(n)
-    var = np.array([[0.04, 0.04], [0.04, 0.04], [1.0, 1.0], [1.0, 1.0]])  # per sample, m2/s2
+    v = np.array([0.04, 0.04, 1.0, 1.0, 0.6, 0.6])  # per sample, m2/s2
     tau = np.full(n, 1.0)  # s
+    wn = np.array([2.0, 2.0, 2.0, 2.0, 2.0, np.nan])
     err = wind_errors(
-        ac, wn=np.full(n, 2.0), we=zero, psi=zero, var_xy=var, tau_xy=(tau, tau),
+        ac, wn=wn, we=zero, psi=zero, var_xy=np.stack([v, v], -1), tau_xy=(tau, tau),
         sigma_psi=0.0, dt=0.1, rates=np.array([0.0]), model_index=np.zeros(n, int),
         theta=zero, phi=zero,
     )  # fmt: skip
-    cov = err["cov_ne"]
-    # 0.04 * 2 / 10 = 0.008 < 0.09: the calibration's, correlated over its window
+    cov, tau_n = err["cov_ne"], err["tau_n"]
+    # 0.04 * 1 / 10 = 0.004 < 0.09: the calibration's, correlated over its window
     np.testing.assert_allclose(cov[:2, 0, 0], 0.09)
-    np.testing.assert_allclose(err["tau_n"][:2], 10.0)
-    # 1.0 * 2 / 10 = 0.2 > 0.09: the filter's own, with its own correlation time
-    np.testing.assert_allclose(cov[2:, 0, 0], 1.0)
-    np.testing.assert_allclose(err["tau_n"][2:], 1.0)
+    np.testing.assert_allclose(tau_n[:2], 10.0)
+    # 1.0 * 1 / 10 = 0.1 > 0.09: the filter's own, with its own correlation time
+    np.testing.assert_allclose(cov[2:4, 0, 0], 1.0)
+    np.testing.assert_allclose(tau_n[2:4], 1.0)
+    # 0.6 / 10 = 0.06 < 0.09: per sample the filter's 0.6, correlated so that its 10-s
+    # mean has the calibration's 0.09: tau = 10 * 0.09 / 0.6 = 1.5 s
+    assert cov[4, 0, 0] == pytest.approx(0.6) and tau_n[4] == pytest.approx(1.5)
+    # a sample without a wind keeps no calibration error of its own
+    assert cov[5, 0, 0] == pytest.approx(0.6) and tau_n[5] == pytest.approx(1.0)

@@ -118,9 +118,11 @@ def airspeed_from_linear(
     -------
     ax, ay : ndarray
         The airspeed (m/s).
-    gain : ndarray
-        ``d|a| / d|u_lin|`` along the airspeed: how a small error of the linear airspeed
-        maps into the true one (for the random error).
+    jacobian : ndarray, shape (N, 2, 2)
+        ``d(ax, ay) / d(ux, uy)``: how a small error of the linear airspeed maps into the
+        true one (random and systematic errors).  ``M^-1 diag(|X_u|, |Y_v|)`` with
+        ``M = diag(k_1x, k_1y) + k_2 |V_a| I + k_2 a a' / |V_a|``: along the airspeed the
+        map is flatter than across it, where ``|V_a|`` does not change to first order.
 
     Raises
     ------
@@ -157,12 +159,14 @@ def airspeed_from_linear(
         ax = fx / (k1x + k2 * va)
         ay = fy / (k1y + k2 * va)
     va = np.sqrt(ax**2 + ay**2 + vz2)
-    a = np.hypot(ax, ay)
-    g = 0.5 * (gx + gy)
-    k1 = 0.5 * (k1x + k1y)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        gain = g / (k1 + k2 * va + k2 * np.where(va > 0, a**2 / va, 0.0))
-    return ax, ay, gain
+    inv = np.where(va > 0, 1.0 / np.where(va > 0, va, 1.0), 0.0)
+    m = np.empty((ax.size, 2, 2))
+    m[:, 0, 0] = k1x + k2 * va + k2 * ax * ax * inv
+    m[:, 1, 1] = k1y + k2 * va + k2 * ay * ay * inv
+    m[:, 0, 1] = m[:, 1, 0] = k2 * ax * ay * inv
+    d = np.zeros((ax.size, 2, 2))
+    d[:, 0, 0], d[:, 1, 1] = np.broadcast_to(gx, ax.shape), np.broadcast_to(gy, ax.shape)
+    return ax, ay, np.linalg.solve(m, d)
 
 
 def drag_correction(
@@ -192,8 +196,8 @@ def drag_correction(
     Returns
     -------
     dict or None
-        None without a drag curve; else ``wx``, ``wy`` (the corrected wind), ``gain``
-        (see :func:`airspeed_from_linear`) and ``dx``, ``dy``: the wind's change for a
+        None without a drag curve; else ``wx``, ``wy`` (the corrected wind), ``jacobian``
+        (N, 2, 2; see :func:`airspeed_from_linear`) and ``dx``, ``dy``: the wind's change for a
         one-standard-error larger ``k_2`` (the drag curve's systematic error; zero when
         its SE is unknown).
     """
@@ -217,15 +221,16 @@ def drag_correction(
         vz[sel] = float(rate)
     # the ground velocity is wind + airspeed for either model: W = W_lin + u_lin - a
     ok = np.isfinite(ux) & np.isfinite(uy) & np.isfinite(wx) & np.isfinite(wy)
-    out_x, out_y, gain = np.full(n, np.nan), np.full(n, np.nan), np.ones(n)
+    out_x, out_y = np.full(n, np.nan), np.full(n, np.nan)
+    jac = np.tile(np.eye(2), (n, 1, 1))
     args = (x_u[ok], y_v[ok])
-    ax, ay, g = airspeed_from_linear(ux[ok], uy[ok], *args, k2, ref[ok], vz[ok])
-    out_x[ok], out_y[ok], gain[ok] = wx[ok] + ux[ok] - ax, wy[ok] + uy[ok] - ay, g
+    ax, ay, j = airspeed_from_linear(ux[ok], uy[ok], *args, k2, ref[ok], vz[ok])
+    out_x[ok], out_y[ok], jac[ok] = wx[ok] + ux[ok] - ax, wy[ok] + uy[ok] - ay, j
     dx, dy = np.zeros(n), np.zeros(n)
     if k2_se > 0:
         bx, by, _ = airspeed_from_linear(ux[ok], uy[ok], *args, k2 + k2_se, ref[ok], vz[ok])
         dx[ok], dy[ok] = ax - bx, ay - by
-    return {"wx": out_x, "wy": out_y, "gain": gain, "dx": dx, "dy": dy}
+    return {"wx": out_x, "wy": out_y, "jacobian": jac, "dx": dx, "dy": dy}
 
 
 def wind_from_states(

@@ -105,9 +105,9 @@ def unknown_input_flags(unknown: np.ndarray) -> tuple[np.ndarray, str | None]:
     unknown = np.asarray(unknown, bool)
     if unknown.size and unknown.all():
         return np.zeros_like(unknown), (
-            "no commanded lean angle in the log: the measured attitude stands in for the "
-            "command on every sample (QC bit input_unknown marks samples whose logged "
-            "command is missing)"
+            "no commanded lean angle (roll, pitch or both) in the log: the measured attitude "
+            "stands in for the missing command on every sample (QC bit input_unknown marks "
+            "samples whose logged command is missing)"
         )
     return unknown, None
 
@@ -287,10 +287,16 @@ def drbwindpro(
     u = np.zeros((n, 4))
     commands = [None if v is None else as_array(name, v, n) for name, v in (
         ("d_roll", d_roll), ("d_pitch", d_pitch))]  # fmt: skip
-    if commands[0] is not None and commands[1] is not None:
-        # the autopilot flies its own attitude estimate onto the commanded lean, so the
-        # commands carry the same level error as the measured attitude: trim both alike
-        commands = list(trimmed_attitude(ac, commands[0], commands[1]))
+    # the autopilot flies its own attitude estimate onto the commanded lean, so the commands
+    # carry the same level error as the measured attitude: trim them alike (each on its own
+    # when only one is logged)
+    zero = np.zeros(n)
+    trimmed = trimmed_attitude(
+        ac,
+        zero if commands[0] is None else commands[0],
+        zero if commands[1] is None else commands[1],
+    )
+    commands = [None if c is None else t for c, t in zip(commands, trimmed, strict=True)]
     # where no command is known, the measured attitude stands in for it: the autopilot
     # tracks its command, and a closed-loop model given zero instead reads the wind 1-3 m/s
     # low (the twin: docs/estimator.md, "Logs without commands")

@@ -694,7 +694,7 @@ def systematic_components(
         One-sigma heading bias of the flight [degree] (:data:`HEADING_BIAS_DEG`).
     drag : mapping, optional
         :func:`windval.uas.drag.drag_correction` of the estimate: the gains' and trims'
-        contributions (linear-model wind) are scaled by its ``gain``, and its ``dx``, ``dy``
+        contributions (linear-model wind) go through its ``jacobian``, and its ``dx``, ``dy``
         (one SE of ``k_2``) are the source ``drag_curve``.  Without it, a descriptor without
         a drag curve gets :data:`~windval.uas.drag.LINEAR_DRAG_NOTE` in the notes.
 
@@ -764,7 +764,9 @@ def systematic_components(
             comps.append(_to_ne(axis, k_arr * level.si({}), c, s))
             sources.append(f"{name}_level")
     if drag is not None:
-        comps = [v * drag["gain"][:, None] for v in comps]
+        # the gains' and trims' contributions are to the linear model's airspeed: through the
+        # drag curve's Jacobian (heading frame) into the true one
+        comps = [_through(drag["jacobian"], v, c, s) for v in comps]
         comps.append(
             np.stack([c * drag["dx"] - s * drag["dy"], s * drag["dx"] + c * drag["dy"]], -1)
         )
@@ -780,6 +782,15 @@ def systematic_components(
         sources.append("psi_bias")
     arr = np.stack(comps, axis=1) if comps else np.zeros((n, 0, 2))
     return sources, arr, notes
+
+
+def _through(jac: np.ndarray, ne: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """A north/east error vector (N, 2) through a heading-frame Jacobian (N, 2, 2)."""
+    x = c * ne[:, 0] + s * ne[:, 1]
+    y = -s * ne[:, 0] + c * ne[:, 1]
+    jx = jac[:, 0, 0] * x + jac[:, 0, 1] * y
+    jy = jac[:, 1, 0] * x + jac[:, 1, 1] * y
+    return np.stack([c * jx - s * jy, s * jx + c * jy], axis=-1)
 
 
 def wind_errors(
@@ -825,7 +836,7 @@ def wind_errors(
         As for :func:`systematic_components`.
     drag : mapping, optional
         :func:`windval.uas.drag.drag_correction` of the estimate (``wn``, ``we`` are the
-        corrected wind): the body-axis variances are scaled by its ``gain`` squared, and
+        corrected wind): the body-axis covariance goes through its ``jacobian``, and
         :func:`systematic_components` gets it.
 
     Returns
@@ -835,12 +846,14 @@ def wind_errors(
         ``components``, ``notes``, ``sys_n``, ``sys_e``, ``sys_speed``.
     """
     n = wn.size
-    if drag is not None:
-        var_xy = var_xy * drag["gain"][:, None] ** 2
     c, s = np.cos(psi), np.sin(psi)
     rot = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # (N, 2, 2): NE <- xy
     cov_xy = np.zeros((n, 2, 2))
     cov_xy[:, 0, 0], cov_xy[:, 1, 1] = var_xy[:, 0], var_xy[:, 1]
+    if drag is not None:  # the linear model's airspeed errors through the drag curve
+        jac = drag["jacobian"]
+        cov_xy = jac @ cov_xy @ jac.transpose(0, 2, 1)
+        var_xy = np.stack([cov_xy[:, 0, 0], cov_xy[:, 1, 1]], axis=-1)
     cov_ne = rot @ cov_xy @ rot.transpose(0, 2, 1)
     cov_psi = heading_noise_covariance(wn, we, sigma_psi)
     cov_ne = cov_ne + cov_psi
@@ -863,13 +876,17 @@ def wind_errors(
         # sum made the held-out airframe's SE 1.9 times its median error)
         s2 = tc.residual_sigma.si() ** 2
         window = float(tc.average_s)
+        finite = np.isfinite(wn) & np.isfinite(we)
         for k, tau in ((0, tau_n), (1, tau_e)):
+            var = cov_ne[:, k, k]
             with np.errstate(invalid="ignore"):
-                own = cov_ne[:, k, k] * np.minimum(1.0, 2.0 * tau / window)
-            calibration = ~(own > s2)  # NaN: the calibration's
-            cov_ne[calibration, k, k] = s2
-            cov_ne[calibration, 0, 1] = cov_ne[calibration, 1, 0] = 0.0  # stays PSD
-            tau[calibration] = window
+                own = var * np.minimum(1.0, tau / window)  # its window mean's variance
+                calibration = finite & (own < s2)
+                new_var = np.maximum(var, s2)
+            # where the calibration's is larger: its variance at the window, never less than
+            # the filter's per sample (so a shorter mean keeps the filter's error)
+            tau[calibration] = window * s2 / new_var[calibration]
+            cov_ne[calibration, k, k] = new_var[calibration]
     se_speed, se_dir = speed_direction_se(wn, we, cov_ne)
     sources, comps, notes = systematic_components(
         aircraft, rates, model_index, theta, phi, psi, wind=(wn, we), drag=drag

@@ -443,11 +443,14 @@ def pool_rates(
     entries = list(aircraft.rates)
     notes: list[str] = []
     for name in parameters:
+        # a flagged rate's value is already the other rates' fit (replace_flagged): it is
+        # not one more measurement of the line
         pts = [
-            (r, aircraft.rate_entry(r).parameters[name])
+            (r, q)
             for r in rates
-            if name in aircraft.rate_entry(r).parameters
-            and aircraft.rate_entry(r).parameters[name].se
+            if (q := aircraft.rate_entry(r).parameters.get(name)) is not None
+            and q.se
+            and not (q.note or "").startswith("FLAGGED")
         ]
         if len(pts) < 3:
             continue

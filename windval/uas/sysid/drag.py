@@ -18,7 +18,7 @@ run (the run's attitude level error and ``X_u`` times its wind).  ``k_2 = -X_uu`
 regressors are Savitzky-Golay smoothed alike (:func:`~windval.uas.sysid.data.equation_error_data`)
 and the standard errors corrected for coloured residuals
 (:func:`~windval.uas.sysid.stepwise.least_squares`).  The two axes are combined by their
-inverse variances; their difference, when larger, is the standard error.
+inverse variances; half their difference, when larger, is the standard error.
 
 A small wind during the flight (0.5 m/s) changes ``u |V|`` by an even function of ``u``
 that out-and-back translations cancel; the procedure (docs/sysid.md, "The drag curve"):
