@@ -162,3 +162,13 @@ def test_calibrated_gains_drop_the_curve():
                          k_y_se=None, note="test")  # fmt: skip
     assert ac.drag is None
     assert "drag curve is dropped" in ac.history[-1]
+
+
+def test_the_solve_converges_far_beyond_a_hovers_airspeed():
+    # a draggy airframe at 15 m/s of linear airspeed: the fixed point contracts slowly there
+    x_u, k2 = np.array([-0.15]), 0.05
+    ax, ay, _ = airspeed_from_linear(
+        np.array([15.0]), np.array([0.0]), x_u, x_u, k2, np.array([0.0]), np.array([0.0])
+    )
+    want = (-0.15 + np.sqrt(0.15**2 + 4 * k2 * 0.15 * 15.0)) / (2 * k2)
+    assert ax[0] == pytest.approx(want, rel=1e-10) and ay[0] == 0.0

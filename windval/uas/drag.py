@@ -53,7 +53,11 @@ LINEAR_DRAG_NOTE = (
     "airspeeds the wind reads high"
 )
 
-_ITERATIONS = 30
+#: Fixed-point steps at most, and the change (m/s) below which the solve has converged.  The
+#: step contracts by ``k_2 |a|^2 / |V_a| / (k_1 + k_2 |V_a|) < 1``: about 0.15 at 3 m/s for the
+#: twin's Solo, closer to 1 only at airspeeds far beyond any hover's.
+_ITERATIONS = 500
+_TOLERANCE = 1e-12
 
 
 def reference_airspeed(x: np.ndarray, airspeed: np.ndarray) -> float:
@@ -156,8 +160,11 @@ def airspeed_from_linear(
     ax, ay = ux.copy(), uy.copy()
     for _ in range(_ITERATIONS):
         va = np.sqrt(ax**2 + ay**2 + vz2)
-        ax = fx / (k1x + k2 * va)
-        ay = fy / (k1y + k2 * va)
+        bx, by = fx / (k1x + k2 * va), fy / (k1y + k2 * va)
+        step = np.nanmax(np.abs(np.concatenate([bx - ax, by - ay])), initial=0.0)
+        ax, ay = bx, by
+        if step < _TOLERANCE:
+            break
     va = np.sqrt(ax**2 + ay**2 + vz2)
     inv = np.where(va > 0, 1.0 / np.where(va > 0, va, 1.0), 0.0)
     m = np.empty((ax.size, 2, 2))
