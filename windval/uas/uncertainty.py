@@ -69,7 +69,7 @@ from windval.errors import DataError
 from windval.uas.drag import LINEAR_DRAG_NOTE
 from windval.uas.kalman import DiscreteSystem, ObserverNoise, estimation_system
 from windval.uas.models import linear_model, steady_tilt_gains
-from windval.uas.result import QC_FLAGS, speed_direction_se
+from windval.uas.result import QC_FLAGS, rotate_to_heading, rotate_to_ned, speed_direction_se
 
 __all__ = [
     "ErrorModel",
@@ -766,10 +766,8 @@ def systematic_components(
     if drag is not None:
         # the gains' and trims' contributions are to the linear model's airspeed: through the
         # drag curve's Jacobian (heading frame) into the true one
-        comps = [_through(drag["jacobian"], v, c, s) for v in comps]
-        comps.append(
-            np.stack([c * drag["dx"] - s * drag["dy"], s * drag["dx"] + c * drag["dy"]], -1)
-        )
+        comps = [_through(drag["jacobian"], v, psi) for v in comps]
+        comps.append(np.stack(rotate_to_ned(drag["dx"], drag["dy"], psi), axis=-1))
         sources.append("drag_curve")
     elif aircraft.drag is None:
         notes.append(LINEAR_DRAG_NOTE)
@@ -784,13 +782,11 @@ def systematic_components(
     return sources, arr, notes
 
 
-def _through(jac: np.ndarray, ne: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+def _through(jac: np.ndarray, ne: np.ndarray, psi: np.ndarray) -> np.ndarray:
     """A north/east error vector (N, 2) through a heading-frame Jacobian (N, 2, 2)."""
-    x = c * ne[:, 0] + s * ne[:, 1]
-    y = -s * ne[:, 0] + c * ne[:, 1]
-    jx = jac[:, 0, 0] * x + jac[:, 0, 1] * y
-    jy = jac[:, 1, 0] * x + jac[:, 1, 1] * y
-    return np.stack([c * jx - s * jy, s * jx + c * jy], axis=-1)
+    xy = np.stack(rotate_to_heading(ne[:, 0], ne[:, 1], psi), axis=-1)
+    jxy = np.einsum("nij,nj->ni", jac, xy)
+    return np.stack(rotate_to_ned(jxy[:, 0], jxy[:, 1], psi), axis=-1)
 
 
 def wind_errors(
