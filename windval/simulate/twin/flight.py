@@ -627,16 +627,11 @@ def fly(
     n_steps = int(round(duration * _HZ))
     n50 = n_steps // _REC_EVERY + 1
     leg_array = np.array([[lg.height, lg.rate, lg.until, lg.mode] for lg in legs], dtype=float)
-    exc = np.zeros((n50, 5))
-    exc[:, 4] = 1.0
-    if excitation is not None:
-        given = np.asarray(excitation, float)
-        if given.ndim != 2 or given.shape[1] not in (4, 5):
-            raise ValueError("excitation needs 4 or 5 columns")
-        rows = min(given.shape[0], n50)
-        exc[:rows, : given.shape[1]] = given[:rows]
-        if given.shape[0] < n50:
-            raise ValueError("excitation and navigation_error need one row per 50 Hz record")
+    given = np.zeros((n50, 4)) if excitation is None else np.asarray(excitation, float)
+    if given.ndim != 2 or given.shape[1] not in (4, 5):
+        raise ValueError("excitation needs 4 or 5 columns")
+    exc = np.ones((given.shape[0], 5))  # the fifth column, the pilot's hold: on unless given
+    exc[:, : given.shape[1]] = given
     nav = np.zeros((n50, 9)) if navigation_error is None else np.asarray(navigation_error, float)
     if exc.shape[0] < n50 or nav.shape[0] < n50:
         raise ValueError("excitation and navigation_error need one row per 50 Hz record")
