@@ -42,6 +42,7 @@ __all__ = [
     "flight_signals",
     "axis_segments",
     "equation_error_data",
+    "contiguous_runs",
     "frequency_domain_data",
     "INPUT_SOURCES",
     "Manoeuvre",
@@ -386,8 +387,9 @@ def manoeuvre_tables(
     return {label: pd.DataFrame(r) for label, r in rows.items()}
 
 
-def _contiguous(ok: np.ndarray, a: int, b: int, min_len: int) -> list[tuple[int, int]]:
-    """Runs of True in ok[a:b] at least min_len long (absolute indices)."""
+def contiguous_runs(ok: np.ndarray, a: int, b: int, min_len: int) -> list[tuple[int, int]]:
+    """Runs of True in ``ok[a:b]`` at least ``min_len`` long, as ``(start, end)`` absolute
+    indices (end exclusive)."""
     sub = ok[a:b]
     if not sub.any():
         return []
@@ -451,7 +453,7 @@ def axis_segments(
             continue
         a = int(np.searchsorted(t, np.datetime64(row["start"], "ns"), side="left"))
         b = int(np.searchsorted(t, np.datetime64(row["end"], "ns"), side="right"))
-        for s, e in _contiguous(ok, a, b, min_samples):
+        for s, e in contiguous_runs(ok, a, b, min_samples):
             sl = slice(s, e)
             sig = {k: flight.signals[k][sl].copy() for k in signals}
             if "psi" in sig:

@@ -36,7 +36,7 @@ import xarray as xr
 
 from windval.config.aircraft import Aircraft, DragCurve, Quantity
 from windval.errors import DataError, ModelError
-from windval.uas.sysid.data import equation_error_data, flight_signals
+from windval.uas.sysid.data import contiguous_runs, equation_error_data, flight_signals
 from windval.uas.sysid.estimation import Segment
 from windval.uas.sysid.stepwise import least_squares
 
@@ -140,13 +140,6 @@ class DragFit:
         )
 
 
-def _runs(ok: np.ndarray, min_len: int) -> list[tuple[int, int]]:
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(np.int8), [0]])))
-    return [
-        (int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True) if b - a >= min_len
-    ]
-
-
 def _segments(
     states: Sequence[xr.Dataset], min_height: float, max_climb: float
 ) -> tuple[list[Segment], list[str]]:
@@ -164,7 +157,7 @@ def _segments(
         for k in need:
             ok &= np.isfinite(s[k])
         dt = float(np.median(np.diff(f.seconds)))
-        for a, b in _runs(ok, int(round(_MIN_RUN_S / dt))):
+        for a, b in contiguous_runs(ok, 0, ok.size, int(round(_MIN_RUN_S / dt))):
             sig = {k: s[k][a:b] for k in need}
             segs.append(Segment(time=f.seconds[a:b], signals=sig, label=f.label))
     return segs, labels
