@@ -1450,6 +1450,7 @@ def live(
         forward=forward,
         baud=baud,
         echo=_out,
+        note=_note,
         idle_timeout=idle_timeout,
         snapshot_s=snapshot,
         print_s=every,

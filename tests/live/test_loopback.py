@@ -117,20 +117,22 @@ def test_ctrl_c_exits_130_with_a_valid_file(excerpt, tmp_path) -> None:
 
     port = _free_port()
     out = tmp_path / "int.nc"
-    proc = subprocess.Popen(
-        [sys.executable, "-c", "import sys; from windval.cli import main; sys.exit(main())",
-         "live", f"udpin:127.0.0.1:{port}", "-o", str(out), "--snapshot", "2",
-         "--duration", "40"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )  # fmt: skip
+    errlog = tmp_path / "stderr.txt"
+    with errlog.open("w") as err_file:
+        proc = subprocess.Popen(
+            [sys.executable, "-c", "import sys; from windval.cli import main; sys.exit(main())",
+             "live", f"udpin:127.0.0.1:{port}", "-o", str(out), "--snapshot", "2",
+             "--duration", "600"],
+            stdout=subprocess.PIPE, stderr=err_file, text=True,
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+        )  # fmt: skip
     tx = None
     try:
-        deadline = (
-            time.monotonic() + 120.0
-        )  # the first snapshot: imports take long on a loaded machine
-        while proc.poll() is None and time.monotonic() < deadline and not out.exists():
-            if tx is None or not tx.is_alive():  # (re)send until the receiver has bound
+        # one replay, sent once the receiver says it listens (a replay restarted from the
+        # start would be a reboot of the vehicle); imports take long on a loaded machine
+        deadline = time.monotonic() + 120.0
+        while proc.poll() is None and time.monotonic() < deadline:
+            if tx is None and "listening on" in errlog.read_text():
                 tx = threading.Thread(
                     target=replay,
                     args=(excerpt, f"udpout:127.0.0.1:{port}"),
@@ -138,14 +140,19 @@ def test_ctrl_c_exits_130_with_a_valid_file(excerpt, tmp_path) -> None:
                     daemon=True,
                 )
                 tx.start()
+            if out.exists():  # the first snapshot
+                break
             time.sleep(0.2)
+        assert proc.poll() is None, errlog.read_text()
+        assert out.exists(), f"no snapshot within 120 s: {errlog.read_text()}"
         proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=20)
+        proc.communicate(timeout=20)
         tx.join(timeout=10)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
+    err = errlog.read_text()
     assert proc.returncode == 130, err
     assert "Traceback" not in err
     assert windval.open_dataset(out).sizes["time"] > 100

@@ -400,6 +400,7 @@ def run_live(
     baud: int = 57600,
     echo: Callable[[str], None] | None = print,
     idle_timeout: float | None = None,
+    note: Callable[[str], None] | None = None,
     **options: Any,
 ) -> LiveSummary:
     """Estimate the wind live from a MAVLink connection until ``duration`` or Ctrl-C.
@@ -422,6 +423,9 @@ def run_live(
         Console output.
     idle_timeout : float, optional
         End when nothing has arrived for this many seconds (after something has).
+    note : callable, optional
+        Status lines (``listening on ...`` once the connection is open and the estimator
+        built, so a sender knows it may start).
     **options
         Passed to :class:`LiveSession`.
 
@@ -449,6 +453,8 @@ def run_live(
     stop = threading.Event()
     thread = threading.Thread(target=_reader, args=(conn, inbox, stop), daemon=True)
     thread.start()
+    if note is not None:
+        note(f"listening on {connection}; Ctrl-C ends and keeps the output")
     end = None if duration is None else _time.monotonic() + duration
     last_msg = None
     try:
