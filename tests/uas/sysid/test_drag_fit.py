@@ -89,8 +89,11 @@ def test_the_hover_derivatives_of_a_fit_by_hand():
     d = fit.hover_derivatives(0.8)
     x = fit.per_axis["x"]
     assert d["X_u"][0] == 0.0
-    assert d["X_u"][1] == pytest.approx(-(x["k1"] + 0.8 * fit.k2))
-    assert d["X_u"][2] == pytest.approx(np.hypot(x["k1_se"], 0.8 * fit.k2_se))
+    # the axis's own k1 and k2, and the variance of k1 + 0.8 k2 with their covariance
+    assert d["X_u"][1] == pytest.approx(-(x["k1"] + 0.8 * x["k2"]))
+    var = x["k1_se"] ** 2 + 0.8**2 * x["k2_se"] ** 2 + 2 * 0.8 * x["k1_k2_cov"]
+    assert d["X_u"][2] == pytest.approx(np.sqrt(var))
+    assert x["k1_k2_cov"] < 0  # a steeper curve needs less linear drag for the same data
     # the drag law's hover secant over 0.8 m/s: k1 + k2 * 0.8 = 0.158
     assert -d["Y_v"][1] == pytest.approx(0.158, rel=0.03)
 

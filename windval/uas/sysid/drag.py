@@ -65,8 +65,8 @@ class DragFit:
     k1, k1_se : float
         Low-speed linear drag derivative ``-X_u`` and its SE (s-1).
     per_axis : dict
-        ``{"x": {...}, "y": {...}}``: ``k2``, ``k2_se``, ``k1``, ``k1_se``, ``gravity`` (the
-        attitude term, about -g and +g), ``n`` of each axis.
+        ``{"x": {...}, "y": {...}}``: ``k2``, ``k2_se``, ``k1``, ``k1_se``, ``k1_k2_cov``,
+        ``gravity`` (the attitude term, about -g and +g), ``n`` of each axis.
     max_airspeed : float
         99th percentile of the speed over the samples used (m/s).
     n : int
@@ -99,7 +99,8 @@ class DragFit:
         A rate's identified derivative is the curve's slope over its manoeuvres' airspeeds,
         ``-(k_1 + k_2 A_0)`` at hover (``A_0`` its ``drag_reference_airspeed``); the drag
         flight measures ``k_1`` per axis from steady flight, where the sweeps' few minutes
-        leave it 5-10 % uncertain.
+        leave it 5-10 % uncertain.  Each axis's point is its own ``k_1`` and ``k_2``, whose
+        standard error includes their covariance (the two are fitted together).
 
         Parameters
         ----------
@@ -114,8 +115,14 @@ class DragFit:
         out = {}
         for name, axis in (("X_u", "x"), ("Y_v", "y")):
             v = self.per_axis[axis]
-            value = -(v["k1"] + self.k2 * reference_airspeed)
-            se = float(np.hypot(v["k1_se"], reference_airspeed * self.k2_se))
+            # the axis's own k1 and k2 (fitted together, so correlated) and their covariance
+            value = -(v["k1"] + v["k2"] * reference_airspeed)
+            var = (
+                v["k1_se"] ** 2
+                + (reference_airspeed * v["k2_se"]) ** 2
+                + 2.0 * reference_airspeed * v["k1_k2_cov"]
+            )
+            se = float(np.sqrt(max(var, 0.0)))
             out[name] = (0.0, float(value), se, "the drag flight's -(k1 + k2 A_0)")
         return out
 
@@ -185,11 +192,13 @@ def _fit_axes(
     ``A = V - W`` is, to first order in ``d = W - W~``, the same drag of ``A~ = V - W~``
     plus ``k_2 (d_x (|A~| + A~_x^2/|A~|) + d_y A~_x A~_y/|A~|)`` (and ``k_1 d_x``, which the
     run's bias takes): per run, the coefficients of those two regressors over ``k_2`` are
-    the wind's correction.
+    the wind's correction.  The two equations' corrections of each component are combined
+    by their inverse variances.
     """
     _regressors(segs, winds)
     per_axis: dict[str, dict[str, float]] = {}
     deltas = np.zeros((2, len(segs), 2))
+    weights = np.zeros((2, len(segs), 2))  # inverse variances of the two equations' steps
     for i, (axis, eq, att, lin, drag, own) in enumerate(
         (("x", "u", "theta", "ax", "ax_drag", "r_xx"), ("y", "v", "phi", "ay", "ay_drag", "r_yy"))
     ):
@@ -209,15 +218,26 @@ def _fit_axes(
         if abs(k2) > 1e-9:
             deltas[i, runs, i] = c_own / k2
             deltas[i, runs, 1 - i] = c_xy / k2
+            with np.errstate(divide="ignore"):
+                weights[i, runs, i] = (k2 / se[3 : 3 + m]) ** 2
+                weights[i, runs, 1 - i] = (k2 / se[3 + m : 3 + 2 * m]) ** 2
         per_axis[axis] = {
             "k2": k2,
             "k2_se": float(se[2]),
             "k1": float(-coef[1]),
             "k1_se": float(se[1]),
+            "k1_k2_cov": float(cov[1, 2]),
             "gravity": float(coef[0]),
             "n": int(z.size),
         }
-    return per_axis, deltas.mean(axis=0)
+    # each run's wind step: the two equations' estimates of each component by their
+    # inverse variances (an equation's own component is much better determined than the
+    # cross term); an equal mean where neither has a finite weight
+    weights = np.where(np.isfinite(weights), weights, 0.0)
+    total = weights.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        step = (weights * deltas).sum(axis=0) / total
+    return per_axis, np.where(total > 0, step, deltas.mean(axis=0))
 
 
 def _combine(per_axis: dict[str, dict[str, float]], key: str) -> tuple[float, float]:
