@@ -77,23 +77,35 @@ def calibrate(paths: list[Path], mapping: Path, out: Path, checks: list[Path]) -
     return json.loads(out.with_suffix(".json").read_text())
 
 
-def block_se(est: xr.Dataset) -> np.ndarray:
-    """10-s standard error of the mean speed: DRBWindPro's from
-    :func:`windval.uas.uncertainty.average_uncertainty`, the baselines' as the block mean
-    of their per-sample random and systematic errors in quadrature (NaN without any)."""
+def block_se(est: xr.Dataset) -> dict[str, np.ndarray] | None:
+    """10-s standard error of the mean speed (``total``) and its ``random`` and
+    ``systematic`` parts: DRBWindPro's from :func:`windval.uas.uncertainty.average_uncertainty`,
+    the baselines' as the block mean of their per-sample errors (the total in quadrature;
+    None without any)."""
     if "eastward_wind_systematic_component" in est:
-        return average_uncertainty(est, BLOCK_S, exclude=("not_airborne",))[
-            "wind_speed_standard_error"
-        ].values
+        avg = average_uncertainty(est, BLOCK_S, exclude=("not_airborne",))
+        return {
+            "total": avg["wind_speed_standard_error"].values,
+            "random": avg["wind_speed_random_error"].values,
+            "systematic": avg["wind_speed_systematic_error"].values,
+        }
     if "wind_speed_standard_error" not in est:
         return None
-    se = est["wind_speed_standard_error"].fillna(0.0)
-    if "wind_speed_systematic_error" in est:
-        se = np.hypot(se, est["wind_speed_systematic_error"].fillna(0.0))
-    se = se.where(np.isfinite(est["wind_speed"]))
     t = (est["time"].values - est["time"].values[0]) / np.timedelta64(1, "s")
     idx = np.floor(t / BLOCK_S).astype(int)
-    return np.array([np.nanmean(se.values[idx == i]) for i in range(idx.max() + 1)])
+    finite = np.isfinite(est["wind_speed"].values)
+    parts = {
+        "random": est["wind_speed_standard_error"].fillna(0.0).values,
+        "systematic": est["wind_speed_systematic_error"].fillna(0.0).values
+        if "wind_speed_systematic_error" in est
+        else np.zeros(t.size),
+    }
+    parts["total"] = np.hypot(parts["random"], parts["systematic"])
+    return {
+        k: np.array([np.mean(v[(idx == i) & finite]) if ((idx == i) & finite).any() else np.nan
+                     for i in range(idx.max() + 1)])
+        for k, v in parts.items()
+    }  # fmt: skip
 
 
 def check_flight(path: Path, mapping: Path, k: int, aircraft) -> dict[str, dict]:
@@ -123,7 +135,10 @@ def check_flight(path: Path, mapping: Path, k: int, aircraft) -> dict[str, dict]
         out[method] = {
             "est": b["wind_speed"].values[:n],
             "ref": ref_b["wind_speed"].values[:n],
-            "se": se[:n] if se is not None else np.full(n, np.nan),
+            **{
+                f"se_{k}": (se[k][:n] if se is not None else np.full(n, np.nan))
+                for k in ("total", "random", "systematic")
+            },
             "flagged": flagged,
         }
     return out
@@ -132,7 +147,8 @@ def check_flight(path: Path, mapping: Path, k: int, aircraft) -> dict[str, dict]
 def metrics(rows: list[dict]) -> dict[str, float]:
     est = np.concatenate([r["est"] for r in rows])
     ref = np.concatenate([r["ref"] for r in rows])
-    se = np.concatenate([r["se"] for r in rows])
+    se = np.concatenate([r["se_total"] for r in rows])
+    parts = {k: np.concatenate([r[f"se_{k}"] for r in rows]) for k in ("random", "systematic")}
     flagged = np.concatenate([r["flagged"] for r in rows])
     ok = np.isfinite(est) & np.isfinite(ref)
     err = est[ok] - ref[ok]
@@ -146,7 +162,11 @@ def metrics(rows: list[dict]) -> dict[str, float]:
         "cover1": float(np.mean(np.abs(err) <= se_ok)) if has_se else float("nan"),
         "se_ratio": float(np.nanmedian(se_ok) / np.median(np.abs(err))) if has_se else np.nan,
         "flagged": float(np.mean(flagged[ok])),
-    }
+        # 1.4826 x the median absolute deviation: the errors' sigma without their tails
+        "robust_sigma": float(1.4826 * np.median(np.abs(err - np.median(err)))),
+        **{f"median_{k}": float(np.nanmedian(v[ok])) if has_se else np.nan
+           for k, v in parts.items()},
+    }  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -174,13 +194,19 @@ def main(argv: list[str] | None = None) -> None:
         for method, row in check_flight(path, mapping, k, aircraft).items():
             per[method].append(row)
     print(f"\n{'method':11s} {'n':>5s} {'RMSE':>6s} {'bias':>7s} {'r':>6s} "
-          f"{'+-1SE':>6s} {'SE/err':>6s} {'flagged':>7s}")  # fmt: skip
+          f"{'+-1SE':>6s} {'SE/err':>6s} {'flagged':>7s} {'robust':>6s} {'SE rand':>7s} "
+          f"{'SE sys':>6s}")  # fmt: skip
     for method, rows in per.items():
         m = metrics(rows)
         print(
             f"{method:11s} {m['n']:5d} {m['rmse']:6.3f} {m['bias']:+7.3f} {m['r']:6.3f} "
-            f"{100 * m['cover1']:5.1f}% {m['se_ratio']:6.2f} {100 * m['flagged']:6.1f}%"
+            f"{100 * m['cover1']:5.1f}% {m['se_ratio']:6.2f} {100 * m['flagged']:6.1f}% "
+            f"{m['robust_sigma']:6.3f} {m['median_random']:7.3f} {m['median_systematic']:6.3f}"
         )
+    print(
+        "(robust: 1.4826 x the median absolute deviation of the errors; SE rand / sys: the "
+        "median random and systematic parts of the 10-s SE)"
+    )
 
 
 if __name__ == "__main__":
