@@ -144,12 +144,33 @@ def test_tilt_standard_errors_from_the_fit(calibrated):
     tau = np.radians(5.0)
     roll, pitch, z = np.full(n, tau), np.zeros(n), np.zeros(n)
     est = tilt_method(t, roll, pitch, z, calibration=tc)
-    # random: the residual scatter of the fit's windows; systematic: [x 1] C [x 1]^T and
-    # the level
-    assert est.wind_speed_standard_error[0] == pytest.approx(fit.rmse)
+    # random: the robust residual scatter of the fit's windows; systematic: [x 1] C [x 1]^T
+    # and the level
+    assert est.wind_speed_standard_error[0] == pytest.approx(fit.scatter)
+    assert tc.residual_sigma.value == pytest.approx(fit.scatter)
     cov = np.array([[fit.a_se**2, fit.ab_cov], [fit.ab_cov, fit.b_se**2]])
     x = np.array([tau, 1.0])
     level = fit.a * np.radians(tc.level_sigma.value)  # the assumed day-to-day level
     assert tc.level_sigma.value == pytest.approx(0.5)
     expected = np.sqrt(x @ cov @ x + level**2)
     assert est.wind_speed_systematic_error[0] == pytest.approx(expected, rel=1e-6)
+
+
+def test_the_tilt_fits_scatter_is_the_robust_sigma_of_its_window_residuals():
+    from windval.uas.calibration.tilt import fit_tilt_curve
+
+    rng = np.random.default_rng(1)
+    t = np.arange(0.0, 1200.0, 0.5)
+    tilt = np.radians(3.0 + 2.0 * np.sin(t / 50.0))
+    speed = 50.0 * tilt + 0.2 + rng.normal(0.0, 0.1, t.size)
+    speed[::74] += 4.0  # one gust-like outlier in 37 windows
+    fit = fit_tilt_curve(t, tilt, speed, curve="linear", average_s=1.0)
+    # by hand: the 1-s window means (pairs of samples), their residuals about the line
+    x, y = tilt.reshape(-1, 2).mean(1), speed.reshape(-1, 2).mean(1)
+    res = y - (fit.a * x + fit.b)
+    mad = np.median(np.abs(res - np.median(res)))
+    assert fit.scatter == pytest.approx(1.4826 * mad, rel=1e-3)
+    assert fit.rmse == pytest.approx(np.sqrt(np.mean(res**2)), rel=1e-9)
+    # the bulk's sigma (0.1 / sqrt 2 for a mean of two), not widened by the outliers as the RMSE
+    assert fit.scatter == pytest.approx(0.1 / np.sqrt(2.0), rel=0.1)
+    assert fit.rmse > 2.0 * fit.scatter

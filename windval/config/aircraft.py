@@ -403,8 +403,10 @@ class TiltCalibration(_Base):
         Averaging window of the fit [s]: ``residual_sigma`` is the scatter of window means
         of this length.
     residual_sigma : Quantity or None
-        Standard deviation of the fit's residuals [m/s] (turbulence sampling and
-        aircraft noise at ``average_s``): the random part of a tilt estimate's error.
+        Robust standard deviation of the fit's window residuals [m/s] (turbulence sampling
+        and aircraft noise at ``average_s``; 1.4826 times their median absolute deviation,
+        so that a few windows in the tails do not widen every estimate's error): the random
+        part of a tilt estimate's error.
     ab_correlation : float or None
         Correlation of the ``a`` and ``b`` estimates (with their SEs, the parameters'
         covariance: the systematic part).

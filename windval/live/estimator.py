@@ -59,6 +59,7 @@ from windval.uas.schedule import (
     dilate,
     envelope_flags,
     moving_average,
+    switch_transients,
     translation_flags,
     velocity_gaps,
 )
@@ -424,12 +425,9 @@ class LiveEstimator:
             rates=self.rates[used], model_index=mi, theta=xs[:, 1], phi=xs[:, 0], drag=drag,
         )  # fmt: skip
         qc = envelope_flags(ac, climb_s, roll, pitch)
-        switch = np.flatnonzero(np.diff(idx)) + 1
+        settle = np.array([max(t63.get(float(r), (0.0,))) for r in self.rates])  # unused: none
         factor = ac.observer.switch_transient
-        trans = np.zeros(n, bool)
-        for k in switch:
-            span = int(np.ceil(factor * max(t63[float(self.rates[idx[k]])]) / dt))
-            trans[k : k + span] = True
+        trans = switch_transients(idx, settle, factor, dt)
         qc[trans] |= QC_FLAGS["model_switch_transient"]
         unknown, input_note = unknown_input_flags(np.asarray(self._unknown[:n]))
         qc[unknown] |= QC_FLAGS["input_unknown"]
@@ -458,7 +456,7 @@ class LiveEstimator:
             states=xs.copy(),
             state_names=self.augs[0].state_names,
             info={
-                "switches": len(switch),
+                "switches": int(np.count_nonzero(np.diff(idx))),
                 "systematic_notes": err["notes"],
                 "input_note": input_note,
             },

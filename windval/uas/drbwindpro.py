@@ -54,6 +54,7 @@ from windval.uas.schedule import (
     grid_interval,
     moving_average,
     schedule_flight,
+    switch_transients,
     translation_flags,
     velocity_gaps,
 )
@@ -382,12 +383,9 @@ def drbwindpro(
 
     # -- quality flags ------------------------------------------------------------------
     qc = envelope_flags(ac, climb_s, arrays["roll"], arrays["pitch"])
-    switch = np.flatnonzero(np.diff(idx)) + 1
-    trans = np.zeros(n, bool)
+    settle = np.array([max(t63.get(float(r), (0.0,))) for r in rates])  # unused: none
     factor = ac.observer.switch_transient
-    for k in switch:
-        span = int(np.ceil(factor * max(t63[float(rates[idx[k]])]) / dt))
-        trans[k : k + span] = True
+    trans = switch_transients(idx, settle, factor, dt)
     qc[trans] |= QC_FLAGS["model_switch_transient"]
     unknown, input_note = unknown_input_flags(unknown)
     qc[unknown] |= QC_FLAGS["input_unknown"]
@@ -416,7 +414,7 @@ def drbwindpro(
         states=xs,
         state_names=augs[0].state_names,
         info={
-            "switches": len(switch),
+            "switches": int(np.count_nonzero(np.diff(idx))),
             "systematic_notes": err["notes"],
             "input_note": input_note,
             **res.info,

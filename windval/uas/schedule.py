@@ -18,6 +18,7 @@ __all__ = [
     "schedule_flight",
     "translation_flags",
     "velocity_gaps",
+    "switch_transients",
 ]
 
 #: A velocity older than this (s) is no velocity: the ``velocity_gap`` bit of DRBWindPro, the
@@ -197,3 +198,37 @@ def velocity_gaps(have_velocity: np.ndarray, dt: float) -> np.ndarray:
     n = have_velocity.size
     last = np.maximum.accumulate(np.where(have_velocity, np.arange(n), -1))
     return (last < 0) | ((np.arange(n) - last) * dt > _VELOCITY_GAP_S)
+
+
+def switch_transients(
+    model_index: np.ndarray, settle_s: np.ndarray, factor: float, dt: float
+) -> np.ndarray:
+    """Samples within ``factor`` settling times after each model switch (the
+    ``model_switch_transient`` bit).
+
+    Parameters
+    ----------
+    model_index : ndarray of int
+        Model of each sample (:func:`schedule_flight`).
+    settle_s : ndarray
+        Settling time of each model (s): DRBWindPro's the wind estimate's t63, the steady
+        inversion's the aircraft's drag time constant ``1/|X_u|``.
+    factor : float
+        Settling times flagged after a switch (``observer.switch_transient``).
+    dt : float
+        Grid interval (s).
+
+    Returns
+    -------
+    ndarray of bool
+
+    Examples
+    --------
+    >>> switch_transients(np.array([0, 0, 1, 1, 1, 1]), np.array([1.0, 2.0]), 1.0, 1.0)
+    array([False, False,  True,  True, False, False])
+    """
+    idx = np.asarray(model_index)
+    out = np.zeros(idx.size, bool)
+    for k in np.flatnonzero(np.diff(idx)) + 1:
+        out[k : k + int(np.ceil(factor * float(settle_s[idx[k]]) / dt))] = True
+    return out

@@ -133,7 +133,14 @@ def calibrate(
         b=Quantity(value=fit.b, se=fit.b_se, units="m/s"),
         source=source,
         average_s=float(average_s),
-        residual_sigma=Quantity(value=fit.rmse, units="m/s"),
+        residual_sigma=Quantity(
+            value=fit.scatter,
+            units="m/s",
+            note=(
+                f"robust scatter (1.4826 MAD) of the {fit.n} window residuals; their RMSE "
+                f"{fit.rmse:.3g} m/s holds the tails too"
+            ),
+        ),
         ab_correlation=float(np.clip(fit.ab_cov / (fit.a_se * fit.b_se), -1, 1))
         if fit.a_se > 0 and fit.b_se > 0
         else None,

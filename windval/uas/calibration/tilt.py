@@ -10,6 +10,7 @@ from typing import Literal
 
 import numpy as np
 import pandas as pd
+from scipy.stats import median_abs_deviation
 
 from windval.config.aircraft import TiltCalibration
 from windval.errors import DataError
@@ -47,6 +48,11 @@ class TiltFit:
         Effective number of independent windows of the slope.
     rmse, bias, r : float
         In-sample RMSE [m/s], mean error [m/s] and correlation of the fit.
+    scatter : float
+        Robust scatter of the window residuals [m/s]: 1.4826 times their median absolute
+        deviation (:func:`scipy.stats.median_abs_deviation`, ``scale="normal"``), the
+        standard deviation of their Gaussian bulk without the tails' weight.  The random
+        error the calibrated descriptor carries (``tilt_calibration.residual_sigma``).
     n : int
         Number of averaging windows used.
     average_s : float
@@ -67,6 +73,7 @@ class TiltFit:
     b_se_white: float = float("nan")
     n_effective: float = float("nan")
     ab_cov: float = float("nan")
+    scatter: float = float("nan")
 
     def weakness(self) -> str | None:
         """Why the fit is not significant (:func:`slope_weakness` of ``a``), else None."""
@@ -141,26 +148,7 @@ def fit_tilt_curve(
     )
     if reg.size < 5:
         raise DataError(f"only {reg.size} complete {average_s:g}-s windows; need at least 5")
-    fit = fit_line(reg, ref)
-    res = fit["residual"]
-    cov, white = fit["cov"], fit["cov_white"]
-    r = float(np.corrcoef(reg, ref)[0, 1]) if np.std(reg) > 0 and np.std(ref) > 0 else float("nan")
-    return TiltFit(
-        curve=curve,
-        a=fit["a"],
-        b=fit["b"],
-        a_se=float(np.sqrt(cov[0, 0])),
-        b_se=float(np.sqrt(cov[1, 1])),
-        rmse=float(np.sqrt(np.mean(res**2))),
-        bias=float(np.mean(-res)),
-        r=r,
-        n=int(reg.size),
-        average_s=float(average_s),
-        a_se_white=float(np.sqrt(white[0, 0])),
-        b_se_white=float(np.sqrt(white[1, 1])),
-        n_effective=fit["n_effective"],
-        ab_cov=float(cov[0, 1]),
-    )
+    return _fitted(reg, ref, curve, float(average_s))
 
 
 def evaluate_tilt(
@@ -199,14 +187,19 @@ def tilt_fit_of(windows: pd.DataFrame, curve: Curve) -> TiltFit:
     ref = windows["speed_ref"].to_numpy()
     if reg.size < 5:
         raise DataError(f"only {reg.size} complete windows; need at least 5")
+    return _fitted(reg, ref, curve, float(windows.attrs.get("average_s", np.nan)))
+
+
+def _fitted(reg: np.ndarray, ref: np.ndarray, curve: Curve, average_s: float) -> TiltFit:
+    """The :class:`TiltFit` of window means ``ref`` on the curve's regressor ``reg``."""
     fit = fit_line(reg, ref)
     res, cov, white = fit["residual"], fit["cov"], fit["cov_white"]
     r = float(np.corrcoef(reg, ref)[0, 1]) if np.std(reg) > 0 and np.std(ref) > 0 else float("nan")
     return TiltFit(
         curve=curve, a=fit["a"], b=fit["b"], a_se=float(np.sqrt(cov[0, 0])),
         b_se=float(np.sqrt(cov[1, 1])), rmse=float(np.sqrt(np.mean(res**2))),
-        bias=float(np.mean(-res)), r=r, n=int(reg.size),
-        average_s=float(windows.attrs.get("average_s", np.nan)),
+        bias=float(np.mean(-res)), r=r, n=int(reg.size), average_s=average_s,
         a_se_white=float(np.sqrt(white[0, 0])), b_se_white=float(np.sqrt(white[1, 1])),
         n_effective=fit["n_effective"], ab_cov=float(cov[0, 1]),
+        scatter=float(median_abs_deviation(res, scale="normal")),
     )  # fmt: skip
