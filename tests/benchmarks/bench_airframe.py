@@ -25,6 +25,7 @@ covering 68 +- 10 %, median SE <= 1.5 x median error.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import subprocess
 import sys
@@ -144,13 +145,19 @@ def check_flight(path: Path, mapping: Path, k: int, aircraft) -> dict[str, dict]
     return out
 
 
-def metrics(rows: list[dict]) -> dict[str, float]:
+def metrics(rows: list[dict], unflagged: bool = False) -> dict[str, float]:
+    """The table's metrics over all blocks, or (``unflagged``) over the blocks without a QC
+    flag only, as a user who drops flagged data sees them."""
     est = np.concatenate([r["est"] for r in rows])
     ref = np.concatenate([r["ref"] for r in rows])
     se = np.concatenate([r["se_total"] for r in rows])
     parts = {k: np.concatenate([r[f"se_{k}"] for r in rows]) for k in ("random", "systematic")}
     flagged = np.concatenate([r["flagged"] for r in rows])
     ok = np.isfinite(est) & np.isfinite(ref)
+    if unflagged:
+        ok &= ~flagged
+    if ok.sum() < 3:
+        return {"n": int(ok.sum())}
     err = est[ok] - ref[ok]
     se_ok = se[ok]
     has_se = np.isfinite(se_ok).any()
@@ -196,16 +203,20 @@ def main(argv: list[str] | None = None) -> None:
     print(f"\n{'method':11s} {'n':>5s} {'RMSE':>6s} {'bias':>7s} {'r':>6s} "
           f"{'+-1SE':>6s} {'SE/err':>6s} {'flagged':>7s} {'robust':>6s} {'SE rand':>7s} "
           f"{'SE sys':>6s}")  # fmt: skip
-    for method, rows in per.items():
-        m = metrics(rows)
+    for (method, rows), unflagged in itertools.product(per.items(), (False, True)):
+        m = metrics(rows, unflagged)
+        if m["n"] < 3:
+            continue
+        label = f"{method} unfl." if unflagged else method
         print(
-            f"{method:11s} {m['n']:5d} {m['rmse']:6.3f} {m['bias']:+7.3f} {m['r']:6.3f} "
+            f"{label:11s} {m['n']:5d} {m['rmse']:6.3f} {m['bias']:+7.3f} {m['r']:6.3f} "
             f"{100 * m['cover1']:5.1f}% {m['se_ratio']:6.2f} {100 * m['flagged']:6.1f}% "
             f"{m['robust_sigma']:6.3f} {m['median_random']:7.3f} {m['median_systematic']:6.3f}"
         )
     print(
         "(robust: 1.4826 x the median absolute deviation of the errors; SE rand / sys: the "
-        "median random and systematic parts of the 10-s SE)"
+        "median random and systematic parts of the 10-s SE; 'unfl.': the blocks without a "
+        "QC flag only)"
     )
 
 

@@ -30,7 +30,6 @@ from windval.uas.schedule import (
     envelope_flags,
     grid_interval,
     schedule_flight,
-    switch_transients,
     translation_flags,
     velocity_gaps,
 )
@@ -84,10 +83,7 @@ def steady_inversion(
         and, for a calibrated descriptor, a random error: the tilt calibration's residual
         scatter of its window means (``residual_sigma``) per component, correlated over
         its window (``average_s``), so that a mean over that window has it as its random
-        error.  ``qc`` has the envelope and ``translation`` bits, and
-        ``model_switch_transient`` for ``observer.switch_transient`` drag time constants
-        ``1/|X_u|`` of the new model after each switch (the aircraft is not yet in the
-        steady state the inversion assumes).
+        error.
     """
     ac = resolve_aircraft(aircraft)
     time = as_array("time", time, None)
@@ -110,23 +106,16 @@ def steady_inversion(
     roll_t, pitch_t = trimmed_attitude(ac, roll, pitch)
     wx = np.full(n, np.nan)
     wy = np.full(n, np.nan)
-    settle = np.zeros(len(rates))  # the drag time constant 1/|X_u| of each model used
     for i in np.unique(idx):
         sel = idx == i
         model = linear_model(ac, float(rates[i]), frame=frame)
         wx[sel], wy[sel], _ = static_inversion(model, pitch_t[sel], roll_t[sel], vx[sel], vy[sel])
-        drag_rate = min(abs(model.parameters["X_u"]), abs(model.parameters["Y_v"]))
-        settle[i] = 1.0 / drag_rate if drag_rate > 0 else 0.0
     drag = drag_correction(ac, rates, idx, vx - wx, vy - wy, wx, wy)
     if drag is not None:
         wx, wy = drag["wx"], drag["wy"]
     wn, we = rotate_to_ned(wx, wy, yaw)
     speed, direction = wind_speed_direction(wn, we)
     qc = envelope_flags(ac, climb_s, roll, pitch)
-    # after a switch the aircraft settles to the new model's steady state over its drag
-    # time constant: not steady yet (DRBWindPro's bit, there over its estimate's t63)
-    trans = switch_transients(idx, settle, ac.observer.switch_transient, dt)
-    qc[trans] |= QC_FLAGS["model_switch_transient"]
     qc[translation_flags(ac, vn, ve, 0, dt)] |= QC_FLAGS["translation"]
     errors = _steady_errors(ac, rates, idx, pitch_t, roll_t, yaw, wn, we, speed, drag)
     return WindEstimate(
