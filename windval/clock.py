@@ -17,6 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import median_abs_deviation
 
 from windval.errors import DataError
 
@@ -229,8 +230,9 @@ def stamp_quantum(y: np.ndarray) -> float:
 
 
 def _scale(res: np.ndarray, floor: float) -> float:
-    """Robust standard deviation (1.4826·MAD) of ``res``, at least ``floor``."""
-    return max(1.4826 * float(np.median(np.abs(res - np.median(res)))), floor)
+    """Robust standard deviation (1.4826·MAD, scipy's ``scale="normal"``) of ``res``, at
+    least ``floor``."""
+    return max(float(median_abs_deviation(res, scale="normal")), floor)
 
 
 def fit_boot_clock(

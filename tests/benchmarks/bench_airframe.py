@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+from scipy.stats import median_abs_deviation
 
 sys.path.insert(0, str(Path(__file__).parent))
 from airframe_flights import generate
@@ -137,8 +138,8 @@ def check_flight(path: Path, mapping: Path, k: int, aircraft) -> dict[str, dict]
             "est": b["wind_speed"].values[:n],
             "ref": ref_b["wind_speed"].values[:n],
             **{
-                f"se_{k}": (se[k][:n] if se is not None else np.full(n, np.nan))
-                for k in ("total", "random", "systematic")
+                f"se_{part}": (se[part][:n] if se is not None else np.full(n, np.nan))
+                for part in ("total", "random", "systematic")
             },
             "flagged": flagged,
         }
@@ -170,7 +171,7 @@ def metrics(rows: list[dict], unflagged: bool = False) -> dict[str, float]:
         "se_ratio": float(np.nanmedian(se_ok) / np.median(np.abs(err))) if has_se else np.nan,
         "flagged": float(np.mean(flagged[ok])),
         # 1.4826 x the median absolute deviation: the errors' sigma without their tails
-        "robust_sigma": float(1.4826 * np.median(np.abs(err - np.median(err)))),
+        "robust_sigma": float(median_abs_deviation(err, scale="normal")),
         **{f"median_{k}": float(np.nanmedian(v[ok])) if has_se else np.nan
            for k, v in parts.items()},
     }  # fmt: skip

@@ -140,11 +140,12 @@ def test_ctrl_c_exits_130_with_a_valid_file(excerpt, tmp_path) -> None:
                     daemon=True,
                 )
                 tx.start()
-            if out.exists():  # the first snapshot
+            if out.exists() and not tx.is_alive():  # the whole replay fed, a snapshot made
                 break
             time.sleep(0.2)
         assert proc.poll() is None, errlog.read_text()
         assert out.exists(), f"no snapshot within 120 s: {errlog.read_text()}"
+        time.sleep(0.5)  # the last datagrams read
         proc.send_signal(signal.SIGINT)
         proc.communicate(timeout=20)
         tx.join(timeout=10)
@@ -155,4 +156,5 @@ def test_ctrl_c_exits_130_with_a_valid_file(excerpt, tmp_path) -> None:
     err = errlog.read_text()
     assert proc.returncode == 130, err
     assert "Traceback" not in err
+    # the replay fed whole (a minute of log; a loaded machine loses datagrams at 10x)
     assert windval.open_dataset(out).sizes["time"] > 100

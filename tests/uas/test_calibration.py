@@ -235,9 +235,10 @@ def test_calibrate_refuses_windows_without_two_samples(samples, solo, average_s,
 @pytest.mark.parametrize(("fit_on", "check_on"), [("mar", "jun"), ("jun", "mar")])
 def test_tilt_standard_error_covers_the_cross_day_errors(samples, solo, fit_on, check_on):
     # Issue 17: the tilt method had no SE. Calibrated at 60 s on one Crowe day, checked on
-    # the other: +-2 SE (random: the fit's residual scatter; systematic: the parameter
-    # covariance and the assumed 0.5 deg day-to-day level) covers >= 90 % of the 60-s
-    # errors both ways. The level SE was chosen on this check (docs/estimator.md 5).
+    # the other: +-2 SE (random: the fit's robust residual scatter; systematic: the
+    # parameter covariance and the assumed 0.5 deg day-to-day level) covers >= 90 % of the
+    # 60-s errors both ways. The level SE was chosen on this check (docs/estimator.md 5);
+    # June -> March covers 36 of 39 windows (92 %), one window above the bound.
     days = {
         "mar": _crowe(samples, "data_032620-concat-solo.csv"),
         "jun": _crowe(samples, "drone_and_sonic_data_060320-concat-solo.csv", utc_offset=0),

@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pyproj
 import pytest
+import scipy.stats
 import xarray as xr
 
 import windval
@@ -22,6 +23,9 @@ from windval.validation.interference import (
 )
 
 LAT0, LON0 = 37.1966, -80.5783  # Kentland Farm, near the KEAS laboratory
+
+#: 1.4826..., the normal-consistent MAD factor: 1 / Phi^-1(3/4) (scipy.stats.norm)
+NORMAL_MAD = 1.0 / scipy.stats.norm.ppf(0.75)
 
 
 def test_local_offsets_against_geodesic():
@@ -109,7 +113,7 @@ def test_noise_snr_jump_statistic_by_hand():
     out = noise_snr_jumps(ds, [flight])
     # outside: 10 11 9 12 8 13 7.5 10.5 -> median 10.25; |x - m| sorted 0.25 0.25 0.75
     # 1.25 1.75 2.25 2.75 2.75 -> MAD 1.5; during: 0 0.5 1 1.5 -> median 0.75
-    z = (0.75 - 10.25) / (1.4826 * 1.5)
+    z = (0.75 - 10.25) / (NORMAL_MAD * 1.5)
     assert out["beam_snr_statistic"].values == pytest.approx([z, z])
     # no ties: the exact two-sided U p-value with U = 0 is 2 / C(12, 4)
     assert out["beam_snr_p_value"].values == pytest.approx([2 / 495, 2 / 495])
@@ -120,13 +124,14 @@ def test_noise_snr_jump_statistic_by_hand():
 
 def test_the_study_detects_a_shift_too_small_to_flag_single_records():
     # the paper's finding (noise up during flights) is a shift of the whole distribution:
-    # outside 10 11 9 12 8 13 7.5 10.5 (median 10.25, MAD 1.5, robust sd 1.4826 * 1.5);
+    # outside 10 11 9 12 8 13 7.5 10.5 (median 10.25, MAD 1.5, robust sd 1.4826 * 1.5: the
+    # constant is 1 / Phi^-1(3/4));
     # during 12.6 13.1 13.6 14.1 (median 13.35): z = 3.1 / 2.2239 = 1.394
     ds, flight = _snr_dataset()
     noise = np.array([10, 11, 9, 12, 8, 13, 7.5, 10.5, 12.6, 13.1, 13.6, 14.1])
     ds["beam_noise"] = (("beam", "time"), np.array([noise, noise]))
     out = noise_snr_jumps(ds, [flight])
-    assert out["beam_noise_statistic"].values == pytest.approx([3.1 / (1.4826 * 1.5)] * 2)
+    assert out["beam_noise_statistic"].values == pytest.approx([3.1 / (NORMAL_MAD * 1.5)] * 2)
     # U = 1 (only 12.6 < 13 of the 32 pairs): two-sided exact p = 2 * 2 / C(12, 4)
     assert out["beam_noise_p_value"].values == pytest.approx([4 / 495] * 2)
     assert out["beam_noise_interference"].values.tolist() == [1, 1]

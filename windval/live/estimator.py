@@ -425,9 +425,8 @@ class LiveEstimator:
             rates=self.rates[used], model_index=mi, theta=xs[:, 1], phi=xs[:, 0], drag=drag,
         )  # fmt: skip
         qc = envelope_flags(ac, climb_s, roll, pitch)
-        settle = np.array([max(t63.get(float(r), (0.0,))) for r in self.rates])  # unused: none
         factor = ac.observer.switch_transient
-        trans = switch_transients(idx, settle, factor, dt)
+        trans = switch_transients(idx, self.rates, t63, factor, dt)
         qc[trans] |= QC_FLAGS["model_switch_transient"]
         unknown, input_note = unknown_input_flags(np.asarray(self._unknown[:n]))
         qc[unknown] |= QC_FLAGS["input_unknown"]

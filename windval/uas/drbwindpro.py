@@ -383,9 +383,8 @@ def drbwindpro(
 
     # -- quality flags ------------------------------------------------------------------
     qc = envelope_flags(ac, climb_s, arrays["roll"], arrays["pitch"])
-    settle = np.array([max(t63.get(float(r), (0.0,))) for r in rates])  # unused: none
     factor = ac.observer.switch_transient
-    trans = switch_transients(idx, settle, factor, dt)
+    trans = switch_transients(idx, rates, t63, factor, dt)
     qc[trans] |= QC_FLAGS["model_switch_transient"]
     unknown, input_note = unknown_input_flags(unknown)
     qc[unknown] |= QC_FLAGS["input_unknown"]

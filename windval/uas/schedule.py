@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+
 import numpy as np
 
 from windval.config.aircraft import Aircraft
@@ -17,8 +19,8 @@ __all__ = [
     "moving_average",
     "schedule_flight",
     "translation_flags",
-    "velocity_gaps",
     "switch_transients",
+    "velocity_gaps",
 ]
 
 #: A velocity older than this (s) is no velocity: the ``velocity_gap`` bit of DRBWindPro, the
@@ -201,18 +203,24 @@ def velocity_gaps(have_velocity: np.ndarray, dt: float) -> np.ndarray:
 
 
 def switch_transients(
-    model_index: np.ndarray, settle_s: np.ndarray, factor: float, dt: float
+    model_index: np.ndarray,
+    rates: np.ndarray,
+    settle_s: Mapping[float, Sequence[float]],
+    factor: float,
+    dt: float,
 ) -> np.ndarray:
     """Samples within ``factor`` settling times after each model switch (the
-    ``model_switch_transient`` bit).
+    ``model_switch_transient`` bit of DRBWindPro, batch and live).
 
     Parameters
     ----------
     model_index : ndarray of int
         Model of each sample (:func:`schedule_flight`).
-    settle_s : ndarray
-        Settling time of each model (s): DRBWindPro's the wind estimate's t63, the steady
-        inversion's the aircraft's drag time constant ``1/|X_u|``.
+    rates : ndarray
+        Ascent rate of each model.
+    settle_s : mapping of float to sequence of float
+        Settling times (s) of the models used, by ascent rate (the wind estimate's t63 per
+        axis): the longest counts.  A rate never switched into needs no entry.
     factor : float
         Settling times flagged after a switch (``observer.switch_transient``).
     dt : float
@@ -224,11 +232,13 @@ def switch_transients(
 
     Examples
     --------
-    >>> switch_transients(np.array([0, 0, 1, 1, 1, 1]), np.array([1.0, 2.0]), 1.0, 1.0)
+    >>> idx = np.array([0, 0, 1, 1, 1, 1])
+    >>> switch_transients(idx, np.array([0.0, 1.0]), {1.0: (1.0, 2.0)}, 1.0, 1.0)
     array([False, False,  True,  True, False, False])
     """
     idx = np.asarray(model_index)
     out = np.zeros(idx.size, bool)
     for k in np.flatnonzero(np.diff(idx)) + 1:
-        out[k : k + int(np.ceil(factor * float(settle_s[idx[k]]) / dt))] = True
+        longest = max(settle_s[float(rates[idx[k]])])
+        out[k : k + int(np.ceil(factor * longest / dt))] = True
     return out

@@ -69,7 +69,6 @@ ALPHA = 0.01
 #: One record (:func:`flag_noise_jumps`): least adverse robust z of the record itself (an
 #: outlier rule: 3 robust standard deviations).
 Z_THRESHOLD = 3.0
-_MAD_TO_SIGMA = 1.4826
 
 #: Interference indicators per variable: the adverse direction of a change.
 DEFAULT_INDICATORS: dict[str, str] = {
@@ -313,8 +312,13 @@ def during_flights(ds: xr.Dataset, flights: Iterable[xr.Dataset | tuple[Any, Any
 
 def _robust(outside: xr.DataArray) -> tuple[xr.DataArray, xr.DataArray]:
     median = outside.median("time", skipna=True)
-    mad = np.abs(outside - median).median("time", skipna=True)
-    return median, _MAD_TO_SIGMA * mad
+    sigma = xr.apply_ufunc(
+        stats.median_abs_deviation,
+        outside,
+        input_core_dims=[["time"]],
+        kwargs={"axis": -1, "scale": "normal", "nan_policy": "omit"},
+    )
+    return median, sigma
 
 
 def _z(values: xr.DataArray, median: xr.DataArray, scale: xr.DataArray) -> xr.DataArray:

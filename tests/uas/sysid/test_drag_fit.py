@@ -84,6 +84,14 @@ def test_the_fit_recovers_a_known_drag_law():
     assert fit.max_airspeed > 3.0
 
 
+def test_the_fit_finds_the_wind_each_run_flew_in():
+    # _state flies every run in a wind of (0.3, -0.2) m/s (north, east; heading north): the
+    # two equations' wind steps, combined by their inverse variances, converge on it
+    fit = fit_drag_curve([_state(0.15, 0.01)])
+    assert fit.winds.shape[1] == 2 and fit.winds.shape[0] >= 1
+    np.testing.assert_allclose(fit.winds, np.broadcast_to([0.3, -0.2], fit.winds.shape), atol=0.03)
+
+
 def test_the_hover_derivatives_of_a_fit_by_hand():
     fit = fit_drag_curve([_state(0.15, 0.01)])
     d = fit.hover_derivatives(0.8)

@@ -78,6 +78,8 @@ class DragFit:
     significant : bool
         ``k2`` is at least :data:`MIN_T_VALUE` SEs from zero and positive.
     notes : list of str
+    winds : ndarray, shape (runs, 2)
+        The wind fitted for each airborne run, heading frame (x forward, y right; m/s).
     """
 
     k2: float
@@ -91,6 +93,7 @@ class DragFit:
     flights: list[str]
     significant: bool
     notes: list[str] = field(default_factory=list)
+    winds: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     def hover_derivatives(self, reference_airspeed: float) -> dict[str, tuple]:
         """The hover's ``X_u`` and ``Y_v`` this fit implies, as one more point for
@@ -324,6 +327,7 @@ def fit_drag_curve(
         flights=labels,
         significant=significant,
         notes=notes,
+        winds=winds,
     )
 
 
