@@ -122,6 +122,15 @@ def test_noise_snr_jump_statistic_by_hand():
     assert out["beam_noise_interference"].values.tolist() == [0, 0]  # no change at all
 
 
+def test_a_lazily_opened_dataset_gives_the_same_statistics():
+    # the campaign opens its instruments lazily (dask): the statistics stay computable
+    ds, flight = _snr_dataset()
+    lazy = noise_snr_jumps(ds.chunk(), [flight])
+    eager = noise_snr_jumps(ds, [flight])
+    for name in ("beam_snr_statistic", "beam_snr_p_value", "beam_snr_interference"):
+        np.testing.assert_array_equal(np.asarray(lazy[name]), eager[name].values)
+
+
 def test_the_study_detects_a_shift_too_small_to_flag_single_records():
     # the paper's finding (noise up during flights) is a shift of the whole distribution:
     # outside 10 11 9 12 8 13 7.5 10.5 (median 10.25, MAD 1.5, robust sd 1.4826 * 1.5: the

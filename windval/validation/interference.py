@@ -311,14 +311,11 @@ def during_flights(ds: xr.Dataset, flights: Iterable[xr.Dataset | tuple[Any, Any
 
 
 def _robust(outside: xr.DataArray) -> tuple[xr.DataArray, xr.DataArray]:
+    """Median and robust sigma along ``time``, in xarray (lazy, dask-chunked datasets stay
+    lazy): scipy's ``median_abs_deviation(scale="normal")``, written out."""
     median = outside.median("time", skipna=True)
-    sigma = xr.apply_ufunc(
-        stats.median_abs_deviation,
-        outside,
-        input_core_dims=[["time"]],
-        kwargs={"axis": -1, "scale": "normal", "nan_policy": "omit"},
-    )
-    return median, sigma
+    mad = np.abs(outside - median).median("time", skipna=True)
+    return median, mad / stats.norm.ppf(0.75)
 
 
 def _z(values: xr.DataArray, median: xr.DataArray, scale: xr.DataArray) -> xr.DataArray:
