@@ -23,6 +23,7 @@ speed are compared, the direction results are NaN and a note says so.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import xarray as xr
@@ -37,7 +38,7 @@ from windval.validation.averages import (
 )
 from windval.validation.metrics import Comparison, compare_blocks
 
-__all__ = ["compare", "at_height", "point_height"]
+__all__ = ["compare", "compare_each", "averaged", "compare_averaged", "at_height", "point_height"]
 
 #: Default tolerance for UAS tracks and point sensors [m].
 POINT_TOLERANCE_M = 5.0
@@ -170,31 +171,147 @@ def compare(
     >>> result = compare(sonic, sodar, "300s", height=10)  # doctest: +SKIP
     >>> result.speed_mbe, result.direction_rmse  # doctest: +SKIP
     """
-    directions = [has_direction(reference), has_direction(candidate)]
-    scalar = not all(directions)
-    if scalar:
-        reference, candidate = speed_only(reference), speed_only(candidate)
-    ref, ref_note = at_height(reference, height, tolerance=height_tolerance)
-    cand, cand_note = at_height(candidate, height, tolerance=height_tolerance)
-    ref_blocks = block_average(ref, period, min_coverage=min_coverage)
-    cand_blocks = block_average(cand, period, min_coverage=min_coverage)
+    return compare_each(
+        reference,
+        {names[1]: candidate},
+        period,
+        height,
+        min_coverage=min_coverage,
+        height_tolerance=height_tolerance,
+        min_speed=min_speed,
+        reference_name=names[0],
+    )[names[1]]
+
+
+def averaged(
+    ds: xr.Dataset,
+    period: str | float = "300s",
+    height: float | None = None,
+    *,
+    min_coverage: float = DEFAULT_MIN_COVERAGE,
+    height_tolerance: float | None = None,
+    scalar: bool = False,
+) -> tuple[xr.Dataset, str]:
+    """One series of a comparison: cut to the height and block-averaged.
+
+    What :func:`compare` does to each of its inputs; a series compared with several others
+    (a reference against every model's estimate) is averaged once with this and compared
+    with :func:`compare_averaged`.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+    period, height, min_coverage, height_tolerance
+        As in :func:`compare`.
+    scalar : bool
+        Make the series :func:`~windval.validation.averages.speed_only` first.
+
+    Returns
+    -------
+    blocks : xarray.Dataset
+        :func:`~windval.validation.averages.block_average` of the series at the height.
+    note : str
+        What :func:`at_height` selected.
+    """
+    cut, note = at_height(speed_only(ds) if scalar else ds, height, tolerance=height_tolerance)
+    return block_average(cut, period, min_coverage=min_coverage), note
+
+
+def compare_averaged(
+    reference: tuple[xr.Dataset, str],
+    candidate: tuple[xr.Dataset, str],
+    *,
+    height: float | None = None,
+    min_speed: float | None = None,
+    names: tuple[str, str] = ("reference", "candidate"),
+    without_direction: Sequence[str] = (),
+) -> Comparison:
+    """Compare two series already averaged by :func:`averaged` (the second half of
+    :func:`compare`).
+
+    Parameters
+    ----------
+    reference, candidate : tuple
+        ``(blocks, note)`` as :func:`averaged` returns them, on the same period.
+    height, min_speed, names
+        As in :func:`compare`.
+    without_direction : sequence of str
+        The names of the series that have no direction, when both were averaged
+        ``scalar``: the direction results are NaN and a note says so.
+
+    Returns
+    -------
+    Comparison
+    """
+    (ref_blocks, ref_note), (cand_blocks, cand_note) = reference, candidate
     ref_blocks, cand_blocks = (
         b.drop_vars([c for c in _SITE_COORDS if c in b.coords]) for b in (ref_blocks, cand_blocks)
     )
     result = compare_blocks(ref_blocks, cand_blocks, min_speed=min_speed, names=names)
     result.height_m = None if height is None else float(height)
     result.notes = [f"{names[0]}: {ref_note}", f"{names[1]}: {cand_note}"]
-    if scalar:
+    if without_direction:
         result.direction_mbe = result.direction_rmse = math.nan
         result.reference_mean_direction = result.candidate_mean_direction = math.nan
         result.n_direction = 0
-        without = [n for n, d in zip(names, directions, strict=True) if not d]
-        verb = "has" if len(without) == 1 else "have"
+        verb = "has" if len(without_direction) == 1 else "have"
         result.notes.append(
-            f"speed only: block means of scalar speed ({' and '.join(without)} {verb} no direction)"
+            "speed only: block means of scalar speed "
+            f"({' and '.join(without_direction)} {verb} no direction)"
         )
     if result.n == 0:
         result.notes.append("no block is present in both series")
     if not math.isfinite(result.period_s):
         result.period_s = float(ref_blocks.attrs["averaging_period_s"])
     return result
+
+
+def compare_each(
+    reference: xr.Dataset,
+    candidates: Mapping[str, xr.Dataset],
+    period: str | float = "300s",
+    height: float | None = None,
+    *,
+    min_coverage: float = DEFAULT_MIN_COVERAGE,
+    height_tolerance: float | None = None,
+    min_speed: float | None = None,
+    reference_name: str = "reference",
+) -> dict[str, Comparison]:
+    """Compare several candidates with one reference, averaging the reference once.
+
+    Each result is what :func:`compare` gives for that pair (the reference is averaged
+    once for the candidates with direction and once, speed only, for those without).
+
+    Parameters
+    ----------
+    reference : xarray.Dataset
+    candidates : mapping
+        Candidate name -> wind dataset.
+    period, height, min_coverage, height_tolerance, min_speed
+        As in :func:`compare`.
+    reference_name : str
+        The reference's label.
+
+    Returns
+    -------
+    dict
+        Candidate name -> :class:`~windval.validation.metrics.Comparison`.
+    """
+    options = {"min_coverage": min_coverage, "height_tolerance": height_tolerance}
+    ref_direction = has_direction(reference)
+    ref_sides: dict[bool, tuple[xr.Dataset, str]] = {}
+    out = {}
+    for name, candidate in candidates.items():
+        directions = [(reference_name, ref_direction), (name, has_direction(candidate))]
+        scalar = not all(d for _, d in directions)
+        if scalar not in ref_sides:
+            ref_sides[scalar] = averaged(reference, period, height, **options, scalar=scalar)
+        out[name] = compare_averaged(
+            ref_sides[scalar],
+            averaged(candidate, period, height, **options, scalar=scalar),
+            height=height,
+            min_speed=min_speed,
+            names=(reference_name, name),
+            without_direction=[n for n, d in directions if scalar and not d],
+        )
+    return out

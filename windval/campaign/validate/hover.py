@@ -29,7 +29,7 @@ from windval.campaign.validate.rows import (
 from windval.errors import DataError
 from windval.validation.agreement import binned_errors
 from windval.validation.averages import track_variable
-from windval.validation.compare import at_height, compare
+from windval.validation.compare import at_height, averaged, compare_averaged
 from windval.validation.figures import speed_bin_figure
 from windval.validation.metrics import (
     Comparison,
@@ -66,25 +66,43 @@ def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     columns = ["model", "flight", "flight_time", "height_m", "block_start_utc"]
     columns += [f"speed_bias_{r}_m_s" for r in refs] + [f"direction_bias_{r}_deg" for r in refs]
     bins: dict[str, dict[str, list[dict[str, Any]]]] = {r: {} for r in refs}
+    options = {"min_coverage": comp.min_coverage}
+    # every series is read and averaged once: each estimate once per model, each reference
+    # once per hover (and whether made speed only), whatever it is compared with
+    estimates: dict[tuple[str, str], xr.Dataset] = {}
+    sides: dict[tuple[str, str, str, bool], tuple[xr.Dataset, str]] = {}
+
+    def estimate(f: Any, model: str) -> xr.Dataset:
+        if (f.name, model) not in estimates:
+            est = open_estimate(layout, f.name, model)
+            estimates[f.name, model] = time_between(est, f.start, f.end)
+        return estimates[f.name, model]
+
     for model in model_names(plan):
         biases: dict[str, dict[str, list[float]]] = {r: {"s": [], "d": []} for r in refs}
         pooled: dict[str, list[Comparison]] = {r: [] for r in refs}
         for f in flights:
-            est = time_between(open_estimate(layout, f.name, model), f.start, f.end)
+            est = estimate(f, model)
             height = comp.heights[0] if comp.heights else f.height_m
             per_block: dict[str, dict[np.datetime64, tuple[float, float]]] = {}
             blocks_fig: dict[str, xr.Dataset] = {}
             for ref_name, ref in refs.items():
                 scalar = not (has_direction(ref) and has_direction(est))
-                r, k = (speed_only(ref), speed_only(est)) if scalar else (ref, est)
-                c = compare(
-                    time_between(
-                        r, f.start - np.timedelta64(1, "h"), f.end + np.timedelta64(1, "h")
-                    ),
-                    k,
-                    comp.period,
+                if ("ref", ref_name, f.name, scalar) not in sides:
+                    r = time_between(
+                        ref, f.start - np.timedelta64(1, "h"), f.end + np.timedelta64(1, "h")
+                    )
+                    sides["ref", ref_name, f.name, scalar] = averaged(
+                        speed_only(r) if scalar else r, comp.period, height, **options
+                    )
+                if ("est", model, f.name, scalar) not in sides:
+                    sides["est", model, f.name, scalar] = averaged(
+                        speed_only(est) if scalar else est, comp.period, height, **options
+                    )
+                c = compare_averaged(
+                    sides["ref", ref_name, f.name, scalar],
+                    sides["est", model, f.name, scalar],
                     height=height,
-                    min_coverage=comp.min_coverage,
                     min_speed=comp.min_speed,
                     names=(ref_name, f"{f.name}.{model}"),
                 )
@@ -131,10 +149,7 @@ def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
                 row += [rounded(per_block[r].get(t, (0, math.nan))[1], 1) for r in refs]
                 table_rows.append(row)
             if model == model_names(plan)[0]:
-                ests = {
-                    m: time_between(open_estimate(layout, f.name, m), f.start, f.end)
-                    for m in model_names(plan)
-                }
+                ests = {m: estimate(f, m) for m in model_names(plan)}
                 own = {}
                 for ref_name, ref in refs.items():
                     near = time_between(ref, f.start - _MARGIN, f.end + _MARGIN)

@@ -21,7 +21,7 @@ from windval.campaign.validate.rows import (
     time_between,
 )
 from windval.validation.averages import profile_average
-from windval.validation.compare import compare
+from windval.validation.compare import compare_each
 
 __all__ = ["truth_job", "TRUTH_COLUMNS"]
 
@@ -39,14 +39,16 @@ def truth_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     if f.kind == "hover":
         t_win = time_between(truth, f.start, f.end)
         e_win = {m: time_between(e, f.start, f.end) for m, e in ests.items()}
-        for m, e in e_win.items():
-            c = compare(
-                t_win,
-                e,
-                period,
-                height=f.height_m,
-                names=("truth", f"{f.name}.{m}"),
-            )
+        # the truth is averaged once for every model's estimate
+        found = compare_each(
+            t_win,
+            {f"{f.name}.{m}": e for m, e in e_win.items()},
+            period,
+            height=f.height_m,
+            reference_name="truth",
+        )
+        for m in e_win:
+            c = found[f"{f.name}.{m}"]
             row = summary_row(c, name=f.name, kind="hover", flight=f.name, model=m)
             part.data["truth"].append(row)
             rows.append(_truth_table_row(row, f))
