@@ -19,6 +19,7 @@ from distributed import Client, LocalCluster, as_completed
 from windval.campaign.products import Manifest, Record
 from windval.campaign.tasks import Job, execute
 from windval.errors import ConfigError
+from windval.simulate.twin.run import serial_tasks
 
 __all__ = ["Executor", "SerialExecutor", "DaskExecutor", "make_executor"]
 
@@ -41,6 +42,16 @@ class Executor:
 
     def close(self) -> None:
         """Release the executor's resources."""
+
+    def map(
+        self, fn: Callable[..., Any], common: Sequence[Any], each: Sequence[Sequence[Any]]
+    ) -> Iterator[Any]:
+        """``fn(*common, *args)`` for each ``args`` of ``each``, the results in order.
+
+        Tasks inside a job (the twin's flights: ``map_tasks`` of
+        :func:`~windval.simulate.twin.run.run_twin`); here, one after the other.
+        """
+        return serial_tasks(fn, common, each)
 
     def run(
         self,
@@ -132,6 +143,17 @@ class DaskExecutor(Executor):
     def address(self) -> str:
         """The scheduler's address."""
         return str(self.client.scheduler.address)
+
+    def map(
+        self, fn: Callable[..., Any], common: Sequence[Any], each: Sequence[Sequence[Any]]
+    ) -> Iterator[Any]:
+        """As :meth:`Executor.map`, on the cluster: ``common`` is sent to every worker once
+        (the twin's scenario and atmosphere are tens of megabytes), each task is submitted
+        at once and the results come back in the order of ``each``."""
+        shared = self.client.scatter(list(common), broadcast=True, hash=False) if each else []
+        futures = [self.client.submit(fn, *shared, *args, pure=False) for args in each]
+        for fut in futures:
+            yield fut.result()
 
     def close(self) -> None:
         if self._own:

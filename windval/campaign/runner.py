@@ -47,6 +47,7 @@ from windval.campaign.tasks import (
 from windval.campaign.twin import day_scenarios, simulate_campaign, window_seconds
 from windval.campaign.validate import validation_jobs
 from windval.errors import ConfigError
+from windval.simulate.twin.run import MapTasks, serial_tasks
 
 __all__ = ["run", "CampaignRun", "TWIN_FOLDER"]
 
@@ -147,13 +148,20 @@ def _twin(job: Job) -> tuple[list[str], dict[str, Any]]:
         only=p["only"],
         window=p["window"],
         progress=p.get("progress"),
+        map_tasks=p.get("map_tasks", serial_tasks),
     )
     files = [str(x) for x in (*result.raw, *result.truth)]
     return files, {"raw": len(result.raw), "truth": len(result.truth), "seed": p["seed"]}
 
 
 def _twin_job(
-    c: Campaign, layout: Layout, folder: Path, seed: int, window: Any, progress: Any
+    c: Campaign,
+    layout: Layout,
+    folder: Path,
+    seed: int,
+    window: Any,
+    progress: Any,
+    map_tasks: MapTasks,
 ) -> Job:
     needs_identification = "identified" in c.estimation.models and c.identification is not None
     only = None
@@ -182,6 +190,7 @@ def _twin_job(
             "only": only,
             "window": window,
             "progress": progress,
+            "map_tasks": map_tasks,
         },
         label=f"simulate {c.name}",
     )
@@ -375,8 +384,9 @@ def run(
                 def twin_progress(what: str, done: int, total: int) -> None:
                     progress(f"twin: {what}", done, total)
 
-            job = _twin_job(c, layout, folder, seed, window, twin_progress)
-            # the simulation is one task with its own progress; it runs here
+            job = _twin_job(c, layout, folder, seed, window, twin_progress, ex.map)
+            # the simulation is one job with its own progress; it runs here, its flights
+            # and instruments on the executor (the workers, with --workers)
             from_twin = make_executor().run([job], manifest, force=force)
             records.update(from_twin)
         plan = make_plan(c, folder, twin=twin, window=window)

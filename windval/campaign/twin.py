@@ -46,7 +46,13 @@ from windval.simulate.twin.missions import (
     identification_mission,
     profile_mission,
 )
-from windval.simulate.twin.run import SELECTIONS, TwinResult, run_twin
+from windval.simulate.twin.run import (
+    SELECTIONS,
+    MapTasks,
+    TwinResult,
+    run_twin,
+    serial_tasks,
+)
 from windval.simulate.twin.scenario import (
     FlightTask,
     InstrumentTask,
@@ -373,6 +379,7 @@ def simulate_campaign(
     window: tuple[str, str] | None = None,
     progress: object = None,
     days: int | None = None,
+    map_tasks: MapTasks = serial_tasks,
 ) -> TwinResult:
     """Simulate a campaign's days (and its identification flights) into ``out``.
 
@@ -395,6 +402,10 @@ def simulate_campaign(
     days : int, optional
         Simulate this many consecutive days from the campaign's ``date`` (default: its
         ``dates:``, else its one day); see :func:`day_scenarios`.
+    map_tasks : callable
+        How each day's flights and instruments are run (see
+        :func:`~windval.simulate.twin.run.run_twin`): here one after the other, or an
+        executor's :meth:`~windval.campaign.executor.Executor.map`.
 
     Returns
     -------
@@ -422,6 +433,7 @@ def simulate_campaign(
             only=only,
             window=span,
             progress=tick,  # type: ignore[arg-type]
+            map_tasks=map_tasks,
         )
         result.raw += part.raw
         result.truth += part.truth

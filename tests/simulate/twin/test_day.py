@@ -251,3 +251,28 @@ def test_disturbed_records_are_those_the_validation_geometry_flags(day):
     disturbed = truth["drone_noise_increase"].max("beam").values > 3.0
     assert disturbed.sum() >= 3
     assert not (disturbed & ~flagged).any()
+
+
+@pytest.mark.slow
+def test_flights_on_dask_workers_give_the_serial_files(day, tmp_path):
+    """The flights and instruments as tasks on two worker processes (the campaign's
+    ``--workers 2``): the same raw files byte for byte, the same truth but its history."""
+    from windval.campaign.executor import DaskExecutor
+
+    out, _ = day
+    only = ["hover-1805", "hover-1819", "sonic"]
+    # spawned workers (the campaign's default; 26 s here, mostly their start): forked ones
+    # died on the sonic (its atmosphere kernel is numba parallel=True, and the day's sonic
+    # started numba's thread pool in this process before the fork)
+    with DaskExecutor(workers=2) as ex:
+        result = simulate_campaign(
+            CAMPAIGN, tmp_path, seed=SEED, window=WINDOW, only=only, map_tasks=ex.map
+        )
+    names = [p.relative_to(tmp_path).as_posix() for p in result.raw]
+    assert names == ["flights/hover-1805.bin", "flights/hover-1819.bin", "sonic/sonic_20180605.txt"]
+    for p in result.raw:
+        assert p.read_bytes() == (out / p.relative_to(tmp_path)).read_bytes(), p.name
+    for p in result.truth:
+        with xr.open_dataset(p) as a, xr.open_dataset(out / p.relative_to(tmp_path)) as b:
+            a.attrs.pop("history"), b.attrs.pop("history")
+            xr.testing.assert_identical(a, b)

@@ -16,9 +16,10 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -43,12 +44,15 @@ from windval.simulate.twin.scenario import FlightTask, InstrumentTask, Scenario,
 from windval.simulate.twin.sensors import BOARD, FIRMWARE, build_log, navigation_errors
 from windval.simulate.twin.truth import flight_truth, sodar_truth, sonic_truth
 
-__all__ = ["run_twin", "TwinResult", "simulate_flight_task", "SELECTIONS"]
+__all__ = ["run_twin", "TwinResult", "simulate_flight_task", "serial_tasks", "SELECTIONS"]
 
 #: Tokens of ``only`` besides task names.
 SELECTIONS = ("flights", "identification", "instruments")
 
 Progress = Callable[[str, int, int], None]
+
+#: ``map_tasks(fn, common, each)``: see :func:`run_twin`.
+MapTasks = Callable[[Callable[..., Any], Sequence[Any], Sequence[Sequence[Any]]], Iterable[Any]]
 
 
 @dataclass
@@ -405,6 +409,57 @@ def _run_sodar(
 # --------------------------------------------------------------------------- the run
 
 
+def serial_tasks(
+    fn: Callable[..., Any], common: Sequence[Any], each: Iterable[Sequence[Any]]
+) -> Iterator[Any]:
+    """``fn(*common, *args)`` for each ``args`` of ``each``, one after the other, in order.
+
+    The default ``map_tasks`` of :func:`run_twin`; a parallel one (the campaign's
+    ``--workers``: :meth:`windval.campaign.executor.Executor.map`) has the same signature
+    and yields the results in the same order.
+    """
+    for args in each:
+        yield fn(*common, *args)
+
+
+def _flight_task(
+    scenario: Scenario,
+    atm: Atmosphere | None,
+    atm_id: Atmosphere | None,
+    out: Path,
+    seed: int,
+    keep_record: bool,
+    task: FlightTask,
+    write: bool,
+) -> tuple[DroneTrack | None, tuple[Path, Path] | None, FlightRecord | None]:
+    """Fly one task; write its log and truth when ``write``.
+
+    Returns the drone's track for the SoDARs (campaign flights only), the log and truth
+    written (or None) and the 50 Hz record when ``keep_record``.
+    """
+    air = atm_id if task.identification else atm
+    assert air is not None
+    record, nav, bias = simulate_flight_task(task, scenario, air, seed)
+    track = None if task.identification else _track(record)
+    files = _write_flight(task, scenario, air, record, nav, bias, out, seed) if write else None
+    return track, files, record if keep_record else None
+
+
+def _instrument_task(
+    scenario: Scenario,
+    atm: Atmosphere | None,
+    drones: list[DroneTrack],
+    out: Path,
+    seed: int,
+    task: InstrumentTask,
+) -> tuple[Path, Path]:
+    """Run one instrument (a SoDAR hears the drones' tracks); its raw file and truth."""
+    assert atm is not None
+    if task.kind == "sonic":
+        return _run_sonic(task, scenario, atm, out, seed)
+    return _run_sodar(task, scenario, atm, drones, out, seed)
+
+
 def run_twin(
     scenario: Scenario,
     out: str | os.PathLike[str],
@@ -414,6 +469,7 @@ def run_twin(
     window: tuple[float, float] | None = None,
     progress: Progress | None = None,
     keep_records: bool = False,
+    map_tasks: MapTasks = serial_tasks,
 ) -> TwinResult:
     """Simulate and write a scenario.
 
@@ -435,6 +491,12 @@ def run_twin(
         ``progress(description, done, total)`` after each task.
     keep_records : bool
         Keep the flights' 50 Hz records in the result.
+    map_tasks : callable
+        ``map_tasks(fn, common, each)`` yields ``fn(*common, *args)`` for each ``args`` of
+        ``each``, in order: how the flights (then the instruments) are run. The default,
+        :func:`serial_tasks`, runs them here one after the other; the campaign passes its
+        executor's :meth:`~windval.campaign.executor.Executor.map` to run them on its
+        workers. Whatever runs them, the files are the same.
 
     Returns
     -------
@@ -497,38 +559,31 @@ def run_twin(
             progress(what, done, total)
 
     atm = _atmosphere(scenario, False, seed) if (to_fly or inst_names) else None
-    drones: list[DroneTrack] = []
-    for task in to_fly:
-        assert atm is not None
-        record, nav, bias = simulate_flight_task(task, scenario, atm, seed)
-        drones.append(_track(record))
-        if keep_records:
-            result.records[task.name] = record
-        if task.name in fly_names:
-            raw, truth = _write_flight(task, scenario, atm, record, nav, bias, out, seed)
-            result.raw.append(raw)
-            result.truth.append(truth)
-        tick(f"flight {task.name}")
+    flights = [(task, task.name in fly_names) for task in to_fly]
     if ident_names:
-        atm_id = _atmosphere(scenario, True, seed)
-        for task in ident_flights:
-            if task.name not in ident_names:
-                continue
-            record, nav, bias = simulate_flight_task(task, scenario, atm_id, seed)
-            if keep_records:
-                result.records[task.name] = record
-            raw, truth = _write_flight(task, scenario, atm_id, record, nav, bias, out, seed)
-            result.raw.append(raw)
-            result.truth.append(truth)
-            tick(f"identification flight {task.name}")
-    for task in instruments:
-        if task.name not in inst_names:
-            continue
-        assert atm is not None
-        if task.kind == "sonic":
-            raw, truth = _run_sonic(task, scenario, atm, out, seed)
-        else:
-            raw, truth = _run_sodar(task, scenario, atm, drones, out, seed)
+        flights += [(task, True) for task in ident_flights if task.name in ident_names]
+    atm_id = _atmosphere(scenario, True, seed) if ident_names else None
+    # the flights are independent (each its own generator): tasks of ``map_tasks``
+    common = (scenario, atm, atm_id, out, seed, keep_records)
+    drones: list[DroneTrack] = []
+    for (task, _), (track, files, record) in zip(
+        flights, map_tasks(_flight_task, common, flights), strict=True
+    ):
+        if track is not None:
+            drones.append(track)
+        if record is not None:
+            result.records[task.name] = record
+        if files is not None:
+            result.raw.append(files[0])
+            result.truth.append(files[1])
+        tick(f"identification flight {task.name}" if task.identification else f"flight {task.name}")
+    # the SoDARs hear the flights: the instruments come after them
+    wanted_instruments = [(task,) for task in instruments if task.name in inst_names]
+    for (task,), (raw, truth) in zip(
+        wanted_instruments,
+        map_tasks(_instrument_task, (scenario, atm, drones, out, seed), wanted_instruments),
+        strict=True,
+    ):
         result.raw.append(raw)
         result.truth.append(truth)
         tick(f"instrument {task.name}")
