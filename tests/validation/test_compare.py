@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 
 import numpy as np
@@ -363,3 +364,31 @@ def test_comparison_carries_the_iec_line_and_bins_by_hand():
     ]
     (sector,) = d["direction_sectors"]  # from the west: 270 deg
     assert (sector["low"], sector["high"], sector["n"]) == (270.0, 300.0, 4)
+
+
+def test_compare_each_averages_the_reference_once_and_gives_each_pair_s_comparison(
+    samples, monkeypatch
+):
+    # the module (the package's ``compare`` attribute is the function)
+    module = importlib.import_module("windval.validation.compare")
+    ref = windval.open_dataset(samples / GILL)
+    candidates = {
+        "turned": rotated(ref, 10.0, scale=1.1),
+        "tilt": _speed_only_candidate(ref, 1.1),
+        "scaled": rotated(ref, 0.0, scale=0.9),
+    }
+    pairs = {
+        name: compare(ref, cand, "300s", min_coverage=0.0, names=("sonic", name)).to_dict()
+        for name, cand in candidates.items()
+    }
+    calls = []
+    average = module.block_average
+    monkeypatch.setattr(
+        module, "block_average", lambda ds, *a, **k: calls.append(1) or average(ds, *a, **k)
+    )
+    found = module.compare_each(ref, candidates, "300s", min_coverage=0.0, reference_name="sonic")
+    # the reference once with direction, once speed only (for the tilt), each candidate once
+    assert len(calls) == 2 + 3
+    assert {name: c.to_dict() for name, c in found.items()} == pairs
+    assert pairs["turned"]["direction_mbe"] == pytest.approx(10.0, abs=1e-9)
+    assert "speed only: block means of scalar speed (tilt has no direction)" in found["tilt"].notes
