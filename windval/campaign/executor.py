@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
+import dask
 from distributed import Client, LocalCluster, as_completed
 
 from windval.campaign.products import Manifest, Record
@@ -131,12 +132,17 @@ class DaskExecutor(Executor):
         elif scheduler is not None:
             self.client = Client(scheduler)
         else:
-            self._cluster = LocalCluster(
-                n_workers=int(workers or 1),
-                threads_per_worker=1,
-                processes=processes,
-                dashboard_address=None,
-            )
+            # one thread per worker, numba's too (the twin's atmosphere kernel is parallel):
+            # N workers then use N cores, not N times numba's pool. Dask sets the BLAS and
+            # OpenMP pools of a worker process to one thread before it starts (before any
+            # import: the nanny's ``env`` comes too late for numba's import)
+            with dask.config.set({"distributed.nanny.pre-spawn-environ.NUMBA_NUM_THREADS": 1}):
+                self._cluster = LocalCluster(
+                    n_workers=int(workers or 1),
+                    threads_per_worker=1,
+                    processes=processes,
+                    dashboard_address=None,
+                )
             self.client = Client(self._cluster)
 
     @property
