@@ -112,6 +112,15 @@ def profile_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     by_height: list[list[Any]] = []
     table: list[list[Any]] = []
     bottom, top = f.heights_m
+    one_second_means: list[xr.Dataset] = []
+
+    def one_second() -> xr.Dataset:
+        """The first model's 1-s means of the climb, for every reference's figure: made once."""
+        if not one_second_means:
+            climb = _climb(ests[models[0]])
+            one_second_means.append(block_average(climb, "1s", min_coverage=0.0))
+        return one_second_means[0]
+
     for ref_name in comp.references:
         sodar = _wind_only(open_product(layout.instrument(ref_name)))
         # the SoDAR at the profile's heights: the stationarity test and the figure there only
@@ -210,7 +219,7 @@ def profile_job(job: Job) -> tuple[list[str], dict[str, Any]]:
             fig = profile_figure(
                 profiles,
                 means,
-                one_second=block_average(_climb(ests[first]), "1s", min_coverage=0.0),
+                one_second=one_second(),
                 verdict=verdict,
                 title=f"{f.name} ({f.ascent_rate:g} m/s) against {ref_name}",
                 reference=ref_name,
