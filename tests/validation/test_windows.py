@@ -97,3 +97,33 @@ def test_windows_and_profiles_work_on_dask():
         lazy["wind_speed_difference"].values,
         equal_nan=True,
     )
+
+
+def test_windows_and_means_made_once_give_the_same_comparison(monkeypatch):
+    """The campaign's profile job hands profile_comparison its windows and their means (the
+    figure draws them): the same result as profile_comparison making them, averaged once."""
+    import importlib
+
+    module = importlib.import_module("windval.validation.windows")
+    t = pd.date_range("2018-06-05 22:35", periods=120, freq="1s")
+    uas = wind_dataset(t, np.full(120, 3.5), np.zeros(120))
+    uas["height"] = ("time", np.linspace(25.0, 74.0, 120))
+    profile = profile_average(uas, 10.0)
+    # after the flight 4.5 m/s, 24 deg turned: inconclusive, with reasons
+    sodar = _sodar(3.0 * 1.5 * np.cos(np.radians(23.96)), -3.0 * 1.5 * np.sin(np.radians(23.96)))
+    diff, verdict = profile_comparison(profile, sodar, FLIGHT)
+    windows = comparison_windows(sodar, FLIGHT)
+    means = module.window_means(windows)
+    calls = []
+    average = module.vector_mean
+    monkeypatch.setattr(module, "vector_mean", lambda *a, **k: calls.append(1) or average(*a, **k))
+    again, again_verdict = profile_comparison(profile, sodar, FLIGHT, windows=windows, means=means)
+    assert calls == []  # nothing averaged again
+    assert again.identical(diff)
+    assert again_verdict.reasons == verdict.reasons and again_verdict.label == "inconclusive"
+    assert again_verdict.changes.identical(verdict.changes)
+    # another record count: the stationarity test averages the windows itself
+    other = profile_comparison(profile, sodar, FLIGHT, windows=windows, means=means, min_records=3)
+    # (two records in each window: too few for 3)
+    assert len(calls) == 3
+    assert other[1].reasons == ["no height has 3 valid records in both windows"]

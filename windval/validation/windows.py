@@ -167,6 +167,7 @@ def stationarity_test(
     max_direction_change: float = MAX_DIRECTION_CHANGE,
     min_speed: float = MIN_SPEED,
     min_records: int = MIN_RECORDS,
+    means: xr.Dataset | None = None,
 ) -> Stationarity:
     """Whether the wind was steady across a flight (see the module docstring).
 
@@ -178,6 +179,9 @@ def stationarity_test(
         Heights to test (nearest gates); default every height.
     max_speed_change, max_direction_change, min_speed, min_records
         Thresholds [m/s, degree, m/s, records].
+    means : xarray.Dataset, optional
+        ``window_means(windows, min_records=min_records)`` when it is already made (used
+        only without ``heights``).
 
     Returns
     -------
@@ -185,7 +189,9 @@ def stationarity_test(
     """
     if heights is not None and "height" in windows.dims:
         windows = windows.sel(height=list(heights), method="nearest")
-    means = window_means(windows, min_records=min_records)
+        means = None
+    if means is None:
+        means = window_means(windows, min_records=min_records)
     before = means.sel(window_name="before")
     after = means.sel(window_name="after")
     enough = ~contract.qc_mask(before, "wind_speed", [COVERAGE_FLAG]) & ~contract.qc_mask(
@@ -235,6 +241,8 @@ def profile_comparison(
     before: str | float = "15min",
     after: str | float = "15min",
     flights: Iterable[xr.Dataset | tuple[Any, Any]] | None = None,
+    windows: xr.Dataset | None = None,
+    means: xr.Dataset | None = None,
     **thresholds: Any,
 ) -> tuple[xr.Dataset, Stationarity]:
     """A UAS profile against the SoDAR's before-and-after mean profile, with its label.
@@ -247,6 +255,11 @@ def profile_comparison(
         The SoDAR.
     flight, before, after, flights
         As in :func:`comparison_windows`.
+    windows : xarray.Dataset, optional
+        :func:`comparison_windows` of these arguments, when it is already made.
+    means : xarray.Dataset, optional
+        :func:`window_means` of the windows (default ``min_records``), when already made
+        (a figure draws them too): the windows are averaged once.
     **thresholds
         Passed to :func:`stationarity_test`.
 
@@ -258,11 +271,16 @@ def profile_comparison(
         the SoDAR's window-mean ``wind_speed_sodar``, ``wind_from_direction_sodar``.
     stationarity : Stationarity
     """
-    windows = comparison_windows(sodar, flight, before=before, after=after, flights=flights)
-    verdict = stationarity_test(windows, **thresholds)
+    if windows is None:
+        windows = comparison_windows(sodar, flight, before=before, after=after, flights=flights)
+    if means is None:
+        means = window_means(windows)
+    # the stationarity test's means are these when it counts records as window_means does
+    same = thresholds.get("min_records", MIN_RECORDS) == MIN_RECORDS
+    verdict = stationarity_test(windows, means=means if same else None, **thresholds)
     if windows.sizes["time"] == 0:
         raise DataError("no SoDAR record before or after the flight")
-    both = window_means(windows).sel(window_name="both")
+    both = means.sel(window_name="both")
     gates = np.asarray(both["height"].values, np.float64)
     centres = np.asarray(profile["height"].values, np.float64)
     bounds = profile["height_bounds"].values

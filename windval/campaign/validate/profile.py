@@ -128,6 +128,8 @@ def profile_job(job: Job) -> tuple[list[str], dict[str, Any]]:
         windows = comparison_windows(
             sodar, span, before=comp.before, after=comp.after, flights=spans
         )
+        # averaged once: for the comparison, its stationarity test and the figure
+        means = window_means(windows) if windows.sizes["time"] else None
         verdict = None
         first_diff: xr.Dataset | None = None
         for model, prof in profiles.items():
@@ -140,6 +142,8 @@ def profile_job(job: Job) -> tuple[list[str], dict[str, Any]]:
                         before=comp.before,
                         after=comp.after,
                         flights=spans,
+                        windows=windows,
+                        means=means,
                         **thresholds,
                     )
                 assert verdict is not None
@@ -213,8 +217,7 @@ def profile_job(job: Job) -> tuple[list[str], dict[str, Any]]:
                             rounded(dd, 1),
                         ]
                     )
-        if windows.sizes["time"]:
-            means = window_means(windows)
+        if means is not None:
             first = models[0]
             fig = profile_figure(
                 profiles,
