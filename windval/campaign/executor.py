@@ -14,11 +14,13 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
+import dask
 from distributed import Client, LocalCluster, as_completed
 
 from windval.campaign.products import Manifest, Record
 from windval.campaign.tasks import Job, execute
 from windval.errors import ConfigError
+from windval.simulate.twin.run import serial_tasks
 
 __all__ = ["Executor", "SerialExecutor", "DaskExecutor", "make_executor"]
 
@@ -41,6 +43,16 @@ class Executor:
 
     def close(self) -> None:
         """Release the executor's resources."""
+
+    def map(
+        self, fn: Callable[..., Any], common: Sequence[Any], each: Sequence[Sequence[Any]]
+    ) -> Iterator[Any]:
+        """``fn(*common, *args)`` for each ``args`` of ``each``, the results in order.
+
+        Tasks inside a job (the twin's flights: ``map_tasks`` of
+        :func:`~windval.simulate.twin.run.run_twin`); here, one after the other.
+        """
+        return serial_tasks(fn, common, each)
 
     def run(
         self,
@@ -120,18 +132,34 @@ class DaskExecutor(Executor):
         elif scheduler is not None:
             self.client = Client(scheduler)
         else:
-            self._cluster = LocalCluster(
-                n_workers=int(workers or 1),
-                threads_per_worker=1,
-                processes=processes,
-                dashboard_address=None,
-            )
+            # one thread per worker, numba's too (the twin's atmosphere kernel is parallel):
+            # N workers then use N cores, not N times numba's pool. Dask sets the BLAS and
+            # OpenMP pools of a worker process to one thread before it starts (before any
+            # import: the nanny's ``env`` comes too late for numba's import)
+            with dask.config.set({"distributed.nanny.pre-spawn-environ.NUMBA_NUM_THREADS": 1}):
+                self._cluster = LocalCluster(
+                    n_workers=int(workers or 1),
+                    threads_per_worker=1,
+                    processes=processes,
+                    dashboard_address=None,
+                )
             self.client = Client(self._cluster)
 
     @property
     def address(self) -> str:
         """The scheduler's address."""
         return str(self.client.scheduler.address)
+
+    def map(
+        self, fn: Callable[..., Any], common: Sequence[Any], each: Sequence[Sequence[Any]]
+    ) -> Iterator[Any]:
+        """As :meth:`Executor.map`, on the cluster: ``common`` is sent to every worker once
+        (the twin's scenario and atmosphere are tens of megabytes), each task is submitted
+        at once and the results come back in the order of ``each``."""
+        shared = self.client.scatter(list(common), broadcast=True, hash=False) if each else []
+        futures = [self.client.submit(fn, *shared, *args, pure=False) for args in each]
+        for fut in futures:
+            yield fut.result()
 
     def close(self) -> None:
         if self._own:
