@@ -158,3 +158,24 @@ def test_ctrl_c_exits_130_with_a_valid_file(excerpt, tmp_path) -> None:
     assert "Traceback" not in err
     # the replay fed whole (a minute of log; a loaded machine loses datagrams at 10x)
     assert windval.open_dataset(out).sizes["time"] > 100
+
+
+def test_a_ctrl_c_during_a_snapshot_waits_for_the_write():
+    import os
+    import signal
+
+    import pytest
+
+    from windval.live.session import deferred_interrupt
+
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)  # as in `windval live`
+    done = []
+    try:
+        with pytest.raises(KeyboardInterrupt), deferred_interrupt():
+            os.kill(os.getpid(), signal.SIGINT)  # delivered now, to this (the main) thread
+            time.sleep(0.05)
+            done.append("the write finished")
+        assert done == ["the write finished"]
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, before)

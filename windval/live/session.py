@@ -17,9 +17,10 @@ import contextlib
 import dataclasses
 import math
 import queue
+import signal
 import threading
 import time as _time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -38,7 +39,7 @@ from windval.state.segments import airborne_mask
 from windval.uas.result import QC_FLAGS
 from windval.uas.wind import add_estimate_flags, estimate_variables
 
-__all__ = ["LiveSession", "LiveSummary", "run_live", "wind_cov_message"]
+__all__ = ["LiveSession", "LiveSummary", "deferred_interrupt", "run_live", "wind_cov_message"]
 
 #: State variables kept per sample besides the estimator's inputs.
 _EXTRA = ("height", "latitude", "longitude", "armed")
@@ -299,7 +300,8 @@ class LiveSession:
         ds = self.dataset()
         if ds is None:
             return False
-        to_netcdf(ds, self.output)
+        with deferred_interrupt():
+            to_netcdf(ds, self.output)
         self._last_result = ds
         self.summary.snapshots += 1
         return True
@@ -372,6 +374,37 @@ def _reader(conn: Any, out: queue.Queue, stop: threading.Event) -> None:
         out.put(exc)
     finally:
         out.put(None)
+
+
+@contextlib.contextmanager
+def deferred_interrupt() -> Iterator[None]:
+    """Let the block finish before a Ctrl-C (SIGINT) takes effect, then raise it.
+
+    A snapshot interrupted inside xarray's NetCDF writer leaves its file open; closing it
+    later from the garbage collector, inside the final snapshot's write, probably waits on
+    the lock that write holds (seen on CI's loaded machine: after SIGINT the process hung
+    with the final snapshot's temporary file nearly complete).  Outside the main thread, or
+    when SIGINT is not Python's default handler, nothing changes.
+
+    Examples
+    --------
+    >>> with deferred_interrupt():
+    ...     x = 1
+    """
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
+        yield
+        return
+    caught: list[int] = []
+    signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if caught:
+        raise KeyboardInterrupt
 
 
 def open_connection(connection: str, *, baud: int = 57600, source_system: int = 255) -> Any:
