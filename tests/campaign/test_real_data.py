@@ -89,10 +89,11 @@ def test_dask_local_cluster_gives_the_serial_results(crowe_run, samples, tmp_pat
 
     data = samples / "uas" / "crowe2020_solo_sonic"
     # worker processes: HDF5 (netCDF4) is not thread-safe, so threads of one process could
-    # read and write NetCDF products at the same time; forked (not spawned) workers start with
-    # this process's imports, which keeps the test to seconds
+    # read and write NetCDF products at the same time. Spawned, as the campaign's own
+    # clusters are: a worker forked from this multi-threaded test process hung in CI on a
+    # logging stream lock held by another thread at the fork
     with (
-        dask.config.set({"distributed.worker.multiprocessing-method": "fork"}),
+        dask.config.set({"distributed.worker.multiprocessing-method": "spawn"}),
         LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
         ) as cluster,
