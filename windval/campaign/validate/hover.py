@@ -105,6 +105,8 @@ def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
                     height=height,
                     min_speed=comp.min_speed,
                     names=(ref_name, f"{f.name}.{model}"),
+                    # both series speed only: compare's note, as before they were shared
+                    without_direction=(ref_name, f"{f.name}.{model}") if scalar else (),
                 )
                 if scalar:
                     c.direction_mbe = c.direction_rmse = math.nan
