@@ -103,12 +103,12 @@ identification:
 twin:
   heading_deg: 300
   angle_max_deg: 30
-  # Before each hover and each profile's climb the pilot yaws three full circles in 90 s
-  # and holds 10 s (a trim sweep: an addition to the 2018 procedure, which held one
+  # Before each hover and each profile's climb the pilot yaws six full circles in 90 s
+  # (24 deg/s) and holds 10 s (a trim sweep: an addition to the 2018 procedure, which held one
   # heading; the flights take off 100 s earlier, their measurements stay as planned).  The
   # runner fits each flight's attitude level error on it (estimation.trim: flight).  Turn it
   # off to fly the day exactly as flown:  trim_sweep: {enabled: false}
-  trim_sweep: {enabled: true, duration_s: 90, turns: 3, settle_s: 10}
+  trim_sweep: {enabled: true, duration_s: 90, turns: 6, settle_s: 10}
   atmosphere:
     roughness_length: 0.3
     veer_deg_per_100m: 18

@@ -9,6 +9,8 @@ theta_0)`` that turns with the aircraft. The trim found must be that offset.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -58,6 +60,8 @@ def test_trim_of_a_turning_hover_is_the_body_fixed_offset():
     assert trim["theta"].value == pytest.approx(np.degrees(THETA0), abs=0.01)
     assert trim["phi"].se < 0.01 and trim["theta"].se < 0.01
     assert "heading turn" in note and "roll +0.30" in note
+    block = float(re.search(r"over (\d+)-s blocks", note).group(1))
+    assert block == pytest.approx(720.0 / 6.0, abs=3.0)  # two circles at 6 deg/s
 
 
 def test_turn_is_found_where_it_is():

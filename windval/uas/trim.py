@@ -51,8 +51,11 @@ class TrimSettings:
         tilt are poorly told apart.
     pad_s : float
         Samples kept either side of the turn [s].
-    wind_block_s : float
-        Length over which the wind is taken as constant in the fit [s]; about one circle.
+    wind_block_circles : float
+        Length over which the wind is taken as constant in the fit, in circles of the turn
+        (at its mean rate). Two: with one circle per block the wind absorbs part of the
+        offset's turning signal and the standard error comes out about 1.2x too small
+        (measured on the twin, ``docs/estimator.md``).
     average_s : float
         Averaging window of the fit's equations [s].
     """
@@ -62,7 +65,7 @@ class TrimSettings:
     max_climb: float = 0.4
     min_span_deg: float = 330.0
     pad_s: float = 5.0
-    wind_block_s: float = 30.0
+    wind_block_circles: float = 2.0
     average_s: float = 2.0
 
 
@@ -165,21 +168,24 @@ def flight_trim(
         )
     first, last, degrees = span
     part = uas.isel(time=slice(first, last + 1))
+    t = uas["time"].values
+    turning_s = float((t[last] - t[first]) / np.timedelta64(1, "s")) - 2.0 * s.pad_s
+    block_s = s.wind_block_circles * 360.0 * max(turning_s, 1.0) / degrees
     try:
         fit = fit_attitude_trim(
             part,
             aircraft,
             ascent_rate=ascent_rate,
             average_s=s.average_s,
-            wind_block_s=s.wind_block_s,
+            wind_block_s=block_s,
             min_heading_span=s.min_span_deg * 0.9,
         )
     except DataError as exc:
         return aircraft, f"the heading turn could not give a trim ({exc.message}): descriptor's"
-    t = uas["time"].values
     when = f"{np.datetime_as_string(t[first], 's')}Z-{np.datetime_as_string(t[last], 's')}Z"
     note = (
-        f"attitude trim from the flight's own heading turn ({degrees:.0f} deg, {when}): "
+        f"attitude trim from the flight's own heading turn ({degrees:.0f} deg, {when}; "
+        f"wind constant over {block_s:.0f}-s blocks): "
         f"roll {np.degrees(fit.phi):+.2f} +- {np.degrees(fit.phi_se):.2f} deg, "
         f"pitch {np.degrees(fit.theta):+.2f} +- {np.degrees(fit.theta_se):.2f} deg"
     )

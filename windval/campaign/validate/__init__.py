@@ -22,6 +22,5 @@ from __future__ import annotations
 
 from windval.campaign.validate.jobs import validation_jobs
 from windval.campaign.validate.profile import profile_differences
-from windval.campaign.validate.rows import speed_only
 
-__all__ = ["validation_jobs", "speed_only", "profile_differences"]
+__all__ = ["validation_jobs", "profile_differences"]

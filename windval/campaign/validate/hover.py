@@ -22,13 +22,12 @@ from windval.campaign.validate.rows import (
     open_estimate,
     open_product,
     rounded,
-    speed_only,
     summary_row,
     time_between,
 )
 from windval.errors import DataError
 from windval.validation.agreement import binned_errors
-from windval.validation.averages import track_variable
+from windval.validation.averages import speed_only, track_variable
 from windval.validation.compare import at_height, averaged, compare_averaged
 from windval.validation.figures import speed_bin_figure
 from windval.validation.metrics import (

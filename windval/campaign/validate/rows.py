@@ -10,7 +10,6 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from windval import contract
 from windval.api import open_dataset
 from windval.campaign.figures import figure_bytes
 from windval.campaign.plan import FlightPlan, Plan
@@ -28,7 +27,6 @@ __all__ = [
     "open_product",
     "time_between",
     "span_of",
-    "speed_only",
     "has_direction",
     "summary_row",
     "figures_row",
@@ -62,38 +60,6 @@ def span_of(ds: xr.Dataset, prefix: str) -> tuple[np.datetime64, np.datetime64]:
         np.datetime64(str(ds.attrs[f"{prefix}_start"]).rstrip("Z"), "ns"),
         np.datetime64(str(ds.attrs[f"{prefix}_end"]).rstrip("Z"), "ns"),
     )
-
-
-def speed_only(ds: xr.Dataset) -> xr.Dataset:
-    """A speed-only wind dataset for comparisons whose candidate has no direction.
-
-    The tilt method without a heading gives speed but no direction; the paper's metrics need
-    the vector mean. With the direction set to one constant (0 degree, and every component
-    dropped), the vector mean's speed *is* the scalar mean of the speeds, so
-    :func:`~windval.validation.compare.compare` then compares block means of speed; both
-    sides must be made speed-only, and the direction results are meaningless (left out).
-
-    Examples
-    --------
-    >>> t = np.array(["2020-01-01T00:00", "2020-01-01T00:00:01"], "datetime64[ns]")
-    >>> ds = xr.Dataset({"wind_speed": ("time", [1.0, 3.0])}, coords={"time": t})
-    >>> ds["wind_speed"].attrs["standard_name"] = "wind_speed"
-    >>> speed_only(ds)["wind_from_direction"].values.tolist()
-    [0.0, 0.0]
-    """
-    out = ds.drop_vars(
-        [v for v in ("eastward_wind", "northward_wind", "qc_eastward_wind", "qc_northward_wind")]
-        + [v for v in ds.data_vars if str(v).startswith(("eastward_wind_", "northward_wind_"))],
-        errors="ignore",
-    )
-    speed = contract.by_standard_name(out, "wind_speed")
-    direction = xr.zeros_like(speed).assign_attrs(contract.cf_attrs("wind_from_direction"))
-    for name in list(out.data_vars):
-        if out[name].attrs.get("standard_name") == "wind_from_direction":
-            out = out.drop_vars(name)
-    out = out.drop_vars("qc_wind_from_direction", errors="ignore")
-    out["wind_from_direction"] = direction
-    return out
 
 
 def has_direction(ds: xr.Dataset) -> bool:

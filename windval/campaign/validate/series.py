@@ -15,10 +15,10 @@ from windval.campaign.validate.rows import (
     has_direction,
     open_product,
     rounded,
-    speed_only,
     summary_row,
     time_between,
 )
+from windval.validation.averages import speed_only
 from windval.validation.compare import compare
 from windval.validation.figures import comparison_figure, scatter_figure, speed_bin_figure
 from windval.validation.metrics import (

@@ -109,7 +109,7 @@ class TrimSweep:
     """
 
     duration_s: float = 90.0
-    turns: float = 3.0
+    turns: float = 6.0
     settle_s: float = 10.0
 
     @property

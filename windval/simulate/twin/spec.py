@@ -209,7 +209,7 @@ class TrimSweepSpec(_Model):
     enabled: bool = True
     kinds: list[Literal["hover", "profile"]] = Field(default_factory=lambda: ["hover", "profile"])
     duration_s: float = Field(default=90.0, ge=20.0, le=600.0)
-    turns: float = Field(default=3.0, gt=0.0, le=10.0)
+    turns: float = Field(default=6.0, gt=0.0, le=10.0)
     settle_s: float = Field(default=10.0, ge=0.0, le=120.0)
 
 
