@@ -8,6 +8,7 @@ import scipy.signal
 
 from windval.errors import DataError, ModelError
 from windval.uas.sysid.estimation import LinearSubmodel, Segment, output_error, simulate
+from windval.uas.sysid.identification import climb_trend_degree
 
 # theta' = q, q' = M_theta theta + M_q q + M_delta d(t - tau)
 TRUTH = {"M_theta": -6.0, "M_q": -1.5, "M_delta": 6.6}
@@ -185,3 +186,19 @@ def test_a_cubic_bias_trend_holds_a_logarithmic_wind_profile():
 def test_a_bias_trend_degree_out_of_range_is_refused():
     with pytest.raises(ModelError, match="degree"):
         output_error(VELOCITY, [_climb(11)], {"X_u": -0.1, "X_theta": -9.0}, trend=12)
+
+
+def test_a_short_climb_gives_its_drag_to_a_cubic_trend():
+    # 55 s of climb (2 m/s through 10-120 m) in a wind growing linearly: a cubic trend
+    # follows changes of about 3 / (2 * 55 s) = 0.027 Hz, the drag mode's own frequency
+    # (0.17 / 2 pi), and takes the slow response X_u is identified from: its standard error
+    # grows far more than a linear trend's
+    seg = _climb(13, 55.0)
+    start = {"X_u": -0.1, "X_theta": -9.0}
+    line = output_error(VELOCITY, [seg], start, trend=1)
+    cubic = output_error(VELOCITY, [seg], start, trend=3)
+    assert abs(line.values["X_u"] - DRAG["X_u"]) < 2 * line.standard_errors["X_u"]
+    assert cubic.standard_errors["X_u"] > 1.5 * line.standard_errors["X_u"]  # 1.9x here
+    # the default degree at a climb: the drag mode's periods in the manoeuvre
+    assert climb_trend_degree(55.0, DRAG["X_u"]) == 1
+    assert climb_trend_degree(220.0, DRAG["X_u"]) == 5  # the 0.5 m/s climb above

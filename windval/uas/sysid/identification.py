@@ -89,9 +89,9 @@ __all__ = [
 
 G = 9.80665
 
-#: Degree of the bias trend at a climb by default: the wind grows with height about
-#: logarithmically, not linearly in time (docs/sysid.md, bench_sysid_twin.py).
-CLIMB_TREND = 3
+#: Largest degree of the bias trend at a climb by default (:func:`climb_trend_degree`): the
+#: wind grows with height about logarithmically, not linearly in time (docs/sysid.md).
+CLIMB_TREND = 5
 
 #: The rotor (blade-flapping) terms of the model family, written only on request.
 ROTOR_TERMS: tuple[str, ...] = ("M_u", "L_v")
@@ -156,7 +156,10 @@ class SysidSettings:
     bias_trend : bool, int or None
         Degree of a polynomial by which each manoeuvre's output-error equation biases may
         change over the manoeuvre (``False``/0 constant, ``True``/1 linear, ``k``; default
-        ``None``: :data:`CLIMB_TREND` (3) at a climb, linear at hover).  A climbing
+        ``None``: linear at hover, and at a climb :func:`climb_trend_degree` of the axis's
+        manoeuvres, as many degrees as the drag mode's periods they last, 1 to
+        :data:`CLIMB_TREND`: a trend that follows the drag mode takes the slow response
+        ``X_u`` is identified from, 5-6 % of it at 2 m/s with a cubic).  A climbing
         aircraft drifting in ALT_HOLD through a wind that grows with height feels a slowly
         growing steady force, which a constant bias cannot hold and the drag derivatives
         would otherwise absorb (on the twin's identification day the 0.5 and 1.0 m/s climbs
@@ -310,6 +313,38 @@ class AxisResult:
     ground_speed: float = float("nan")
     undetermined: list[str] = field(default_factory=list)
     drag_airspeed: float = float("nan")
+    bias_trend: int = 0
+
+
+def climb_trend_degree(seconds: float, drag_derivative: float) -> int:
+    """Degree of a climb's bias trend: the drag mode's periods in the manoeuvre, 1 to 5.
+
+    A polynomial of degree ``k`` over ``T`` seconds follows changes as fast as about
+    ``k / (2 T)`` Hz. The wind's growth with height during a climb needs a trend, the more
+    degrees the longer the climb; but a trend as fast as the drag mode
+    (``|X_u| / 2 pi`` Hz) takes the slow response from which ``X_u`` is identified. The
+    degree is therefore ``T |X_u| / 2 pi``, rounded, between 1 and :data:`CLIMB_TREND`
+    (measured on the twin's development seeds: docs/sysid.md, "What the -3.8 % at 2 m/s
+    is").
+
+    Parameters
+    ----------
+    seconds : float
+        Median length of the axis's manoeuvres [s].
+    drag_derivative : float
+        Its drag derivative (``X_u`` or ``Y_v``) from the stepwise regression [1/s].
+
+    Examples
+    --------
+    >>> climb_trend_degree(55.0, -0.17), climb_trend_degree(110.0, -0.16)
+    (1, 3)
+    >>> climb_trend_degree(220.0, -0.155), climb_trend_degree(30.0, 0.0)
+    (5, 1)
+    """
+    periods = float(seconds) * abs(float(drag_derivative)) / (2.0 * np.pi)
+    if not np.isfinite(periods):
+        return 1
+    return int(min(max(round(periods), 1), CLIMB_TREND))
 
 
 @dataclass(frozen=True)
@@ -735,6 +770,11 @@ def _identify_axis(
                 coef = 0.0
             initial[parameter_name(spec, eq, reg)] = float(coef)
     structure = {k: tuple(v) for k, v in structure.items()}
+    if settings.bias_trend is None:  # a climb: as many degrees as the drag mode's periods
+        v = spec.velocity
+        drag = initial.get(parameter_name(spec, v, v), 0.0) if v else 0.0
+        seconds = float(np.median([s.time[-1] - s.time[0] for s in all_segs]))
+        settings = replace(settings, bias_trend=climb_trend_degree(seconds, drag))
     pruned: list[str] = []
     while True:
         models = _submodels(spec, structure, settings)
@@ -842,6 +882,7 @@ def _identify_axis(
         ground_speed=_ground_speed(all_segs),
         undetermined=undetermined,
         drag_airspeed=_drag_airspeed(spec, all_segs, ascent_rate),
+        bias_trend=int(settings.bias_trend),
     )
 
 
@@ -1017,9 +1058,8 @@ def identify(
         Parameters the data do not determine.
     """
     settings = settings or SysidSettings()
-    if settings.bias_trend is None:
-        climb = abs(float(ascent_rate)) > settings.ascent_rate_tolerance
-        settings = replace(settings, bias_trend=CLIMB_TREND if climb else 1)
+    if settings.bias_trend is None and abs(float(ascent_rate)) <= settings.ascent_rate_tolerance:
+        settings = replace(settings, bias_trend=1)  # a climb's is chosen per axis
     if settings.structure not in ("stepwise", "paper"):
         raise ModelError(f"structure must be 'stepwise' or 'paper', not {settings.structure!r}")
     if settings.equation_error not in ("frequency", "time"):
