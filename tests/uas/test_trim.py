@@ -9,8 +9,6 @@ theta_0)`` that turns with the aircraft. The trim found must be that offset.
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -60,8 +58,7 @@ def test_trim_of_a_turning_hover_is_the_body_fixed_offset():
     assert trim["theta"].value == pytest.approx(np.degrees(THETA0), abs=0.01)
     assert trim["phi"].se < 0.01 and trim["theta"].se < 0.01
     assert "heading turn" in note and "roll +0.30" in note
-    block = float(re.search(r"over (\d+)-s blocks", note).group(1))
-    assert block == pytest.approx(720.0 / 6.0, abs=3.0)  # two circles at 6 deg/s
+    assert "over 1 block(s)" in note  # one circle: less than the two a block holds
 
 
 def test_turn_is_found_where_it_is():
@@ -88,3 +85,13 @@ def test_a_turn_while_climbing_is_not_a_trim_sweep():
     new, note = flight_trim(_hover(climb=1.0), ac)
     assert new is ac and "no heading turn" in note
     assert turning_span(_hover(climb=1.0), TrimSettings(max_climb=2.0)) is not None
+
+
+def test_six_circles_are_three_blocks_and_give_the_offset():
+    # six circles in the 60-s turn (36 deg/s): three blocks of two circles each
+    ac = load_aircraft("3dr-solo-2018")
+    new, note = flight_trim(_hover(turn_dps=36.0), ac)
+    assert "over 3 block(s) of 24 s" in note  # the 71 s found (turn and pads) / 3
+    trim = new.conventions.attitude_trim
+    assert trim["phi"].value == pytest.approx(np.degrees(PHI0), abs=0.01)
+    assert trim["theta"].value == pytest.approx(np.degrees(THETA0), abs=0.01)

@@ -45,6 +45,7 @@ __all__ = [
     "Manifest",
     "clean_json",
     "config_hash",
+    "RESULTS_REVISION",
     "file_stamp",
     "up_to_date",
 ]
@@ -138,15 +139,25 @@ def clean_json(value: Any) -> Any:
     return value
 
 
+#: Revision of what the campaign's steps compute, part of every product's fingerprint:
+#: raised when a change of windval changes the results of unchanged inputs and settings (a
+#: product made before is then made again, not reused). 2: the trim's blocks and the climb's
+#: bias trend of issue 18, fourth round.
+RESULTS_REVISION = 2
+
+
 def config_hash(*parts: Any) -> str:
-    """SHA-256 of JSON-serialisable parts (sorted keys): the configuration's fingerprint.
+    """SHA-256 of JSON-serialisable parts (sorted keys) and :data:`RESULTS_REVISION`: the
+    configuration's fingerprint.
 
     Examples
     --------
     >>> config_hash({"b": 1, "a": 2}) == config_hash({"a": 2, "b": 1})
     True
     """
-    text = json.dumps(parts, sort_keys=True, default=str, separators=(",", ":"))
+    text = json.dumps(
+        [RESULTS_REVISION, *parts], sort_keys=True, default=str, separators=(",", ":")
+    )
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 

@@ -4,8 +4,8 @@ An autopilot's attitude estimate carries a level error that stays constant throu
 and changes from flight to flight (an EKF's tilt error, an IMU mounted a little off level:
 0.1-0.5 deg, worth about as many tenths of a m/s at 1 deg of tilt per m/s). It is fixed to
 the body: when the aircraft yaws it turns with it, while the tilt the wind causes stays fixed
-to the earth. A hover that turns through a full circle (a *trim sweep*: a slow constant-rate
-yaw, 4-12 deg/s) therefore separates the two, with no reference anemometer
+to the earth. A hover that turns through full circles (a *trim sweep*: a steady
+constant-rate yaw) therefore separates the two, with no reference anemometer
 (:func:`windval.uas.calibration.fit_attitude_trim`).
 
 :func:`flight_trim` finds the turn in a flight's UAS state by itself (airborne, holding its
@@ -14,15 +14,19 @@ that flight's trim and its standard error, which the estimator's systematic erro
 carries (``conventions.attitude_trim``). Without such a turn the descriptor's trim is kept,
 with its level-error scatter as the standard error, and the note says so.
 
-Field procedure: before each measurement, at the measurement height, yaw one to three full
-circles at a steady 4-12 deg/s (one circle in 30-90 s) and hold 10 s; keep the position
-(LOITER / POSCTL). Turbulence during the turn is what limits the trim's precision (its
-standard error is printed): more circles, in calmer minutes, give a better trim.
+Field procedure: before each measurement, at the measurement height, yaw six full circles at
+a steady 24 deg/s (90 s) and hold 10 s; keep the position (LOITER / POSCTL). Any steady turn
+of at least one circle at 2-45 deg/s is found and used, but turbulence during the turn is
+what limits the trim's precision (its standard error is printed): the gusts at the turn's
+own frequency look like a level error, and a faster turn puts that frequency where the
+gusts are weaker (three circles in 90 s: 0.085 deg RMS on the twin, six: 0.060 deg;
+``docs/estimator.md``, in-flight trim).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import xarray as xr
@@ -52,16 +56,17 @@ class TrimSettings:
     pad_s : float
         Samples kept either side of the turn [s].
     wind_block_circles : float
-        Length over which the wind is taken as constant in the fit, in circles of the turn
-        (at its mean rate). Two: with one circle per block the wind absorbs part of the
-        offset's turning signal and the standard error comes out about 1.2x too small
-        (measured on the twin, ``docs/estimator.md``).
+        Length over which the wind is taken as constant in the fit, in circles of the turn:
+        the turn is cut into ``circles / wind_block_circles`` (rounded, at least one) equal
+        blocks. Two: with one circle per block the wind absorbs part of the offset's turning
+        signal and the standard error comes out about 1.2x too small (measured on the twin,
+        ``docs/estimator.md``); a turn of less than three circles is one block.
     average_s : float
         Averaging window of the fit's equations [s].
     """
 
     min_rate_dps: float = 2.0
-    max_rate_dps: float = 30.0
+    max_rate_dps: float = 45.0
     max_climb: float = 0.4
     min_span_deg: float = 330.0
     pad_s: float = 5.0
@@ -169,8 +174,10 @@ def flight_trim(
     first, last, degrees = span
     part = uas.isel(time=slice(first, last + 1))
     t = uas["time"].values
-    turning_s = float((t[last] - t[first]) / np.timedelta64(1, "s")) - 2.0 * s.pad_s
-    block_s = s.wind_block_circles * 360.0 * max(turning_s, 1.0) / degrees
+    blocks = max(1, math.floor(degrees / 360.0 / s.wind_block_circles + 0.5))
+    # equal blocks over the part; one sample more, so that the last sample is in the last
+    part_s = float((t[last] - t[first]) / np.timedelta64(1, "s"))
+    block_s = (part_s + float(np.median(np.diff(t)) / np.timedelta64(1, "s"))) / blocks
     try:
         fit = fit_attitude_trim(
             part,
@@ -185,7 +192,7 @@ def flight_trim(
     when = f"{np.datetime_as_string(t[first], 's')}Z-{np.datetime_as_string(t[last], 's')}Z"
     note = (
         f"attitude trim from the flight's own heading turn ({degrees:.0f} deg, {when}; "
-        f"wind constant over {block_s:.0f}-s blocks): "
+        f"wind constant over {blocks} block(s) of {block_s:.0f} s): "
         f"roll {np.degrees(fit.phi):+.2f} +- {np.degrees(fit.phi_se):.2f} deg, "
         f"pitch {np.degrees(fit.theta):+.2f} +- {np.degrees(fit.theta_se):.2f} deg"
     )

@@ -1,9 +1,10 @@
 """The twin's trim sweep: a steady yaw turn before each measurement (issue 18).
 
 Oracles: the stick by hand (3 turns in 90 s = 12 deg/s, over ArduCopter's full-stick yaw
-rate of 200 deg/s: 0.06; the campaign's 6 turns in 90 s, 24 deg/s: 0.12); the flown heading from the flight record, which must turn through
-the commanded circles within the sweep's window and hold still outside it, while the flight
-stays at its height (the position hold keeps it in place).
+rate of 200 deg/s: 0.06; the campaign's 6 turns in 90 s, 24 deg/s: 0.12); the flown heading
+from the flight record, which must turn through the commanded circles within the sweep's
+window and hold still outside it, while the flight stays at its height (the position hold
+keeps it in place).
 """
 
 from __future__ import annotations

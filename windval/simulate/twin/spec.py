@@ -14,6 +14,8 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from windval.uas.trim import TrimSettings
+
 __all__ = [
     "ScheduleEntry",
     "TurbulenceSpec",
@@ -211,6 +213,18 @@ class TrimSweepSpec(_Model):
     duration_s: float = Field(default=90.0, ge=20.0, le=600.0)
     turns: float = Field(default=6.0, gt=0.0, le=10.0)
     settle_s: float = Field(default=10.0, ge=0.0, le=120.0)
+
+    @model_validator(mode="after")
+    def _findable(self) -> TrimSweepSpec:
+        # the runner finds the turn only at the rates windval.uas.trim looks for
+        limits = TrimSettings()
+        rate = 360.0 * self.turns / self.duration_s
+        if self.enabled and not limits.min_rate_dps <= rate <= limits.max_rate_dps:
+            raise ValueError(
+                f"{self.turns:g} turns in {self.duration_s:g} s is {rate:.1f} deg/s; the trim is "
+                f"fitted on steady turns of {limits.min_rate_dps:g}-{limits.max_rate_dps:g} deg/s"
+            )
+        return self
 
 
 class TwinSpec(_Model):

@@ -30,6 +30,7 @@ The digital twin's identification flights are identified with the same single ca
 
 from __future__ import annotations
 
+import math
 import os
 import time as _time
 from collections.abc import Mapping, Sequence
@@ -85,13 +86,19 @@ __all__ = [
     "UNITS",
     "ROTOR_TERMS",
     "CLIMB_TREND",
+    "CLIMB_TREND_MAX",
+    "climb_trend_degree",
 ]
 
 G = 9.80665
 
-#: Largest degree of the bias trend at a climb by default (:func:`climb_trend_degree`): the
-#: wind grows with height about logarithmically, not linearly in time (docs/sysid.md).
-CLIMB_TREND = 5
+#: Degree of the bias trend at a climb of the axes without a drag derivative through which
+#: the wind enters (plunge, yaw): the wind grows with height about logarithmically, not
+#: linearly in time (docs/sysid.md).
+CLIMB_TREND = 3
+
+#: Largest degree of a climb's bias trend on roll and pitch (:func:`climb_trend_degree`).
+CLIMB_TREND_MAX = 5
 
 #: The rotor (blade-flapping) terms of the model family, written only on request.
 ROTOR_TERMS: tuple[str, ...] = ("M_u", "L_v")
@@ -156,10 +163,12 @@ class SysidSettings:
     bias_trend : bool, int or None
         Degree of a polynomial by which each manoeuvre's output-error equation biases may
         change over the manoeuvre (``False``/0 constant, ``True``/1 linear, ``k``; default
-        ``None``: linear at hover, and at a climb :func:`climb_trend_degree` of the axis's
-        manoeuvres, as many degrees as the drag mode's periods they last, 1 to
-        :data:`CLIMB_TREND`: a trend that follows the drag mode takes the slow response
-        ``X_u`` is identified from, 5-6 % of it at 2 m/s with a cubic).  A climbing
+        ``None``: linear at hover; at a climb, on roll and pitch
+        :func:`climb_trend_degree` of the axis's manoeuvres (as many degrees as the drag
+        mode's periods they last, 1 to :data:`CLIMB_TREND_MAX`: a trend that follows the
+        drag mode takes the slow response ``X_u`` is identified from, 5-6 % of it at 2 m/s
+        with a cubic), on plunge and yaw :data:`CLIMB_TREND`; the degree used is
+        ``AxisResult.bias_trend``).  A climbing
         aircraft drifting in ALT_HOLD through a wind that grows with height feels a slowly
         growing steady force, which a constant bias cannot hold and the drag derivatives
         would otherwise absorb (on the twin's identification day the 0.5 and 1.0 m/s climbs
@@ -294,6 +303,9 @@ class AxisResult:
     drag_airspeed : float
         The airspeed the axis's drag derivative belongs to (m/s, NaN for plunge and yaw):
         :func:`windval.uas.drag.reference_airspeed` of its manoeuvres.
+    bias_trend : int
+        Degree of the manoeuvres' bias trend used (``SysidSettings.bias_trend``; at a
+        climb by default :func:`climb_trend_degree`); -1 where not recorded.
     """
 
     axis: str
@@ -313,7 +325,7 @@ class AxisResult:
     ground_speed: float = float("nan")
     undetermined: list[str] = field(default_factory=list)
     drag_airspeed: float = float("nan")
-    bias_trend: int = 0
+    bias_trend: int = -1
 
 
 def climb_trend_degree(seconds: float, drag_derivative: float) -> int:
@@ -323,9 +335,10 @@ def climb_trend_degree(seconds: float, drag_derivative: float) -> int:
     ``k / (2 T)`` Hz. The wind's growth with height during a climb needs a trend, the more
     degrees the longer the climb; but a trend as fast as the drag mode
     (``|X_u| / 2 pi`` Hz) takes the slow response from which ``X_u`` is identified. The
-    degree is therefore ``T |X_u| / 2 pi``, rounded, between 1 and :data:`CLIMB_TREND`
-    (measured on the twin's development seeds: docs/sysid.md, "What the -3.8 % at 2 m/s
-    is").
+    degree is ``T |X_u| / 2 pi`` rounded half up, between 1 and :data:`CLIMB_TREND_MAX`:
+    it keeps the trend at about half the drag mode's frequency, a margin chosen on the
+    twin's development seeds (docs/sysid.md, "What the -3.8 % at 2 m/s is"). Near a
+    half-integer the degree follows the stepwise estimate's noise.
 
     Parameters
     ----------
@@ -333,6 +346,11 @@ def climb_trend_degree(seconds: float, drag_derivative: float) -> int:
         Median length of the axis's manoeuvres [s].
     drag_derivative : float
         Its drag derivative (``X_u`` or ``Y_v``) from the stepwise regression [1/s].
+
+    Returns
+    -------
+    int
+        The degree (1 without a finite drag mode).
 
     Examples
     --------
@@ -344,7 +362,7 @@ def climb_trend_degree(seconds: float, drag_derivative: float) -> int:
     periods = float(seconds) * abs(float(drag_derivative)) / (2.0 * np.pi)
     if not np.isfinite(periods):
         return 1
-    return int(min(max(round(periods), 1), CLIMB_TREND))
+    return int(min(max(math.floor(periods + 0.5), 1), CLIMB_TREND_MAX))
 
 
 @dataclass(frozen=True)
@@ -391,6 +409,7 @@ class SysidResult:
     flights, validation_flights : list of str
     notes : list of str
     settings : SysidSettings
+        As used (``bias_trend`` None at a climb: chosen per axis, ``AxisResult.bias_trend``).
     """
 
     ascent_rate: float
@@ -770,11 +789,14 @@ def _identify_axis(
                 coef = 0.0
             initial[parameter_name(spec, eq, reg)] = float(coef)
     structure = {k: tuple(v) for k, v in structure.items()}
-    if settings.bias_trend is None:  # a climb: as many degrees as the drag mode's periods
+    if settings.bias_trend is None and spec.name in ("roll", "pitch"):
+        # a climb: as many degrees as the drag mode's periods in the manoeuvres
         v = spec.velocity
         drag = initial.get(parameter_name(spec, v, v), 0.0) if v else 0.0
         seconds = float(np.median([s.time[-1] - s.time[0] for s in all_segs]))
         settings = replace(settings, bias_trend=climb_trend_degree(seconds, drag))
+    elif settings.bias_trend is None:
+        settings = replace(settings, bias_trend=CLIMB_TREND)
     pruned: list[str] = []
     while True:
         models = _submodels(spec, structure, settings)

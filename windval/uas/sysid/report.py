@@ -135,6 +135,8 @@ def report_markdown(result: SysidResult) -> str:
             + f" ({'the paper' if r.matches_paper else 'differs from the paper'}'s structure)",
             "",
         ]
+        if r.bias_trend >= 0:
+            out += [f"Bias trend of each manoeuvre: a polynomial of degree {r.bias_trend}.", ""]
         for res in r.stepwise.values():
             out += [res.table(), ""]
         out += [
