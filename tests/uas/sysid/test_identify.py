@@ -174,6 +174,15 @@ def test_a_climb_rate_merges_into_a_multi_rate_descriptor(result, truth, tmp_pat
     climb = _log(truth, plan, 21, tmp_path / "climb.bin")
     at1 = identify(_opened([climb]), 1.0)
     assert at1.axes["pitch"].validation_kind == "in-sample"
+    # the climb's bias trend: the drag mode's periods in the manoeuvres, by hand
+    for axis, eq in (("pitch", "u"), ("roll", "v")):
+        drag = at1.axes[axis].stepwise[eq].coefficients[eq]
+        seconds = np.median(
+            [float(lab.split("+")[-1].split()[0]) for lab in at1.axes[axis].segments]
+        )
+        periods = seconds * abs(drag) / (2 * np.pi)
+        assert at1.axes[axis].bias_trend == max(1, min(5, int(np.floor(periods + 0.5))))
+    assert {r.bias_trend for r in result.axes.values()} == {1}  # hover: a straight line
     p = at1.axes["pitch"].parameters["X_u"]
     assert abs(p.value - TRANSLATION["X_u"]) < 2 * p.standard_error
     merged = merge_descriptors([result.aircraft, at1.aircraft], name="mine")
