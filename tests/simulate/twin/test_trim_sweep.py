@@ -19,7 +19,8 @@ from windval.campaign.schema import load_campaign
 from windval.campaign.twin import scenario_from_campaign
 from windval.simulate.twin.missions import TrimSweep, hover_mission, profile_mission
 from windval.simulate.twin.run import _atmosphere, simulate_flight_task
-from windval.simulate.twin.spec import parse_clock
+from windval.simulate.twin.spec import TRIM_SWEEP_RATES_DPS, TrimSweepSpec, parse_clock
+from windval.uas.trim import TrimSettings
 
 KENTLAND = Path(__file__).resolve().parents[3] / "campaigns" / "kentland-2018.yaml"
 
@@ -74,3 +75,12 @@ def test_the_flown_heading_turns_six_times_in_the_window():
     assert np.ptp(np.degrees(yaw[still])) < 2.0
     during = (t > begin) & (t < stop)
     assert np.all(np.abs(record.height[during] - 10.0) < 1.0)
+
+
+def test_a_sweep_the_runner_cannot_find_is_refused():
+    # the twin's limits are the trim fit's (the twin imports nothing of windval.uas)
+    limits = TrimSettings()
+    assert (limits.min_rate_dps, limits.max_rate_dps) == TRIM_SWEEP_RATES_DPS
+    with pytest.raises(ValueError, match=r"180\.0 deg/s"):
+        TrimSweepSpec(turns=10, duration_s=20)
+    assert TrimSweepSpec(turns=10, duration_s=20, enabled=False).turns == 10

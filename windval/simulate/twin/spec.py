@@ -14,8 +14,6 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from windval.uas.trim import TrimSettings
-
 __all__ = [
     "ScheduleEntry",
     "TurbulenceSpec",
@@ -183,6 +181,12 @@ class AirframeSpec(_Model):
         return {k: v for k, v in self.model_dump().items() if v is not None}
 
 
+#: Yaw rates of a trim sweep the campaign runner finds [deg/s]: ``windval.uas.trim``'s
+#: ``TrimSettings`` (``min_rate_dps``, ``max_rate_dps``; the twin imports nothing of the
+#: estimator, a test checks the two agree).
+TRIM_SWEEP_RATES_DPS = (2.0, 45.0)
+
+
 class TrimSweepSpec(_Model):
     """A trim sweep: a slow turn through full circles while hovering, before the measurement.
 
@@ -216,13 +220,12 @@ class TrimSweepSpec(_Model):
 
     @model_validator(mode="after")
     def _findable(self) -> TrimSweepSpec:
-        # the runner finds the turn only at the rates windval.uas.trim looks for
-        limits = TrimSettings()
+        lo, hi = TRIM_SWEEP_RATES_DPS
         rate = 360.0 * self.turns / self.duration_s
-        if self.enabled and not limits.min_rate_dps <= rate <= limits.max_rate_dps:
+        if self.enabled and not lo <= rate <= hi:
             raise ValueError(
                 f"{self.turns:g} turns in {self.duration_s:g} s is {rate:.1f} deg/s; the trim is "
-                f"fitted on steady turns of {limits.min_rate_dps:g}-{limits.max_rate_dps:g} deg/s"
+                f"fitted on steady turns of {lo:g}-{hi:g} deg/s"
             )
         return self
 
