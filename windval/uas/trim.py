@@ -19,7 +19,7 @@ a steady 24 deg/s (90 s) and hold 10 s; keep the position (LOITER / POSCTL). Any
 of at least one circle at 2-45 deg/s is found and used, but turbulence during the turn is
 what limits the trim's precision (its standard error is printed): the gusts at the turn's
 own frequency look like a level error, and a faster turn puts that frequency where the
-gusts are weaker (three circles in 90 s: 0.085 deg RMS on the twin, six: 0.060 deg;
+gusts are weaker (three circles in 90 s: 0.083 deg RMS on the twin, six: 0.059 deg;
 ``docs/estimator.md``, in-flight trim).
 """
 
