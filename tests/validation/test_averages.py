@@ -17,6 +17,7 @@ from windval.validation.averages import (
     parse_period,
     profile_average,
     vector_mean,
+    wind_only,
     yamartino_std,
 )
 
@@ -336,3 +337,22 @@ def test_block_averages_of_real_files_are_cf_clean(samples, tmp_path, name):
     assert (
         back["qc_wind_speed"].attrs["flag_meanings"] == out["qc_wind_speed"].attrs["flag_meanings"]
     )
+
+
+def test_wind_only_keeps_the_means_and_drops_the_uncertainty():
+    # an estimate-shaped dataset: components with QC, their errors, a track height
+    times = [f"2018-06-05 18:00:{s:02d}" for s in range(0, 40, 10)]
+    ds = wind_dataset(times, [1.0, 3.0, 2.0, 2.0], [0.0, 0.0, 2.0, 2.0])
+    ds["eastward_wind_standard_error"] = _errors("eastward_wind_standard_error", [0.2] * 4)
+    ds = ds.assign_coords(height=("time", [10.0, 12.0, 14.0, 16.0]))
+    contract.add_qc(ds, "eastward_wind", {"gap": (np.array([False, True, False, False]), "x")})
+    lean = wind_only(ds)
+    assert "eastward_wind_standard_error" not in lean
+    assert {"eastward_wind", "northward_wind", "qc_eastward_wind", "height"} <= set(lean.variables)
+    full, thin = block_average(ds, "20s"), block_average(lean, "20s")
+    # blocks 18:00 (1, 0) and (3, 0) flagged; 18:00:20 (2, 2) twice: worked by hand
+    assert thin["eastward_wind"].values.tolist() == [1.0, 2.0]
+    assert thin["height"].values.tolist() == [10.0, 15.0]
+    for name in ("wind_speed", "wind_from_direction", "n_samples", "qc_wind_speed", "height"):
+        assert np.array_equal(full[name].values, thin[name].values)
+    assert "eastward_wind_standard_error" in full and "eastward_wind_standard_error" not in thin

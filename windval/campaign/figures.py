@@ -20,7 +20,7 @@ from matplotlib.backends.backend_svg import FigureCanvasSVG
 from matplotlib.figure import Figure
 
 from windval import contract
-from windval.validation.averages import block_average, sample_period, wind_vector
+from windval.validation.averages import block_average, sample_period, wind_only, wind_vector
 
 __all__ = ["figure_bytes", "hover_figure", "truth_figure"]
 
@@ -40,7 +40,7 @@ def _means(ds: xr.Dataset, seconds: float) -> tuple[np.ndarray, ...]:
     if ds.sizes.get("time", 0) == 0:
         empty = np.array([])
         return np.array([], "datetime64[ns]"), empty, empty, empty
-    b = block_average(ds, f"{seconds:g}s", min_coverage=0.0, scalar_speed=False)
+    b = block_average(wind_only(ds), f"{seconds:g}s", min_coverage=0.0, scalar_speed=False)
     centre = b["time"].values + np.timedelta64(int(seconds * 5e8), "ns")
     height = b["height"].values if "height" in b.coords else np.full(centre.size, np.nan)
     return centre, b["wind_speed"].values, b["wind_from_direction"].values, height

@@ -30,7 +30,7 @@ are needed (``docs/archives.md``).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from functools import reduce
 
 import numpy as np
@@ -52,6 +52,7 @@ __all__ = [
     "speed_direction",
     "wind_vector",
     "wind_flags",
+    "wind_only",
     "yamartino_std",
 ]
 
@@ -290,6 +291,38 @@ def has_direction(ds: xr.Dataset) -> bool:
     return bool((np.isfinite(east) & np.isfinite(north)).any())
 
 
+def wind_only(ds: xr.Dataset) -> xr.Dataset:
+    """The wind of ``ds`` and what its means are made of, without its uncertainty.
+
+    The variables whose standard names are the wind's (components, speed, from-direction),
+    their QC variables (``qc_<name>``), ``time_bounds`` and a UAS track's ``height``,
+    ``latitude`` and ``longitude``; coordinates are kept. Block, profile and window means of
+    the result have the same wind, counts, QC and track as those of ``ds``, without the
+    standard and systematic errors. For means that need no uncertainty (the lines of a
+    figure, a SoDAR's before/after windows): a UAS estimate's error variables (ten sources
+    on ``wind_error_source``) make :func:`block_average` four times slower.
+
+    Examples
+    --------
+    >>> t = np.array(["2020-01-01T00:00", "2020-01-01T00:00:01"], "datetime64[ns]")
+    >>> ds = xr.Dataset({"u": ("time", [1.0, 3.0]), "u_standard_error": ("time", [0.1, 0.1])},
+    ...                 coords={"time": t})
+    >>> ds["u"].attrs.update(contract.cf_attrs("eastward_wind"))
+    >>> list(wind_only(ds).data_vars)
+    ['u']
+    """
+    wind = [
+        str(v)
+        for v in ds.data_vars
+        if ds[v].attrs.get("standard_name")
+        in ("eastward_wind", "northward_wind", "wind_speed", "wind_from_direction")
+    ]
+    keep = wind + [f"qc_{v}" for v in wind if f"qc_{v}" in ds.data_vars]
+    bounds = ds["time"].attrs.get("bounds") if "time" in ds.variables else None
+    keep += [v for v in (bounds, *TRACK) if v and v in ds.data_vars]
+    return ds[list(dict.fromkeys(keep))]
+
+
 def speed_only(ds: xr.Dataset) -> xr.Dataset:
     """A speed-only wind dataset: the speed with one constant direction (0 degrees).
 
@@ -460,13 +493,20 @@ def _speed_direction(north: xr.DataArray, east: xr.DataArray) -> tuple[xr.DataAr
 
 
 def _work(ds: xr.Dataset, *, exclude_flagged: bool) -> tuple[xr.Dataset, dict[str, str]]:
-    """Per-sample sums to reduce over blocks or bins (all float, NaN-free where invalid)."""
-    east, north = wind_vector(ds)
-    names = tuple(dict.fromkeys((str(east.name), str(north.name))))
+    """Per-sample sums to reduce over blocks or bins (all float, NaN-free where invalid).
+
+    The arithmetic is on :class:`xarray.Variable` (dimensions by name, no indexes): every
+    input is a variable of ``ds`` on its own coordinates, so there is nothing to align, and
+    aligning DataArrays made a UAS estimate's block average four times slower. The sums get
+    the coordinates of ``ds`` on their dimensions.
+    """
+    east_da, north_da = wind_vector(ds)
+    names = tuple(dict.fromkeys((str(east_da.name), str(north_da.name))))
     masks, descriptions = wind_flags(ds, names)
+    east, north = east_da.variable, north_da.variable
     valid = np.isfinite(east) & np.isfinite(north)
     if exclude_flagged and masks:
-        valid = valid & ~reduce(lambda a, b: a | b, masks.values())
+        valid = valid & ~reduce(lambda a, b: a | b, (m.variable for m in masks.values()))
     speed = np.hypot(east, north)
     moving = valid & (speed > 0)
     work = {
@@ -479,19 +519,19 @@ def _work(ds: xr.Dataset, *, exclude_flagged: bool) -> tuple[xr.Dataset, dict[st
         "north_unit": (north / speed.where(moving)).fillna(0.0),
     }
     for meaning, mask in masks.items():
-        work[f"flag_{meaning}"] = mask.astype(np.float64)
+        work[f"flag_{meaning}"] = mask.variable.astype(np.float64)
     step = sample_period(ds) if "time" in ds.dims else None
     dt = step / np.timedelta64(1, "s") if step is not None else None
     source = _source(ds)
 
-    def entering(name: str, to: str = SPEED_UNITS) -> xr.DataArray | None:
+    def entering(name: str, to: str = SPEED_UNITS) -> xr.Variable | None:
         """An uncertainty variable of the wind, in the units validation works in."""
         da = ds.get(name)
-        return None if da is None else contract.in_units(da, to, source=source)
+        return None if da is None else contract.in_units(da, to, source=source).variable
 
     for key, name, standard_name in (
-        ("east", east.name, "eastward_wind"),
-        ("north", north.name, "northward_wind"),
+        ("east", east_da.name, "eastward_wind"),
+        ("north", north_da.name, "northward_wind"),
     ):
         if ds[name].attrs.get("standard_name") != standard_name:
             continue  # components derived from speed and direction: no component errors
@@ -510,10 +550,13 @@ def _work(ds: xr.Dataset, *, exclude_flagged: bool) -> tuple[xr.Dataset, dict[st
     for name in TRACK:
         pos = track_variable(ds, name)
         if pos is not None:
-            ok = valid & np.isfinite(pos)
-            work[f"{name}_sum"] = pos.where(ok, 0.0).reset_coords(drop=True)
-            work[f"{name}_n"] = ok.astype(np.float64).reset_coords(drop=True)
-    return xr.Dataset({k: _bare(v) for k, v in work.items()}), descriptions
+            ok = valid & np.isfinite(pos.variable)
+            work[f"{name}_sum"] = pos.variable.where(ok, 0.0)
+            work[f"{name}_n"] = ok.astype(np.float64)
+    dims = {d for v in work.values() for d in v.dims}
+    coords = {k: c for k, c in ds.coords.items() if set(c.dims) <= dims}
+    out = xr.Dataset({k: xr.Variable(v.dims, v.data) for k, v in work.items()}, coords=coords)
+    return out, descriptions
 
 
 def track_variable(ds: xr.Dataset, name: str) -> xr.DataArray | None:
@@ -543,18 +586,21 @@ def _finish(
     """Means, speed and direction, circular statistics, counts and QC from block sums.
 
     ``limit`` is the threshold of ``insufficient_coverage`` (``contract/qc_tests.yaml``).
+    As in :func:`_work`, the arithmetic is on variables; the result gets the coordinates of
+    ``sums`` on its dimensions.
     """
-    n = sums["valid"]
+    s = {str(k): sums[k].variable for k in sums.data_vars}
+    n = s["valid"]
     per = n.where(n > 0)  # dividing by NaN (no samples) gives NaN without a warning
-    east = sums["east"] / per
-    north = sums["north"] / per
+    east = s["east"] / per
+    north = s["north"] / per
     speed, direction = _speed_direction(north, east)
-    m = sums["moving"].where(sums["moving"] > 0)
-    r, unit_dir = _speed_direction(sums["north_unit"] / m, sums["east_unit"] / m)
-    out = xr.Dataset()
+    m = s["moving"].where(s["moving"] > 0)
+    r, unit_dir = _speed_direction(s["north_unit"] / m, s["east_unit"] / m)
+    out: dict[str, xr.Variable] = {}
 
-    def put(name: str, values: xr.DataArray) -> None:
-        out[name] = _bare(values, contract.cf_attrs(name))
+    def put(name: str, values: xr.Variable, **extra: str) -> None:
+        out[name] = xr.Variable(values.dims, values.data, contract.cf_attrs(name, **extra))
 
     # cell_methods, units and history: the indicator declarations (contract/indicators.yaml)
     put("eastward_wind", east)
@@ -562,52 +608,62 @@ def _finish(
     put("wind_speed", speed)  # speed of the vector mean
     put("wind_from_direction", direction)
     if scalar_speed:
-        put("wind_speed_scalar_mean", sums["speed"] / per)
+        put("wind_speed_scalar_mean", s["speed"] / per)
     put("wind_from_direction_unit_vector_mean", unit_dir)
     put("wind_from_direction_standard_deviation", yamartino_std(r))
-    _uncertainty(out, sums, per, east, north)
-    for name in TRACK:
-        if f"{name}_sum" in sums:
-            count = sums[f"{name}_n"]
-            mean = sums[f"{name}_sum"] / count.where(count > 0)
-            out = out.assign_coords({name: _bare(mean, contract.cf_attrs(f"block_mean_{name}"))})
-    out["n_samples"] = _bare(n.fillna(0).astype(np.int32), contract.cf_attrs("n_samples"))
+    _uncertainty(put, s, per, east, north)
+    put("n_samples", n.fillna(0).astype(np.int32))
     if coverage is not None:
-        out["sample_coverage"] = _bare(coverage, contract.cf_attrs("sample_coverage"))
-    meanings = [k[len("flag_") :] for k in sums.data_vars if str(k).startswith("flag_")]
+        put("sample_coverage", getattr(coverage, "variable", coverage))
+    meanings = [k[len("flag_") :] for k in s if k.startswith("flag_")]
     if meanings:
-        counts = xr.concat(
-            [sums[f"flag_{m}"].fillna(0).astype(np.int32) for m in meanings], dim="qc_test"
+        counts = xr.Variable.concat(
+            [s[f"flag_{m}"].fillna(0).astype(np.int32) for m in meanings], dim="qc_test"
         )
-        out["flagged_sample_count"] = _bare(counts, contract.cf_attrs("flagged_sample_count"))
-        out = out.assign_coords(
+        put("flagged_sample_count", counts)
+    dims = {d for v in out.values() for d in v.dims}
+    coords = {k: c for k, c in sums.coords.items() if set(c.dims) <= dims}
+    result = xr.Dataset(out, coords=coords)
+    for name in TRACK:
+        if f"{name}_sum" in s:
+            count = s[f"{name}_n"]
+            mean = s[f"{name}_sum"] / count.where(count > 0)
+            attrs = contract.cf_attrs(f"block_mean_{name}")
+            result = result.assign_coords({name: xr.Variable(mean.dims, mean.data, attrs)})
+    if meanings:
+        result = result.assign_coords(
             qc_test_meaning=xr.Variable(
                 "qc_test", np.array(meanings, dtype=object), contract.cf_attrs("qc_test_meaning")
             )
         ).set_xindex("qc_test_meaning")
+    shortfall = getattr(enough, "variable", enough)
     tests: dict[str, tuple] = {
         COVERAGE_FLAG: (
-            ~enough,
+            xr.DataArray(~shortfall),
             "valid samples cover less of the block than the minimum coverage; the block is "
             "not used by the metrics",
             limit,
         )
     }
-    for meaning in meanings:
+    for i, meaning in enumerate(meanings):
         tests[meaning] = (
-            out["flagged_sample_count"].sel(qc_test_meaning=meaning, drop=True) > 0,
+            xr.DataArray(out["flagged_sample_count"][{"qc_test": i}] > 0),
             f"at least one sample of the block was flagged: {descriptions.get(meaning, meaning)}",
         )
     for name in WIND_VARIABLES:
-        if name in out:
-            contract.add_qc(out, name, tests)
-    return out
+        if name in result:
+            contract.add_qc(result, name, tests)
+    return result
 
 
 def _uncertainty(
-    out: xr.Dataset, sums: xr.Dataset, per: xr.DataArray, east: xr.DataArray, north: xr.DataArray
+    put: Callable[..., None],
+    sums: Mapping[str, xr.Variable],
+    per: xr.Variable,
+    east: xr.Variable,
+    north: xr.Variable,
 ) -> None:
-    """Random and systematic errors of the block means (in place; see ``block_average``)."""
+    """Random and systematic errors of the block means (``put`` each; see ``block_average``)."""
     sigma = {}
     for key, name in (("east", "eastward_wind"), ("north", "northward_wind")):
         if f"{key}_var" not in sums:
@@ -618,12 +674,10 @@ def _uncertainty(
             var = np.minimum(var, sums[f"{key}_var_tau"] / per**2)
             how = "sample variances times their correlation time in samples, over n squared"
         sigma[key] = np.sqrt(var)
-        out[f"{name}_standard_error"] = _bare(
-            sigma[key], contract.cf_attrs(f"{name}_standard_error", comment=f"block mean: {how}")
-        )
+        put(f"{name}_standard_error", sigma[key], comment=f"block mean: {how}")
         if f"{key}_sys_comp" in sums:
             mean = sums[f"{key}_sys_comp"] / per
-            extra = [d for d in mean.dims if d not in out[name].dims]
+            extra = [d for d in mean.dims if d not in east.dims]
             sys = np.sqrt((mean**2).sum(extra)) if extra else np.abs(mean)
             how = "per-source contributions averaged over the block, then in quadrature"
         elif f"{key}_sys" in sums:
@@ -631,20 +685,15 @@ def _uncertainty(
         else:
             continue
         if contract.in_catalogue(f"{name}_systematic_error"):
-            out[f"{name}_systematic_error"] = _bare(
-                sys, contract.cf_attrs(f"{name}_systematic_error", comment=f"block mean: {how}")
-            )
+            put(f"{name}_systematic_error", sys, comment=f"block mean: {how}")
     if len(sigma) == 2:
         # linearised: var_S = (e^2 s_e^2 + n^2 s_n^2) / S^2, var_D = (n^2 s_e^2 + e^2 s_n^2) / S^4
-        s2 = (east**2 + north**2).where(lambda x: x > 0)
+        s2 = east**2 + north**2
+        s2 = s2.where(s2 > 0)
         var_s = (east**2 * sigma["east"] ** 2 + north**2 * sigma["north"] ** 2) / s2
         var_d = (north**2 * sigma["east"] ** 2 + east**2 * sigma["north"] ** 2) / s2**2
-        out["wind_speed_standard_error"] = _bare(
-            np.sqrt(var_s), contract.cf_attrs("wind_speed_standard_error")
-        )
-        out["wind_from_direction_standard_error"] = _bare(
-            np.degrees(np.sqrt(var_d)), contract.cf_attrs("wind_from_direction_standard_error")
-        )
+        put("wind_speed_standard_error", np.sqrt(var_s))
+        put("wind_from_direction_standard_error", np.degrees(np.sqrt(var_d)))
 
 
 @indicator("block_average")

@@ -23,7 +23,7 @@ from windval.campaign.validate.rows import (
     time_between,
 )
 from windval.errors import DataError
-from windval.validation.averages import block_average, profile_average
+from windval.validation.averages import block_average, profile_average, wind_only
 from windval.validation.figures import profile_figure
 from windval.validation.metrics import (
     wrap_direction,
@@ -67,16 +67,6 @@ def _climb(est: xr.Dataset) -> xr.Dataset:
     return time_between(est, *span_of(est, "climb"))
 
 
-#: What the comparisons use of a SoDAR dataset (the rest only slows xarray down).
-_WIND = ("eastward_wind", "northward_wind", "wind_speed", "wind_from_direction")
-
-
-def _wind_only(ds: xr.Dataset) -> xr.Dataset:
-    keep = [v for v in _WIND if v in ds] + [f"qc_{v}" for v in _WIND if f"qc_{v}" in ds]
-    keep += [v for v in ("time_bounds",) if v in ds]
-    return ds[keep]
-
-
 def _against_sodar_means(profile: xr.Dataset, diff: xr.Dataset) -> xr.Dataset:
     """``profile`` against the SoDAR means of ``diff`` (another model's profile comparison).
 
@@ -118,11 +108,11 @@ def profile_job(job: Job) -> tuple[list[str], dict[str, Any]]:
         """The first model's 1-s means of the climb, for every reference's figure: made once."""
         if not one_second_means:
             climb = _climb(ests[models[0]])
-            one_second_means.append(block_average(climb, "1s", min_coverage=0.0))
+            one_second_means.append(block_average(wind_only(climb), "1s", min_coverage=0.0))
         return one_second_means[0]
 
     for ref_name in comp.references:
-        sodar = _wind_only(open_product(layout.instrument(ref_name)))
+        sodar = wind_only(open_product(layout.instrument(ref_name)))
         # the SoDAR at the profile's heights: the stationarity test and the figure there only
         sodar = sodar.sel(height=slice(bottom - comp.bin_m / 2, top + comp.bin_m / 2))
         windows = comparison_windows(
