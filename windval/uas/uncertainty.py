@@ -169,6 +169,13 @@ def velocity_period(have_velocity: np.ndarray) -> int:
     return int(np.bincount(gaps).argmax())
 
 
+def _close(a: np.ndarray, b: np.ndarray, rtol: float = 1e-8, atol: float = 1e-15) -> bool:
+    """``numpy.allclose(a, b, rtol, atol)`` for finite arrays (its test, ``|a - b| <= atol +
+    rtol |b|``, without its generality: called after every block of the recursion, allclose
+    was a third of the error model's time)."""
+    return bool((np.abs(a - b) <= atol + rtol * np.abs(b)).all())
+
+
 def error_model(
     system: DiscreteSystem,
     aug: object,
@@ -242,9 +249,7 @@ def error_model(
             if (
                 prev is not None
                 and block >= 20
-                and all(
-                    np.allclose(x, y, rtol=1e-8, atol=1e-15) for x, y in zip(prev, now, strict=True)
-                )
+                and all(_close(x, y) for x, y in zip(prev, now, strict=True))
             ):
                 break
             prev = tuple(x.copy() for x in now)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 from collections.abc import Mapping, Sequence
@@ -43,7 +44,22 @@ __all__ = [
 
 
 def open_product(path: str | os.PathLike[str]) -> xr.Dataset:
-    """A product of the run (NetCDF), read into memory."""
+    """A product of the run (NetCDF), read into memory: the caller's own copy.
+
+    The last products read stay in memory, keyed by path, size and modification time (a
+    rewritten file is read again): every profile comparison reads the same two SoDAR files,
+    and the estimates are read by the hover, profile and truth jobs. A deep copy of a
+    product in memory costs a hundredth of reading it.
+    """
+    try:
+        st = os.stat(path)
+    except OSError:
+        return open_dataset(path).load()  # the reader's own error for a missing file
+    return _read_product(os.fspath(path), st.st_size, st.st_mtime_ns).copy(deep=True)
+
+
+@functools.lru_cache(maxsize=8)
+def _read_product(path: str, size: int, mtime_ns: int) -> xr.Dataset:
     return open_dataset(path).load()
 
 
