@@ -32,6 +32,7 @@ from windval._version import __version__
 from windval.api import open_dataset, open_mfdataset, open_reference
 from windval.campaign.plan import FlightPlan, InstrumentPlan, Plan
 from windval.campaign.products import Record, config_hash, relative, stamps, up_to_date
+from windval.campaign.reads import open_once
 from windval.config.aircraft import load_aircraft, save_aircraft
 from windval.config.yamlfile import find_descriptor
 from windval.errors import ConfigError, DataError, WindvalError
@@ -288,7 +289,7 @@ def _flights_of(plan: Plan) -> tuple[list[xr.Dataset], list[tuple[np.datetime64,
     """Every flight's track (latitude, longitude, height) and span, read from its log."""
     tracks, spans = [], []
     for f in plan.flights:
-        state = open_dataset(f.log, **f.reader)
+        state = open_once(f.log, **f.reader)
         spans.append(flight_span(state))
         keep = [n for n in ("latitude", "longitude", "height") if n in state.variables]
         if len(keep) == 3:
@@ -470,7 +471,7 @@ def _estimate(job: Job) -> tuple[list[str], dict[str, Any]]:
     est_cfg = plan.campaign.estimation
     method = "tilt" if model == "calibrated" else est_cfg.method
     aircraft = load_aircraft(job.params["aircraft"])
-    state = open_dataset(flight.log, rate_hz=est_cfg.rate_hz, **flight.reader)
+    state = open_once(flight.log, rate_hz=est_cfg.rate_hz, **flight.reader)
     trim_note = None
     if est_cfg.trim == "flight" and method != "tilt":
         aircraft, trim_note = flight_trim(state, aircraft)
@@ -539,7 +540,7 @@ def _calibrate(job: Job) -> tuple[list[str], dict[str, Any]]:
     cal = plan.campaign.calibration
     assert cal is not None
     fit = [plan.flight(n) for n in job.params["fit"]]
-    states = [open_dataset(f.log, rate_hz=1.0, **f.reader) for f in fit]
+    states = [open_once(f.log, rate_hz=1.0, **f.reader) for f in fit]
     state = states[0] if len(states) == 1 else concat_along_time(states)
     reference = open_dataset(job.layout.instrument(cal.reference))
     base = load_aircraft(plan.campaign.aircraft.descriptor)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import json
 import os
 from collections.abc import Mapping, Sequence
@@ -11,10 +10,10 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from windval.api import open_dataset
 from windval.campaign.figures import figure_bytes
 from windval.campaign.plan import FlightPlan, Plan
 from windval.campaign.products import clean_json
+from windval.campaign.reads import open_once
 from windval.campaign.schema import ComparisonEntry
 from windval.campaign.tasks import Job, Layout
 from windval.io.atomic import write_bytes, write_text
@@ -44,23 +43,9 @@ __all__ = [
 
 
 def open_product(path: str | os.PathLike[str]) -> xr.Dataset:
-    """A product of the run (NetCDF), read into memory: the caller's own copy.
-
-    The last products read stay in memory, keyed by path, size and modification time (a
-    rewritten file is read again): every profile comparison reads the same two SoDAR files,
-    and the estimates are read by the hover, profile and truth jobs. A deep copy of a
-    product in memory costs a hundredth of reading it.
-    """
-    try:
-        st = os.stat(path)
-    except OSError:
-        return open_dataset(path).load()  # the reader's own error for a missing file
-    return _read_product(os.fspath(path), st.st_size, st.st_mtime_ns).copy(deep=True)
-
-
-@functools.lru_cache(maxsize=8)
-def _read_product(path: str, size: int, mtime_ns: int) -> xr.Dataset:
-    return open_dataset(path).load()
+    """A product of the run (NetCDF), read into memory: the caller's own copy
+    (:func:`windval.campaign.reads.open_once`)."""
+    return open_once(path)
 
 
 def time_between(ds: xr.Dataset, start: Any, end: Any) -> xr.Dataset:

@@ -1,0 +1,71 @@
+"""Files a run's process has read, kept in memory while they are unchanged.
+
+The jobs of a run read the same files again and again: every flight log is read by the
+interference flags of each SoDAR and by each model's estimate, every SoDAR product by every
+profile comparison, every estimate by the hover, profile and truth comparisons. Reading a
+DataFlash log or a SoDAR NetCDF costs a hundred times more than copying the dataset in
+memory, so :func:`open_once` keeps what it read, keyed by the file's path, size and
+modification time and the reader's options (a rewritten file is read again), and gives each
+caller its own deep copy (a caller may change what it gets). At most :data:`CACHE_BYTES`
+are kept, the least recently used dropped first. Each process (a dask worker) has its own.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from collections import OrderedDict
+from typing import Any
+
+import xarray as xr
+
+from windval.api import open_dataset
+
+__all__ = ["CACHE_BYTES", "open_once", "clear"]
+
+#: What the cache holds at most [bytes]: a day's logs and products are about 60 MB.
+CACHE_BYTES = 256 * 2**20
+
+_CACHE: OrderedDict[tuple[Any, ...], xr.Dataset] = OrderedDict()
+_LOCK = threading.Lock()
+
+
+def open_once(path: str | os.PathLike[str], **options: Any) -> xr.Dataset:
+    """``windval.open_dataset(path, **options)`` read into memory, from the cache if unchanged.
+
+    Parameters
+    ----------
+    path : path-like
+        Any file :func:`windval.open_dataset` reads.
+    **options
+        The reader's options (``rate_hz``, a mapping, ...).
+
+    Returns
+    -------
+    xarray.Dataset
+        The caller's own (deep) copy.
+    """
+    try:
+        st = os.stat(path)
+    except OSError:
+        return open_dataset(path, **options).load()  # the reader's own error
+    key = (os.path.abspath(path), st.st_size, st.st_mtime_ns, repr(sorted(options.items())))
+    with _LOCK:
+        ds = _CACHE.get(key)
+        if ds is not None:
+            _CACHE.move_to_end(key)
+    if ds is None:
+        ds = open_dataset(path, **options).load()
+        with _LOCK:
+            _CACHE[key] = ds
+            total = sum(d.nbytes for d in _CACHE.values())
+            while total > CACHE_BYTES and len(_CACHE) > 1:
+                _, dropped = _CACHE.popitem(last=False)
+                total -= dropped.nbytes
+    return ds.copy(deep=True)
+
+
+def clear() -> None:
+    """Forget everything read (tests; a long-lived process that wants the memory back)."""
+    with _LOCK:
+        _CACHE.clear()
