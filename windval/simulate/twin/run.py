@@ -460,6 +460,24 @@ def _instrument_task(
     return _run_sodar(task, scenario, atm, drones, out, seed)
 
 
+def _twin_task(
+    scenario: Scenario,
+    atm: Atmosphere | None,
+    atm_id: Atmosphere | None,
+    drones: Sequence[DroneTrack],
+    out: Path,
+    seed: int,
+    keep_record: bool,
+    task: FlightTask | InstrumentTask,
+    write: bool,
+) -> tuple[DroneTrack | None, tuple[Path, Path] | None, FlightRecord | None]:
+    """A flight (:func:`_flight_task`) or an instrument (:func:`_instrument_task`, which hears
+    ``drones``), with the flight's return shape: (track, files, record)."""
+    if isinstance(task, InstrumentTask):
+        return None, _instrument_task(scenario, atm, list(drones), out, seed, task), None
+    return _flight_task(scenario, atm, atm_id, out, seed, keep_record, task, write)
+
+
 def run_twin(
     scenario: Scenario,
     out: str | os.PathLike[str],
@@ -559,32 +577,35 @@ def run_twin(
             progress(what, done, total)
 
     atm = _atmosphere(scenario, False, seed) if (to_fly or inst_names) else None
-    flights = [(task, task.name in fly_names) for task in to_fly]
+    # every flight and instrument has its own generator, so they are independent tasks of
+    # ``map_tasks`` in any order. The SoDARs hear the campaign flights, so they come after
+    # those; the sonic and the identification flights hear nothing and fill the gaps: the
+    # first batch is the campaign flights and the sonics, the second the SoDARs (the longest
+    # tasks, submitted first) with the identification flights.
+    wanted = [task for task in instruments if task.name in inst_names]
+    first = [(task, task.name in fly_names) for task in to_fly]
+    first += [(task, True) for task in wanted if task.kind == "sonic"]
+    second = [(task, True) for task in wanted if task.kind != "sonic"]
     if ident_names:
-        flights += [(task, True) for task in ident_flights if task.name in ident_names]
+        second += [(task, True) for task in ident_flights if task.name in ident_names]
     atm_id = _atmosphere(scenario, True, seed) if ident_names else None
-    # the flights are independent (each its own generator): tasks of ``map_tasks``
-    common = (scenario, atm, atm_id, out, seed, keep_records)
     drones: list[DroneTrack] = []
-    for (task, _), (track, files, record) in zip(
-        flights, map_tasks(_flight_task, common, flights), strict=True
-    ):
-        if track is not None:
-            drones.append(track)
-        if record is not None:
-            result.records[task.name] = record
-        if files is not None:
-            result.raw.append(files[0])
-            result.truth.append(files[1])
-        tick(f"identification flight {task.name}" if task.identification else f"flight {task.name}")
-    # the SoDARs hear the flights: the instruments come after them
-    wanted_instruments = [(task,) for task in instruments if task.name in inst_names]
-    for (task,), (raw, truth) in zip(
-        wanted_instruments,
-        map_tasks(_instrument_task, (scenario, atm, drones, out, seed), wanted_instruments),
-        strict=True,
-    ):
-        result.raw.append(raw)
-        result.truth.append(truth)
-        tick(f"instrument {task.name}")
+    for batch in (first, second):
+        common = (scenario, atm, atm_id, tuple(drones), out, seed, keep_records)
+        for (task, _), (track, files, record) in zip(
+            batch, map_tasks(_twin_task, common, batch), strict=True
+        ):
+            if track is not None:
+                drones.append(track)
+            if record is not None:
+                result.records[task.name] = record
+            if files is not None:
+                result.raw.append(files[0])
+                result.truth.append(files[1])
+            if isinstance(task, InstrumentTask):
+                tick(f"instrument {task.name}")
+            elif task.identification:
+                tick(f"identification flight {task.name}")
+            else:
+                tick(f"flight {task.name}")
     return result
