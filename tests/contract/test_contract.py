@@ -52,6 +52,30 @@ def test_add_qc_packs_bits_and_links_ancillary():
     assert int(ds["qc_wind_speed"].values[0, 2]) == 3
 
 
+def test_add_qc_to_several_variables_gives_each_its_own_bits():
+    ds = _profile_dataset()  # wind_speed has qc: too_fast (1), gap (2)
+    ds["wind_from_direction"] = (
+        ("time", "height"),
+        np.full((2, 3), 90.0),
+        contract.cf_attrs("wind_from_direction"),
+    )
+    ds["eastward_wind"] = (("time", "height"), np.ones((2, 3)), contract.cf_attrs("eastward_wind"))
+    calm = np.array([[True, False, False], [False, False, True]])
+    contract.add_qc(
+        ds, ["wind_speed", "wind_from_direction", "eastward_wind"], {"calm": (calm, "calm")}
+    )
+    # the existing qc gains bit 4; the two new ones get bit 1, by hand
+    np.testing.assert_array_equal(ds["qc_wind_speed"].values, [[4, 0, 2], [0, 0, 5]])
+    for name in ("wind_from_direction", "eastward_wind"):
+        qc = ds[f"qc_{name}"]
+        np.testing.assert_array_equal(qc.values, [[1, 0, 0], [0, 0, 1]])
+        assert qc.attrs["flag_meanings"] == "calm"
+        assert qc.attrs["long_name"] == contract.cf_attrs(f"qc_{name}")["long_name"]
+        assert ds[name].attrs["ancillary_variables"] == f"qc_{name}"
+    ds["qc_eastward_wind"].values[0, 0] = 0  # each has its own values
+    assert int(ds["qc_wind_from_direction"].values[0, 0]) == 1
+
+
 def test_validate_accepts_contract_and_reports_problems():
     ds = _profile_dataset()
     assert contract.validate(ds) == []

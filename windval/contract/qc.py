@@ -13,7 +13,7 @@ variable says what each bit means, how bad it is and with which limit it was set
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -100,7 +100,7 @@ _TOKEN = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
 def add_qc(
     ds: xr.Dataset,
-    var: str,
+    var: str | Sequence[str],
     tests: Mapping[str, tuple[Any, ...]],
 ) -> xr.Dataset:
     """Add bit-packed quality tests to ``qc_<var>`` (created if absent).
@@ -109,8 +109,10 @@ def add_qc(
     ----------
     ds : xarray.Dataset
         Dataset holding ``var``; modified in place and returned.
-    var : str
-        Name of the data variable the tests describe.
+    var : str or sequence of str
+        Name of the data variable the tests describe, or several names: each gets the same
+        tests (the bits of variables on the same dimensions without a ``qc_`` variable yet
+        are worked out once and copied: a block average's seven wind variables share them).
     tests : mapping
         ``meaning -> (mask, description)`` or ``(mask, description, thresholds)``;
         ``meaning`` is a token (letters, digits, underscores), ``mask`` a boolean array
@@ -135,6 +137,35 @@ def add_qc(
         For a meaning that is not a token, a threshold the test does not declare, or more
         than 31 tests.
     """
+    names = [var] if isinstance(var, str) else list(var)
+    fresh: dict[tuple[Hashable, ...], tuple[xr.Variable, dict[str, Any]]] = {}
+    for name in names:
+        data = ds[name]
+        qc_name = f"qc_{name}"
+        if qc_name in ds:
+            values, flags = _bits(ds, name, tests)
+        elif data.dims in fresh:
+            values, flags = fresh[data.dims]
+            values = values.copy(deep=True)
+            flags = {**flags, "flag_masks": flags["flag_masks"].copy()}
+        else:
+            values, flags = _bits(ds, name, tests)
+            fresh[data.dims] = values, flags
+        attrs = dict(ds[qc_name].attrs) if qc_name in ds else {}
+        attrs.update(cf_attrs(qc_name))
+        attrs.update(flags)
+        ds[qc_name] = xr.Variable(data.dims, values.transpose(*data.dims).data, attrs=attrs)
+        ancillary = data.attrs.get("ancillary_variables", "").split()
+        if qc_name not in ancillary:
+            ancillary.append(qc_name)
+        ds[name].attrs["ancillary_variables"] = " ".join(ancillary)
+    return ds
+
+
+def _bits(
+    ds: xr.Dataset, var: str, tests: Mapping[str, tuple[Any, ...]]
+) -> tuple[xr.Variable, dict[str, Any]]:
+    """``qc_<var>``'s values with ``tests`` added, and its flag attributes (:func:`add_qc`)."""
     data = ds[var]
     qc_name = f"qc_{var}"
     if qc_name in ds:
@@ -161,21 +192,14 @@ def add_qc(
             masks.append(bit)
             descriptions.append(description.replace("|", "/"))
         values = values | _on_dims(mask, data) * _QC_DTYPE(bit)
-    attrs = dict(ds[qc_name].attrs) if qc_name in ds else {}
-    attrs.update(cf_attrs(qc_name))
-    attrs.update(
+    flags = dict(
         flag_masks=np.array(masks, dtype=_QC_DTYPE),
         flag_meanings=" ".join(meanings),
         flag_descriptions=" | ".join(descriptions),
         flag_assessments=" ".join(assessment_of(m) for m in meanings),
         **limits,
     )
-    ds[qc_name] = xr.Variable(data.dims, values.transpose(*data.dims).data, attrs=attrs)
-    ancillary = data.attrs.get("ancillary_variables", "").split()
-    if qc_name not in ancillary:
-        ancillary.append(qc_name)
-    ds[var].attrs["ancillary_variables"] = " ".join(ancillary)
-    return ds
+    return values, flags
 
 
 def _thresholds(qc_name: str, meaning: str, given: Mapping[str, Any] | None) -> dict[str, Any]:

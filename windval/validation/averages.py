@@ -650,9 +650,7 @@ def _finish(
             xr.DataArray(out["flagged_sample_count"][{"qc_test": i}] > 0),
             f"at least one sample of the block was flagged: {descriptions.get(meaning, meaning)}",
         )
-    for name in WIND_VARIABLES:
-        if name in result:
-            contract.add_qc(result, name, tests)
+    contract.add_qc(result, [name for name in WIND_VARIABLES if name in result], tests)
     return result
 
 
