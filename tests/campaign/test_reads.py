@@ -53,6 +53,16 @@ def test_a_rewritten_file_is_read_again(tmp_path):
     assert reads.open_once(path)["eastward_wind"].values.tolist() == [4.0, 5.0, 6.0]
 
 
+def test_a_file_rewritten_with_the_same_size_and_time_is_read_again(tmp_path):
+    path = tmp_path / "a.nc"
+    _write(path, [1.0, 2.0, 3.0])
+    mtime = path.stat().st_mtime_ns
+    reads.open_once(path)
+    _write(path, [7.0, 8.0, 9.0])  # atomically: a new inode
+    os.utime(path, ns=(mtime, mtime))  # a coarse clock: the same modification time
+    assert reads.open_once(path)["eastward_wind"].values.tolist() == [7.0, 8.0, 9.0]
+
+
 def test_the_cache_holds_at_most_its_bytes(tmp_path, monkeypatch):
     paths = []
     for i in range(3):

@@ -4,8 +4,9 @@ The jobs of a run read the same files again and again: every flight log is read 
 interference flags of each SoDAR and by each model's estimate, every SoDAR product by every
 profile comparison, every estimate by the hover, profile and truth comparisons. Reading a
 DataFlash log or a SoDAR NetCDF costs a hundred times more than copying the dataset in
-memory, so :func:`open_once` keeps what it read, keyed by the file's path, size and
-modification time and the reader's options (a rewritten file is read again), and gives each
+memory, so :func:`open_once` keeps what it read, keyed by the file's absolute path, device
+and inode, size, modification and change times and the reader's options (a rewritten file is
+read again), and gives each
 caller its own deep copy (a caller may change what it gets). At most :data:`CACHE_BYTES`
 are kept, the least recently used dropped first. Each process (a dask worker) has its own.
 """
@@ -49,7 +50,10 @@ def open_once(path: str | os.PathLike[str], **options: Any) -> xr.Dataset:
         st = os.stat(path)
     except OSError:
         return open_dataset(path, **options).load()  # the reader's own error
-    key = (os.path.abspath(path), st.st_size, st.st_mtime_ns, repr(sorted(options.items())))
+    # an atomic write makes a new inode and a new change time: a file rewritten with the same
+    # size and, on a coarse clock, the same modification time is read again
+    file = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+    key = (os.path.abspath(path), file, repr(sorted(options.items())))
     with _LOCK:
         ds = _CACHE.get(key)
         if ds is not None:
