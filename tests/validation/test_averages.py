@@ -356,3 +356,25 @@ def test_wind_only_keeps_the_means_and_drops_the_uncertainty():
     for name in ("wind_speed", "wind_from_direction", "n_samples", "qc_wind_speed", "height"):
         assert np.array_equal(full[name].values, thin[name].values)
     assert "eastward_wind_standard_error" in full and "eastward_wind_standard_error" not in thin
+
+
+def test_means_keep_the_input_coordinates_in_order_with_their_indexes():
+    # a profiler with gate labels indexed on height (sel(gate=...)) and its station position
+    times = [f"2018-06-05 18:00:{s:02d}" for s in range(0, 40, 10)]
+    east = [[1.0, 1.0], [1.0, 3.0], [1.0, 2.0], [1.0, 2.0]]
+    north = [[1.0, 0.0], [1.0, 0.0], [1.0, 2.0], [1.0, 2.0]]
+    ds = wind_dataset(times, east, north, height=[10.0, 20.0])
+    ds = ds.assign_coords(gate=("height", ["a", "b"]), station="s1", latitude=37.2)
+    ds = ds.set_xindex("gate")
+    for out in (block_average(ds, "20s", min_coverage=0.0), vector_mean(ds)):
+        assert "gate" in out.xindexes
+        assert float(out["latitude"]) == 37.2 and str(out["station"].values) == "s1"
+        kept = ["height", "gate", "station", "latitude"]  # the input's order (time: blocks')
+        assert [c for c in out.coords if c in ds.coords and c != "time"] == kept
+    blocks = block_average(ds, "20s", min_coverage=0.0)
+    # gate b: 18:00:00 holds (1, 0) and (3, 0), 18:00:20 holds (2, 2) twice
+    assert blocks.sel(gate="b")["eastward_wind"].values.tolist() == [2.0, 2.0]
+    assert blocks.sel(gate="b")["northward_wind"].values.tolist() == [0.0, 2.0]
+    # over all four records of gate b: (8/4, 4/4)
+    assert vector_mean(ds).sel(gate="b")["eastward_wind"].item() == 2.0
+    assert vector_mean(ds).sel(gate="a")["wind_speed"].item() == pytest.approx(np.sqrt(2.0))

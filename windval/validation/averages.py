@@ -30,7 +30,7 @@ are needed (``docs/archives.md``).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from functools import reduce
 
 import numpy as np
@@ -553,10 +553,19 @@ def _work(ds: xr.Dataset, *, exclude_flagged: bool) -> tuple[xr.Dataset, dict[st
             ok = valid & np.isfinite(pos.variable)
             work[f"{name}_sum"] = pos.variable.where(ok, 0.0)
             work[f"{name}_n"] = ok.astype(np.float64)
-    dims = {d for v in work.values() for d in v.dims}
-    coords = {k: c for k, c in ds.coords.items() if set(c.dims) <= dims}
-    out = xr.Dataset({k: xr.Variable(v.dims, v.data) for k, v in work.items()}, coords=coords)
+    out = xr.Dataset(
+        {k: xr.Variable(v.dims, v.data) for k, v in work.items()},
+        coords=_coords_on(ds, work.values()),
+    )
     return out, descriptions
+
+
+def _coords_on(ds: xr.Dataset, variables: Iterable[xr.Variable]) -> xr.Coordinates:
+    """The coordinates of ``ds`` on the dimensions of ``variables``: in their order, with
+    their indexes (as DataArrays would carry them; a dict of DataArrays given to
+    ``xarray.Dataset`` reorders them and drops an index on a non-dimension coordinate)."""
+    dims = {d for v in variables for d in v.dims}
+    return ds[[k for k, c in ds.coords.items() if set(c.dims) <= dims]].coords
 
 
 def track_variable(ds: xr.Dataset, name: str) -> xr.DataArray | None:
@@ -621,9 +630,8 @@ def _finish(
             [s[f"flag_{m}"].fillna(0).astype(np.int32) for m in meanings], dim="qc_test"
         )
         put("flagged_sample_count", counts)
-    dims = {d for v in out.values() for d in v.dims}
-    coords = {k: c for k, c in sums.coords.items() if set(c.dims) <= dims}
-    result = xr.Dataset(out, coords=coords)
+    # the coordinates first: the dimensions come in their order (that of the written file)
+    result = xr.Dataset(coords=_coords_on(sums, out.values())).assign(out)
     for name in TRACK:
         if f"{name}_sum" in s:
             count = s[f"{name}_n"]
