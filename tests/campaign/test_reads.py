@@ -82,3 +82,11 @@ def test_a_missing_file_gives_the_readers_error(tmp_path):
 
     with pytest.raises((WindvalError, OSError)):
         reads.open_once(tmp_path / "absent.nc")
+
+
+def test_a_dataset_larger_than_the_cache_is_not_kept(tmp_path, monkeypatch):
+    path = tmp_path / "big.nc"
+    _write(path, np.zeros(1000))
+    monkeypatch.setattr(reads, "CACHE_BYTES", 100)
+    assert reads.open_once(path)["eastward_wind"].values.sum() == 0.0
+    assert len(reads._CACHE) == 0

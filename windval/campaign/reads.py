@@ -8,7 +8,8 @@ memory, so :func:`open_once` keeps what it read, keyed by the file's absolute pa
 and inode, size, modification and change times and the reader's options (a rewritten file is
 read again), and gives each
 caller its own deep copy (a caller may change what it gets). At most :data:`CACHE_BYTES`
-are kept, the least recently used dropped first. Each process (a dask worker) has its own.
+are kept, the least recently used dropped first, and a dataset larger than that (a season's
+instrument file) is not kept at all. Each process (a dask worker) has its own.
 """
 
 from __future__ import annotations
@@ -60,10 +61,12 @@ def open_once(path: str | os.PathLike[str], **options: Any) -> xr.Dataset:
             _CACHE.move_to_end(key)
     if ds is None:
         ds = open_dataset(path, **options).load()
+        if ds.nbytes > CACHE_BYTES:
+            return ds  # too large to keep (a season's instrument file): the caller's own
         with _LOCK:
             _CACHE[key] = ds
             total = sum(d.nbytes for d in _CACHE.values())
-            while total > CACHE_BYTES and len(_CACHE) > 1:
+            while total > CACHE_BYTES:
                 _, dropped = _CACHE.popitem(last=False)
                 total -= dropped.nbytes
     return ds.copy(deep=True)

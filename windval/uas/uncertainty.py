@@ -172,8 +172,9 @@ def velocity_period(have_velocity: np.ndarray) -> int:
 def _close(a: np.ndarray, b: np.ndarray, rtol: float = 1e-8, atol: float = 1e-15) -> bool:
     """``numpy.allclose(a, b, rtol, atol)`` for finite arrays (its test, ``|a - b| <= atol +
     rtol |b|``, without its generality: called after every block of the recursion, allclose
-    was a third of the error model's time)."""
-    return bool((np.abs(a - b) <= atol + rtol * np.abs(b)).all())
+    was a third of the error model's time). Never True where allclose is False: with an
+    infinite ``b`` (a diverging recursion) it is False."""
+    return bool((np.abs(a - b) <= atol + rtol * np.abs(b)).all() and np.isfinite(b).all())
 
 
 def error_model(
