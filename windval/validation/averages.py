@@ -497,7 +497,8 @@ def _work(ds: xr.Dataset, *, exclude_flagged: bool) -> tuple[xr.Dataset, dict[st
 
     The arithmetic is on :class:`xarray.Variable` (dimensions by name, no indexes): every
     input is a variable of ``ds`` on its own coordinates, so there is nothing to align, and
-    aligning DataArrays made a UAS estimate's block average four times slower. The sums get
+    aligning DataArrays made a UAS estimate's 300-s block average twice as slow (0.32 against
+    0.17 s of CPU). The sums get
     the coordinates of ``ds`` on their dimensions.
     """
     east_da, north_da = wind_vector(ds)
