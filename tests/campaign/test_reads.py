@@ -90,3 +90,18 @@ def test_a_dataset_larger_than_the_cache_is_not_kept(tmp_path, monkeypatch):
     monkeypatch.setattr(reads, "CACHE_BYTES", 100)
     assert reads.open_once(path)["eastward_wind"].values.sum() == 0.0
     assert len(reads._CACHE) == 0
+
+
+def test_a_changed_file_named_by_an_option_reads_again(tmp_path, monkeypatch):
+    # a notebook edits the CSV mapping a log is read with, and runs again
+    calls = []
+    monkeypatch.setattr(reads, "open_dataset", lambda path, **o: calls.append(o) or xr.Dataset())
+    log, mapping = tmp_path / "a.csv", tmp_path / "map.yaml"
+    log.write_text("t\n")
+    mapping.write_text("a: 1\n")
+    reads.open_once(log, mapping=str(mapping))
+    reads.open_once(log, mapping=str(mapping))
+    assert len(calls) == 1
+    mapping.write_text("a: 22\n")
+    reads.open_once(log, mapping=str(mapping))
+    assert len(calls) == 2

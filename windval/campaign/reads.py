@@ -5,8 +5,8 @@ interference flags of each SoDAR and by each model's estimate, every SoDAR produ
 profile comparison, every estimate by the hover, profile and truth comparisons. Reading a
 DataFlash log or a SoDAR NetCDF costs a hundred times more than copying the dataset in
 memory, so :func:`open_once` keeps what it read, keyed by the file's absolute path, device
-and inode, size, modification and change times and the reader's options (a rewritten file is
-read again), and gives each
+and inode, size, modification and change times and the reader's options, with the same stamp
+of any file an option names (a rewritten file is read again), and gives each
 caller its own deep copy (a caller may change what it gets). At most :data:`CACHE_BYTES`
 are kept, the least recently used dropped first, and a dataset larger than that (a season's
 instrument file) is not kept at all. Each process (a dask worker) has its own.
@@ -48,13 +48,15 @@ def open_once(path: str | os.PathLike[str], **options: Any) -> xr.Dataset:
         The caller's own (deep) copy.
     """
     try:
-        st = os.stat(path)
+        file = _stamp(path)
     except OSError:
         return open_dataset(path, **options).load()  # the reader's own error
-    # an atomic write makes a new inode and a new change time: a file rewritten with the same
-    # size and, on a coarse clock, the same modification time is read again
-    file = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
-    key = (os.path.abspath(path), file, repr(sorted(options.items())))
+    # an option naming a file (a CSV mapping, a descriptor) is part of the key by its stamp
+    # too: a notebook that edits the mapping and runs again reads the log again
+    named = [
+        _stamp(v) for v in options.values() if isinstance(v, str | os.PathLike) and _is_file(v)
+    ]
+    key = (os.path.abspath(path), file, repr(sorted(options.items())), tuple(named))
     with _LOCK:
         ds = _CACHE.get(key)
         if ds is not None:
@@ -70,6 +72,21 @@ def open_once(path: str | os.PathLike[str], **options: Any) -> xr.Dataset:
                 _, dropped = _CACHE.popitem(last=False)
                 total -= dropped.nbytes
     return ds.copy(deep=True)
+
+
+def _stamp(path: str | os.PathLike[str]) -> tuple[int, ...]:
+    """What changes when a file is rewritten: an atomic write makes a new inode and change
+    time, so a file rewritten with the same size and, on a coarse clock, the same
+    modification time is read again."""
+    st = os.stat(path)
+    return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+
+
+def _is_file(value: str | os.PathLike[str]) -> bool:
+    try:
+        return os.path.isfile(value)
+    except (OSError, ValueError):
+        return False
 
 
 def clear() -> None:
