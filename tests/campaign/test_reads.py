@@ -71,6 +71,7 @@ def test_the_cache_holds_at_most_its_bytes(tmp_path, monkeypatch):
     one = reads.open_once(paths[0]).nbytes
     reads.clear()
     monkeypatch.setattr(reads, "CACHE_BYTES", 2 * one)
+    monkeypatch.setattr(reads, "LARGEST_KEPT", one)
     for p in paths:
         reads.open_once(p)
     kept = [key[0] for key in reads._CACHE]
@@ -87,7 +88,7 @@ def test_a_missing_file_gives_the_readers_error(tmp_path):
 def test_a_dataset_larger_than_the_cache_is_not_kept(tmp_path, monkeypatch):
     path = tmp_path / "big.nc"
     _write(path, np.zeros(1000))
-    monkeypatch.setattr(reads, "CACHE_BYTES", 100)
+    monkeypatch.setattr(reads, "LARGEST_KEPT", 100)
     assert reads.open_once(path)["eastward_wind"].values.sum() == 0.0
     assert len(reads._CACHE) == 0
 

@@ -8,8 +8,9 @@ memory, so :func:`open_once` keeps what it read, keyed by the file's absolute pa
 and inode, size, modification and change times and the reader's options, with the same stamp
 of any file an option names (a rewritten file is read again), and gives each
 caller its own deep copy (a caller may change what it gets). At most :data:`CACHE_BYTES`
-are kept, the least recently used dropped first, and a dataset larger than that (a season's
-instrument file) is not kept at all. Each process (a dask worker) has its own.
+are kept, the least recently used dropped first, and a dataset larger than
+:data:`LARGEST_KEPT` (a season's instrument file) is not kept at all. Each process (a dask
+worker) has its own.
 """
 
 from __future__ import annotations
@@ -23,10 +24,16 @@ import xarray as xr
 
 from windval.api import open_dataset
 
-__all__ = ["CACHE_BYTES", "open_once", "clear"]
+__all__ = ["CACHE_BYTES", "LARGEST_KEPT", "open_once", "clear"]
 
-#: What the cache holds at most [bytes]: a day's logs and products are about 60 MB.
-CACHE_BYTES = 256 * 2**20
+#: What the cache holds at most [bytes]. A day's working set is about 30 MB (the LR-SoDAR's
+#: product, which every profile job reads) plus a few MB per log and estimate; a larger
+#: budget made a 30-day season's peak memory 1.6 times a day's (its sonic file, 220 MB, kept
+#: beside the copy each job made of it).
+CACHE_BYTES = 64 * 2**20
+
+#: The largest dataset kept [bytes]: a season's instrument file is read each time instead.
+LARGEST_KEPT = CACHE_BYTES // 2
 
 _CACHE: OrderedDict[tuple[Any, ...], xr.Dataset] = OrderedDict()
 _LOCK = threading.Lock()
@@ -63,7 +70,7 @@ def open_once(path: str | os.PathLike[str], **options: Any) -> xr.Dataset:
             _CACHE.move_to_end(key)
     if ds is None:
         ds = open_dataset(path, **options).load()
-        if ds.nbytes > CACHE_BYTES:
+        if ds.nbytes > LARGEST_KEPT:
             return ds  # too large to keep (a season's instrument file): the caller's own
         with _LOCK:
             _CACHE[key] = ds
