@@ -61,7 +61,9 @@ def open_once(path: str | os.PathLike[str], **options: Any) -> xr.Dataset:
     # an option naming a file (a CSV mapping, a descriptor) is part of the key by its stamp
     # too: a notebook that edits the mapping and runs again reads the log again
     named = [
-        _stamp(v) for v in options.values() if isinstance(v, str | os.PathLike) and _is_file(v)
+        _stamp(v)
+        for v in options.values()
+        if isinstance(v, str | os.PathLike) and os.path.isfile(v)
     ]
     key = (os.path.abspath(path), file, repr(sorted(options.items())), tuple(named))
     with _LOCK:
@@ -87,13 +89,6 @@ def _stamp(path: str | os.PathLike[str]) -> tuple[int, ...]:
     modification time is read again."""
     st = os.stat(path)
     return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
-
-
-def _is_file(value: str | os.PathLike[str]) -> bool:
-    try:
-        return os.path.isfile(value)
-    except (OSError, ValueError):
-        return False
 
 
 def clear() -> None:

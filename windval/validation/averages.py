@@ -498,8 +498,7 @@ def _work(ds: xr.Dataset, *, exclude_flagged: bool) -> tuple[xr.Dataset, dict[st
     The arithmetic is on :class:`xarray.Variable` (dimensions by name, no indexes): every
     input is a variable of ``ds`` on its own coordinates, so there is nothing to align, and
     aligning DataArrays made a UAS estimate's 300-s block average twice as slow (0.32 against
-    0.17 s of CPU). The sums get
-    the coordinates of ``ds`` on their dimensions.
+    0.17 s of CPU). The sums get the coordinates of ``ds`` on their dimensions.
     """
     east_da, north_da = wind_vector(ds)
     names = tuple(dict.fromkeys((str(east_da.name), str(north_da.name))))
@@ -624,7 +623,7 @@ def _finish(
     _uncertainty(put, s, per, east, north)
     put("n_samples", n.fillna(0).astype(np.int32))
     if coverage is not None:
-        put("sample_coverage", getattr(coverage, "variable", coverage))
+        put("sample_coverage", coverage.variable)
     meanings = [k[len("flag_") :] for k in s if k.startswith("flag_")]
     if meanings:
         counts = xr.Variable.concat(
@@ -645,10 +644,9 @@ def _finish(
                 "qc_test", np.array(meanings, dtype=object), contract.cf_attrs("qc_test_meaning")
             )
         ).set_xindex("qc_test_meaning")
-    shortfall = getattr(enough, "variable", enough)
     tests: dict[str, tuple] = {
         COVERAGE_FLAG: (
-            xr.DataArray(~shortfall),
+            xr.DataArray(~enough.variable),
             "valid samples cover less of the block than the minimum coverage; the block is "
             "not used by the metrics",
             limit,
