@@ -421,6 +421,11 @@ class TiltCalibration(_Base):
     max_tilt : Quantity or None
         Largest window-mean tilt of the calibration data; beyond it the curve is
         extrapolated (flagged ``tilt_beyond_linear_range``).
+    models_follow : bool
+        True when the models' steady airspeed is this curve's (``windval calibrate`` with
+        calibrated model gains: one truth per aircraft, :func:`windval.uas.drag.curve_airspeed`):
+        the steady inversion and DRBWindPro then read the tilt method's speed at steady
+        state.  False (a published or hand-written curve): the models keep their own drag.
     calibrated, assumed : list of str
         What this calibration measured, and what the descriptor still takes from its base
         (published or assumed values) without a system identification.
@@ -437,6 +442,7 @@ class TiltCalibration(_Base):
     climb_rate_min: Quantity | None = None
     climb_rate_max: Quantity | None = None
     max_tilt: Quantity | None = None
+    models_follow: bool = False
     calibrated: list[str] = Field(default_factory=list)
     assumed: list[str] = Field(default_factory=list)
 

@@ -25,22 +25,31 @@ wind that a block mean keeps) the true airspeed solves::
 
 which :func:`airspeed_from_linear` solves by fixed-point iteration on ``|V_a|`` (a
 contraction: ``k_2 |V_a|`` is a fraction of the drag).  The wind is then the ground velocity
-less that airspeed.  Without a drag curve nothing changes (the linear drag is assumed, and
-the estimate's ``windval_notes`` say so).
+less that airspeed.
+
+A descriptor calibrated against an anemometer (``windval calibrate``) has no drag curve but
+a tilt curve the models must reproduce (``tilt_calibration.models_follow``): one truth per
+aircraft.  The linear model's airspeed ``u_lin = -(k_x θ, k_y φ)`` (its steady gains, so
+``τ = |(u_x/k_x, u_y/k_y)|`` is the lean it explains) keeps its direction and takes the
+curve's speed, ``|a| = S(τ)`` (:func:`curve_airspeed`), so that at steady state the steady
+inversion and DRBWindPro read the tilt method's wind.  Without either nothing changes (the
+linear drag is assumed, and the estimate's ``windval_notes`` say so).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from windval.config.aircraft import Aircraft
+from windval.config.aircraft import Aircraft, TiltCalibration
 from windval.errors import ModelError
-from windval.uas.models import linear_model
+from windval.uas.models import linear_model, steady_tilt_gains
 from windval.uas.result import rotate_to_ned
 
 __all__ = [
     "reference_airspeed",
     "airspeed_from_linear",
+    "curve_speed",
+    "curve_airspeed",
     "drag_correction",
     "wind_from_states",
     "LINEAR_DRAG_NOTE",
@@ -176,6 +185,124 @@ def airspeed_from_linear(
     return ax, ay, np.linalg.solve(m, d)
 
 
+def curve_speed(calibration: TiltCalibration, tilt: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The speed the models take from a tilt calibration, its slope and its parameter error.
+
+    ``S(τ) = max(a x(τ) + b, 0)`` with ``x = τ`` (``linear``) or ``sqrt(tan τ)``
+    (``sqrt_tan``), the tilt method's curve, down to the tilt ``τ_c`` at which the offset is
+    half the speed (``x(τ_c) = b/a``, for ``b > 0``; at least 1 mrad): below it the speed
+    goes linearly to zero, ``S(τ_c) τ/τ_c``, so that a linear model's calm stays calm where
+    the curve would read ``b`` in every direction (and its Jacobian stays finite).
+
+    Parameters
+    ----------
+    calibration : TiltCalibration
+    tilt : ndarray
+        The lean the linear model explains (rad, >= 0).
+
+    Returns
+    -------
+    speed, slope, error : ndarray
+        ``S``, ``dS/dτ`` (m/s per rad) and the speed's change for one standard error of the
+        curve's parameters, ``sqrt(x² σ_a² + σ_b² + 2 x ρ σ_a σ_b)`` (scaled like ``S``
+        below ``τ_c``; m/s).
+
+    Examples
+    --------
+    ``a = 44`` m/s per rad, ``b = 0.3`` m/s: 0.1 rad reads 4.7 m/s, as the tilt method;
+    ``τ_c = 0.3/44``, where the curve reads 0.6 m/s, so half of it reads 0.3 m/s.
+
+    >>> from windval.config.aircraft import Quantity
+    >>> tc = TiltCalibration(curve="linear", a=Quantity(value=44.0, units="m/s/rad"),
+    ...                      b=Quantity(value=0.3, units="m/s"))
+    >>> s, ds, _ = curve_speed(tc, np.array([0.1, 0.15 / 44]))
+    >>> [round(float(v), 6) for v in s], [round(float(v), 6) for v in ds]
+    ([4.7, 0.3], [44.0, 88.0])
+    """
+    tau = np.asarray(tilt, float)
+    a, b = calibration.a.si(), calibration.b.si()
+    sa, sb = calibration.a.se_si() or 0.0, calibration.b.se_si() or 0.0
+    rho = calibration.ab_correlation or 0.0
+    sqrt_tan = calibration.curve == "sqrt_tan"
+    x_c = b / a if b > 0 and a > 0 else 0.0
+    tau_c = max(float(np.arctan(x_c**2)) if sqrt_tan else x_c, 1e-3)
+    t = np.maximum(tau, tau_c)
+    with np.errstate(invalid="ignore"):
+        x = np.sqrt(np.tan(t)) if sqrt_tan else t
+        dx = 1.0 / (2.0 * np.cos(t) ** 2 * x) if sqrt_tan else np.ones_like(t)
+    raw = a * x + b
+    speed = np.maximum(raw, 0.0)
+    slope = np.where(raw > 0, a * dx, 0.0)
+    var = np.maximum(x**2 * sa**2 + sb**2 + 2 * x * rho * sa * sb, 0.0)
+    error = np.where(raw > 0, np.sqrt(var), 0.0)
+    below = tau < tau_c
+    scale = np.where(below, tau / tau_c, 1.0)
+    slope = np.where(below, speed / tau_c, slope)
+    return speed * scale, slope, error * scale
+
+
+def curve_airspeed(
+    ux: np.ndarray,
+    uy: np.ndarray,
+    k_x: np.ndarray,
+    k_y: np.ndarray,
+    calibration: TiltCalibration,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The airspeed of a linear model's airspeed on a calibrated tilt curve.
+
+    The linear model explains its airspeed ``u`` with the lean ``τ = |(u_x/k_x, u_y/k_y)|``
+    (its steady gains); the calibration says that lean means the speed ``S(τ)``
+    (:func:`curve_speed`).  The airspeed keeps the linear model's direction:
+    ``a = u S(τ)/|u|``.
+
+    Parameters
+    ----------
+    ux, uy : ndarray
+        The linear model's horizontal airspeed along the heading axes (m/s).
+    k_x, k_y : ndarray
+        Its steady tilt-to-wind gains (m/s per rad, :func:`windval.uas.models.steady_tilt_gains`).
+    calibration : TiltCalibration
+
+    Returns
+    -------
+    ax, ay : ndarray
+        The airspeed (m/s).
+    jacobian : ndarray, shape (N, 2, 2)
+        ``d(ax, ay) / d(ux, uy)``: ``S/|u| I + u (S' ∇τ/|u| − S u/|u|³)'``, ``∇τ =
+        (u_x/k_x², u_y/k_y²)/τ``.
+    error : ndarray
+        The speed's change for one standard error of the curve's parameters (m/s).
+
+    Examples
+    --------
+    Isotropic gains of 47.5 m/s per rad on the curve ``44 τ + 0.3``: a linear airspeed of
+    4.75 m/s is a lean of 0.1 rad, so 4.7 m/s.
+
+    >>> from windval.config.aircraft import Quantity
+    >>> tc = TiltCalibration(curve="linear", a=Quantity(value=44.0, units="m/s/rad"),
+    ...                      b=Quantity(value=0.3, units="m/s"))
+    >>> ax, ay, jac, _ = curve_airspeed(np.array([-4.75]), np.array([0.0]),
+    ...                                 np.array([47.5]), np.array([-47.5]), tc)
+    >>> round(float(ax[0]), 6), float(ay[0]), round(float(jac[0, 0, 0]), 4)
+    (-4.7, 0.0, 0.9263)
+    """
+    ux, uy = np.asarray(ux, float), np.asarray(uy, float)
+    k_x, k_y = np.broadcast_to(k_x, ux.shape), np.broadcast_to(k_y, ux.shape)
+    tau = np.hypot(ux / k_x, uy / k_y)
+    speed, slope, error = curve_speed(calibration, tau)
+    norm = np.hypot(ux, uy)
+    pos = norm > 0
+    inv = np.where(pos, 1.0 / np.where(pos, norm, 1.0), 0.0)
+    tinv = np.where(tau > 0, 1.0 / np.where(tau > 0, tau, 1.0), 0.0)
+    h = speed * inv
+    ax, ay = ux * h, uy * h
+    grad = np.stack([ux / k_x**2, uy / k_y**2], axis=-1) * tinv[:, None]
+    u = np.stack([ux, uy], axis=-1)
+    row = (slope * inv)[:, None] * grad - (speed * inv**3)[:, None] * u
+    jac = h[:, None, None] * np.eye(2) + u[:, :, None] * row[:, None, :]
+    return ax, ay, jac, error
+
+
 def drag_correction(
     aircraft: Aircraft,
     rates: np.ndarray,
@@ -203,12 +330,17 @@ def drag_correction(
     Returns
     -------
     dict or None
-        None without a drag curve; else ``wx``, ``wy`` (the corrected wind), ``jacobian``
-        (N, 2, 2; see :func:`airspeed_from_linear`) and ``dx``, ``dy``: the wind's change for a
-        one-standard-error larger ``k_2`` (the drag curve's systematic error; zero when
-        its SE is unknown).
+        None without a drag curve or a tilt curve the models follow
+        (``tilt_calibration.models_follow``); else ``wx``, ``wy`` (the corrected wind),
+        ``jacobian`` (N, 2, 2; see :func:`airspeed_from_linear`, :func:`curve_airspeed`),
+        ``dx``, ``dy``: the wind's change for a one-standard-error larger ``k_2`` (zero when
+        its SE is unknown), or for the tilt curve's parameters, and ``source``
+        (``drag_curve`` or ``tilt_curve``).
     """
     curve = aircraft.drag
+    tc = aircraft.tilt_calibration
+    if curve is None and tc is not None and tc.models_follow:
+        return _tilt_curve_correction(aircraft, tc, rates, model_index, ux, uy, wx, wy)
     if curve is None:
         return None
     k2 = curve.quadratic.si({"m": -1})
@@ -237,7 +369,39 @@ def drag_correction(
     if k2_se > 0:
         bx, by, _ = airspeed_from_linear(ux[ok], uy[ok], *args, k2 + k2_se, ref[ok], vz[ok])
         dx[ok], dy[ok] = ax - bx, ay - by
-    return {"wx": out_x, "wy": out_y, "jacobian": jac, "dx": dx, "dy": dy}
+    return {"wx": out_x, "wy": out_y, "jacobian": jac, "dx": dx, "dy": dy, "source": "drag_curve"}
+
+
+def _tilt_curve_correction(
+    aircraft: Aircraft,
+    calibration: TiltCalibration,
+    rates: np.ndarray,
+    model_index: np.ndarray,
+    ux: np.ndarray,
+    uy: np.ndarray,
+    wx: np.ndarray,
+    wy: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """:func:`drag_correction` on a calibrated tilt curve (:func:`curve_airspeed`)."""
+    n = model_index.size
+    k_x, k_y = np.full(n, np.nan), np.full(n, np.nan)
+    for j, rate in enumerate(rates):
+        sel = model_index == j
+        if sel.any():
+            g = steady_tilt_gains(linear_model(aircraft, float(rate)))
+            k_x[sel], k_y[sel] = g.k_x, g.k_y
+    ok = np.isfinite(ux) & np.isfinite(uy) & np.isfinite(wx) & np.isfinite(wy)
+    out_x, out_y = np.full(n, np.nan), np.full(n, np.nan)
+    jac = np.tile(np.eye(2), (n, 1, 1))
+    dx, dy = np.zeros(n), np.zeros(n)
+    ax, ay, j, err = curve_airspeed(ux[ok], uy[ok], k_x[ok], k_y[ok], calibration)
+    out_x[ok], out_y[ok], jac[ok] = wx[ok] + ux[ok] - ax, wy[ok] + uy[ok] - ay, j
+    speed = np.hypot(ax, ay)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # a larger curve speed is a larger airspeed along it: the wind moves the other way
+        dx[ok] = np.where(speed > 0, -ax / speed * err, 0.0)
+        dy[ok] = np.where(speed > 0, -ay / speed * err, 0.0)
+    return {"wx": out_x, "wy": out_y, "jacobian": jac, "dx": dx, "dy": dy, "source": "tilt_curve"}
 
 
 def wind_from_states(

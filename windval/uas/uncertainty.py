@@ -701,7 +701,8 @@ def systematic_components(
     drag : mapping, optional
         :func:`windval.uas.drag.drag_correction` of the estimate: the gains' and trims'
         contributions (linear-model wind) go through its ``jacobian``, and its ``dx``, ``dy``
-        (one SE of ``k_2``) are the source ``drag_curve``.  Without it, a descriptor without
+        (one SE of ``k_2``, or of a tilt curve the models follow) are its ``source``
+        (``drag_curve``, ``tilt_curve``).  Without it, a descriptor without
         a drag curve gets :data:`~windval.uas.drag.LINEAR_DRAG_NOTE` in the notes.
 
     Returns
@@ -774,7 +775,7 @@ def systematic_components(
         # drag curve's Jacobian (heading frame) into the true one
         comps = [_through(drag["jacobian"], v, psi) for v in comps]
         comps.append(np.stack(rotate_to_ned(drag["dx"], drag["dy"], psi), axis=-1))
-        sources.append("drag_curve")
+        sources.append(drag["source"])
     elif aircraft.drag is None:
         notes.append(LINEAR_DRAG_NOTE)
     if wind is None:

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from windval.config.aircraft import Aircraft
+from windval.config.aircraft import Aircraft, Quantity, TiltCalibration
 from windval.errors import ConfigError
 from windval.state.segments import segment_flight
 from windval.uas.calibration.align import (
@@ -21,9 +21,10 @@ from windval.uas.calibration.align import (
     median_step,
     reference_on_uas_time,
 )
-from windval.uas.calibration.gains import set_model_gains, with_attitude_trim
+from windval.uas.calibration.gains import set_model_gains
 from windval.uas.calibration.single import DEFAULT_LEVEL_SIGMA_DEG, calibrate, climb_rate_of
 from windval.uas.calibration.tilt import Curve, TiltFit, tilt_fit_of, tilt_speed
+from windval.uas.drag import drag_correction
 from windval.uas.models import linear_model, static_inversion
 
 __all__ = [
@@ -168,6 +169,10 @@ def _model_windows(aircraft: Aircraft, w: pd.DataFrame) -> pd.DataFrame | None:
             m, w["pitch"].to_numpy()[sel] - th0, w["roll"].to_numpy()[sel] - ph0,
             vx.to_numpy()[sel], vy.to_numpy()[sel],
         )  # fmt: skip
+    # the descriptor's drag or tilt curve, as every steady inversion has it
+    drag = drag_correction(aircraft, rates, idx, vx.to_numpy() - wx, vy.to_numpy() - wy, wx, wy)
+    if drag is not None:
+        wx, wy = drag["wx"], drag["wy"]
     wn, we = c * wx - s * wy, s * wx + c * wy
     return pd.DataFrame({"speed": np.hypot(wn, we), "wn": wn, "we": we}, index=w.index)
 
@@ -337,19 +342,19 @@ def calibrate_flights(
 
 
 def _fold_aircraft(aircraft: Aircraft, fold: TiltFit, w: pd.DataFrame) -> Aircraft:
-    """The descriptor a fold's tilt fit gives (isotropic models, trim from ``b``)."""
+    """The descriptor a fold's tilt fit gives: isotropic models that follow its curve."""
+    lin = fold
     if fold.curve != "linear":
         w2 = w.copy()
         w2.attrs["average_s"] = w.attrs.get("average_s")
-        fold = tilt_fit_of(w2, "linear")
-    new = set_model_gains(aircraft, fold.a, -fold.a, k_x_se=None, k_y_se=None, note="fold")
-    th, ph = w["pitch"].to_numpy(), w["roll"].to_numpy()
-    norm = np.hypot(th, ph)
-    ok = norm > 0
-    e = np.array([np.mean(th[ok] / norm[ok]), np.mean(ph[ok] / norm[ok])])
-    e /= np.hypot(*e)
-    off = -fold.b / fold.a
-    return with_attitude_trim(new, off * e[0], off * e[1], 0.0, 0.0, "fold")
+        lin = tilt_fit_of(w2, "linear")
+    new = set_model_gains(aircraft, lin.a, -lin.a, k_x_se=None, k_y_se=None, note="fold")
+    units = "m/s" if fold.curve == "sqrt_tan" else "m/s/rad"
+    tc = TiltCalibration(
+        curve=fold.curve, a=Quantity(value=fold.a, units=units),
+        b=Quantity(value=fold.b, units="m/s"), models_follow=True,
+    )  # fmt: skip
+    return new.model_copy(update={"tilt_calibration": tc})
 
 
 def _pooled_metrics(held: list) -> dict[str, dict[str, dict[str, float | int]]]:

@@ -15,6 +15,7 @@ from windval.config.aircraft import Aircraft, Quantity
 from windval.errors import DataError
 from windval.uas.calibration.stats import complete_window_means, fit_line
 from windval.uas.calibration.tilt import TiltFit, tilt_angle, tilt_speed
+from windval.uas.drag import drag_correction
 from windval.uas.models import linear_model, static_inversion
 
 __all__ = [
@@ -256,43 +257,27 @@ def with_attitude_trim(
     return aircraft.model_copy(update={"conventions": conv, "history": [*aircraft.history, hist]})
 
 
-def isotropic_models(
-    aircraft: Aircraft,
-    lin: TiltFit,
-    ts: np.ndarray,
-    roll: np.ndarray,
-    pitch: np.ndarray,
-    average_s: float,
-) -> Aircraft:
-    """Models that reproduce the linear tilt relation ``speed = a·tilt + b`` at steady state.
+def isotropic_models(aircraft: Aircraft, lin: TiltFit) -> Aircraft:
+    """Models that reproduce the tilt curve at steady state, without per-axis data.
 
-    Every rate gets ``k_x = a``, ``k_y = -a``; the offset ``b`` becomes an attitude trim
-    along the mean lean direction ``e`` of the calibration windows (``(θ, φ)`` unit vector):
-    ``trim = -(b/a)·e``, so that ``a·|(θ, φ) − trim| = a·tilt + b`` for leans along ``e``.
+    Every rate gets ``k_x = a``, ``k_y = -a`` of the linear fit (:func:`set_model_gains`);
+    the curve itself, offset ``b`` and shape, is the models' steady airspeed through
+    ``tilt_calibration.models_follow`` (:func:`windval.uas.drag.curve_airspeed`), which the
+    caller sets.
     """
-    new = set_model_gains(
+    return set_model_gains(
         aircraft, lin.a, -lin.a, k_x_se=lin.a_se, k_y_se=lin.a_se,
         note="isotropic steady gains from the linear tilt fit",
-    )  # fmt: skip
-    th, ph = complete_window_means(ts, pitch, roll, window=average_s)
-    norm = np.hypot(th, ph)
-    ok = norm > 0
-    e = np.array([np.mean(th[ok] / norm[ok]), np.mean(ph[ok] / norm[ok])])
-    e /= np.hypot(*e)
-    offset = -lin.b / lin.a
-    offset_se = lin.b_se / lin.a
-    return with_attitude_trim(
-        new, offset * e[0], offset * e[1], abs(offset_se * e[0]), abs(offset_se * e[1]),
-        f"the tilt fit's offset b = {lin.b:.3f} m/s along the mean lean direction",
     )  # fmt: skip
 
 
 def steady_state_agreement(
     aircraft: Aircraft, ts: np.ndarray, roll: np.ndarray, pitch: np.ndarray, average_s: float
 ) -> dict[str, float]:
-    """How far the models' steady inversion (no ground velocity) is from the tilt curve on
-    a calibration's window means, over every model rate: the ``median`` and ``largest``
-    relative difference (speeds below 0.5 m/s count as 0.5 m/s).
+    """How far the models' steady inversion (no ground velocity, on the tilt curve the
+    models follow) is from the tilt curve on a calibration's window means, over every model
+    rate: the ``median`` and ``largest`` relative difference (speeds below 0.5 m/s count as
+    0.5 m/s).
     """
     tc = aircraft.tilt_calibration
     th, ph = complete_window_means(ts, pitch, roll, window=average_s)
@@ -305,6 +290,9 @@ def steady_state_agreement(
         model = linear_model(aircraft, rate)
         zero = np.zeros_like(th)
         wx, wy, _ = static_inversion(model, th - th0, ph - ph0, zero, zero)
+        drag = drag_correction(aircraft, np.array([rate]), np.zeros(th.size, int), -wx, -wy, wx, wy)
+        if drag is not None:
+            wx, wy = drag["wx"], drag["wy"]
         rel.append(np.abs(np.hypot(wx, wy) - tilt_speed_) / np.maximum(tilt_speed_, 0.5))
     r = np.concatenate(rel) if rel else np.array([np.nan])
     return {"median": float(np.median(r)), "largest": float(np.max(r))}

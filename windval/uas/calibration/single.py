@@ -214,15 +214,12 @@ def calibrate(
     elif lin_weak:
         calibrated = [f"tilt_calibration ({fit.curve} curve, NOT SIGNIFICANT, kept by force)"]
     else:
-        new = isotropic_models(new, lin, ts, roll, pitch, average_s)
+        new = isotropic_models(new, lin)
         calibrated = [
             f"tilt_calibration ({fit.curve} curve of the tilt magnitude)",
             f"k_x = -k_y = {lin.a:.4g} m/s/rad (the linear tilt fit's slope; isotropic, as "
             "the data hold no per-axis wind; X_u and Y_v of every ascent-rate model set "
             "from it)",
-            "attitude_trim (the linear fit's offset b carried as a trim along the "
-            "calibration's mean lean direction: exact while the aircraft leans the same way "
-            "relative to its nose)",
         ]
     assumed = [
         "X_theta, Y_phi (so the drag time constants 1/|X_u|, 1/|Y_v|) and the attitude "
@@ -234,12 +231,17 @@ def calibrate(
         f"a day-to-day level error of {level_sigma_deg:g} deg (one sigma), in the tilt "
         "method's systematic standard error: one day's data cannot measure it",
     ]
-    if curve == "sqrt_tan":
-        assumed.append(
-            "the model methods use the linear relation (speed = a tilt + b); the tilt "
-            "method's sqrt_tan curve matches it near the calibration's mean wind only"
-        )
     if gains is not None or not lin_weak:  # the models get the calibration's envelope
+        # ... and its curve: their steady airspeed is the tilt curve's (one truth)
+        new = new.model_copy(
+            update={"tilt_calibration": new.tilt_calibration.model_copy(
+                update={"models_follow": True})}
+        )  # fmt: skip
+        calibrated.append(
+            f"the models' steady airspeed: the tilt curve's speed along their own lean "
+            f"direction (tilt_calibration.models_follow; offset b and the {fit.curve} shape "
+            "included, so every method reads the same steady wind)"
+        )
         calibrated.append(
             f"envelope climb rates {tc.climb_rate_min.value:+g} to "
             f"{tc.climb_rate_max.value:+g} m/s (the calibration data's, for every method: "
