@@ -80,15 +80,20 @@ def test_fit_matches_an_independent_fit(calibrated):
 
 @pytest.mark.parametrize("climb", [0.0, 1.0, 2.0])
 @pytest.mark.parametrize("tilt_deg", [3.0, 7.0])
-def test_three_methods_agree_at_steady_state(calibrated, climb, tilt_deg):
+@pytest.mark.parametrize("turn_deg", [0.0, 90.0, 180.0])
+def test_three_methods_agree_at_steady_state(calibrated, climb, tilt_deg, turn_deg):
+    """Also where the wind leans the aircraft another way, relative to its nose, than in
+    the calibration (``turn_deg``): the offset ``b`` is the curve's, not a trim along the
+    calibration's lean (which read 2b = 0.8 m/s off the other way round)."""
     new, _, state, ref = calibrated
     a, b = _hand_fit(state, ref)
     tau = np.radians(tilt_deg)
     expected = a * tau + b  # the hand-computed tilt relation
     n = 1500  # 150 s at 10 Hz: many wind time constants
     t = np.arange(n) * 0.1
-    pitch = np.full(n, -np.arcsin(np.sin(tau) * np.cos(LEAN)))
-    roll = np.full(n, np.arcsin(np.sin(tau) * np.sin(LEAN) / np.cos(pitch[0])))
+    lean = LEAN + np.radians(turn_deg)
+    pitch = np.full(n, -np.arcsin(np.sin(tau) * np.cos(lean)))
+    roll = np.full(n, np.arcsin(np.sin(tau) * np.sin(lean) / np.cos(pitch[0])))
     z = np.zeros(n)
     vd = np.full(n, -climb)
     tilt = tilt_method(t, roll, pitch, z, calibration=new.tilt_calibration)
@@ -98,6 +103,8 @@ def test_three_methods_agree_at_steady_state(calibrated, climb, tilt_deg):
     last = slice(-100, None)
     for est in (tilt, steady, drb, drb_in):
         assert np.mean(est.wind_speed[last]) == pytest.approx(expected, rel=0.05), est.method
+    # the steady inversion is the tilt curve itself (its lean is the tilt's, no trim)
+    assert np.mean(steady.wind_speed[last]) == pytest.approx(expected, rel=1e-3)
     # the directions agree too (all lean the same way)
     for est in (steady, drb):
         assert np.mean(est.wind_from_direction[last]) == pytest.approx(

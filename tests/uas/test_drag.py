@@ -12,10 +12,16 @@ import pytest
 from pydantic import ValidationError
 from scipy.optimize import brentq
 
-from windval.config.aircraft import Aircraft, DragCurve, Quantity, load_aircraft
+from windval.config.aircraft import Aircraft, DragCurve, Quantity, TiltCalibration, load_aircraft
 from windval.errors import ModelError
 from windval.uas.baselines import steady_inversion
-from windval.uas.drag import airspeed_from_linear, drag_correction, reference_airspeed
+from windval.uas.drag import (
+    airspeed_from_linear,
+    curve_airspeed,
+    curve_speed,
+    drag_correction,
+    reference_airspeed,
+)
 from windval.uas.drbwindpro import drbwindpro
 from windval.uas.models import linear_model, steady_tilt_gains
 
@@ -172,3 +178,70 @@ def test_the_solve_converges_far_beyond_a_hovers_airspeed():
     )
     want = (-0.15 + np.sqrt(0.15**2 + 4 * k2 * 0.15 * 15.0)) / (2 * k2)
     assert ax[0] == pytest.approx(want, rel=1e-10) and ay[0] == 0.0
+
+
+def _curve(curve="linear", a=44.0, b=0.3, a_se=0.5, b_se=0.04, rho=-0.8):
+    units = "m/s/rad" if curve == "linear" else "m/s"
+    return TiltCalibration(
+        curve=curve, a=Quantity(value=a, se=a_se, units=units),
+        b=Quantity(value=b, se=b_se, units="m/s"), ab_correlation=rho, models_follow=True,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("curve", "a", "b", "u"),
+    [
+        ("linear", 44.0, 0.3, (-3.0, 1.2)),  # on the curve
+        ("linear", 44.0, 0.3, (-0.1, 0.05)),  # below tau_c: linear to zero
+        ("sqrt_tan", 13.0, -0.5, (2.0, -4.0)),
+        ("linear", 44.0, -0.5, (-1.5, 0.5)),
+    ],
+)
+def test_curve_airspeed_is_the_curve_speed_along_the_linear_direction(curve, a, b, u):
+    """Oracle: the tilt method's curve worked out by hand, ``a x(tau) + b`` with the
+    lean ``tau = |(u_x/k_x, u_y/k_y)|``, and numerical derivatives for the Jacobian."""
+    tc = _curve(curve, a, b)
+    k_x, k_y = np.array([47.5]), np.array([-51.0])
+    ax, ay, jac, err = curve_airspeed(np.array([u[0]]), np.array([u[1]]), k_x, k_y, tc)
+    tau = np.hypot(u[0] / 47.5, u[1] / 51.0)
+    x = np.sqrt(np.tan(tau)) if curve == "sqrt_tan" else tau
+    tau_c = max(b / a if b > 0 else 0.0, 1e-3)
+    speed = max(a * x + b, 0.0) if tau >= tau_c else (a * tau_c + b) * tau / tau_c
+    assert np.hypot(ax[0], ay[0]) == pytest.approx(speed, rel=1e-12)
+    if speed > 0:  # the linear model's direction
+        assert np.arctan2(ay[0], ax[0]) == pytest.approx(np.arctan2(u[1], u[0]), abs=1e-12)
+    h = 1e-7
+
+    def air(vx, vy):
+        bx, by, _, _ = curve_airspeed(np.array([vx]), np.array([vy]), k_x, k_y, tc)
+        return np.array([bx[0], by[0]])
+
+    numeric = np.column_stack([
+        (air(u[0] + h, u[1]) - air(u[0] - h, u[1])) / (2 * h),
+        (air(u[0], u[1] + h) - air(u[0], u[1] - h)) / (2 * h),
+    ])  # fmt: skip
+    np.testing.assert_allclose(jac[0], numeric, rtol=1e-5, atol=1e-7)
+    if tau >= tau_c and speed > 0:  # the tilt method's parameter error, by hand
+        sa, sb, rho = 0.5, 0.04, -0.8
+        assert err[0] == pytest.approx(np.sqrt(x**2 * sa**2 + sb**2 + 2 * x * rho * sa * sb))
+
+
+def test_curve_speed_is_zero_where_the_curve_is_negative():
+    s, ds, err = curve_speed(_curve(b=-0.5), np.array([0.005, 0.02]))
+    np.testing.assert_allclose(s, [0.0, 44.0 * 0.02 - 0.5])
+    np.testing.assert_allclose(ds, [0.0, 44.0])
+    assert err[0] == 0.0
+
+
+def test_a_calibrated_descriptor_without_models_follow_keeps_its_linear_drag():
+    base = load_aircraft("3dr-solo-2018")
+    tc = _curve().model_copy(update={"models_follow": False})
+    ac = base.model_copy(update={"tilt_calibration": tc, "drag": None})
+    z = np.zeros(3)
+    assert drag_correction(ac, np.array([0.0]), np.zeros(3, int), z, z, z, z) is None
+    follow = ac.model_copy(update={"tilt_calibration": _curve()})
+    ux = np.array([-2.0, -4.0, 1.0])
+    out = drag_correction(follow, np.array([0.0]), np.zeros(3, int), ux, z, -ux, z)
+    k = abs(steady_tilt_gains(linear_model(follow, 0.0)).k_x)
+    np.testing.assert_allclose(out["wx"], 44.0 * np.abs(ux) / k * np.sign(-ux) + 0.3 * np.sign(-ux))
+    assert out["source"] == "tilt_curve"
