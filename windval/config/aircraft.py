@@ -24,6 +24,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, model_validator
 from pydantic_core import InitErrorDetails, PydanticCustomError
@@ -407,6 +408,13 @@ class TiltCalibration(_Base):
         and aircraft noise at ``average_s``; 1.4826 times their median absolute deviation,
         so that a few windows in the tails do not widen every estimate's error): the random
         part of a tilt estimate's error.
+    residual_floor : Quantity or None
+        With ``residual_relative``, the scatter's growth with the wind [m/s]:
+        ``sigma(U) = sqrt(floor² + (relative U)²)`` at the estimate's speed ``U``, fitted to
+        the slower and the faster half of the windows (turbulence grows with the wind).
+        None: ``residual_sigma`` at every speed.
+    residual_relative : float or None
+        The part of the scatter proportional to the wind speed (dimensionless).
     ab_correlation : float or None
         Correlation of the ``a`` and ``b`` estimates (with their SEs, the parameters'
         covariance: the systematic part).
@@ -437,6 +445,8 @@ class TiltCalibration(_Base):
     source: str | None = None
     average_s: float | None = Field(default=None, gt=0)
     residual_sigma: Quantity | None = None
+    residual_floor: Quantity | None = None
+    residual_relative: float | None = Field(default=None, ge=0)
     ab_correlation: float | None = Field(default=None, ge=-1, le=1)
     level_sigma: Quantity | None = None
     climb_rate_min: Quantity | None = None
@@ -445,6 +455,17 @@ class TiltCalibration(_Base):
     models_follow: bool = False
     calibrated: list[str] = Field(default_factory=list)
     assumed: list[str] = Field(default_factory=list)
+
+    def window_sigma(self, speed: np.ndarray) -> np.ndarray:
+        """The random error of a window mean at each speed [m/s]: ``sqrt(floor² +
+        (relative U)²)``, or ``residual_sigma`` without the growth; NaN where ``speed`` is
+        not finite (and everywhere without ``residual_sigma``)."""
+        u = np.asarray(speed, dtype=float)
+        if self.residual_sigma is None:
+            return np.full(u.shape, np.nan)
+        if self.residual_floor is None or self.residual_relative is None:
+            return np.where(np.isfinite(u), self.residual_sigma.si(), np.nan)
+        return np.hypot(self.residual_floor.si(), self.residual_relative * u)
 
 
 class DragCurve(_Base):
@@ -634,6 +655,7 @@ class Aircraft(_Base):
             yield from _check_quantity(("tilt_calibration", "b"), t.b, _SPEED)
             for key, dims in (
                 ("residual_sigma", _SPEED),
+                ("residual_floor", _SPEED),
                 ("climb_rate_min", _SPEED),
                 ("climb_rate_max", _SPEED),
                 ("max_tilt", {}),

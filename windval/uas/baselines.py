@@ -278,7 +278,7 @@ def tilt_method(
                 )
             var = var + (a * dx * calibration.level_sigma.si({})) ** 2
         systematic_se = np.sqrt(var)
-        random_se = np.where(np.isfinite(speed), calibration.residual_sigma.si(), np.nan)
+        random_se = calibration.window_sigma(speed)
     return WindEstimate(
         time=time,
         eastward_wind=we,
@@ -373,7 +373,7 @@ def _steady_errors(
     tc = ac.tilt_calibration
     if tc is not None and tc.residual_sigma is not None and tc.average_s:
         n = speed.size
-        sigma = np.where(np.isfinite(speed), tc.residual_sigma.si(), np.nan)
+        sigma = tc.window_sigma(speed)
         tau = np.full(n, float(tc.average_s))
         out.update(
             eastward_wind_standard_error=sigma,

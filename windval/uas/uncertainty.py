@@ -877,7 +877,7 @@ def wind_errors(
         # filter's own random error describes (both are the scatter of a window mean), so
         # the larger of the two at the calibration's window is taken, not their sum (the
         # sum made the held-out airframe's SE 1.9 times its median error)
-        s2 = tc.residual_sigma.si() ** 2
+        s2 = tc.window_sigma(np.hypot(wn, we)) ** 2  # at each sample's speed
         window = float(tc.average_s)
         finite = np.isfinite(wn) & np.isfinite(we)
         for k, tau in ((0, tau_n), (1, tau_e)):
@@ -888,7 +888,7 @@ def wind_errors(
                 new_var = np.maximum(var, s2)
             # where the calibration's is larger: its variance at the window, never less than
             # the filter's per sample (so a shorter mean keeps the filter's error)
-            tau[calibration] = window * s2 / new_var[calibration]
+            tau[calibration] = window * s2[calibration] / new_var[calibration]
             cov_ne[calibration, k, k] = new_var[calibration]
     se_speed, se_dir = speed_direction_se(wn, we, cov_ne)
     sources, comps, notes = systematic_components(

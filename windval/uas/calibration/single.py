@@ -23,7 +23,7 @@ from windval.uas.calibration.gains import (
     steady_state_agreement,
 )
 from windval.uas.calibration.stats import slope_weakness
-from windval.uas.calibration.tilt import Curve, fit_tilt_curve
+from windval.uas.calibration.tilt import Curve, TiltFit, fit_tilt_curve
 
 __all__ = ["DEFAULT_LEVEL_SIGMA_DEG", "calibrate", "climb_rate_of"]
 
@@ -141,6 +141,7 @@ def calibrate(
                 f"{fit.rmse:.3g} m/s holds the tails too"
             ),
         ),
+        **_scatter_growth(fit),
         ab_correlation=float(np.clip(fit.ab_cov / (fit.a_se * fit.b_se), -1, 1))
         if fit.a_se > 0 and fit.b_se > 0
         else None,
@@ -269,6 +270,24 @@ def calibrate(
         update={"climb_rate_min": tc.climb_rate_min, "climb_rate_max": tc.climb_rate_max}
     )
     return new.model_copy(update={"warning": None, "envelope": env}), report
+
+
+def _scatter_growth(fit: TiltFit) -> dict[str, object]:
+    """``residual_floor`` and ``residual_relative`` of a fit whose scatter grows with the
+    wind (:func:`~windval.uas.calibration.stats.scatter_by_speed`), else nothing."""
+    if not (np.isfinite(fit.scatter_floor) and np.isfinite(fit.scatter_relative)):
+        return {}
+    return {
+        "residual_floor": Quantity(
+            value=fit.scatter_floor, units="m/s",
+            note=(
+                "the window scatter's growth with the wind: sigma(U) = sqrt(floor^2 + "
+                "(relative U)^2), from the robust scatter of the slower and the faster half "
+                "of the windows"
+            ),
+        ),
+        "residual_relative": fit.scatter_relative,
+    }  # fmt: skip
 
 
 def climb_rate_of(uas: xr.Dataset, ts: np.ndarray) -> np.ndarray | None:

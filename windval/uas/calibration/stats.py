@@ -11,6 +11,7 @@ rho_e(k)`` for an offset, summed while both autocorrelations are positive).
 from __future__ import annotations
 
 import numpy as np
+from scipy.stats import median_abs_deviation
 
 from windval.config.aircraft import TiltCalibration
 
@@ -21,6 +22,8 @@ __all__ = [
     "complete_window_means",
     "effective_sample_factor",
     "fit_line",
+    "scatter_by_speed",
+    "MIN_SCATTER_WINDOWS",
 ]
 
 #: A fitted slope (the tilt curve's ``a``, an axis gain ``k``) is significant when it is at
@@ -174,3 +177,63 @@ def fit_line(x: np.ndarray, y: np.ndarray) -> dict[str, object]:
         "residual": res,
         "n_effective": float(x.size / f_a),
     }
+
+
+#: Fewest windows from which the scatter's growth with the wind is fitted (10 per half).
+MIN_SCATTER_WINDOWS = 20
+
+
+def scatter_by_speed(speed: np.ndarray, residual: np.ndarray) -> tuple[float, float] | None:
+    """How a fit's window scatter grows with the wind: ``sigma(U)² = floor² + (rel U)²``.
+
+    The windows are split at their median speed; the robust scatter (1.4826 MAD) of each
+    half, at the half's median speed, fixes the two parameters.  Turbulence grows with
+    the wind (a near-constant turbulence intensity), so a window mean's error does too: one
+    scatter for all winds is too wide in light wind and too narrow in strong wind.  The
+    floor is at least half the slower half's scatter (no calm reads an error of zero); a
+    faster half that scatters less gives ``rel = 0`` and the whole fit's scatter as floor.
+
+    Parameters
+    ----------
+    speed : ndarray
+        The fit's speed of each window (m/s).
+    residual : ndarray
+        The windows' residuals (m/s).
+
+    Returns
+    -------
+    (floor, rel) or None
+        ``floor`` in m/s, ``rel`` dimensionless; None with fewer than
+        :data:`MIN_SCATTER_WINDOWS` finite windows or speeds that do not differ.
+
+    Examples
+    --------
+    Slower half: speeds 2, scatter 0.06; faster half: speeds 5, scatter 0.12:
+    ``rel² = (0.12² − 0.06²)/(5² − 2²)``, so ``rel = 0.02268``, ``floor = sqrt(0.06² −
+    rel² 2²) = 0.03928``.
+
+    >>> rng = np.random.default_rng(0)
+    >>> z = rng.standard_normal(4000)
+    >>> z = z / (1.4826 * np.median(np.abs(z - np.median(z))))  # robust sigma exactly 1
+    >>> speed = np.r_[np.full(4000, 2.0), np.full(4000, 5.0)]
+    >>> floor, rel = scatter_by_speed(speed, np.r_[0.06 * z, 0.12 * z])
+    >>> round(floor, 4), round(rel, 5)
+    (0.0393, 0.02268)
+    """
+    u, r = np.asarray(speed, float), np.asarray(residual, float)
+    ok = np.isfinite(u) & np.isfinite(r)
+    u, r = u[ok], r[ok]
+    if u.size < MIN_SCATTER_WINDOWS:
+        return None
+    order = np.argsort(u, kind="stable")
+    slow, fast = order[: u.size // 2], order[u.size // 2 :]
+    u1, u2 = float(np.median(u[slow])), float(np.median(u[fast]))
+    if not u2 > u1:
+        return None
+    s1 = float(median_abs_deviation(r[slow], scale="normal"))
+    s2 = float(median_abs_deviation(r[fast], scale="normal"))
+    if s2 <= s1:
+        return float(median_abs_deviation(r, scale="normal")), 0.0
+    rel2 = (s2**2 - s1**2) / (u2**2 - u1**2)
+    floor2 = max(s1**2 - rel2 * u1**2, 0.25 * s1**2)
+    return float(np.sqrt(floor2)), float(np.sqrt(rel2))

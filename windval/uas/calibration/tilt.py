@@ -14,7 +14,12 @@ from scipy.stats import median_abs_deviation
 
 from windval.config.aircraft import TiltCalibration
 from windval.errors import DataError
-from windval.uas.calibration.stats import complete_window_means, fit_line, slope_weakness
+from windval.uas.calibration.stats import (
+    complete_window_means,
+    fit_line,
+    scatter_by_speed,
+    slope_weakness,
+)
 
 __all__ = [
     "Curve",
@@ -53,6 +58,10 @@ class TiltFit:
         deviation (:func:`scipy.stats.median_abs_deviation`, ``scale="normal"``), the
         standard deviation of their Gaussian bulk without the tails' weight.  The random
         error the calibrated descriptor carries (``tilt_calibration.residual_sigma``).
+    scatter_floor, scatter_relative : float
+        The scatter's growth with the wind, ``sigma(U)² = floor² + (relative U)²``
+        (:func:`~windval.uas.calibration.stats.scatter_by_speed`; NaN with too few
+        windows): the random error the descriptor carries at each speed.
     n : int
         Number of averaging windows used.
     average_s : float
@@ -74,6 +83,8 @@ class TiltFit:
     n_effective: float = float("nan")
     ab_cov: float = float("nan")
     scatter: float = float("nan")
+    scatter_floor: float = float("nan")
+    scatter_relative: float = float("nan")
 
     def weakness(self) -> str | None:
         """Why the fit is not significant (:func:`slope_weakness` of ``a``), else None."""
@@ -195,6 +206,7 @@ def _fitted(reg: np.ndarray, ref: np.ndarray, curve: Curve, average_s: float) ->
     fit = fit_line(reg, ref)
     res, cov, white = fit["residual"], fit["cov"], fit["cov_white"]
     r = float(np.corrcoef(reg, ref)[0, 1]) if np.std(reg) > 0 and np.std(ref) > 0 else float("nan")
+    growth = scatter_by_speed(ref - res, res) or (float("nan"), float("nan"))
     return TiltFit(
         curve=curve, a=fit["a"], b=fit["b"], a_se=float(np.sqrt(cov[0, 0])),
         b_se=float(np.sqrt(cov[1, 1])), rmse=float(np.sqrt(np.mean(res**2))),
@@ -202,4 +214,5 @@ def _fitted(reg: np.ndarray, ref: np.ndarray, curve: Curve, average_s: float) ->
         a_se_white=float(np.sqrt(white[0, 0])), b_se_white=float(np.sqrt(white[1, 1])),
         n_effective=fit["n_effective"], ab_cov=float(cov[0, 1]),
         scatter=float(median_abs_deviation(res, scale="normal")),
+        scatter_floor=growth[0], scatter_relative=growth[1],
     )  # fmt: skip
