@@ -415,6 +415,11 @@ class TiltCalibration(_Base):
         None: ``residual_sigma`` at every speed.
     residual_relative : float or None
         The part of the scatter proportional to the wind speed (dimensionless).
+    filter_error_scale : float or None
+        DRBWindPro's random error over its filter's own, measured on the calibration
+        flights (the robust scatter of its window errors in units of the filter's window
+        random error): the filter's random covariance is scaled by its square.  None: not
+        measured (the filter's own random error).
     ab_correlation : float or None
         Correlation of the ``a`` and ``b`` estimates (with their SEs, the parameters'
         covariance: the systematic part).
@@ -447,6 +452,7 @@ class TiltCalibration(_Base):
     residual_sigma: Quantity | None = None
     residual_floor: Quantity | None = None
     residual_relative: float | None = Field(default=None, ge=0)
+    filter_error_scale: float | None = Field(default=None, gt=0)
     ab_correlation: float | None = Field(default=None, ge=-1, le=1)
     level_sigma: Quantity | None = None
     climb_rate_min: Quantity | None = None

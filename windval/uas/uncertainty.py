@@ -870,6 +870,9 @@ def wind_errors(
             s**2 * var_xy[:, 0] * tau_x + c**2 * var_xy[:, 1] * tau_y + cov_psi[:, 1, 1] * dt
         ) / cov_ne[:, 1, 1]
     tc = aircraft.tilt_calibration
+    if tc is not None and tc.filter_error_scale is not None:
+        # the filter's random error as the calibration flights measured it
+        cov_ne = cov_ne * tc.filter_error_scale**2
     if tc is not None and tc.residual_sigma is not None and tc.average_s:
         # a calibrated descriptor: the scatter of the calibration's window means about its
         # steady relation (against the reference) is a random error of the model's wind

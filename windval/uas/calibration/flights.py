@@ -12,9 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 import xarray as xr
+from scipy.stats import median_abs_deviation
 
 from windval.config.aircraft import Aircraft, Quantity, TiltCalibration
-from windval.errors import ConfigError
+from windval.errors import ConfigError, WindvalError
 from windval.state.segments import segment_flight
 from windval.uas.calibration.align import (
     aligned_tilt_and_reference,
@@ -23,9 +24,11 @@ from windval.uas.calibration.align import (
 )
 from windval.uas.calibration.gains import set_model_gains
 from windval.uas.calibration.single import DEFAULT_LEVEL_SIGMA_DEG, calibrate, climb_rate_of
+from windval.uas.calibration.stats import MIN_SCATTER_WINDOWS
 from windval.uas.calibration.tilt import Curve, TiltFit, tilt_fit_of, tilt_speed
 from windval.uas.drag import drag_correction
 from windval.uas.models import linear_model, static_inversion
+from windval.uas.uncertainty import average_uncertainty
 
 __all__ = [
     "CLIMB_BINS",
@@ -133,7 +136,7 @@ def _window_table(flight: Flight, average_s: float) -> pd.DataFrame:
     out = out[out["count"] >= max(2, 0.5 * average_s / max(median_step(ts), 1e-9))]
     out["flight"] = flight.name
     out.attrs["note"] = note
-    return out.reset_index(drop=True)
+    return out.reset_index(names="window")
 
 
 def _tilt_windows(fit: TiltFit, w: pd.DataFrame) -> pd.DataFrame:
@@ -311,6 +314,8 @@ def calibrate_flights(
     if level_note:
         new, report = _measured_level(new, report, level_note)
         notes.append(f"level error: {level_note}")
+    if new.tilt_calibration.models_follow:
+        new, report = _filter_error_scale(new, report, flights, tables, average_s)
     report["leave_one_flight_out"] = lofo
     report["notes"] = notes
     report["flights"] = {
@@ -435,6 +440,59 @@ def _level_scatter(
         f"{a:.4g} m/s/rad (floor {MIN_LEVEL_SIGMA_DEG:g} deg); it holds the day-to-day "
         "level error only if the flights span days"
     )
+
+
+def _filter_error_scale(
+    aircraft: Aircraft,
+    report: dict[str, object],
+    flights: Sequence[Flight],
+    tables: Sequence[pd.DataFrame],
+    average_s: float,
+) -> tuple[Aircraft, dict[str, object]]:
+    """DRBWindPro's window errors on the calibration flights in units of its filter's own
+    random error: ``tilt_calibration.filter_error_scale``, the robust scatter (1.4826 MAD)
+    of ``(e − median e) / σ_filter`` over the flights' used windows (at least
+    :data:`~windval.uas.calibration.stats.MIN_SCATTER_WINDOWS`).  The filter's random
+    error comes from the base's observer tuning and noise, which no calibration measured;
+    this measures how far it is off.  Flights the filter cannot run on (no heading or
+    ground velocity) are left out; without enough windows nothing is written."""
+    from windval.uas.wind import estimate_wind  # here: windval.uas.wind imports this package
+
+    tc = aircraft.tilt_calibration
+    bare = aircraft.model_copy(
+        update={"tilt_calibration": tc.model_copy(update={"residual_sigma": None})}
+    )
+    errors, sigmas = [], []
+    for f, t in zip(flights, tables, strict=True):
+        if t.empty:
+            continue
+        try:
+            est = estimate_wind(f.state, bare, "drbwindpro")
+            avg = average_uncertainty(est, average_s, exclude=("not_airborne",))
+        except WindvalError:
+            continue
+        w = t["window"].to_numpy()
+        inside = w < avg.sizes["time"]
+        w = w[inside]
+        errors.append(avg["wind_speed"].values[w] - t["speed_ref"].to_numpy()[inside])
+        sigmas.append(avg["wind_speed_random_error"].values[w])
+    e = np.concatenate(errors) if errors else np.zeros(0)
+    sig = np.concatenate(sigmas) if sigmas else np.zeros(0)
+    ok = np.isfinite(e) & np.isfinite(sig) & (sig > 0)
+    if ok.sum() < MIN_SCATTER_WINDOWS:
+        report["filter_error_scale"] = None
+        return aircraft, report
+    z = (e[ok] - np.median(e[ok])) / sig[ok]
+    scale = float(median_abs_deviation(z, scale="normal"))
+    note = (
+        f"DRBWindPro's random error scaled by {scale:.3g}: the robust scatter of its "
+        f"{int(ok.sum())} window errors on the calibration flights in units of its filter's "
+        "own random error (the base's observer tuning and noise)"
+    )
+    tc = tc.model_copy(update={"filter_error_scale": scale, "calibrated": [*tc.calibrated, note]})
+    report["filter_error_scale"] = scale
+    report["calibrated"] = tc.calibrated
+    return aircraft.model_copy(update={"tilt_calibration": tc}), report
 
 
 def _measured_level(
