@@ -14,6 +14,7 @@ import pandas as pd
 import xarray as xr
 from scipy.stats import median_abs_deviation
 
+from windval import contract
 from windval.config.aircraft import Aircraft, Quantity, TiltCalibration
 from windval.errors import ConfigError, WindvalError
 from windval.state.segments import segment_flight
@@ -136,7 +137,7 @@ def _window_table(flight: Flight, average_s: float) -> pd.DataFrame:
     out = out[out["count"] >= max(2, 0.5 * average_s / max(median_step(ts), 1e-9))]
     out["flight"] = flight.name
     out.attrs["note"] = note
-    return out.reset_index(names="window")
+    return out.reset_index(drop=True)
 
 
 def _tilt_windows(fit: TiltFit, w: pd.DataFrame) -> pd.DataFrame:
@@ -315,7 +316,7 @@ def calibrate_flights(
         new, report = _measured_level(new, report, level_note)
         notes.append(f"level error: {level_note}")
     if new.tilt_calibration.models_follow:
-        new, report = _filter_error_scale(new, report, flights, tables, average_s)
+        new, report = _filter_error_scale(new, report, flights, average_s)
     report["leave_one_flight_out"] = lofo
     report["notes"] = notes
     report["flights"] = {
@@ -443,19 +444,16 @@ def _level_scatter(
 
 
 def _filter_error_scale(
-    aircraft: Aircraft,
-    report: dict[str, object],
-    flights: Sequence[Flight],
-    tables: Sequence[pd.DataFrame],
-    average_s: float,
+    aircraft: Aircraft, report: dict[str, object], flights: Sequence[Flight], average_s: float
 ) -> tuple[Aircraft, dict[str, object]]:
     """DRBWindPro's window errors on the calibration flights in units of its filter's own
     random error: ``tilt_calibration.filter_error_scale``, the robust scatter (1.4826 MAD)
-    of ``(e − median e) / σ_filter`` over the flights' used windows (at least
-    :data:`~windval.uas.calibration.stats.MIN_SCATTER_WINDOWS`).  The filter's random
-    error comes from the base's observer tuning and noise, which no calibration measured;
-    this measures how far it is off.  Flights the filter cannot run on (no heading or
-    ground velocity) are left out; without enough windows nothing is written."""
+    of ``(e − median e) / σ_filter`` over every airborne window of the flights (as a user
+    estimates a whole flight; at least
+    :data:`~windval.uas.calibration.stats.MIN_SCATTER_WINDOWS`).  The filter's random error
+    comes from the base's observer tuning and noise, which no calibration measured; this
+    measures how far it is off.  Flights the filter cannot run on (no heading or ground
+    velocity) are left out; without enough windows nothing is written."""
     from windval.uas.wind import estimate_wind  # here: windval.uas.wind imports this package
 
     tc = aircraft.tilt_calibration
@@ -463,19 +461,24 @@ def _filter_error_scale(
         update={"tilt_calibration": tc.model_copy(update={"residual_sigma": None})}
     )
     errors, sigmas = [], []
-    for f, t in zip(flights, tables, strict=True):
-        if t.empty:
-            continue
+    for f in flights:
         try:
             est = estimate_wind(f.state, bare, "drbwindpro")
             avg = average_uncertainty(est, average_s, exclude=("not_airborne",))
+            ts, _, ref_speed, _ = aligned_tilt_and_reference(f.state, f.reference)
         except WindvalError:
             continue
-        w = t["window"].to_numpy()
-        inside = w < avg.sizes["time"]
-        w = w[inside]
-        errors.append(avg["wind_speed"].values[w] - t["speed_ref"].to_numpy()[inside])
-        sigmas.append(avg["wind_speed_random_error"].values[w])
+        keep = np.isfinite(est["wind_speed"].values) & np.isfinite(ref_speed)
+        keep &= ~contract.qc_mask(est, "eastward_wind", ["not_airborne"]).values.astype(bool)
+        n_win = avg.sizes["time"]
+        win = np.floor(ts / average_s).astype(np.int64)
+        keep &= win < n_win
+        count = np.bincount(win[keep], minlength=n_win)
+        total = np.bincount(win[keep], weights=ref_speed[keep], minlength=n_win)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ref_mean = np.where(count >= 0.5 * avg["n_samples"].values, total / count, np.nan)
+        errors.append(avg["wind_speed"].values - ref_mean)
+        sigmas.append(avg["wind_speed_random_error"].values)
     e = np.concatenate(errors) if errors else np.zeros(0)
     sig = np.concatenate(sigmas) if sigmas else np.zeros(0)
     ok = np.isfinite(e) & np.isfinite(sig) & (sig > 0)
@@ -486,8 +489,8 @@ def _filter_error_scale(
     scale = float(median_abs_deviation(z, scale="normal"))
     note = (
         f"DRBWindPro's random error scaled by {scale:.3g}: the robust scatter of its "
-        f"{int(ok.sum())} window errors on the calibration flights in units of its filter's "
-        "own random error (the base's observer tuning and noise)"
+        f"{int(ok.sum())} airborne window errors on the calibration flights in units of its "
+        "filter's own random error (the base's observer tuning and noise)"
     )
     tc = tc.model_copy(update={"filter_error_scale": scale, "calibrated": [*tc.calibrated, note]})
     report["filter_error_scale"] = scale
