@@ -752,7 +752,9 @@ def calibrate(
             ref = open_reference(path, format=fmt, source="log", **options)
         else:
             ref = shared[k if len(shared) > 1 else 0]
-        return Flight(path, state, ref)
+        # DRBWindPro's error scale is measured on the state as windval estimate reads it
+        native = open_state(path, format=fmt, **options) if k is not None else None
+        return Flight(path, state, ref, estimate_state=native)
 
     flights = [flight(p, k) for k, p in enumerate(logs)]
     others = [flight(p, None) for p in checks]

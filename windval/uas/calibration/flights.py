@@ -54,11 +54,17 @@ _USED_KINDS = ("hover", "climb", "descent")
 
 @dataclass
 class Flight:
-    """One flight of a multi-flight calibration: its state, reference and name."""
+    """One flight of a multi-flight calibration: its state, reference and name.
+
+    ``estimate_state`` is the state as the aircraft's estimates will read it (e.g. at the
+    log's own rate where ``state`` is on a 1-s grid): DRBWindPro's error scale is measured
+    on it (default: ``state``).
+    """
 
     name: str
     state: xr.Dataset
     reference: xr.Dataset
+    estimate_state: xr.Dataset | None = None
 
 
 def _segment_kinds(state: xr.Dataset) -> tuple[np.ndarray, str | None]:
@@ -463,9 +469,10 @@ def _filter_error_scale(
     errors, sigmas = [], []
     for f in flights:
         try:
-            est = estimate_wind(f.state, bare, "drbwindpro")
+            state = f.state if f.estimate_state is None else f.estimate_state
+            est = estimate_wind(state, bare, "drbwindpro")
             avg = average_uncertainty(est, average_s, exclude=("not_airborne",))
-            ts, _, ref_speed, _ = aligned_tilt_and_reference(f.state, f.reference)
+            ts, _, ref_speed, _ = aligned_tilt_and_reference(state, f.reference)
         except WindvalError:
             continue
         keep = np.isfinite(est["wind_speed"].values) & np.isfinite(ref_speed)
