@@ -1,0 +1,127 @@
+"""Issue 17: DRBWindPro's random error measured on the calibration flights.
+
+``calibrate_flights`` writes ``tilt_calibration.filter_error_scale``: the robust scatter of
+DRBWindPro's 10-s errors against the reference, in units of its filter's own random error.
+The oracle recomputes it with pandas (10-s windows from each flight's start, the reference's
+scalar mean over the estimate's airborne samples) and scipy's ``median_abs_deviation``; and
+the scale multiplies the filter's random error sample by sample.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import xarray as xr
+from scipy.stats import median_abs_deviation
+
+import windval
+from windval import contract
+from windval.config.aircraft import load_aircraft
+from windval.simulate import write_dataflash_log
+from windval.simulate.linear import FlightPlan, simulate_flight
+from windval.uas.calibration import Flight, calibrate_flights
+from windval.uas.uncertainty import average_uncertainty
+from windval.uas.wind import estimate_wind
+
+WINDOW = 10.0
+
+
+@pytest.fixture(scope="module")
+def flights(tmp_path_factory):
+    solo = load_aircraft("3dr-solo-2018")
+    out = tmp_path_factory.mktemp("scale")
+    rng = np.random.default_rng(7)
+    made = []
+    for k in range(6):
+        speed, frm = 2.0 + 0.6 * k, rng.uniform(0, 360)
+        wn, we = -speed * np.cos(np.radians(frm)), -speed * np.sin(np.radians(frm))
+
+        def wind(h, wn=wn, we=we):
+            return np.full_like(h, wn), np.full_like(h, we)
+
+        sim = simulate_flight(
+            solo, FlightPlan(hover_time=240.0), wind=wind, seed=20 + k, heading_deg=60.0 * k
+        )
+        state = windval.open_dataset(write_dataflash_log(sim, out / f"f{k}.bin"))
+        t = state["time"].values[0] + (sim.time * 1e9).astype("timedelta64[ns]")
+        ref = xr.Dataset(
+            {
+                "wind_speed": ("time", np.hypot(sim.wind_north, sim.wind_east)),
+                "wind_from_direction": (
+                    "time", np.degrees(np.arctan2(-sim.wind_east, -sim.wind_north)) % 360,
+                ),
+            },
+            coords={"time": t},
+        )  # fmt: skip
+        made.append(Flight(f"f{k}", state, ref))
+    return solo, made
+
+
+def _oracle_scale(aircraft, flights):
+    tc = aircraft.tilt_calibration
+    bare = aircraft.model_copy(
+        update={
+            "tilt_calibration": tc.model_copy(
+                update={"residual_sigma": None, "filter_error_scale": None}
+            )
+        }
+    )
+    z_err, z_sig = [], []
+    for f in flights:
+        est = estimate_wind(f.state, bare, "drbwindpro")
+        avg = average_uncertainty(est, WINDOW, exclude=("not_airborne",))
+        airborne = ~contract.qc_mask(est, "eastward_wind", ["not_airborne"]).values.astype(bool)
+        ref = f.reference["wind_speed"].to_series()
+        ref = ref.reindex(ref.index.union(est["time"].values)).interpolate("time")
+        ref = ref.reindex(est["time"].values)
+        ok = airborne & np.isfinite(est["wind_speed"].values) & np.isfinite(ref.to_numpy())
+        means = ref[ok].resample(f"{WINDOW:g}s", origin=est["time"].values[0]).agg(["mean", "size"])
+        n = min(len(means), avg.sizes["time"])
+        full = means["size"].to_numpy()[:n] >= 0.5 * avg["n_samples"].values[:n]
+        e = avg["wind_speed"].values[:n] - np.where(full, means["mean"].to_numpy()[:n], np.nan)
+        z_err.append(e)
+        z_sig.append(avg["wind_speed_random_error"].values[:n])
+    e, s = np.concatenate(z_err), np.concatenate(z_sig)
+    ok = np.isfinite(e) & np.isfinite(s)
+    return float(median_abs_deviation((e[ok] - np.median(e[ok])) / s[ok], scale="normal"))
+
+
+def test_the_scale_is_the_robust_scatter_of_the_standardised_window_errors(flights):
+    solo, fl = flights
+    new, report = calibrate_flights(fl, solo, average_s=WINDOW)
+    scale = new.tilt_calibration.filter_error_scale
+    assert scale is not None and report["filter_error_scale"] == scale
+    assert scale == pytest.approx(_oracle_scale(new, fl), rel=1e-6)
+    assert any("DRBWindPro's random error scaled" in c for c in new.tilt_calibration.calibrated)
+
+
+def test_the_scale_multiplies_the_filters_random_error(flights):
+    solo, fl = flights
+    new, _ = calibrate_flights(fl, solo, average_s=WINDOW)
+    tc = new.tilt_calibration
+    plain = new.model_copy(
+        update={"tilt_calibration": tc.model_copy(
+            update={"residual_sigma": None, "filter_error_scale": None})}
+    )  # fmt: skip
+    scaled = new.model_copy(
+        update={"tilt_calibration": tc.model_copy(
+            update={"residual_sigma": None, "filter_error_scale": 0.5})}
+    )  # fmt: skip
+    a = estimate_wind(fl[0].state, plain, "drbwindpro")
+    b = estimate_wind(fl[0].state, scaled, "drbwindpro")
+    for v in ("eastward_wind_standard_error", "northward_wind_standard_error"):
+        np.testing.assert_allclose(b[v].values, 0.5 * a[v].values, rtol=1e-9)
+    np.testing.assert_array_equal(a["eastward_wind"].values, b["eastward_wind"].values)
+
+
+def test_no_scale_without_a_filter_to_run(flights):
+    """Flights without heading or velocity (a hover log such as the Crowe exports): the
+    filter cannot run, and nothing is written."""
+    solo, fl = flights
+    bare = [
+        Flight(f.name, f.state[["platform_roll", "platform_pitch"]], f.reference[["wind_speed"]])
+        for f in fl
+    ]
+    new, report = calibrate_flights(bare, solo, average_s=WINDOW)
+    assert new.tilt_calibration.filter_error_scale is None
+    assert report.get("filter_error_scale") is None
