@@ -181,3 +181,62 @@ def test_the_tilt_fits_scatter_is_the_robust_sigma_of_its_window_residuals():
     # the bulk's sigma (0.1 / sqrt 2 for a mean of two), not widened by the outliers as the RMSE
     assert fit.scatter == pytest.approx(0.1 / np.sqrt(2.0), rel=0.1)
     assert fit.rmse > 2.0 * fit.scatter
+
+
+def _hover_with_axes(n=3600, seed=1):
+    """A 1 Hz hover as :func:`_hover` with heading, ground velocity and a reference
+    direction (so calibrate fits the per-axis gains and their trim), the wind from 30 deg
+    right of the nose, swinging by 40 deg."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n, dtype=float)
+    speed = 4.0 + 1.5 * np.sin(2 * np.pi * t / 700.0) + 0.8 * np.sin(2 * np.pi * t / 170.0)
+    tilt = (speed - B_TRUE) / A_TRUE
+    frm = np.radians(30.0 + 40.0 * np.sin(2 * np.pi * t / 450.0))
+    pitch = -tilt * np.cos(frm) + np.radians(0.15) * rng.standard_normal(n)
+    roll = tilt * np.sin(frm) + np.radians(0.15) * rng.standard_normal(n)
+    time = START + (t * 1e9).astype("timedelta64[ns]")
+    z = np.zeros(n)
+    state = xr.Dataset(
+        {
+            "platform_roll": ("time", np.degrees(roll)),
+            "platform_pitch": ("time", np.degrees(pitch)),
+            "platform_yaw": ("time", z),
+            "velocity_north": ("time", z),
+            "velocity_east": ("time", z),
+        },
+        coords={"time": time},
+    )
+    ref = xr.Dataset(
+        {
+            "wind_speed": ("time", speed + 0.3 * rng.standard_normal(n)),
+            "wind_from_direction": ("time", np.degrees(frm)),
+        },
+        coords={"time": time},
+    )
+    return state, ref
+
+
+@pytest.mark.parametrize("tilt_deg", [3.0, 7.0])
+@pytest.mark.parametrize("turn_deg", [0.0, 90.0, 180.0])
+def test_the_axis_gains_path_reads_the_curve_too(tilt_deg, turn_deg):
+    """With heading, velocity and a reference direction calibrate fits per-axis gains, and
+    their offsets are an attitude trim: the models must still read the tilt curve of the
+    raw tilt at steady state (the trim held part of ``b``, which the curve added again:
+    +0.16 m/s, 3.5 % median disagreement on the calibration windows, before the fix)."""
+    state, ref = _hover_with_axes()
+    new, report = calibrate(state, ref, load_aircraft("3dr-solo-2018"), curve="linear")
+    assert report["axis_gains"] is not None  # the per-axis path
+    assert abs(new.conventions.attitude_trim["theta"].value) > 0.05  # deg: a real trim
+    a, b = _hand_fit(state, ref)
+    tau = np.radians(tilt_deg)
+    n = 600
+    t = np.arange(n) * 0.1
+    lean = np.radians(turn_deg)
+    pitch = np.full(n, -np.arcsin(np.sin(tau) * np.cos(lean)))
+    roll = np.full(n, np.arcsin(np.sin(tau) * np.sin(lean) / np.cos(pitch[0])))
+    z = np.zeros(n)
+    steady = steady_inversion(new, t, roll, pitch, z, z, z, z)
+    assert steady.wind_speed[-1] == pytest.approx(a * tau + b, rel=1e-3)
+    drb = drbwindpro(new, t, roll, pitch, z, z, z, z, z, z, z, d_roll=roll, d_pitch=pitch)
+    assert np.mean(drb.wind_speed[-100:]) == pytest.approx(a * tau + b, rel=0.05)
+    assert report["steady_state_agreement"]["largest"] < 1e-3
