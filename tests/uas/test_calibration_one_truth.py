@@ -240,3 +240,29 @@ def test_the_axis_gains_path_reads_the_curve_too(tilt_deg, turn_deg):
     drb = drbwindpro(new, t, roll, pitch, z, z, z, z, z, z, z, d_roll=roll, d_pitch=pitch)
     assert np.mean(drb.wind_speed[-100:]) == pytest.approx(a * tau + b, rel=0.05)
     assert report["steady_state_agreement"]["largest"] < 1e-3
+
+
+@pytest.mark.parametrize("axes", [False, True])
+def test_the_models_systematic_error_is_the_curves(calibrated, axes):
+    """The models that follow the curve read ``S(tilt)`` at steady state whatever their
+    gains and trim (``u/k`` is the lean), so the gains' and the trim's standard errors move
+    no steady wind: the steady inversion's systematic speed error is the tilt method's,
+    ``sqrt(x² σ_a² + σ_b² + 2 x cov_ab + (a σ_level)²)`` worked by hand from the fit (the
+    gains' SEs were counted on top, through the map's Jacobian, before the fix)."""
+    if axes:
+        state, ref = _hover_with_axes()
+        new, report = calibrate(state, ref, load_aircraft("3dr-solo-2018"), curve="linear")
+        assert new.conventions.attitude_trim["theta"].se is not None
+    else:
+        new, report, *_ = calibrated
+    fit, tc = report["tilt"], new.tilt_calibration
+    tau = np.radians(5.0)
+    n = 10
+    t = np.arange(n) * 1.0
+    pitch, roll, z = np.full(n, -tau * np.cos(LEAN)), np.full(n, tau * np.sin(LEAN)), np.zeros(n)
+    x = np.hypot(pitch[0], roll[0])
+    level = fit.a * np.radians(tc.level_sigma.value)
+    hand = np.sqrt(x**2 * fit.a_se**2 + fit.b_se**2 + 2 * x * fit.ab_cov + level**2)
+    steady = steady_inversion(new, t, roll, pitch, z, z, z, z)
+    assert steady.wind_speed_systematic_error[0] == pytest.approx(hand, rel=1e-3)
+    assert not any(s.startswith(("k_x", "k_y")) for s in steady.systematic_sources)
