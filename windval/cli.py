@@ -782,9 +782,10 @@ def calibrate(
         g = report["axis_gains"]
         _summary(
             f"axis gains: k_x = {g.k_x:.2f} ± {g.k_x_se:.2f}, "
-            f"k_y = {g.k_y:.2f} ± {g.k_y_se:.2f} m/s/rad; attitude trim "
+            f"k_y = {g.k_y:.2f} ± {g.k_y_se:.2f} m/s/rad; their offsets as a trim "
             f"theta {np.degrees(g.theta_trim):+.2f} ± {np.degrees(g.theta_trim_se):.2f} deg, "
-            f"phi {np.degrees(g.phi_trim):+.2f} ± {np.degrees(g.phi_trim_se):.2f} deg"
+            f"phi {np.degrees(g.phi_trim):+.2f} ± {np.degrees(g.phi_trim_se):.2f} deg "
+            "(not written: the tilt curve's offset b holds them)"
         )
     for what in ("calibrated", "assumed"):
         for item in report[what]:

@@ -219,14 +219,16 @@ def _hover_with_axes(n=3600, seed=1):
 @pytest.mark.parametrize("tilt_deg", [3.0, 7.0])
 @pytest.mark.parametrize("turn_deg", [0.0, 90.0, 180.0])
 def test_the_axis_gains_path_reads_the_curve_too(tilt_deg, turn_deg):
-    """With heading, velocity and a reference direction calibrate fits per-axis gains, and
-    their offsets are an attitude trim: the models must still read the tilt curve of the
-    raw tilt at steady state (the trim held part of ``b``, which the curve added again:
-    +0.16 m/s, 3.5 % median disagreement on the calibration windows, before the fix)."""
+    """With heading, velocity and a reference direction calibrate fits per-axis gains; the
+    models must still read the tilt curve of the raw tilt at steady state.  Their offsets
+    (here 0.19 deg of pitch) were written as an attitude trim, which held part of ``b``
+    that the curve added again: +0.16 m/s, 3.5 % median disagreement on the calibration
+    windows, before the fix.  The base's trim (zero) stays."""
     state, ref = _hover_with_axes()
     new, report = calibrate(state, ref, load_aircraft("3dr-solo-2018"), curve="linear")
     assert report["axis_gains"] is not None  # the per-axis path
-    assert abs(new.conventions.attitude_trim["theta"].value) > 0.05  # deg: a real trim
+    assert abs(np.degrees(report["axis_gains"].theta_trim)) > 0.05  # offsets to count twice
+    assert new.conventions.attitude_trim["theta"].value == 0.0
     a, b = _hand_fit(state, ref)
     tau = np.radians(tilt_deg)
     n = 600
@@ -245,14 +247,14 @@ def test_the_axis_gains_path_reads_the_curve_too(tilt_deg, turn_deg):
 @pytest.mark.parametrize("axes", [False, True])
 def test_the_models_systematic_error_is_the_curves(calibrated, axes):
     """The models that follow the curve read ``S(tilt)`` at steady state whatever their
-    gains and trim (``u/k`` is the lean), so the gains' and the trim's standard errors move
-    no steady wind: the steady inversion's systematic speed error is the tilt method's,
+    gains (``u/k`` is the lean), so the gains' standard errors move no steady wind: with
+    the base's trim (no SE) the steady inversion's systematic speed error is the tilt method's,
     ``sqrt(x² σ_a² + σ_b² + 2 x cov_ab + (a σ_level)²)`` worked by hand from the fit (the
     gains' SEs were counted on top, through the map's Jacobian, before the fix)."""
     if axes:
         state, ref = _hover_with_axes()
         new, report = calibrate(state, ref, load_aircraft("3dr-solo-2018"), curve="linear")
-        assert new.conventions.attitude_trim["theta"].se is not None
+        assert report["axis_gains"] is not None
     else:
         new, report, *_ = calibrated
     fit, tc = report["tilt"], new.tilt_calibration

@@ -29,13 +29,11 @@ less that airspeed.
 
 A descriptor calibrated against an anemometer (``windval calibrate``) has no drag curve but
 a tilt curve the models must reproduce (``tilt_calibration.models_follow``): one truth per
-aircraft.  The linear model's airspeed of the raw lean, ``u_lin = -(k_x θ, k_y φ)`` (its
-steady gains; the model's own is of the trimmed lean, so this is ``u - k trim``, and
-``τ = |(u_x/k_x, u_y/k_y)|`` is the lean the tilt method reads) keeps its direction and
-takes the curve's speed, ``|a| = S(τ)`` (:func:`curve_airspeed`), so that at steady state
-the steady inversion and DRBWindPro read the tilt method's wind, whatever the trim.
-Without either nothing changes (the linear drag is assumed, and the estimate's
-``windval_notes`` say so).
+aircraft.  The linear model's airspeed ``u_lin = -(k_x θ, k_y φ)`` (its steady gains, so
+``τ = |(u_x/k_x, u_y/k_y)|`` is the lean it explains) keeps its direction and takes the
+curve's speed, ``|a| = S(τ)`` (:func:`curve_airspeed`), so that at steady state the steady
+inversion and DRBWindPro read the tilt method's wind.  Without either nothing changes (the
+linear drag is assumed, and the estimate's ``windval_notes`` say so).
 """
 
 from __future__ import annotations
@@ -45,7 +43,7 @@ import numpy as np
 from windval.config.aircraft import Aircraft, TiltCalibration
 from windval.errors import ModelError
 from windval.uas.models import linear_model, steady_tilt_gains
-from windval.uas.result import rotate_to_ned, trimmed_attitude
+from windval.uas.result import rotate_to_ned
 
 __all__ = [
     "reference_airspeed",
@@ -384,8 +382,7 @@ def _tilt_curve_correction(
     wx: np.ndarray,
     wy: np.ndarray,
 ) -> dict[str, np.ndarray]:
-    """:func:`drag_correction` on a calibrated tilt curve (:func:`curve_airspeed` of the
-    raw lean's airspeed ``u - k trim``: the wind is ``W + u - a``)."""
+    """:func:`drag_correction` on a calibrated tilt curve (:func:`curve_airspeed`)."""
     n = model_index.size
     k_x, k_y = np.full(n, np.nan), np.full(n, np.nan)
     for j, rate in enumerate(rates):
@@ -397,12 +394,7 @@ def _tilt_curve_correction(
     out_x, out_y = np.full(n, np.nan), np.full(n, np.nan)
     jac = np.tile(np.eye(2), (n, 1, 1))
     dx, dy = np.zeros(n), np.zeros(n)
-    # the curve is of the raw lean, as the tilt method reads it: the models' airspeed is of
-    # the trimmed one, u = -k (lean - trim), so the raw lean's airspeed is u - k trim
-    # (a trim from the per-axis offsets holds part of b, which the curve has already)
-    roll0, pitch0 = trimmed_attitude(aircraft, np.zeros(1), np.zeros(1))
-    rx, ry = ux[ok] + k_x[ok] * pitch0[0], uy[ok] + k_y[ok] * roll0[0]
-    ax, ay, j, err = curve_airspeed(rx, ry, k_x[ok], k_y[ok], calibration)
+    ax, ay, j, err = curve_airspeed(ux[ok], uy[ok], k_x[ok], k_y[ok], calibration)
     out_x[ok], out_y[ok], jac[ok] = wx[ok] + ux[ok] - ax, wy[ok] + uy[ok] - ay, j
     speed = np.hypot(ax, ay)
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -702,10 +702,10 @@ def systematic_components(
         :func:`windval.uas.drag.drag_correction` of the estimate: the gains' and trims'
         contributions (linear-model wind) go through its ``jacobian``, and its ``dx``, ``dy``
         (one SE of ``k_2``, or of a tilt curve the models follow) are its ``source``
-        (``drag_curve``, ``tilt_curve``).  On a tilt curve the gains and the trim move no
-        steady wind (the map reads the lean ``u/k`` of the raw attitude), so they are no
-        source there: the curve's error, the level and the heading bias are, as the tilt
-        method's.  Without it, a descriptor without
+        (``drag_curve``, ``tilt_curve``).  On a tilt curve the gains move no steady wind
+        (the map reads the lean ``u/k``), so they are no source there: the curve's error,
+        the trim, the level and the heading bias are (the tilt method's, with the trim).
+        Without it, a descriptor without
         a drag curve gets :data:`~windval.uas.drag.LINEAR_DRAG_NOTE` in the notes.
 
     Returns
@@ -725,8 +725,8 @@ def systematic_components(
     comps: list[np.ndarray] = []
     notes: list[str] = []
     gains = {}
-    # models that follow a tilt curve read S(lean) at steady state whatever their gains and
-    # trim (u/k is the lean): the curve's parameter error (tilt_curve) replaces theirs
+    # models that follow a tilt curve read S(lean) at steady state whatever their gains
+    # (u/k is the lean): the curve's parameter error (tilt_curve) replaces theirs
     follows = drag is not None and drag.get("source") == "tilt_curve"
     for j, rate in enumerate(rates):
         if not np.any(model_index == j):
@@ -757,7 +757,7 @@ def systematic_components(
             sources.append(f"k_{axis}@{rate:g}")
             del k
     trim = aircraft.conventions.attitude_trim
-    for axis, name in () if follows else (("x", "theta"), ("y", "phi")):
+    for axis, name in (("x", "theta"), ("y", "phi")):
         q = trim.get(name)
         if q is None or q.se is None:
             notes.append(

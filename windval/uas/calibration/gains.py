@@ -211,7 +211,9 @@ def set_model_gains(
     )
 
 
-def apply_axis_gains(aircraft: Aircraft, gains: AxisGains, *, note: str) -> Aircraft:
+def apply_axis_gains(
+    aircraft: Aircraft, gains: AxisGains, *, note: str, trim: bool = True
+) -> Aircraft:
     """Give every rate's model the fitted steady gains, and the offsets as the trim.
 
     Parameters
@@ -222,6 +224,10 @@ def apply_axis_gains(aircraft: Aircraft, gains: AxisGains, *, note: str) -> Airc
         Fitted gains; every ascent rate gets the same (:func:`set_model_gains`).
     note : str
         Recorded in the new descriptor's history.
+    trim : bool
+        Set the offsets as ``attitude_trim``.  False for models that follow a tilt curve
+        (``tilt_calibration.models_follow``): the curve of the raw tilt holds the offsets
+        in its ``b`` already, and a trim would count them twice.
 
     Returns
     -------
@@ -233,7 +239,7 @@ def apply_axis_gains(aircraft: Aircraft, gains: AxisGains, *, note: str) -> Airc
         note=f"{note} (fitted k_x {gains.k_x:.3g}±{gains.k_x_se:.2g}, k_y "
         f"{gains.k_y:.3g}±{gains.k_y_se:.2g} m/s/rad from {gains.n} windows)",
     )  # fmt: skip
-    if np.isfinite(gains.theta_trim_se) and np.isfinite(gains.phi_trim_se):
+    if trim and np.isfinite(gains.theta_trim_se) and np.isfinite(gains.phi_trim_se):
         new = with_attitude_trim(new, gains.theta_trim, gains.phi_trim, gains.theta_trim_se,
                          gains.phi_trim_se, note)  # fmt: skip
     return new

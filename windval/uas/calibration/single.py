@@ -205,11 +205,16 @@ def calibrate(
     report["axis_gains"] = gains
     lin_weak = lin.weakness()
     if gains is not None:
-        new = apply_axis_gains(new, gains, note="axis gains fitted against the reference")
+        # no trim from the offsets: the models follow the tilt curve of the raw tilt (below),
+        # whose b holds them already (with a trim too they read up to b above the curve)
+        new = apply_axis_gains(
+            new, gains, note="axis gains fitted against the reference", trim=False
+        )
         calibrated = [
             "k_x, k_y (steady tilt-to-wind gains per axis, heading frame; X_u and Y_v of "
             "every ascent-rate model set from them)",
-            "attitude_trim (from the axis fits' offsets)",
+            "the axis fits' offsets: reported, not an attitude_trim (the tilt curve's "
+            "offset b holds them; the base's trim is kept)",
             f"tilt_calibration ({fit.curve} curve of the tilt magnitude)",
         ]
     elif lin_weak:
