@@ -245,3 +245,18 @@ def test_a_calibrated_descriptor_without_models_follow_keeps_its_linear_drag():
     k = abs(steady_tilt_gains(linear_model(follow, 0.0)).k_x)
     np.testing.assert_allclose(out["wx"], 44.0 * np.abs(ux) / k * np.sign(-ux) + 0.3 * np.sign(-ux))
     assert out["source"] == "tilt_curve"
+
+
+def test_the_curve_map_at_zero_airspeed_has_its_limit_slope():
+    """At exactly zero linear airspeed (a calm sample, an attitude logged as 0) the map is
+    ``a = u S(tau_c)/(tau_c |u|) tau``: along each axis ``S(tau_c)/(tau_c |k|)``, by hand
+    ``tau_c = 0.3/44``, ``S(tau_c) = 0.6``, so 88/47.5 and 88/51 (it was 0, which zeroed
+    the random and systematic errors that go through it)."""
+    tc = _curve()
+    z = np.zeros(1)
+    ax, ay, jac, _ = curve_airspeed(z, z, np.array([47.5]), np.array([-51.0]), tc)
+    assert ax[0] == 0.0 and ay[0] == 0.0
+    np.testing.assert_allclose(jac[0], np.diag([88.0 / 47.5, 88.0 / 51.0]), rtol=1e-12)
+    flat = _curve(b=-0.5)  # the curve is zero near calm: so is its slope
+    _, _, jac, _ = curve_airspeed(z, z, np.array([47.5]), np.array([-51.0]), flat)
+    np.testing.assert_array_equal(jac[0], np.zeros((2, 2)))

@@ -269,7 +269,8 @@ def curve_airspeed(
         The airspeed (m/s).
     jacobian : ndarray, shape (N, 2, 2)
         ``d(ax, ay) / d(ux, uy)``: ``S/|u| I + u (S' ∇τ/|u| − S u/|u|³)'``, ``∇τ =
-        (u_x/k_x², u_y/k_y²)/τ``.
+        (u_x/k_x², u_y/k_y²)/τ``; at ``u = 0`` its limit along each axis,
+        ``diag(S'/|k_x|, S'/|k_y|)``.
     error : ndarray
         The speed's change for one standard error of the curve's parameters (m/s).
 
@@ -300,6 +301,10 @@ def curve_airspeed(
     u = np.stack([ux, uy], axis=-1)
     row = (slope * inv)[:, None] * grad - (speed * inv**3)[:, None] * u
     jac = h[:, None, None] * np.eye(2) + u[:, :, None] * row[:, None, :]
+    # at u = 0 the limit along each axis: S(tau_c)/(tau_c |k|) (the slope below tau_c)
+    zero = ~pos
+    jac[zero, 0, 0] = slope[zero] / np.abs(k_x[zero])
+    jac[zero, 1, 1] = slope[zero] / np.abs(k_y[zero])
     return ax, ay, jac, error
 
 
