@@ -268,3 +268,38 @@ def test_the_models_systematic_error_is_the_curves(calibrated, axes):
     steady = steady_inversion(new, t, roll, pitch, z, z, z, z)
     assert steady.wind_speed_systematic_error[0] == pytest.approx(hand, rel=1e-3)
     assert not any(s.startswith(("k_x", "k_y")) for s in steady.systematic_sources)
+
+
+def test_a_body_frame_descriptor_follows_the_curve_in_the_filter_too():
+    """Body-frame models: the filter's ``u, v`` are body-axis; the heading-frame airspeed
+    the curve maps is ``u - V θ, v + V φ`` (the steady inversion's ``-k lean`` with ``k``
+    holding the ascent rate).  Oracle: numpy's polyfit of ``sqrt(tan tilt)`` on pandas
+    10-s means.  At 3 m/s of climb and 8° DRBWindPro read 1.6 % above the curve (its
+    body-axis ``u`` taken as the heading-frame airspeed), now 0.4 %: what it reads above
+    the steady inversion with a linear curve too, where the two mistakes cancel."""
+    import pandas as pd
+
+    base = load_aircraft("3dr-solo-2018")
+    base = base.model_copy(
+        update={"conventions": base.conventions.model_copy(update={"frame": "body"})}
+    )
+    state, ref = _hover()
+    new, _ = calibrate(state, ref, base, curve="sqrt_tan")
+    tilt = np.arccos(
+        np.cos(np.radians(state["platform_roll"].values))
+        * np.cos(np.radians(state["platform_pitch"].values))
+    )
+    idx = pd.DatetimeIndex(state["time"].values)
+    df = pd.DataFrame({"x": np.sqrt(np.tan(tilt)), "y": ref["wind_speed"].values}, index=idx)
+    df = df.resample("10s").mean()
+    a, b = np.polyfit(df["x"], df["y"], 1)
+    tau = np.radians(8.0)
+    n = 1500
+    t = np.arange(n) * 0.1
+    pitch = np.full(n, -np.arcsin(np.sin(tau) * np.cos(LEAN)))
+    roll = np.full(n, np.arcsin(np.sin(tau) * np.sin(LEAN) / np.cos(pitch[0])))
+    z = np.zeros(n)
+    vd = np.full(n, -3.0)
+    expected = a * np.sqrt(np.tan(tau)) + b
+    drb = drbwindpro(new, t, roll, pitch, z, z, z, z, z, z, vd, d_roll=roll, d_pitch=pitch)
+    assert np.mean(drb.wind_speed[-100:]) == pytest.approx(expected, rel=8e-3)

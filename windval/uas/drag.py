@@ -343,8 +343,8 @@ def drag_correction(
         (``drag_curve`` or ``tilt_curve``).
     """
     curve = aircraft.drag
-    tc = aircraft.tilt_calibration
-    if curve is None and tc is not None and tc.models_follow:
+    if _follows_tilt_curve(aircraft):
+        tc = aircraft.tilt_calibration
         return _tilt_curve_correction(aircraft, tc, rates, model_index, ux, uy, wx, wy)
     if curve is None:
         return None
@@ -375,6 +375,13 @@ def drag_correction(
         bx, by, _ = airspeed_from_linear(ux[ok], uy[ok], *args, k2 + k2_se, ref[ok], vz[ok])
         dx[ok], dy[ok] = ax - bx, ay - by
     return {"wx": out_x, "wy": out_y, "jacobian": jac, "dx": dx, "dy": dy, "source": "drag_curve"}
+
+
+def _follows_tilt_curve(aircraft: Aircraft) -> bool:
+    """Whether the models' steady airspeed is the tilt curve's (no drag curve, and
+    ``tilt_calibration.models_follow``)."""
+    tc = aircraft.tilt_calibration
+    return aircraft.drag is None and tc is not None and tc.models_follow
 
 
 def _tilt_curve_correction(
@@ -445,9 +452,15 @@ def wind_from_states(
     """
     col = {name: i for i, name in enumerate(state_names)}
     wx, wy = states[:, col["Wx"]], states[:, col["Wy"]]
-    drag = drag_correction(
-        aircraft, rates, model_index, states[:, col["u"]], states[:, col["v"]], wx, wy
-    )
+    ux, uy = states[:, col["u"]], states[:, col["v"]]
+    if aircraft.conventions.frame == "body" and _follows_tilt_curve(aircraft):
+        # the curve maps the heading-frame airspeed of the steady relation (-k lean, k with
+        # the ascent rate, as the steady inversion's): body-axis states see it as
+        # u - V_zeq theta, v + V_zeq phi (the model's xdot, ydot less the wind)
+        v_zeq = np.asarray(rates, float)[model_index]
+        ux = ux - v_zeq * states[:, col["theta"]]
+        uy = uy + v_zeq * states[:, col["phi"]]
+    drag = drag_correction(aircraft, rates, model_index, ux, uy, wx, wy)
     if drag is not None:
         wx, wy = drag["wx"], drag["wy"]
     wn, we = rotate_to_ned(wx, wy, psi)
