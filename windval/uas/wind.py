@@ -23,10 +23,10 @@ from windval.errors import ConfigError, DataError, ModelError, WindvalError
 from windval.io.common import OPTIONS_NOT_APPLIED
 from windval.state.segments import airborne_mask
 from windval.uas.baselines import steady_inversion, tilt_method
-from windval.uas.calibration import tilt_calibration_weakness
 from windval.uas.drbwindpro import drbwindpro
 from windval.uas.result import QC_DESCRIPTIONS, QC_FLAGS, WindEstimate
 from windval.uas.schedule import grid_interval, translation_flags
+from windval.uas.significance import tilt_calibration_weakness
 
 __all__ = [
     "METHODS",

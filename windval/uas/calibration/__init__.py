@@ -51,13 +51,7 @@ from windval.uas.calibration.gains import (
     steady_state_agreement,
 )
 from windval.uas.calibration.single import DEFAULT_LEVEL_SIGMA_DEG, calibrate
-from windval.uas.calibration.stats import (
-    MIN_T_RATIO,
-    complete_window_means,
-    effective_sample_factor,
-    slope_weakness,
-    tilt_calibration_weakness,
-)
+from windval.uas.calibration.stats import complete_window_means, effective_sample_factor
 from windval.uas.calibration.summary import calibration_summary
 from windval.uas.calibration.tilt import (
     TiltFit,
@@ -67,6 +61,7 @@ from windval.uas.calibration.tilt import (
     tilt_speed,
 )
 from windval.uas.calibration.transfer import calibration_transfer
+from windval.uas.significance import MIN_T_RATIO, slope_weakness, tilt_calibration_weakness
 
 __all__ = [
     "TiltFit",

@@ -30,6 +30,7 @@ from windval.uas.calibration.tilt import Curve, TiltFit, tilt_fit_of, tilt_speed
 from windval.uas.drag import drag_correction
 from windval.uas.models import linear_model, static_inversion
 from windval.uas.uncertainty import average_uncertainty
+from windval.uas.wind import estimate_wind
 
 __all__ = [
     "CLIMB_BINS",
@@ -460,8 +461,6 @@ def _filter_error_scale(
     comes from the base's observer tuning and noise, which no calibration measured; this
     measures how far it is off.  Flights the filter cannot run on (no heading or ground
     velocity) are left out; without enough windows nothing is written."""
-    from windval.uas.wind import estimate_wind  # here: windval.uas.wind imports this package
-
     tc = aircraft.tilt_calibration
     bare = aircraft.model_copy(
         update={"tilt_calibration": tc.model_copy(update={"residual_sigma": None})}

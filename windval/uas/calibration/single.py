@@ -22,8 +22,8 @@ from windval.uas.calibration.gains import (
     isotropic_models,
     steady_state_agreement,
 )
-from windval.uas.calibration.stats import slope_weakness
 from windval.uas.calibration.tilt import Curve, TiltFit, fit_tilt_curve
+from windval.uas.significance import slope_weakness
 
 __all__ = ["DEFAULT_LEVEL_SIGMA_DEG", "calibrate", "climb_rate_of"]
 

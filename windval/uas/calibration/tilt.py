@@ -14,12 +14,8 @@ from scipy.stats import median_abs_deviation
 
 from windval.config.aircraft import TiltCalibration
 from windval.errors import DataError
-from windval.uas.calibration.stats import (
-    complete_window_means,
-    fit_line,
-    scatter_by_speed,
-    slope_weakness,
-)
+from windval.uas.calibration.stats import complete_window_means, fit_line, scatter_by_speed
+from windval.uas.significance import slope_weakness
 
 __all__ = [
     "Curve",
