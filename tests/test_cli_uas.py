@@ -402,3 +402,17 @@ def test_a_forced_quadplane_flags_its_forward_flight(samples, tmp_path, capsys):
     hover = settled & ~ground & np.char.startswith(now.astype(str), "Q")
     assert hover.sum() > 300
     assert not forward[hover].any()  # in its VTOL modes it is rotor-borne
+
+
+def test_calibrate_takes_a_rate_option_for_the_estimates_read(samples, tmp_path, capsys):
+    """``--option rate_hz=...`` was passed beside calibrate's own 1-Hz read: an internal
+    error (TypeError).  The fit stays on the 1-s grid (the same descriptor's curve as
+    without the option); the rate is the estimates' read, on which DRBWindPro's error
+    scale is measured."""
+    plain, fast = tmp_path / "plain.yaml", tmp_path / "fast.yaml"
+    assert main(["calibrate", str(samples / MARCH), "-o", str(plain), "--average", "60"]) == 0
+    args = ["calibrate", str(samples / MARCH), "-o", str(fast), "--average", "60"]
+    assert main([*args, "--option", "rate_hz=2"]) == 0
+    capsys.readouterr()
+    a, b = load_aircraft(plain).tilt_calibration, load_aircraft(fast).tilt_calibration
+    assert (a.a.value, a.b.value) == (b.a.value, b.b.value)

@@ -746,7 +746,8 @@ def calibrate(
     shared = [open_reference(r, source="anemometer", **offset) for r in references]
 
     def flight(path: str, k: int | None) -> Flight:
-        state = open_state(path, format=fmt, rate_hz=1.0, **options)
+        # the fit's windows on the 1-s grid (a --option rate_hz is the estimates' read, below)
+        state = open_state(path, format=fmt, **{**options, "rate_hz": 1.0})
         _report(state)
         if k is None or not shared:
             ref = open_reference(path, format=fmt, source="log", **options)
