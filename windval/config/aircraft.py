@@ -463,9 +463,20 @@ class TiltCalibration(_Base):
     assumed: list[str] = Field(default_factory=list)
 
     def window_sigma(self, speed: np.ndarray) -> np.ndarray:
-        """The random error of a window mean at each speed [m/s]: ``sqrt(floor² +
-        (relative U)²)``, or ``residual_sigma`` without the growth; NaN where ``speed`` is
-        not finite (and everywhere without ``residual_sigma``)."""
+        """The random error of a window mean at each speed.
+
+        Parameters
+        ----------
+        speed : ndarray
+            The estimate's wind speed ``U`` [m/s].
+
+        Returns
+        -------
+        ndarray
+            ``sqrt(floor² + (relative U)²)`` [m/s], or ``residual_sigma`` without the
+            growth; NaN where ``speed`` is not finite (and everywhere without
+            ``residual_sigma``).
+        """
         u = np.asarray(speed, dtype=float)
         if self.residual_sigma is None:
             return np.full(u.shape, np.nan)
