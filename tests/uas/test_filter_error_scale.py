@@ -93,6 +93,9 @@ def test_the_scale_is_the_robust_scatter_of_the_standardised_window_errors(fligh
     assert scale is not None and report["filter_error_scale"] == scale
     assert scale == pytest.approx(_oracle_scale(new, fl), rel=1e-6)
     assert any("DRBWindPro's random error scaled" in c for c in new.tilt_calibration.calibrated)
+    tuning = [a for a in new.tilt_calibration.assumed if a.startswith("the observer tuning")]
+    assert tuning and "measured: filter_error_scale" in tuning[0]
+    assert report["assumed"] == new.tilt_calibration.assumed
 
 
 def test_the_scale_multiplies_the_filters_random_error(flights):

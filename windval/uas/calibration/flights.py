@@ -498,9 +498,21 @@ def _filter_error_scale(
         f"{int(ok.sum())} airborne window errors on the calibration flights in units of its "
         "filter's own random error (the base's observer tuning and noise)"
     )
-    tc = tc.model_copy(update={"filter_error_scale": scale, "calibrated": [*tc.calibrated, note]})
+    assumed = [
+        f"{a} (their random error's size is measured: filter_error_scale)"
+        if a.startswith("the observer tuning")
+        else a
+        for a in tc.assumed
+    ]
+    tc = tc.model_copy(
+        update={
+            "filter_error_scale": scale,
+            "calibrated": [*tc.calibrated, note],
+            "assumed": assumed,
+        }
+    )
     report["filter_error_scale"] = scale
-    report["calibrated"] = tc.calibrated
+    report["calibrated"], report["assumed"] = tc.calibrated, tc.assumed
     return aircraft.model_copy(update={"tilt_calibration": tc}), report
 
 
