@@ -21,6 +21,7 @@ import signal
 import sys
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -753,8 +754,9 @@ def calibrate(
             ref = open_reference(path, format=fmt, source="log", **options)
         else:
             ref = shared[k if len(shared) > 1 else 0]
-        # DRBWindPro's error scale is measured on the state as windval estimate reads it
-        native = open_state(path, format=fmt, **options) if k is not None else None
+        # DRBWindPro's error scale is measured on the state as windval estimate reads it,
+        # read again when it is needed (one flight's at a time)
+        native = partial(open_state, path, format=fmt, **options) if k is not None else None
         return Flight(path, state, ref, estimate_state=native)
 
     flights = [flight(p, k) for k, p in enumerate(logs)]

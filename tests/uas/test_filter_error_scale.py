@@ -17,6 +17,7 @@ from scipy.stats import median_abs_deviation
 import windval
 from windval import contract
 from windval.config.aircraft import load_aircraft
+from windval.errors import DataError
 from windval.simulate import write_dataflash_log
 from windval.simulate.linear import FlightPlan, simulate_flight
 from windval.uas.calibration import Flight, calibrate_flights
@@ -128,3 +129,31 @@ def test_no_scale_without_a_filter_to_run(flights):
     new, report = calibrate_flights(bare, solo, average_s=WINDOW)
     assert new.tilt_calibration.filter_error_scale is None
     assert report.get("filter_error_scale") is None
+
+
+def test_the_estimates_state_is_read_when_needed_and_a_failed_read_is_noted(flights):
+    """``estimate_state`` may be a reader (one flight's state in memory at a time); a
+    flight whose second read fails is left out of the scale with a note, the others kept."""
+    solo, fl = flights
+    calls = []
+
+    def reader(f):
+        def read():
+            calls.append(f.name)
+            if f.name == "f0":
+                raise DataError("the log went away")
+            return f.state
+
+        return read
+
+    lazy = [Flight(f.name, f.state, f.reference, estimate_state=reader(f)) for f in fl]
+    new, report = calibrate_flights(lazy, solo, average_s=WINDOW)
+    assert calls == [f.name for f in fl]
+    assert any(
+        n.startswith("f0: not in DRBWindPro's error scale (the log went away")
+        for n in report["notes"]
+    )
+    # the scale of the other five flights, as the oracle computes it on them
+    assert new.tilt_calibration.filter_error_scale == pytest.approx(
+        _oracle_scale(new, fl[1:]), rel=1e-6
+    )

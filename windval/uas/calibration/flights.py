@@ -6,7 +6,7 @@ leave-one-flight-out validation and the check flights' metrics.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,14 +58,15 @@ class Flight:
     """One flight of a multi-flight calibration: its state, reference and name.
 
     ``estimate_state`` is the state as the aircraft's estimates will read it (e.g. at the
-    log's own rate where ``state`` is on a 1-s grid): DRBWindPro's error scale is measured
-    on it (default: ``state``).
+    log's own rate where ``state`` is on a 1-s grid), or a function of no arguments that
+    reads it (so that a many-flight calibration holds one such state at a time):
+    DRBWindPro's error scale is measured on it (default: ``state``).
     """
 
     name: str
     state: xr.Dataset
     reference: xr.Dataset
-    estimate_state: xr.Dataset | None = None
+    estimate_state: xr.Dataset | Callable[[], xr.Dataset] | None = None
 
 
 def _segment_kinds(state: xr.Dataset) -> tuple[np.ndarray, str | None]:
@@ -323,7 +324,8 @@ def calibrate_flights(
         new, report = _measured_level(new, report, level_note)
         notes.append(f"level error: {level_note}")
     if new.tilt_calibration.models_follow:
-        new, report = _filter_error_scale(new, report, flights, average_s)
+        new, report, skipped = _filter_error_scale(new, report, flights, average_s)
+        notes.extend(skipped)
     report["leave_one_flight_out"] = lofo
     report["notes"] = notes
     report["flights"] = {
@@ -452,7 +454,7 @@ def _level_scatter(
 
 def _filter_error_scale(
     aircraft: Aircraft, report: dict[str, object], flights: Sequence[Flight], average_s: float
-) -> tuple[Aircraft, dict[str, object]]:
+) -> tuple[Aircraft, dict[str, object], list[str]]:
     """DRBWindPro's window errors on the calibration flights in units of its filter's own
     random error: ``tilt_calibration.filter_error_scale``, the robust scatter (1.4826 MAD)
     of ``(e − median e) / σ_filter`` over every airborne window of the flights (as a user
@@ -460,19 +462,22 @@ def _filter_error_scale(
     :data:`~windval.uas.calibration.stats.MIN_SCATTER_WINDOWS`).  The filter's random error
     comes from the base's observer tuning and noise, which no calibration measured; this
     measures how far it is off.  Flights the filter cannot run on (no heading or ground
-    velocity) are left out; without enough windows nothing is written."""
+    velocity) are left out, each with a note (the third value returned); without enough
+    windows nothing is written."""
     tc = aircraft.tilt_calibration
     bare = aircraft.model_copy(
         update={"tilt_calibration": tc.model_copy(update={"residual_sigma": None})}
     )
-    errors, sigmas = [], []
+    errors, sigmas, skipped = [], [], []
     for f in flights:
         try:
-            state = f.state if f.estimate_state is None else f.estimate_state
+            state = f.estimate_state() if callable(f.estimate_state) else f.estimate_state
+            state = f.state if state is None else state
             est = estimate_wind(state, bare, "drbwindpro")
             avg = average_uncertainty(est, average_s, exclude=("not_airborne",))
             ts, _, ref_speed, _ = aligned_tilt_and_reference(state, f.reference)
-        except WindvalError:
+        except WindvalError as exc:
+            skipped.append(f"{f.name}: not in DRBWindPro's error scale ({exc.message})")
             continue
         keep = np.isfinite(est["wind_speed"].values) & np.isfinite(ref_speed)
         keep &= ~contract.qc_mask(est, "eastward_wind", ["not_airborne"]).values.astype(bool)
@@ -490,7 +495,7 @@ def _filter_error_scale(
     ok = np.isfinite(e) & np.isfinite(sig) & (sig > 0)
     if ok.sum() < MIN_SCATTER_WINDOWS:
         report["filter_error_scale"] = None
-        return aircraft, report
+        return aircraft, report, skipped
     z = (e[ok] - np.median(e[ok])) / sig[ok]
     scale = float(median_abs_deviation(z, scale="normal"))
     note = (
@@ -513,7 +518,7 @@ def _filter_error_scale(
     )
     report["filter_error_scale"] = scale
     report["calibrated"], report["assumed"] = tc.calibrated, tc.assumed
-    return aircraft.model_copy(update={"tilt_calibration": tc}), report
+    return aircraft.model_copy(update={"tilt_calibration": tc}), report, skipped
 
 
 def _measured_level(
