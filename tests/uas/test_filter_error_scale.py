@@ -87,9 +87,15 @@ def _oracle_scale(aircraft, flights):
     return float(median_abs_deviation((e[ok] - np.median(e[ok])) / s[ok], scale="normal"))
 
 
-def test_the_scale_is_the_robust_scatter_of_the_standardised_window_errors(flights):
+@pytest.fixture(scope="module")
+def calibrated(flights):
     solo, fl = flights
-    new, report = calibrate_flights(fl, solo, average_s=WINDOW)
+    return calibrate_flights(fl, solo, average_s=WINDOW)
+
+
+def test_the_scale_is_the_robust_scatter_of_the_standardised_window_errors(flights, calibrated):
+    _, fl = flights
+    new, report = calibrated
     scale = new.tilt_calibration.filter_error_scale
     assert scale is not None and report["filter_error_scale"] == scale
     assert scale == pytest.approx(_oracle_scale(new, fl), rel=1e-6)
@@ -99,9 +105,9 @@ def test_the_scale_is_the_robust_scatter_of_the_standardised_window_errors(fligh
     assert report["assumed"] == new.tilt_calibration.assumed
 
 
-def test_the_scale_multiplies_the_filters_random_error(flights):
-    solo, fl = flights
-    new, _ = calibrate_flights(fl, solo, average_s=WINDOW)
+def test_the_scale_multiplies_the_filters_random_error(flights, calibrated):
+    _, fl = flights
+    new, _ = calibrated
     tc = new.tilt_calibration
     plain = new.model_copy(
         update={"tilt_calibration": tc.model_copy(
