@@ -462,6 +462,15 @@ class TiltCalibration(_Base):
     calibrated: list[str] = Field(default_factory=list)
     assumed: list[str] = Field(default_factory=list)
 
+    def parameter_variance(self, x: np.ndarray) -> np.ndarray:
+        """The variance of the curve's speed from its parameters' errors at the regressor
+        ``x`` (``tilt`` or ``sqrt(tan(tilt))``): ``x² σ_a² + σ_b² + 2 x ρ σ_a σ_b`` [m²/s²],
+        at least 0 (unknown SEs and correlation count as 0)."""
+        sa, sb = self.a.se_si() or 0.0, self.b.se_si() or 0.0
+        rho = self.ab_correlation or 0.0
+        x = np.asarray(x, dtype=float)
+        return np.maximum(x**2 * sa**2 + sb**2 + 2 * x * rho * sa * sb, 0.0)
+
     def window_sigma(self, speed: np.ndarray) -> np.ndarray:
         """The random error of a window mean at each speed.
 

@@ -266,9 +266,7 @@ def tilt_method(
     random_se = systematic_se = None
     if calibration is not None and calibration.residual_sigma is not None:
         x = np.sqrt(np.tan(tilt)) if curve == "sqrt_tan" else tilt
-        sa, sb = calibration.a.se_si() or 0.0, calibration.b.se_si() or 0.0
-        rho = calibration.ab_correlation or 0.0
-        var = np.maximum(x**2 * sa**2 + sb**2 + 2 * x * rho * sa * sb, 0.0)
+        var = calibration.parameter_variance(x)
         if calibration.level_sigma is not None:  # a day's level error moves the tilt
             with np.errstate(divide="ignore", invalid="ignore"):
                 dx = (

@@ -221,8 +221,6 @@ def curve_speed(calibration: TiltCalibration, tilt: np.ndarray) -> tuple[np.ndar
     """
     tau = np.asarray(tilt, float)
     a, b = calibration.a.si(), calibration.b.si()
-    sa, sb = calibration.a.se_si() or 0.0, calibration.b.se_si() or 0.0
-    rho = calibration.ab_correlation or 0.0
     sqrt_tan = calibration.curve == "sqrt_tan"
     x_c = b / a if b > 0 and a > 0 else 0.0
     tau_c = max(float(np.arctan(x_c**2)) if sqrt_tan else x_c, 1e-3)
@@ -233,8 +231,7 @@ def curve_speed(calibration: TiltCalibration, tilt: np.ndarray) -> tuple[np.ndar
     raw = a * x + b
     speed = np.maximum(raw, 0.0)
     slope = np.where(raw > 0, a * dx, 0.0)
-    var = np.maximum(x**2 * sa**2 + sb**2 + 2 * x * rho * sa * sb, 0.0)
-    error = np.where(raw > 0, np.sqrt(var), 0.0)
+    error = np.where(raw > 0, np.sqrt(calibration.parameter_variance(x)), 0.0)
     below = tau < tau_c
     scale = np.where(below, tau / tau_c, 1.0)
     slope = np.where(below, speed / tau_c, slope)
@@ -342,12 +339,37 @@ def drag_correction(
         its SE is unknown), or for the tilt curve's parameters, and ``source``
         (``drag_curve`` or ``tilt_curve``).
     """
-    curve = aircraft.drag
-    if _follows_tilt_curve(aircraft):
-        tc = aircraft.tilt_calibration
-        return _tilt_curve_correction(aircraft, tc, rates, model_index, ux, uy, wx, wy)
-    if curve is None:
+    follows = _follows_tilt_curve(aircraft)
+    if aircraft.drag is None and not follows:
         return None
+    n = model_index.size
+    # the ground velocity is wind + airspeed for either model: W = W_lin + u_lin - a
+    ok = np.isfinite(ux) & np.isfinite(uy) & np.isfinite(wx) & np.isfinite(wy)
+    airspeed = _tilt_curve_airspeed if follows else _drag_curve_airspeed
+    ax, ay, j, da_x, da_y = airspeed(aircraft, rates, model_index[ok], ux[ok], uy[ok])
+    out_x, out_y = np.full(n, np.nan), np.full(n, np.nan)
+    jac = np.tile(np.eye(2), (n, 1, 1))
+    dx, dy = np.zeros(n), np.zeros(n)
+    out_x[ok], out_y[ok], jac[ok] = wx[ok] + ux[ok] - ax, wy[ok] + uy[ok] - ay, j
+    dx[ok], dy[ok] = -da_x, -da_y  # a larger airspeed is a smaller wind
+    source = "tilt_curve" if follows else "drag_curve"
+    return {"wx": out_x, "wy": out_y, "jacobian": jac, "dx": dx, "dy": dy, "source": source}
+
+
+def _follows_tilt_curve(aircraft: Aircraft) -> bool:
+    """Whether the models' steady airspeed is the tilt curve's (no drag curve, and
+    ``tilt_calibration.models_follow``)."""
+    tc = aircraft.tilt_calibration
+    return aircraft.drag is None and tc is not None and tc.models_follow
+
+
+def _drag_curve_airspeed(
+    aircraft: Aircraft, rates: np.ndarray, model_index: np.ndarray, ux: np.ndarray, uy: np.ndarray
+) -> tuple[np.ndarray, ...]:
+    """The airspeed on the descriptor's drag curve (:func:`airspeed_from_linear`), its
+    Jacobian, and its change for a one-standard-error larger ``k_2`` (zero when its SE is
+    unknown)."""
+    curve = aircraft.drag
     k2 = curve.quadratic.si({"m": -1})
     k2_se = curve.quadratic.se_si({"m": -1}) or 0.0
     n = model_index.size
@@ -363,38 +385,20 @@ def drag_correction(
         a_ref = entry.drag_reference_airspeed
         ref[sel] = abs(float(rate)) if a_ref is None else a_ref.si({"m": 1, "s": -1})
         vz[sel] = float(rate)
-    # the ground velocity is wind + airspeed for either model: W = W_lin + u_lin - a
-    ok = np.isfinite(ux) & np.isfinite(uy) & np.isfinite(wx) & np.isfinite(wy)
-    out_x, out_y = np.full(n, np.nan), np.full(n, np.nan)
-    jac = np.tile(np.eye(2), (n, 1, 1))
-    args = (x_u[ok], y_v[ok])
-    ax, ay, j = airspeed_from_linear(ux[ok], uy[ok], *args, k2, ref[ok], vz[ok])
-    out_x[ok], out_y[ok], jac[ok] = wx[ok] + ux[ok] - ax, wy[ok] + uy[ok] - ay, j
-    dx, dy = np.zeros(n), np.zeros(n)
+    ax, ay, jac = airspeed_from_linear(ux, uy, x_u, y_v, k2, ref, vz)
+    da_x, da_y = np.zeros(n), np.zeros(n)
     if k2_se > 0:
-        bx, by, _ = airspeed_from_linear(ux[ok], uy[ok], *args, k2 + k2_se, ref[ok], vz[ok])
-        dx[ok], dy[ok] = ax - bx, ay - by
-    return {"wx": out_x, "wy": out_y, "jacobian": jac, "dx": dx, "dy": dy, "source": "drag_curve"}
+        bx, by, _ = airspeed_from_linear(ux, uy, x_u, y_v, k2 + k2_se, ref, vz)
+        da_x, da_y = bx - ax, by - ay
+    return ax, ay, jac, da_x, da_y
 
 
-def _follows_tilt_curve(aircraft: Aircraft) -> bool:
-    """Whether the models' steady airspeed is the tilt curve's (no drag curve, and
-    ``tilt_calibration.models_follow``)."""
-    tc = aircraft.tilt_calibration
-    return aircraft.drag is None and tc is not None and tc.models_follow
-
-
-def _tilt_curve_correction(
-    aircraft: Aircraft,
-    calibration: TiltCalibration,
-    rates: np.ndarray,
-    model_index: np.ndarray,
-    ux: np.ndarray,
-    uy: np.ndarray,
-    wx: np.ndarray,
-    wy: np.ndarray,
-) -> dict[str, np.ndarray]:
-    """:func:`drag_correction` on a calibrated tilt curve (:func:`curve_airspeed`)."""
+def _tilt_curve_airspeed(
+    aircraft: Aircraft, rates: np.ndarray, model_index: np.ndarray, ux: np.ndarray, uy: np.ndarray
+) -> tuple[np.ndarray, ...]:
+    """The airspeed on the calibrated tilt curve (:func:`curve_airspeed`, each model's steady
+    gains), its Jacobian, and its change along itself for one standard error of the curve's
+    parameters."""
     n = model_index.size
     k_x, k_y = np.full(n, np.nan), np.full(n, np.nan)
     for j, rate in enumerate(rates):
@@ -402,18 +406,12 @@ def _tilt_curve_correction(
         if sel.any():
             g = steady_tilt_gains(linear_model(aircraft, float(rate)))
             k_x[sel], k_y[sel] = g.k_x, g.k_y
-    ok = np.isfinite(ux) & np.isfinite(uy) & np.isfinite(wx) & np.isfinite(wy)
-    out_x, out_y = np.full(n, np.nan), np.full(n, np.nan)
-    jac = np.tile(np.eye(2), (n, 1, 1))
-    dx, dy = np.zeros(n), np.zeros(n)
-    ax, ay, j, err = curve_airspeed(ux[ok], uy[ok], k_x[ok], k_y[ok], calibration)
-    out_x[ok], out_y[ok], jac[ok] = wx[ok] + ux[ok] - ax, wy[ok] + uy[ok] - ay, j
+    ax, ay, jac, err = curve_airspeed(ux, uy, k_x, k_y, aircraft.tilt_calibration)
     speed = np.hypot(ax, ay)
     with np.errstate(invalid="ignore", divide="ignore"):
-        # a larger curve speed is a larger airspeed along it: the wind moves the other way
-        dx[ok] = np.where(speed > 0, -ax / speed * err, 0.0)
-        dy[ok] = np.where(speed > 0, -ay / speed * err, 0.0)
-    return {"wx": out_x, "wy": out_y, "jacobian": jac, "dx": dx, "dy": dy, "source": "tilt_curve"}
+        da_x = np.where(speed > 0, ax / speed * err, 0.0)
+        da_y = np.where(speed > 0, ay / speed * err, 0.0)
+    return ax, ay, jac, da_x, da_y
 
 
 def wind_from_states(
