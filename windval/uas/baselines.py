@@ -12,11 +12,7 @@ import numpy as np
 from windval.config.aircraft import Aircraft, TiltCalibration
 from windval.contract import wind_speed_direction
 from windval.errors import DataError, ModelError
-from windval.uas.drag import drag_correction
-from windval.uas.models import (
-    linear_model,
-    static_inversion,
-)
+from windval.uas.drag import steady_wind
 from windval.uas.result import (
     QC_FLAGS,
     WindEstimate,
@@ -104,15 +100,7 @@ def steady_inversion(
     rates, idx, climb_s = schedule_flight(ac, dt, climb, fixed_ascent_rate)
     vx, vy = rotate_to_heading(vn, ve, yaw)
     roll_t, pitch_t = trimmed_attitude(ac, roll, pitch)
-    wx = np.full(n, np.nan)
-    wy = np.full(n, np.nan)
-    for i in np.unique(idx):
-        sel = idx == i
-        model = linear_model(ac, float(rates[i]), frame=frame)
-        wx[sel], wy[sel], _ = static_inversion(model, pitch_t[sel], roll_t[sel], vx[sel], vy[sel])
-    drag = drag_correction(ac, rates, idx, vx - wx, vy - wy, wx, wy)
-    if drag is not None:
-        wx, wy = drag["wx"], drag["wy"]
+    wx, wy, drag = steady_wind(ac, rates, idx, pitch_t, roll_t, vx, vy, frame=frame)
     wn, we = rotate_to_ned(wx, wy, yaw)
     speed, direction = wind_speed_direction(wn, we)
     qc = envelope_flags(ac, climb_s, roll, pitch)

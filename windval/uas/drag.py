@@ -42,7 +42,7 @@ import numpy as np
 
 from windval.config.aircraft import Aircraft, TiltCalibration
 from windval.errors import ModelError
-from windval.uas.models import linear_model, steady_tilt_gains
+from windval.uas.models import linear_model, static_inversion, steady_tilt_gains
 from windval.uas.result import rotate_to_ned
 
 __all__ = [
@@ -51,6 +51,7 @@ __all__ = [
     "curve_speed",
     "curve_airspeed",
     "drag_correction",
+    "steady_wind",
     "wind_from_states",
     "LINEAR_DRAG_NOTE",
 ]
@@ -412,6 +413,55 @@ def _tilt_curve_airspeed(
         da_x = np.where(speed > 0, ax / speed * err, 0.0)
         da_y = np.where(speed > 0, ay / speed * err, 0.0)
     return ax, ay, jac, da_x, da_y
+
+
+def steady_wind(
+    aircraft: Aircraft,
+    rates: np.ndarray,
+    model_index: np.ndarray,
+    theta: np.ndarray,
+    phi: np.ndarray,
+    vx: np.ndarray,
+    vy: np.ndarray,
+    *,
+    frame: str | None = None,
+) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray] | None]:
+    """The steady inversion of each sample's model on the descriptor's drag or tilt curve.
+
+    The one path of the steady inversion (:func:`windval.uas.baselines.steady_inversion`)
+    and of the calibration's checks of it: :func:`windval.uas.models.static_inversion` with
+    each sample's model, then :func:`drag_correction`.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    rates : ndarray
+        Ascent rates of the model indices (m/s).
+    model_index : ndarray of int
+        Model of each sample (into ``rates``).
+    theta, phi : ndarray
+        Pitch and roll less the trim (rad).
+    vx, vy : ndarray
+        Ground velocity in the heading frame (m/s).
+    frame : {"heading", "body"}, optional
+        The models' frame (default: the descriptor's).
+
+    Returns
+    -------
+    wx, wy : ndarray
+        Heading-frame wind (m/s; NaN where an input is).
+    drag : dict or None
+        :func:`drag_correction`'s result (None without a drag or followed tilt curve).
+    """
+    wx, wy = np.full(model_index.size, np.nan), np.full(model_index.size, np.nan)
+    for i in np.unique(model_index):
+        sel = model_index == i
+        model = linear_model(aircraft, float(rates[i]), frame=frame)
+        wx[sel], wy[sel], _ = static_inversion(model, theta[sel], phi[sel], vx[sel], vy[sel])
+    drag = drag_correction(aircraft, rates, model_index, vx - wx, vy - wy, wx, wy)
+    if drag is not None:
+        wx, wy = drag["wx"], drag["wy"]
+    return wx, wy, drag
 
 
 def wind_from_states(

@@ -27,8 +27,8 @@ from windval.uas.calibration.gains import set_model_gains
 from windval.uas.calibration.single import DEFAULT_LEVEL_SIGMA_DEG, calibrate, climb_rate_of
 from windval.uas.calibration.stats import MIN_SCATTER_WINDOWS
 from windval.uas.calibration.tilt import Curve, TiltFit, tilt_fit_of, tilt_speed
-from windval.uas.drag import drag_correction
-from windval.uas.models import linear_model, static_inversion
+from windval.uas.drag import steady_wind
+from windval.uas.result import trimmed_attitude
 from windval.uas.uncertainty import average_uncertainty
 from windval.uas.wind import estimate_wind
 
@@ -164,27 +164,13 @@ def _model_windows(aircraft: Aircraft, w: pd.DataFrame) -> pd.DataFrame | None:
     need = w[["cos_yaw", "sin_yaw", "vn", "ve"]].to_numpy()
     if not np.isfinite(need).all(axis=1).any():
         return None
-    trim = aircraft.conventions.attitude_trim
-    th0 = trim["theta"].si({}) if "theta" in trim else 0.0
-    ph0 = trim["phi"].si({}) if "phi" in trim else 0.0
+    roll, pitch = trimmed_attitude(aircraft, w["roll"].to_numpy(), w["pitch"].to_numpy())
     rates = np.array(sorted(aircraft.ascent_rates))
     climb = np.nan_to_num(w["climb"].to_numpy())
     idx = np.argmin(np.abs(climb[:, None] - rates[None, :]), axis=1)
     c, s = w["cos_yaw"].to_numpy(), w["sin_yaw"].to_numpy()
-    vx = c * w["vn"] + s * w["ve"]
-    vy = -s * w["vn"] + c * w["ve"]
-    wx, wy = np.full(len(w), np.nan), np.full(len(w), np.nan)
-    for i in np.unique(idx):
-        sel = idx == i
-        m = linear_model(aircraft, float(rates[i]))
-        wx[sel], wy[sel], _ = static_inversion(
-            m, w["pitch"].to_numpy()[sel] - th0, w["roll"].to_numpy()[sel] - ph0,
-            vx.to_numpy()[sel], vy.to_numpy()[sel],
-        )  # fmt: skip
-    # the descriptor's drag or tilt curve, as every steady inversion has it
-    drag = drag_correction(aircraft, rates, idx, vx.to_numpy() - wx, vy.to_numpy() - wy, wx, wy)
-    if drag is not None:
-        wx, wy = drag["wx"], drag["wy"]
+    vn, ve = w["vn"].to_numpy(), w["ve"].to_numpy()
+    wx, wy, _ = steady_wind(aircraft, rates, idx, pitch, roll, c * vn + s * ve, -s * vn + c * ve)
     wn, we = c * wx - s * wy, s * wx + c * wy
     return pd.DataFrame({"speed": np.hypot(wn, we), "wn": wn, "we": we}, index=w.index)
 

@@ -15,8 +15,8 @@ from windval.config.aircraft import Aircraft, Quantity
 from windval.errors import DataError
 from windval.uas.calibration.stats import complete_window_means, fit_line
 from windval.uas.calibration.tilt import TiltFit, tilt_angle, tilt_speed
-from windval.uas.drag import drag_correction
-from windval.uas.models import linear_model, static_inversion
+from windval.uas.drag import steady_wind
+from windval.uas.result import trimmed_attitude
 
 __all__ = [
     "AxisGains",
@@ -287,18 +287,13 @@ def steady_state_agreement(
     """
     tc = aircraft.tilt_calibration
     th, ph = complete_window_means(ts, pitch, roll, window=average_s)
-    trim = aircraft.conventions.attitude_trim
-    th0 = trim["theta"].si({}) if "theta" in trim else 0.0
-    ph0 = trim["phi"].si({}) if "phi" in trim else 0.0
+    phi_t, theta_t = trimmed_attitude(aircraft, ph, th)
     tilt_speed_ = np.maximum(tilt_speed(tc, tilt_angle(ph, th)), 0.0)
     rel = []
+    zero, one_model = np.zeros_like(th), np.zeros(th.size, int)
     for rate in aircraft.ascent_rates:
-        model = linear_model(aircraft, rate)
-        zero = np.zeros_like(th)
-        wx, wy, _ = static_inversion(model, th - th0, ph - ph0, zero, zero)
-        drag = drag_correction(aircraft, np.array([rate]), np.zeros(th.size, int), -wx, -wy, wx, wy)
-        if drag is not None:
-            wx, wy = drag["wx"], drag["wy"]
+        rates = np.array([rate])
+        wx, wy, _ = steady_wind(aircraft, rates, one_model, theta_t, phi_t, zero, zero)
         rel.append(np.abs(np.hypot(wx, wy) - tilt_speed_) / np.maximum(tilt_speed_, 0.5))
     r = np.concatenate(rel) if rel else np.array([np.nan])
     return {"median": float(np.median(r)), "largest": float(np.max(r))}
