@@ -109,6 +109,12 @@ twin:
   # runner fits each flight's attitude level error on it (estimation.trim: flight).  Turn it
   # off to fly the day exactly as flown:  trim_sweep: {enabled: false}
   trim_sweep: {enabled: true, duration_s: 90, turns: 6, settle_s: 10}
+  # After the turn, a heading check (also an addition): in LOITER the pilot pushes the pitch
+  # stick forward for 5 s, lets go, then back, right and left (52 s and a 10-s hold; the
+  # flights take off that much earlier).  The aircraft accelerates where it truly leans, so
+  # the GPS velocity gives each flight's compass error (estimation.heading: flight).
+  # Off:  heading_check: {enabled: false}
+  heading_check: {enabled: true, stick: 0.45, hold_s: 5, rest_s: 6, settle_s: 10}
   atmosphere:
     roughness_length: 0.3
     veer_deg_per_100m: 18
@@ -142,6 +148,7 @@ estimation:
   method: drbwindpro
   models: [identified, published]
   trim: flight  # each flight's attitude trim from its own heading turn (windval.uas.trim)
+  heading: flight  # each flight's compass error from its own heading check (windval.uas.heading)
 
 # The SoDARs' records are flagged where the drone was inside a beam (three half widths
 # about each axis, plus 1 m) or their SNR and noise jumped during a flight; flagged records

@@ -560,6 +560,12 @@ def info(
 @click.option("--smooth", is_flag=True, help="Forward-backward (RTS) smoothed estimate.")
 @click.option("--vertical", is_flag=True, help="Also write the (poorly determined) vertical wind.")
 @click.option(
+    "--in-flight",
+    is_flag=True,
+    help="Correct each log by its own manoeuvres: the attitude trim from a trim sweep, the "
+    "compass error from a heading check (docs/estimator.md).",
+)
+@click.option(
     "--force-vehicle",
     is_flag=True,
     help="Estimate a VTOL or fixed-wing log with the multirotor methods (forward flight flagged).",
@@ -588,6 +594,7 @@ def estimate(
     method: str,
     smooth: bool,
     vertical: bool,
+    in_flight: bool,
     force_vehicle: bool,
     rate_hz: float | None,
     wind_time_constant: float | None,
@@ -624,6 +631,7 @@ def estimate(
         wind_time_constant=wind_time_constant,
         include_vertical=vertical,
         force_vehicle=force_vehicle,
+        in_flight=in_flight,
     )
     to_netcdf(ds, output, compress=not no_compress)
     s = summarise_estimate(ds)

@@ -611,6 +611,11 @@ class EstimationEntry(_Model):
         ``flight``: each flight's attitude trim from its own heading turn where it has one
         (a trim sweep, :mod:`windval.uas.trim`), else the descriptor's; ``descriptor``: the
         descriptor's trim for every flight.
+    heading : {"flight", "logged"}
+        ``flight``: each flight's compass error from its own heading check where it has one
+        (stick pulses in LOITER, :mod:`windval.uas.heading`), taken off its heading for every
+        model, with its standard error in the systematic error; ``logged``: the log's heading
+        as it is, with the assumed heading bias.
     """
 
     method: Literal["drbwindpro", "steady", "tilt"] = "drbwindpro"
@@ -620,6 +625,7 @@ class EstimationEntry(_Model):
     smooth: bool = False
     rate_hz: float = Field(default=10.0, gt=0.0, le=100.0)
     trim: Literal["flight", "descriptor"] = "flight"
+    heading: Literal["flight", "logged"] = "flight"
 
 
 class CalibrationEntry(_Model):

@@ -39,7 +39,7 @@ from windval.errors import ConfigError, DataError, WindvalError
 from windval.io.combine import concat_along_time, file_labels
 from windval.io.netcdf import to_netcdf
 from windval.uas.calibration import calibrate
-from windval.uas.trim import flight_trim
+from windval.uas.inflight import NOTE_ATTRS, flight_corrections
 from windval.uas.wind import estimate_wind
 from windval.validation.interference import (
     SodarGeometry,
@@ -472,12 +472,15 @@ def _estimate(job: Job) -> tuple[list[str], dict[str, Any]]:
     method = "tilt" if model == "calibrated" else est_cfg.method
     aircraft = load_aircraft(job.params["aircraft"])
     state = open_once(flight.log, rate_hz=est_cfg.rate_hz, **flight.reader)
-    trim_note = None
-    if est_cfg.trim == "flight" and method != "tilt":
-        aircraft, trim_note = flight_trim(state, aircraft)
+    # the tilt method keeps its calibrated offset; every method takes the compass error off
+    aircraft, notes = flight_corrections(
+        state,
+        aircraft,
+        trim=est_cfg.trim == "flight" and method != "tilt",
+        heading=est_cfg.heading == "flight",
+    )
     ds = estimate_wind(state, aircraft, method, smooth=est_cfg.smooth)  # type: ignore[arg-type]
-    if trim_note is not None:
-        ds.attrs["attitude_trim_source"] = trim_note
+    ds.attrs.update({NOTE_ATTRS[k]: note for k, note in notes.items()})
     start, end = flight_span(state)
     ds.attrs.update(
         campaign=plan.campaign.name,
@@ -488,8 +491,7 @@ def _estimate(job: Job) -> tuple[list[str], dict[str, Any]]:
         flight_end=_iso(end),
     )
     info: dict[str, Any] = {"aircraft": aircraft.name, "method": method}
-    if trim_note is not None:
-        info["trim"] = trim_note
+    info.update(notes)
     if flight.kind == "profile":
         start, end, how = climb_span(state, flight)
         ds.attrs["climb_start"] = _iso(start)

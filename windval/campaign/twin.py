@@ -40,6 +40,7 @@ from windval.simulate.twin.airframe import SOLO
 from windval.simulate.twin.controller import DEFAULT_GAINS
 from windval.simulate.twin.instruments import SodarSetup, SonicSetup
 from windval.simulate.twin.missions import (
+    HeadingCheck,
     TrimSweep,
     drag_mission,
     hover_mission,
@@ -221,7 +222,7 @@ def scenario_from_campaign(campaign: Campaign, seed: int = 0) -> Scenario:
     )
     origin = (campaign.aircraft.take_off.east, campaign.aircraft.take_off.north)
     flights = []
-    ts = twin.trim_sweep
+    ts, hc = twin.trim_sweep, twin.heading_check
     for f in campaign.flights:
         start = parse_clock(f.start)
         sweep = (
@@ -229,12 +230,19 @@ def scenario_from_campaign(campaign: Campaign, seed: int = 0) -> Scenario:
             if ts.enabled and f.kind in ts.kinds
             else None
         )
+        check = (
+            HeadingCheck(stick=hc.stick, hold_s=hc.hold_s, rest_s=hc.rest_s, settle_s=hc.settle_s)
+            if hc.enabled and f.kind in hc.kinds
+            else None
+        )
         if f.kind == "hover":
             assert f.end is not None
-            mission = hover_mission(start, parse_clock(f.end), f.height_m, sweep)
+            mission = hover_mission(start, parse_clock(f.end), f.height_m, sweep, check)
         else:
             assert f.ascent_rate is not None
-            mission = profile_mission(start, f.ascent_rate, *f.heights_m, trim_sweep=sweep)
+            mission = profile_mission(
+                start, f.ascent_rate, *f.heights_m, trim_sweep=sweep, heading_check=check
+            )
         flights.append(
             FlightTask(
                 f.name, mission, campaign.flight_date(f), f.log, origin, twin.heading_deg, False

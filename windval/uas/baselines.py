@@ -21,6 +21,7 @@ from windval.uas.result import (
     rotate_to_heading,
     rotate_to_ned,
     trimmed_attitude,
+    trimmed_heading,
 )
 from windval.uas.schedule import (
     envelope_flags,
@@ -98,6 +99,7 @@ def steady_inversion(
     else:
         raise DataError("steady_inversion needs vd or climb_rate to choose the model")
     rates, idx, climb_s = schedule_flight(ac, dt, climb, fixed_ascent_rate)
+    yaw = trimmed_heading(ac, yaw)
     vx, vy = rotate_to_heading(vn, ve, yaw)
     roll_t, pitch_t = trimmed_attitude(ac, roll, pitch)
     wx, wy, drag = steady_wind(ac, rates, idx, pitch_t, roll_t, vx, vy, frame=frame)
@@ -201,6 +203,8 @@ def tilt_method(
     roll, pitch, yaw = (
         as_array(k, v, n) for k, v in (("roll", roll), ("pitch", pitch), ("yaw", yaw))
     )
+    if ac is not None:
+        yaw = trimmed_heading(ac, yaw)
     tilt = np.arccos(np.clip(np.cos(roll) * np.cos(pitch), -1.0, 1.0))
     # Beyond 90 deg of tilt (upside down: a crash, or attitude not yet aligned) the
     # aircraft leans into no wind: no estimate there.

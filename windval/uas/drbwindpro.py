@@ -47,6 +47,7 @@ from windval.uas.result import (
     resolve_aircraft,
     rotate_to_heading,
     trimmed_attitude,
+    trimmed_heading,
 )
 from windval.uas.schedule import (
     dilate,
@@ -269,7 +270,7 @@ def drbwindpro(
     v_zeq = rates[idx]
 
     # -- measurements -----------------------------------------------------------------
-    psi = arrays["yaw"]
+    psi = trimmed_heading(ac, arrays["yaw"])
     yaw_ok = np.isfinite(psi)
     if not yaw_ok.any():
         raise DataError("no valid heading (yaw)")

@@ -25,6 +25,7 @@ __all__ = [
     "rotate_to_ned",
     "speed_direction_se",
     "trimmed_attitude",
+    "trimmed_heading",
 ]
 
 
@@ -221,3 +222,11 @@ def trimmed_attitude(
     phi0 = trim["phi"].si({}) if "phi" in trim else 0.0
     theta0 = trim["theta"].si({}) if "theta" in trim else 0.0
     return roll - phi0, pitch - theta0
+
+
+def trimmed_heading(aircraft: Aircraft, yaw: np.ndarray) -> np.ndarray:
+    """Heading minus the descriptor's ``attitude_trim["psi"]`` (rad): the flight's compass
+    error (logged minus true, :func:`windval.uas.heading.flight_heading`); zero unless
+    fitted."""
+    trim = aircraft.conventions.attitude_trim
+    return yaw - trim["psi"].si({}) if "psi" in trim else yaw

@@ -110,7 +110,9 @@ MEASUREMENT_CORRELATION_S = 1.0
 
 #: One-sigma heading (yaw) bias of a flight [degree]: a magnetometer-aided EKF's heading is
 #: off by a few degrees for a whole flight (declination, hard iron, mounting), which turns
-#: the wind vector by as much; no heading turn reveals it.  The twin draws 2 deg.
+#: the wind vector by as much; no heading turn reveals it, a heading check does
+#: (:mod:`windval.uas.heading`, which replaces this by its standard error).  The twin draws
+#: 2 deg.
 HEADING_BIAS_DEG = 2.0
 
 # channel of each horizontal axis in the reduced 12-state model:
@@ -697,7 +699,9 @@ def systematic_components(
         The estimate's (north, east) wind [m/s]: with it, a heading bias of
         ``heading_bias_deg`` turns it, source ``psi_bias`` (``(-east, north) * bias``).
     heading_bias_deg : float
-        One-sigma heading bias of the flight [degree] (:data:`HEADING_BIAS_DEG`).
+        One-sigma heading bias of the flight [degree] (:data:`HEADING_BIAS_DEG`); a heading
+        offset fitted on the flight (``attitude_trim["psi"]``, :mod:`windval.uas.heading`)
+        replaces it with its standard error.
     drag : mapping, optional
         :func:`windval.uas.drag.drag_correction` of the estimate: the gains' and trims'
         contributions (linear-model wind) go through its ``jacobian``, and its ``dx``, ``dy``
@@ -788,7 +792,11 @@ def systematic_components(
         notes.append(LINEAR_DRAG_NOTE)
     if wind is None:
         notes.append("heading bias not included (no wind given)")
-    elif heading_bias_deg > 0:
+    else:
+        fitted = aircraft.conventions.attitude_trim.get("psi")  # the flight's heading check
+        if fitted is not None and fitted.se is not None:
+            heading_bias_deg = float(np.degrees(fitted.se_si({})))
+    if wind is not None and heading_bias_deg > 0:
         bias = np.radians(heading_bias_deg)
         wn, we = np.asarray(wind[0], float), np.asarray(wind[1], float)
         comps.append(np.stack([-we * bias, wn * bias], axis=-1))

@@ -467,6 +467,8 @@ def estimate_winds(
     states: Iterable[xr.Dataset],
     aircraft: str | Aircraft = "3dr-solo-2018",
     method: Literal["drbwindpro", "steady", "tilt", "ekf", "all"] = "drbwindpro",
+    *,
+    in_flight: bool = False,
     **options: Any,
 ) -> xr.Dataset:
     """Estimate the wind of several flights, each on its own, as one dataset along time.
@@ -479,6 +481,12 @@ def estimate_winds(
         each file keeps one log in memory.
     aircraft, method : see :func:`estimate_wind`
         The aircraft is loaded once for all flights.
+    in_flight : bool
+        Correct each flight by its own manoeuvres first: the attitude trim from a trim
+        sweep and the compass error from a heading check where the flight flew them
+        (:func:`windval.uas.inflight.flight_corrections`; each estimate's
+        ``attitude_trim_source`` and ``heading_offset_source`` say what was done). The tilt
+        method takes only the heading (its calibration carries its own offset).
     **options
         Further keywords of :func:`estimate_wind` (``smooth``, ``wind_time_constant``,
         ``q_w``, ``include_vertical``).
@@ -500,6 +508,10 @@ def estimate_winds(
     >>> logs = ["morning.bin", "noon.bin"]
     >>> wind = estimate_winds(windval.open_state(p) for p in logs)  # doctest: +SKIP
     """
+    # windval.uas.inflight fits the trim through windval.uas.calibration, which estimates
+    # with this module: imported here, not at the top
+    from windval.uas.inflight import NOTE_ATTRS, flight_corrections
+
     ac = aircraft if isinstance(aircraft, Aircraft) else load_aircraft(aircraft)
     parts = []
     for ds in states:
@@ -508,9 +520,13 @@ def estimate_winds(
                 f"estimate_winds takes UAS state datasets (windval.open_state), not {ds!r}"
             )
         try:
-            part = estimate_wind(ds, ac, method, **options)
+            flight_ac, notes = (
+                flight_corrections(ds, ac, trim=method != "tilt") if in_flight else (ac, {})
+            )
+            part = estimate_wind(ds, flight_ac, method, **options)
         except WindvalError as exc:
             raise exc.with_path(_source_of(ds)) from None
+        part.attrs.update({NOTE_ATTRS[k]: note for k, note in notes.items()})
         part.encoding["source"] = _source_of(ds)
         parts.append(part)
     return concat_estimates(parts)

@@ -15,8 +15,11 @@ The pilot
     by eye (a soft proportional-derivative hold on the position, as a human does) and adds
     the mission's excitation (sinusoidal stick inputs of the identification flights); an
     optional fifth excitation column scales that hold (0: the pilot lets the aircraft go, as
-    in the steady translations of a drag flight, and takes it back to the target after).  The
-    final leg lands; after touch-down the motors are disarmed.
+    in the steady translations of a drag flight, and takes it back to the target after).  In
+    LOITER the roll and pitch sticks are a velocity target in the heading frame (LOIT_SPEED at
+    full stick, as ArduCopter's LOITER); released, the vehicle brakes and holds where it
+    stopped (the heading check of :class:`~.missions.HeadingCheck`).  The final leg lands;
+    after touch-down the motors are disarmed.
 """
 
 from __future__ import annotations
@@ -413,6 +416,14 @@ def _fly(
             roll_d = pitch_d = 0.0
             vn_t = ve_t = 0.0
         elif mode == MODE_LOITER:
+            if stick[0] != 0.0 or stick[1] != 0.0:
+                # the pilot's roll and pitch sticks: a velocity target in the autopilot's
+                # heading frame (LOIT_SPEED at full stick); the position target leads the
+                # vehicle by it, so on release the vehicle brakes and holds where it stops
+                vf_s = -stick[1] * g[_SPEED_XY]
+                vr_s = stick[0] * g[_SPEED_XY]
+                pos_t_n = pn_e + (cy * vf_s - sy * vr_s) / g[_POSXY_P]
+                pos_t_e = pe_e + (sy * vf_s + cy * vr_s) / g[_POSXY_P]
             vn_t = g[_POSXY_P] * (pos_t_n - pn_e)
             ve_t = g[_POSXY_P] * (pos_t_e - pe_e)
             sp_t = math.hypot(vn_t, ve_t)

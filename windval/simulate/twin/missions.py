@@ -10,6 +10,12 @@ Hover (the seed's hover table)
 Trim sweep (an addition to the 2018 procedure, :class:`TrimSweep`)
     Before a hover's ``start`` or a profile's climb, a slow constant-rate yaw through full
     circles at the hover height, then a short hold; the flight takes off that much earlier.
+Heading check (an addition to the 2018 procedure, :class:`HeadingCheck`)
+    After the trim sweep, still before the measurement: in LOITER, the pilot pushes the
+    pitch stick forward for a few seconds, lets go (the aircraft brakes and holds), then
+    back, then the roll stick right and left.  The accelerations go where the aircraft
+    truly leans, whatever its compass says, so the GPS velocity against the attitude gives
+    the flight's heading error (:mod:`windval.uas.heading`).
 Profile (10 -> 120 m)
     Take off, hold at the bottom height, climb at the profile's ascent rate from ``start``
     to the top height, hold 10 s, descend at the pilot's full-stick descent rate and land
@@ -41,6 +47,7 @@ from windval.simulate.twin.flight import MODE_ALT_HOLD, MODE_LOITER, Leg
 __all__ = [
     "Mission",
     "TrimSweep",
+    "HeadingCheck",
     "hover_mission",
     "profile_mission",
     "identification_mission",
@@ -135,17 +142,98 @@ class TrimSweep:
         return begin, end
 
 
+@dataclass(frozen=True)
+class HeadingCheck:
+    """Stick pulses in LOITER before the measurement (see the module docstring).
+
+    Forward, back, right, left: each a ramp of the stick to ``stick`` over ``ramp_s``, held
+    ``hold_s``, ramped back, then ``rest_s`` with the sticks centred (LOITER brakes and
+    holds); the pulses end ``settle_s`` before the measurement.
+
+    Attributes
+    ----------
+    stick : float
+        Stick deflection of a pulse (fraction of full stick: LOIT_SPEED x ``stick`` m/s).
+    ramp_s, hold_s, rest_s, settle_s : float
+        Durations [s].
+    """
+
+    stick: float = 0.45
+    ramp_s: float = 1.0
+    hold_s: float = 5.0
+    rest_s: float = 6.0
+    settle_s: float = 10.0
+
+    #: (excitation column, sign) of the pulses: pitch forward, back, roll right, left
+    PULSES = ((1, -1.0), (1, 1.0), (0, 1.0), (0, -1.0))
+
+    @property
+    def length(self) -> float:
+        """Time the check adds before the measurement [s]."""
+        return len(self.PULSES) * self._one + self.settle_s
+
+    @property
+    def _one(self) -> float:
+        return 2 * self.ramp_s + self.hold_s + self.rest_s
+
+    def fly(self, excitation: np.ndarray, t0: float, measure: float) -> tuple[float, float]:
+        """Write the roll and pitch sticks into ``excitation`` (50 Hz from ``t0``); the window.
+
+        Raises
+        ------
+        ValueError
+            For a deflection outside (0, 1].
+        """
+        if not 0.0 < self.stick <= 1.0:
+            raise ValueError(f"a heading-check stick of {self.stick:g} is outside (0, 1]")
+        begin = measure - self.length
+        t = np.arange(excitation.shape[0]) / _REC_HZ + t0
+        for i, (col, sign) in enumerate(self.PULSES):
+            b = begin + i * self._one
+            e = b + 2 * self.ramp_s + self.hold_s
+            edge = np.clip(np.minimum(t - b, e - t) / self.ramp_s, 0.0, 1.0)
+            excitation[:, col] += np.where((t >= b) & (t <= e), sign * self.stick * edge, 0.0)
+        return begin, begin + len(self.PULSES) * self._one
+
+
+def _lead(height: float, trim_sweep: TrimSweep | None, check: HeadingCheck | None) -> float:
+    """Time from arming to the measurement: take-off, climb, the sweep and the check."""
+    lead = _TAKEOFF_S + height / _CLIMB_TO_START + 25.0
+    lead += trim_sweep.length if trim_sweep is not None else 0.0
+    return lead + (check.length if check is not None else 0.0)
+
+
+def _before(
+    excitation: np.ndarray,
+    windows: dict[str, tuple[float, float]],
+    t0: float,
+    start: float,
+    trim_sweep: TrimSweep | None,
+    check: HeadingCheck | None,
+) -> None:
+    """Fly the trim sweep, then the heading check, ending before ``start``."""
+    sweep_end = start - (check.length if check is not None else 0.0)
+    if trim_sweep is not None:
+        windows["trim_sweep"] = trim_sweep.fly(excitation, t0, sweep_end)
+    if check is not None:
+        windows["heading_check"] = check.fly(excitation, t0, start)
+
+
 def hover_mission(
-    start: float, end: float, height: float = 10.0, trim_sweep: TrimSweep | None = None
+    start: float,
+    end: float,
+    height: float = 10.0,
+    trim_sweep: TrimSweep | None = None,
+    heading_check: HeadingCheck | None = None,
 ) -> Mission:
     """A LOITER hover at ``height`` [m] from ``start`` to ``end`` [s after local midnight].
 
-    With ``trim_sweep``, the turn is flown at ``height`` before ``start``.
+    With ``trim_sweep``, the turn is flown at ``height`` before ``start``; with
+    ``heading_check``, its pulses after the turn.
     """
     if end <= start:
         raise ValueError("a hover needs end > start")
-    lead = _TAKEOFF_S + height / _CLIMB_TO_START + 25.0
-    lead += trim_sweep.length if trim_sweep is not None else 0.0
+    lead = _lead(height, trim_sweep, heading_check)
     t0 = start - lead
     legs = [
         Leg(0.0, 0.0, _TAKEOFF_S, MODE_LOITER),
@@ -155,8 +243,7 @@ def hover_mission(
     duration = end - t0 + height / _DESCENT + 20.0
     excitation = _blank(duration)
     windows = {"hover": (start, end)}
-    if trim_sweep is not None:
-        windows["trim_sweep"] = trim_sweep.fly(excitation, t0, start)
+    _before(excitation, windows, t0, start, trim_sweep, heading_check)
     return Mission("hover", t0, legs, duration, excitation, windows)
 
 
@@ -166,15 +253,16 @@ def profile_mission(
     bottom: float = 10.0,
     top: float = 120.0,
     trim_sweep: TrimSweep | None = None,
+    heading_check: HeadingCheck | None = None,
 ) -> Mission:
     """A profile ``bottom`` -> ``top`` [m] at ``ascent_rate`` [m s-1], climbing at ``start``.
 
-    With ``trim_sweep``, the turn is flown at ``bottom`` before ``start``.
+    With ``trim_sweep``, the turn is flown at ``bottom`` before ``start``; with
+    ``heading_check``, its pulses after the turn.
     """
     if ascent_rate <= 0 or top <= bottom:
         raise ValueError("a profile needs ascent_rate > 0 and top > bottom")
-    lead = _TAKEOFF_S + bottom / _CLIMB_TO_START + 25.0
-    lead += trim_sweep.length if trim_sweep is not None else 0.0
+    lead = _lead(bottom, trim_sweep, heading_check)
     t0 = start - lead
     climb = (top - bottom) / ascent_rate
     t_top = lead + climb + 2.0
@@ -187,8 +275,7 @@ def profile_mission(
     duration = t_top + 10.0 + top / _DESCENT + 25.0
     windows = {"climb": (start, start + climb), "top": (t0 + t_top, t0 + t_top + 10.0)}
     excitation = _blank(duration)
-    if trim_sweep is not None:
-        windows["trim_sweep"] = trim_sweep.fly(excitation, t0, start)
+    _before(excitation, windows, t0, start, trim_sweep, heading_check)
     return Mission("profile", t0, legs, duration, excitation, windows, ascent_rate)
 
 

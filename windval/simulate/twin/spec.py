@@ -230,6 +230,42 @@ class TrimSweepSpec(_Model):
         return self
 
 
+class HeadingCheckSpec(_Model):
+    """A heading check: stick pulses in LOITER after the trim sweep, before the measurement.
+
+    An addition to the 2018 procedure. A compass error turns the wind's direction by as
+    much (the twin's is 2 deg one-sigma per flight, ``SensorSpec.yaw_bias_deg``), and no
+    hover tells it apart from the wind; the accelerations of a short translation do: the
+    aircraft accelerates where it truly leans, which the GPS sees
+    (:mod:`windval.uas.heading`). The pilot pushes the pitch stick forward, lets go, then
+    back, then the roll stick right and left (:class:`~.missions.HeadingCheck`); the
+    measurement stays as planned and the flight takes off that much earlier.
+
+    Attributes
+    ----------
+    enabled : bool
+        Fly it (``false``: the day exactly as flown in 2018).
+    kinds : list of {"hover", "profile"}
+        Which flights fly it.
+    stick : float
+        Stick deflection of each pulse (fraction of full stick; LOITER flies LOIT_SPEED,
+        12.5 m/s, at full stick: 0.45 is about 5.6 m/s).
+    hold_s : float
+        Length of each pulse's held stick [s].
+    rest_s : float
+        Sticks centred after each pulse [s].
+    settle_s : float
+        Hold after the last pulse, before the measurement [s].
+    """
+
+    enabled: bool = True
+    kinds: list[Literal["hover", "profile"]] = Field(default_factory=lambda: ["hover", "profile"])
+    stick: float = Field(default=0.45, gt=0.0, le=1.0)
+    hold_s: float = Field(default=5.0, ge=1.0, le=30.0)
+    rest_s: float = Field(default=6.0, ge=2.0, le=60.0)
+    settle_s: float = Field(default=10.0, ge=0.0, le=120.0)
+
+
 class TwinSpec(_Model):
     """The ``twin:`` section of a campaign file.
 
@@ -248,6 +284,8 @@ class TwinSpec(_Model):
     trim_sweep : TrimSweepSpec
         The turn flown before each measurement (on by default; an addition to the 2018
         procedure).
+    heading_check : HeadingCheckSpec
+        The stick pulses flown after the turn (on by default; an addition too).
     """
 
     atmosphere: AtmosphereSpec
@@ -256,6 +294,7 @@ class TwinSpec(_Model):
     angle_max_deg: float = Field(default=30.0, gt=5.0, le=80.0)
     heading_deg: float = Field(default=300.0, ge=0.0, lt=360.0)
     trim_sweep: TrimSweepSpec = TrimSweepSpec()
+    heading_check: HeadingCheckSpec = HeadingCheckSpec()
 
 
 #: A calm morning: what the identification flights need (w ~ 0 in the seed's words).

@@ -1,0 +1,98 @@
+"""The twin's heading check: stick pulses in LOITER before each measurement (issue 18).
+
+Oracles: the sticks by hand (four pulses of 1 + 5 + 1 s and 6 s of rest, 0.45 of full stick,
+ending 10 s before the measurement); ArduCopter's LOITER, which flies LOIT_SPEED (12.5 m/s)
+at full stick, so 0.45 is 5.6 m/s, towards where the stick points in the *true* heading
+frame (the flight record's truth, not the log's yaw, which carries the compass error the
+twin draws); and that compass error itself (the navigation errors the flight was flown
+with), which the log's pulses must give back within their standard error.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from windval.api import open_dataset
+from windval.campaign.schema import load_campaign
+from windval.campaign.twin import scenario_from_campaign
+from windval.simulate.twin.missions import HeadingCheck, TrimSweep, hover_mission
+from windval.simulate.twin.run import _atmosphere, _write_flight, simulate_flight_task
+from windval.simulate.twin.spec import parse_clock
+from windval.uas.heading import check_spans, fit_heading_offset
+
+KENTLAND = Path(__file__).resolve().parents[3] / "campaigns" / "kentland-2018.yaml"
+
+
+def test_pulse_sticks_and_window_by_hand():
+    start, end = parse_clock("18:05"), parse_clock("18:15")
+    plain = hover_mission(start, end, trim_sweep=TrimSweep())
+    both = hover_mission(start, end, trim_sweep=TrimSweep(), heading_check=HeadingCheck())
+    assert plain.start - both.start == pytest.approx(4 * 13.0 + 10.0)
+    begin, stop = both.windows["heading_check"]
+    assert (begin, stop) == (start - 62.0, start - 10.0)
+    assert both.windows["trim_sweep"] == (start - 162.0, start - 72.0)  # sweep, 10 s, check
+    t = both.start + np.arange(both.excitation.shape[0]) / 50.0
+    roll, pitch = both.excitation[:, 0], both.excitation[:, 1]
+    for i, (col, sign) in enumerate(HeadingCheck.PULSES):
+        held = (t >= begin + 13.0 * i + 1.02) & (t <= begin + 13.0 * i + 5.98)
+        stick = pitch if col == 1 else roll
+        other = roll if col == 1 else pitch
+        assert np.allclose(stick[held], sign * 0.45)
+        assert not other[held].any()
+        rest = (t > begin + 13.0 * i + 7.02) & (t < begin + 13.0 * (i + 1) - 0.02)
+        assert not stick[rest].any()
+    outside = (t < begin - 0.02) | (t > stop + 0.02)
+    assert not roll[outside].any() and not pitch[outside].any()
+    with pytest.raises(ValueError, match="outside"):
+        HeadingCheck(stick=1.5).fly(np.zeros((10000, 5)), 0.0, 150.0)
+
+
+def test_the_campaign_flies_it_by_default_and_a_key_turns_it_off():
+    c = load_campaign(KENTLAND)
+    on = {f.name: f for f in scenario_from_campaign(c, 0).flights}
+    assert "heading_check" in on["hover-1805"].mission.windows
+    assert "heading_check" in on["profile-1532"].mission.windows
+    check = c.twin.heading_check.model_copy(update={"enabled": False})
+    off = c.model_copy(update={"twin": c.twin.model_copy(update={"heading_check": check})})
+    flights = {f.name: f for f in scenario_from_campaign(off, 0).flights}
+    assert "heading_check" not in flights["hover-1805"].mission.windows
+    assert flights["hover-1805"].mission.start - on["hover-1805"].mission.start == 62.0
+
+
+def test_the_flown_pulses_go_where_the_true_heading_points_and_give_back_its_error(tmp_path):
+    c = load_campaign(KENTLAND)
+    sweep = c.twin.trim_sweep.model_copy(update={"enabled": False})  # a shorter flight
+    c = c.model_copy(update={"twin": c.twin.model_copy(update={"trim_sweep": sweep})})
+    seed = 3
+    scenario = scenario_from_campaign(c, seed)
+    (task,) = [f for f in scenario.flights if f.name == "hover-2008"]
+    begin, stop = task.mission.windows["heading_check"]
+    atm = _atmosphere(scenario, False, seed)
+    record, nav, gyro = simulate_flight_task(
+        task, scenario, atm, seed, stop + 5.0 - task.mission.start
+    )
+    t = record.time
+    yaw = record["yaw"]
+    # the first pulse (pitch forward) at the end of its hold: 0.45 x 12.5 m/s along the true heading
+    k = np.searchsorted(t, begin + 5.8)
+    fwd = math.cos(yaw[k]) * record["vn"][k] + math.sin(yaw[k]) * record["ve"][k]
+    right = -math.sin(yaw[k]) * record["vn"][k] + math.cos(yaw[k]) * record["ve"][k]
+    assert fwd == pytest.approx(0.45 * 12.5, abs=0.5)  # gusts and the position loop (5.77 here)
+    assert abs(right) < 0.8
+    # the third (roll right)
+    k = np.searchsorted(t, begin + 26.0 + 5.8)
+    right = -math.sin(yaw[k]) * record["vn"][k] + math.cos(yaw[k]) * record["ve"][k]
+    assert right == pytest.approx(0.45 * 12.5, abs=0.5)
+    # the log's pulses give back the compass error the flight was flown with
+    log, _ = _write_flight(task, scenario, atm, record, nav, gyro, tmp_path, seed)
+    state = open_dataset(log, rate_hz=10)
+    first, last, pulses = check_spans(state)
+    assert pulses == 4
+    fit = fit_heading_offset(state.isel(time=slice(first, last + 1)))
+    truth = float(np.median(nav[:, 8]))  # logged minus true heading [rad]
+    assert abs(fit.offset - truth) < 3.0 * fit.offset_se
+    assert math.degrees(fit.offset_se) < 1.5

@@ -1,0 +1,178 @@
+"""The flight's compass error from its heading check (issue 18, ``windval.uas.heading``).
+
+Oracles, all by hand and none from the code under test:
+
+* the pulses' kinematics: a ground velocity written as smooth bumps in four directions, its
+  acceleration differentiated analytically, the thrust acceleration that flies it from
+  ``dv/dt = f - D (v - W)`` (with gusts: ``W`` plus first-order Gauss-Markov noise, which
+  the thrust then flies against too), and the attitude of that thrust from the two-line
+  relations of a multirotor holding its height, ``f_fwd = -g tan(theta)``, ``f_right = g
+  tan(phi) / cos(theta)`` (the logged heading is the true one plus the offset);
+* a logged yaw turned by ``delta`` turns a wind estimate's direction by ``delta``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+from scipy.signal import lfilter
+
+from windval.config.aircraft import load_aircraft
+from windval.uas.heading import (
+    HeadingSettings,
+    check_spans,
+    fit_heading_offset,
+    flight_heading,
+)
+from windval.uas.result import trimmed_heading
+from windval.uas.uncertainty import systematic_components
+
+G = 9.80665
+PSI = math.radians(300.0)
+DRAG = 0.2
+WIND = (1.0, -2.0)  # north, east [m/s]
+
+
+def _bump(t: np.ndarray, begin: float, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """sin^2 bump of unit height on [begin, begin + length] and its time derivative."""
+    x = np.clip((t - begin) / length, 0.0, 1.0)
+    inside = (t > begin) & (t < begin + length)
+    y = np.where(inside, np.sin(np.pi * x) ** 2, 0.0)
+    dy = np.where(inside, np.pi / length * np.sin(2 * np.pi * x), 0.0)
+    return y, dy
+
+
+def _check_state(
+    offset_deg: float,
+    *,
+    speed: float = 5.0,
+    directions_deg: tuple[float, ...] = (0.0, 180.0, 90.0, 270.0),
+    gust: float = 0.0,
+    seed: int = 0,
+    quiet_s: float = 20.0,
+) -> xr.Dataset:
+    """A hover with four pulses (heading frame directions) at 10 Hz, logged ``offset`` off."""
+    rng = np.random.default_rng(seed)
+    dt = 0.1
+    n_pulse = len(directions_deg)
+    t = np.arange(0.0, 2 * quiet_s + 13.0 * n_pulse, dt)
+    vn = np.zeros_like(t)
+    ve = np.zeros_like(t)
+    an = np.zeros_like(t)
+    ae = np.zeros_like(t)
+    for i, d in enumerate(directions_deg):
+        y, dy = _bump(t, quiet_s + 13.0 * i, 8.0)
+        az = PSI + math.radians(d)
+        vn += speed * math.cos(az) * y
+        ve += speed * math.sin(az) * y
+        an += speed * math.cos(az) * dy
+        ae += speed * math.sin(az) * dy
+    a = math.exp(-dt / 3.0)  # gusts: 3-s Gauss-Markov, stationary, ``gust`` m/s one-sigma
+    gn, ge = (
+        lfilter([gust * math.sqrt(1 - a * a)], [1.0, -a], rng.standard_normal(t.size))
+        for _ in range(2)
+    )
+    fn = an + DRAG * (vn - WIND[0] - gn)
+    fe = ae + DRAG * (ve - WIND[1] - ge)
+    c, s = math.cos(PSI), math.sin(PSI)
+    f_fwd, f_right = c * fn + s * fe, -s * fn + c * fe
+    pitch = -np.arctan(f_fwd / G)
+    roll = np.arctan(f_right * np.cos(pitch) / G)
+    time = np.datetime64("2018-06-05T22:00:00", "ns") + (t * 1e9).astype("timedelta64[ns]")
+    deg = {"units": "degree"}
+    ms = {"units": "m s-1"}
+    return xr.Dataset(
+        {
+            "platform_roll": ("time", np.degrees(roll), deg),
+            "platform_pitch": ("time", np.degrees(pitch), deg),
+            "platform_yaw": ("time", np.full(t.size, math.degrees(PSI) + offset_deg), deg),
+            "velocity_north": ("time", vn, ms),
+            "velocity_east": ("time", ve, ms),
+            "velocity_down": ("time", np.zeros(t.size), ms),
+            "height": ("time", np.full(t.size, 10.0), {"units": "m"}),
+        },
+        coords={"time": time},
+    )
+
+
+def test_check_spans_finds_the_four_pulses_and_nothing_in_a_hover():
+    ds = _check_state(3.0)
+    first, last, pulses = check_spans(ds)
+    assert pulses == 4
+    t = (ds["time"].values - ds["time"].values[0]) / np.timedelta64(1, "s")
+    # the pulses run from 20 s to 20 + 3 * 13 + 8 = 67 s; speed >= 1.5 m/s from a little
+    # after each start, and the pad is 5 s
+    assert 15.0 <= t[first] <= 22.0
+    assert 65.0 <= t[last] <= 72.0
+    hover = _check_state(3.0, speed=0.8)
+    assert check_spans(hover) is None
+    one_way = _check_state(3.0, directions_deg=(0.0, 10.0))
+    assert check_spans(one_way) is None  # two runs the same way: a transit, not a check
+    assert check_spans(one_way, HeadingSettings(min_spread_deg=0.0))[2] == 2
+
+
+@pytest.mark.parametrize("offset", [-4.0, 0.0, 3.0])
+def test_the_offset_and_the_drag_come_back_from_noise_free_pulses(offset):
+    ds = _check_state(offset)
+    first, last, _ = check_spans(ds)
+    fit = fit_heading_offset(ds.isel(time=slice(first, last + 1)))
+    # small-angle linearisation: the fit's delta is sin-like, exact within 1e-3 relative
+    assert math.degrees(fit.offset) == pytest.approx(offset, abs=0.02 + 0.002 * abs(offset))
+    assert fit.drag_rate == pytest.approx(DRAG, rel=0.02)
+
+
+def test_its_standard_error_covers_the_errors_of_noisy_checks():
+    z = []
+    for seed in range(40):
+        ds = _check_state(2.0, gust=0.8, seed=seed)
+        first, last, _ = check_spans(ds)
+        fit = fit_heading_offset(ds.isel(time=slice(first, last + 1)))
+        z.append((math.degrees(fit.offset) - 2.0) / math.degrees(fit.offset_se))
+    z = np.abs(np.array(z))
+    assert 0.55 <= np.mean(z < 1.0) <= 0.85
+    assert np.mean(z < 2.0) >= 0.85
+
+
+def test_flight_heading_sets_the_offset_and_without_a_check_keeps_the_descriptor():
+    base = load_aircraft("3dr-solo-2018")
+    ac, note = flight_heading(_check_state(3.0), base)
+    psi = ac.conventions.attitude_trim["psi"]
+    assert psi.value == pytest.approx(3.0, abs=0.05)
+    assert psi.units == "deg" and psi.se is not None and psi.se < 0.5
+    assert "4 pulses" in note and "+3.0" in note
+    # the roll and pitch trims the descriptor had are kept beside it
+    assert set(base.conventions.attitude_trim) <= set(ac.conventions.attitude_trim)
+    same, why = flight_heading(_check_state(3.0, speed=0.8), base)
+    assert same is base
+    assert "no heading check" in why
+
+
+def test_the_estimators_take_the_offset_off_the_heading():
+    base = load_aircraft("3dr-solo-2018")
+    ac, _ = flight_heading(_check_state(3.0), base)
+    yaw = np.radians([300.0, 10.0])
+    off = trimmed_heading(ac, yaw)
+    psi = ac.conventions.attitude_trim["psi"].value
+    assert np.degrees(yaw - off) == pytest.approx([psi, psi])
+    assert psi == pytest.approx(3.0, abs=0.05)
+    assert trimmed_heading(base, yaw) is yaw
+
+
+def test_the_systematic_error_uses_the_fitted_standard_error():
+    base = load_aircraft("3dr-solo-2018")
+    ac, _ = flight_heading(_check_state(3.0, gust=0.5), base)
+    se = math.radians(ac.conventions.attitude_trim["psi"].se)
+    n = 3
+    zeros = np.zeros(n)
+    wind = (np.full(n, 4.0), np.full(n, -3.0))  # north, east
+    for aircraft, bias in ((base, math.radians(2.0)), (ac, se)):
+        sources, comps, _ = systematic_components(
+            aircraft, np.array([0.0]), np.zeros(n, int), zeros, zeros, zeros, wind=wind
+        )
+        k = sources.index("psi_bias")
+        # a heading error b turns (N, E) by b: (-E b, N b)
+        assert comps[:, k, 0] == pytest.approx(3.0 * bias)
+        assert comps[:, k, 1] == pytest.approx(4.0 * bias)
