@@ -109,12 +109,15 @@ twin:
   # runner fits each flight's attitude level error on it (estimation.trim: flight).  Turn it
   # off to fly the day exactly as flown:  trim_sweep: {enabled: false}
   trim_sweep: {enabled: true, duration_s: 90, turns: 6, settle_s: 10}
-  # After the turn, a heading check (also an addition): in LOITER the pilot pushes the pitch
-  # stick forward for 5 s, lets go, then back, right and left (52 s and a 10-s hold; the
-  # flights take off that much earlier).  The aircraft accelerates where it truly leans, so
-  # the GPS velocity gives each flight's compass error (estimation.heading: flight).
-  # Off:  heading_check: {enabled: false}
-  heading_check: {enabled: true, stick: 0.45, hold_s: 5, rest_s: 6, settle_s: 10}
+  # After the turn, a heading check (also an addition): in LOITER the pilot pushes the stick
+  # for 5 s (about 5.6 m/s), lets go, and flies back the same way; then in a second direction
+  # (52 s and a 10-s hold; the flights take off that much earlier).  The aircraft accelerates
+  # where it truly leans, so the GPS velocity gives each flight's compass error
+  # (estimation.heading: flight).  The pulses go 90 and 135 deg right of the nose (bearings
+  # 30 and 75 deg, about 30 m out): away from the SR-SoDAR (bearing 294 deg), the sonic (239)
+  # and the LR-SoDAR (137).  Off:  heading_check: {enabled: false}
+  heading_check:
+    {enabled: true, directions_deg: [90, 135], stick: 0.45, hold_s: 5, rest_s: 6, settle_s: 10}
   atmosphere:
     roughness_length: 0.3
     veer_deg_per_100m: 18

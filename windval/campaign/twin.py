@@ -231,7 +231,13 @@ def scenario_from_campaign(campaign: Campaign, seed: int = 0) -> Scenario:
             else None
         )
         check = (
-            HeadingCheck(stick=hc.stick, hold_s=hc.hold_s, rest_s=hc.rest_s, settle_s=hc.settle_s)
+            HeadingCheck(
+                directions_deg=tuple(hc.directions_deg),
+                stick=hc.stick,
+                hold_s=hc.hold_s,
+                rest_s=hc.rest_s,
+                settle_s=hc.settle_s,
+            )
             if hc.enabled and f.kind in hc.kinds
             else None
         )

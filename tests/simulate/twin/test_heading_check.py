@@ -37,16 +37,23 @@ def test_pulse_sticks_and_window_by_hand():
     assert both.windows["trim_sweep"] == (start - 162.0, start - 72.0)  # sweep, 10 s, check
     t = both.start + np.arange(both.excitation.shape[0]) / 50.0
     roll, pitch = both.excitation[:, 0], both.excitation[:, 1]
-    for i, (col, sign) in enumerate(HeadingCheck.PULSES):
+    # forward (pitch stick down), back, right (roll stick right), left
+    for i, (r, p) in enumerate([(0.0, -0.45), (0.0, 0.45), (0.45, 0.0), (-0.45, 0.0)]):
         held = (t >= begin + 13.0 * i + 1.02) & (t <= begin + 13.0 * i + 5.98)
-        stick = pitch if col == 1 else roll
-        other = roll if col == 1 else pitch
-        assert np.allclose(stick[held], sign * 0.45)
-        assert not other[held].any()
+        assert np.allclose(roll[held], r) and np.allclose(pitch[held], p)
         rest = (t > begin + 13.0 * i + 7.02) & (t < begin + 13.0 * (i + 1) - 0.02)
-        assert not stick[rest].any()
+        assert not roll[rest].any() and not pitch[rest].any()
     outside = (t < begin - 0.02) | (t > stop + 0.02)
     assert not roll[outside].any() and not pitch[outside].any()
+    # 135 deg right of the nose: back and right at once, 0.45 x (sin, -cos) of it
+    diag = hover_mission(start, end, heading_check=HeadingCheck(directions_deg=(135.0,)))
+    b0, _ = diag.windows["heading_check"]
+    t = diag.start + np.arange(diag.excitation.shape[0]) / 50.0
+    k = np.searchsorted(t, b0 + 3.0)
+    h = 0.45 / math.sqrt(2.0)
+    assert diag.excitation[k, :2] == pytest.approx([h, h])
+    k = np.searchsorted(t, b0 + 13.0 + 3.0)
+    assert diag.excitation[k, :2] == pytest.approx([-h, -h])
     with pytest.raises(ValueError, match="outside"):
         HeadingCheck(stick=1.5).fly(np.zeros((10000, 5)), 0.0, 150.0)
 
@@ -66,7 +73,9 @@ def test_the_campaign_flies_it_by_default_and_a_key_turns_it_off():
 def test_the_flown_pulses_go_where_the_true_heading_points_and_give_back_its_error(tmp_path):
     c = load_campaign(KENTLAND)
     sweep = c.twin.trim_sweep.model_copy(update={"enabled": False})  # a shorter flight
-    c = c.model_copy(update={"twin": c.twin.model_copy(update={"trim_sweep": sweep})})
+    check = c.twin.heading_check.model_copy(update={"directions_deg": [0.0, 90.0]})
+    twin = c.twin.model_copy(update={"trim_sweep": sweep, "heading_check": check})
+    c = c.model_copy(update={"twin": twin})
     seed = 3
     scenario = scenario_from_campaign(c, seed)
     (task,) = [f for f in scenario.flights if f.name == "hover-2008"]

@@ -12,8 +12,9 @@ Trim sweep (an addition to the 2018 procedure, :class:`TrimSweep`)
     circles at the hover height, then a short hold; the flight takes off that much earlier.
 Heading check (an addition to the 2018 procedure, :class:`HeadingCheck`)
     After the trim sweep, still before the measurement: in LOITER, the pilot pushes the
-    pitch stick forward for a few seconds, lets go (the aircraft brakes and holds), then
-    back, then the roll stick right and left.  The accelerations go where the aircraft
+    stick one way for a few seconds, lets go (the aircraft brakes and holds), then back the
+    other way, and the same in a second direction (forward/back and right/left unless the
+    instruments are there).  The accelerations go where the aircraft
     truly leans, whatever its compass says, so the GPS velocity against the attitude gives
     the flight's heading error (:mod:`windval.uas.heading`).
 Profile (10 -> 120 m)
@@ -146,31 +147,44 @@ class TrimSweep:
 class HeadingCheck:
     """Stick pulses in LOITER before the measurement (see the module docstring).
 
-    Forward, back, right, left: each a ramp of the stick to ``stick`` over ``ramp_s``, held
-    ``hold_s``, ramped back, then ``rest_s`` with the sticks centred (LOITER brakes and
-    holds); the pulses end ``settle_s`` before the measurement.
+    For each direction (from the nose, clockwise), out and back: a ramp of the stick to
+    ``stick`` over ``ramp_s``, held ``hold_s``, ramped back, then ``rest_s`` with the sticks
+    centred (LOITER brakes and holds where it stopped); the return pulse brings the
+    aircraft back. The pulses end ``settle_s`` before the measurement.
 
     Attributes
     ----------
+    directions_deg : tuple of float
+        Directions of the out pulses from the nose [deg clockwise]: ``(0, 90)`` is forward,
+        back, right, left. Chosen away from the instruments (the aircraft flies about
+        ``LOIT_SPEED x stick x (hold_s + ramp_s)`` out, 30 m at the defaults).
     stick : float
         Stick deflection of a pulse (fraction of full stick: LOIT_SPEED x ``stick`` m/s).
     ramp_s, hold_s, rest_s, settle_s : float
         Durations [s].
     """
 
+    directions_deg: tuple[float, ...] = (0.0, 90.0)
     stick: float = 0.45
     ramp_s: float = 1.0
     hold_s: float = 5.0
     rest_s: float = 6.0
     settle_s: float = 10.0
 
-    #: (excitation column, sign) of the pulses: pitch forward, back, roll right, left
-    PULSES = ((1, -1.0), (1, 1.0), (0, 1.0), (0, -1.0))
+    @property
+    def pulses(self) -> list[tuple[float, float]]:
+        """(roll, pitch) stick of each pulse, out and back per direction."""
+        out = []
+        for d in self.directions_deg:
+            a = math.radians(d)
+            roll, pitch = self.stick * math.sin(a), -self.stick * math.cos(a)
+            out += [(roll, pitch), (-roll, -pitch)]
+        return out
 
     @property
     def length(self) -> float:
         """Time the check adds before the measurement [s]."""
-        return len(self.PULSES) * self._one + self.settle_s
+        return 2 * len(self.directions_deg) * self._one + self.settle_s
 
     @property
     def _one(self) -> float:
@@ -188,12 +202,16 @@ class HeadingCheck:
             raise ValueError(f"a heading-check stick of {self.stick:g} is outside (0, 1]")
         begin = measure - self.length
         t = np.arange(excitation.shape[0]) / _REC_HZ + t0
-        for i, (col, sign) in enumerate(self.PULSES):
+        pulses = self.pulses
+        for i, (roll, pitch) in enumerate(pulses):
             b = begin + i * self._one
             e = b + 2 * self.ramp_s + self.hold_s
-            edge = np.clip(np.minimum(t - b, e - t) / self.ramp_s, 0.0, 1.0)
-            excitation[:, col] += np.where((t >= b) & (t <= e), sign * self.stick * edge, 0.0)
-        return begin, begin + len(self.PULSES) * self._one
+            edge = np.where(
+                (t >= b) & (t <= e), np.clip(np.minimum(t - b, e - t) / self.ramp_s, 0, 1), 0
+            )
+            excitation[:, 0] += roll * edge
+            excitation[:, 1] += pitch * edge
+        return begin, begin + len(pulses) * self._one
 
 
 def _lead(height: float, trim_sweep: TrimSweep | None, check: HeadingCheck | None) -> float:

@@ -237,9 +237,9 @@ class HeadingCheckSpec(_Model):
     much (the twin's is 2 deg one-sigma per flight, ``SensorSpec.yaw_bias_deg``), and no
     hover tells it apart from the wind; the accelerations of a short translation do: the
     aircraft accelerates where it truly leans, which the GPS sees
-    (:mod:`windval.uas.heading`). The pilot pushes the pitch stick forward, lets go, then
-    back, then the roll stick right and left (:class:`~.missions.HeadingCheck`); the
-    measurement stays as planned and the flight takes off that much earlier.
+    (:mod:`windval.uas.heading`). The pilot pushes the stick one way, lets go, then back,
+    in each of ``directions_deg`` (:class:`~.missions.HeadingCheck`); the measurement
+    stays as planned and the flight takes off that much earlier.
 
     Attributes
     ----------
@@ -247,6 +247,10 @@ class HeadingCheckSpec(_Model):
         Fly it (``false``: the day exactly as flown in 2018).
     kinds : list of {"hover", "profile"}
         Which flights fly it.
+    directions_deg : list of float
+        Directions of the out-and-back pulses from the nose [deg clockwise]: ``[0, 90]``
+        is forward, back, right, left. Fly them away from the instruments: the aircraft
+        goes about 30 m out at the defaults.
     stick : float
         Stick deflection of each pulse (fraction of full stick; LOITER flies LOIT_SPEED,
         12.5 m/s, at full stick: 0.45 is about 5.6 m/s).
@@ -260,6 +264,7 @@ class HeadingCheckSpec(_Model):
 
     enabled: bool = True
     kinds: list[Literal["hover", "profile"]] = Field(default_factory=lambda: ["hover", "profile"])
+    directions_deg: list[float] = Field(default_factory=lambda: [0.0, 90.0], min_length=1)
     stick: float = Field(default=0.45, gt=0.0, le=1.0)
     hold_s: float = Field(default=5.0, ge=1.0, le=30.0)
     rest_s: float = Field(default=6.0, ge=2.0, le=60.0)
