@@ -37,6 +37,19 @@ def test_estimate_on_a_state_netcdf_equals_the_estimate_on_the_log(samples, tmp_
     np.testing.assert_allclose(from_state["wind_speed"], from_log["wind_speed"], rtol=1e-9)
 
 
+def test_in_flight_says_what_it_found_on_a_log_without_the_manoeuvres(samples, tmp_path):
+    # a real ALT_HOLD log: no trim sweep and no heading check, so the descriptor's trim and
+    # the logged heading stay, and the output says so
+    out = tmp_path / "e.nc"
+    plain = tmp_path / "p.nc"
+    assert main(["estimate", str(samples / BIN_344), "-o", str(out), "--in-flight"]) == 0
+    assert main(["estimate", str(samples / BIN_344), "-o", str(plain)]) == 0
+    est, ref = windval.open_dataset(out), windval.open_dataset(plain)
+    assert "no heading turn" in est.attrs["attitude_trim_source"]
+    assert "no heading check" in est.attrs["heading_offset_source"]
+    np.testing.assert_array_equal(est["wind_speed"].values, ref["wind_speed"].values)
+
+
 def test_a_state_netcdf_keeps_its_grid_and_says_so(samples, tmp_path, capsys):
     state_nc = tmp_path / "state.nc"
     assert main(["convert", str(samples / BIN_344), "-o", str(state_nc)]) == 0

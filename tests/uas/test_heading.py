@@ -176,3 +176,25 @@ def test_the_systematic_error_uses_the_fitted_standard_error():
         # a heading error b turns (N, E) by b: (-E b, N b)
         assert comps[:, k, 0] == pytest.approx(3.0 * bias)
         assert comps[:, k, 1] == pytest.approx(4.0 * bias)
+
+
+def test_estimate_winds_in_flight_turns_the_wind_back_by_the_offset():
+    from windval.uas.wind import estimate_winds
+
+    ds = _check_state(3.0)
+    plain = estimate_winds([ds], "3dr-solo-2018", "steady")
+    fixed = estimate_winds([ds], "3dr-solo-2018", "steady", in_flight=True)
+    assert "heading_offset_source" in fixed.attrs and "+3.0" in fixed.attrs["heading_offset_source"]
+    assert "no heading turn" in fixed.attrs["attitude_trim_source"]  # no trim sweep here
+    assert "heading_offset_source" not in plain.attrs
+    # the logged heading is 3 deg clockwise of the true one: the air-relative part of every
+    # wind (the wind less the GPS velocity, which is the earth's) turns 3 deg anticlockwise
+    # (within the fit's 0.02 deg)
+    vn, ve = ds["velocity_north"].values, ds["velocity_east"].values
+    an = plain["northward_wind"].values - vn
+    ae = plain["eastward_wind"].values - ve
+    c, s = math.cos(math.radians(3.0)), math.sin(math.radians(3.0))
+    ok = np.isfinite(an)
+    assert ok.sum() > 100
+    assert fixed["northward_wind"].values[ok] == pytest.approx((c * an + s * ae + vn)[ok], abs=2e-3)
+    assert fixed["eastward_wind"].values[ok] == pytest.approx((-s * an + c * ae + ve)[ok], abs=2e-3)
