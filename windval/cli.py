@@ -610,6 +610,7 @@ def estimate(
     """
     from windval.api import open_state
     from windval.io import to_netcdf
+    from windval.uas.inflight import flight_corrections
     from windval.uas.wind import estimate_winds, summarise_estimate
 
     _output(output, logs)
@@ -631,7 +632,7 @@ def estimate(
         wind_time_constant=wind_time_constant,
         include_vertical=vertical,
         force_vehicle=force_vehicle,
-        in_flight=in_flight,
+        corrections=flight_corrections if in_flight else None,
     )
     to_netcdf(ds, output, compress=not no_compress)
     s = summarise_estimate(ds)

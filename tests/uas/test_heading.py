@@ -27,8 +27,10 @@ from windval.uas.heading import (
     fit_heading_offset,
     flight_heading,
 )
+from windval.uas.inflight import flight_corrections
 from windval.uas.result import trimmed_heading
 from windval.uas.uncertainty import systematic_components
+from windval.uas.wind import estimate_winds
 
 G = 9.80665
 PSI = math.radians(300.0)
@@ -179,11 +181,9 @@ def test_the_systematic_error_uses_the_fitted_standard_error():
 
 
 def test_estimate_winds_in_flight_turns_the_wind_back_by_the_offset():
-    from windval.uas.wind import estimate_winds
-
     ds = _check_state(3.0)
     plain = estimate_winds([ds], "3dr-solo-2018", "steady")
-    fixed = estimate_winds([ds], "3dr-solo-2018", "steady", in_flight=True)
+    fixed = estimate_winds([ds], "3dr-solo-2018", "steady", corrections=flight_corrections)
     assert "heading_offset_source" in fixed.attrs and "+3.0" in fixed.attrs["heading_offset_source"]
     assert "no heading turn" in fixed.attrs["attitude_trim_source"]  # no trim sweep here
     assert "heading_offset_source" not in plain.attrs

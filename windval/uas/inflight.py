@@ -1,9 +1,10 @@
 """A flight's own corrections: its attitude trim and its compass error, from its manoeuvres.
 
 The one path of the campaign runner (``estimation.trim`` / ``estimation.heading``) and of
-``windval estimate --in-flight``: the trim from a trim sweep (:mod:`windval.uas.trim`), then
-the heading offset from a heading check (:mod:`windval.uas.heading`); each is kept from the
-descriptor, with a note saying so, where the flight did not fly its manoeuvre.
+``windval estimate --in-flight`` (``estimate_winds(..., corrections=flight_corrections)``):
+the trim from a trim sweep (:mod:`windval.uas.trim`), then the heading offset from a heading
+check (:mod:`windval.uas.heading`); each is kept from the descriptor, with a note saying so,
+where the flight did not fly its manoeuvre.
 """
 
 from __future__ import annotations
@@ -13,11 +14,9 @@ import xarray as xr
 from windval.config.aircraft import Aircraft
 from windval.uas.heading import flight_heading
 from windval.uas.trim import flight_trim
+from windval.uas.wind import NOTE_ATTRS
 
 __all__ = ["NOTE_ATTRS", "flight_corrections"]
-
-#: Attribute of the estimate that carries each correction's note.
-NOTE_ATTRS = {"trim": "attitude_trim_source", "heading": "heading_offset_source"}
 
 
 def flight_corrections(

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import itertools
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any, Literal
 
@@ -30,6 +30,7 @@ from windval.uas.significance import tilt_calibration_weakness
 
 __all__ = [
     "METHODS",
+    "NOTE_ATTRS",
     "estimate_wind",
     "estimate_winds",
     "concat_estimates",
@@ -38,6 +39,10 @@ __all__ = [
     "estimate_variables",
     "add_estimate_flags",
 ]
+
+#: Attribute of an estimate that carries each in-flight correction's note
+#: (:func:`windval.uas.inflight.flight_corrections`).
+NOTE_ATTRS = {"trim": "attitude_trim_source", "heading": "heading_offset_source"}
 
 #: Methods of :func:`estimate_wind`.
 METHODS = ("drbwindpro", "steady", "tilt", "ekf", "all")
@@ -468,7 +473,7 @@ def estimate_winds(
     aircraft: str | Aircraft = "3dr-solo-2018",
     method: Literal["drbwindpro", "steady", "tilt", "ekf", "all"] = "drbwindpro",
     *,
-    in_flight: bool = False,
+    corrections: Callable[..., tuple[Aircraft, dict[str, str]]] | None = None,
     **options: Any,
 ) -> xr.Dataset:
     """Estimate the wind of several flights, each on its own, as one dataset along time.
@@ -481,12 +486,15 @@ def estimate_winds(
         each file keeps one log in memory.
     aircraft, method : see :func:`estimate_wind`
         The aircraft is loaded once for all flights.
-    in_flight : bool
-        Correct each flight by its own manoeuvres first: the attitude trim from a trim
-        sweep and the compass error from a heading check where the flight flew them
-        (:func:`windval.uas.inflight.flight_corrections`; each estimate's
-        ``attitude_trim_source`` and ``heading_offset_source`` say what was done). The tilt
-        method takes only the heading (its calibration carries its own offset).
+    corrections : callable, optional
+        Correct each flight by its own manoeuvres first:
+        :func:`windval.uas.inflight.flight_corrections` (the attitude trim from a trim sweep,
+        the compass error from a heading check, where the flight flew them), called as
+        ``corrections(state, aircraft, trim=method != "tilt")`` (the tilt method's
+        calibration carries its own offset); each note becomes the estimate's attribute
+        named by ``NOTE_ATTRS`` (``attitude_trim_source``, ``heading_offset_source``). Passed
+        in, not imported: the trim fit goes through :mod:`windval.uas.calibration`, which
+        estimates with this module.
     **options
         Further keywords of :func:`estimate_wind` (``smooth``, ``wind_time_constant``,
         ``q_w``, ``include_vertical``).
@@ -508,10 +516,6 @@ def estimate_winds(
     >>> logs = ["morning.bin", "noon.bin"]
     >>> wind = estimate_winds(windval.open_state(p) for p in logs)  # doctest: +SKIP
     """
-    # windval.uas.inflight fits the trim through windval.uas.calibration, which estimates
-    # with this module: imported here, not at the top
-    from windval.uas.inflight import NOTE_ATTRS, flight_corrections
-
     ac = aircraft if isinstance(aircraft, Aircraft) else load_aircraft(aircraft)
     parts = []
     for ds in states:
@@ -521,7 +525,7 @@ def estimate_winds(
             )
         try:
             flight_ac, notes = (
-                flight_corrections(ds, ac, trim=method != "tilt") if in_flight else (ac, {})
+                (ac, {}) if corrections is None else corrections(ds, ac, trim=method != "tilt")
             )
             part = estimate_wind(ds, flight_ac, method, **options)
         except WindvalError as exc:
