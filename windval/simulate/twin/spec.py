@@ -187,7 +187,22 @@ class AirframeSpec(_Model):
 TRIM_SWEEP_RATES_DPS = (2.0, 45.0)
 
 
-class TrimSweepSpec(_Model):
+class _ManoeuvreSpec(_Model):
+    """A manoeuvre flown before the measurement: whether, and on which flights.
+
+    Attributes
+    ----------
+    enabled : bool
+        Fly it (``false``: the day exactly as flown in 2018).
+    kinds : list of {"hover", "profile"}
+        Which flights fly it.
+    """
+
+    enabled: bool = True
+    kinds: list[Literal["hover", "profile"]] = Field(default_factory=lambda: ["hover", "profile"])
+
+
+class TrimSweepSpec(_ManoeuvreSpec):
     """A trim sweep: a slow turn through full circles while hovering, before the measurement.
 
     An addition to the 2018 procedure (the seed's flights held one heading). A body-fixed
@@ -200,10 +215,8 @@ class TrimSweepSpec(_Model):
 
     Attributes
     ----------
-    enabled : bool
-        Fly it (``false``: the day exactly as flown in 2018).
-    kinds : list of {"hover", "profile"}
-        Which flights fly it.
+    enabled, kinds
+        As :class:`_ManoeuvreSpec`.
     duration_s : float
         Length of the turn [s].
     turns : float
@@ -212,8 +225,6 @@ class TrimSweepSpec(_Model):
         Hold after the turn, before the measurement [s].
     """
 
-    enabled: bool = True
-    kinds: list[Literal["hover", "profile"]] = Field(default_factory=lambda: ["hover", "profile"])
     duration_s: float = Field(default=90.0, ge=20.0, le=600.0)
     turns: float = Field(default=6.0, gt=0.0, le=10.0)
     settle_s: float = Field(default=10.0, ge=0.0, le=120.0)
@@ -230,7 +241,7 @@ class TrimSweepSpec(_Model):
         return self
 
 
-class HeadingCheckSpec(_Model):
+class HeadingCheckSpec(_ManoeuvreSpec):
     """A heading check: stick pulses in LOITER after the trim sweep, before the measurement.
 
     An addition to the 2018 procedure. A compass error turns the wind's direction by as
@@ -243,10 +254,8 @@ class HeadingCheckSpec(_Model):
 
     Attributes
     ----------
-    enabled : bool
-        Fly it (``false``: the day exactly as flown in 2018).
-    kinds : list of {"hover", "profile"}
-        Which flights fly it.
+    enabled, kinds
+        As :class:`_ManoeuvreSpec`.
     directions_deg : list of float
         Directions of the out-and-back pulses from the nose [deg clockwise]: ``[0, 90]``
         is forward, back, right, left. Fly them away from the instruments: the aircraft
@@ -262,8 +271,6 @@ class HeadingCheckSpec(_Model):
         Hold after the last pulse, before the measurement [s].
     """
 
-    enabled: bool = True
-    kinds: list[Literal["hover", "profile"]] = Field(default_factory=lambda: ["hover", "profile"])
     directions_deg: list[float] = Field(default_factory=lambda: [0.0, 90.0], min_length=1)
     stick: float = Field(default=0.45, gt=0.0, le=1.0)
     hold_s: float = Field(default=5.0, ge=1.0, le=30.0)
