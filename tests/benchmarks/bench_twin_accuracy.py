@@ -109,18 +109,20 @@ def _coverage(folder: Path, seed: int, window) -> list[tuple[str, float, str, fl
                 continue
             est = open_dataset(path).load()
             if f.kind == "hover":
-                est = est.sel(time=slice(f.start, f.end))
+                a, b = f.start, f.end
                 period = 300.0
             else:
                 a = np.datetime64(str(est.attrs["climb_start"]).rstrip("Z"), "ns")
                 b = np.datetime64(str(est.attrs["climb_end"]).rstrip("Z"), "ns")
-                est = est.sel(time=slice(a, b))
                 period = 10.0 / f.ascent_rate  # a 10-m bin
+            est = est.sel(time=slice(a, b))
             if est.sizes.get("time", 0) < 10:
                 continue
             means = average_uncertainty(est, period)
             bounds = means["time_bnds"].values
-            tr = _truth_means(truth, bounds)
+            # the truth over the same span as the estimate: a last, partial block must not
+            # average the truth of the descent that follows the hover (or the climb)
+            tr = _truth_means(truth.sel(time=slice(a, b)), bounds)
             err = np.stack(
                 [
                     means["eastward_wind"].values - tr[:, 0],

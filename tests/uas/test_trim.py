@@ -95,3 +95,11 @@ def test_six_circles_are_three_blocks_and_give_the_offset():
     trim = new.conventions.attitude_trim
     assert trim["phi"].value == pytest.approx(np.degrees(PHI0), abs=0.01)
     assert trim["theta"].value == pytest.approx(np.degrees(THETA0), abs=0.01)
+
+
+def test_a_descriptor_without_a_hover_model_keeps_its_trim_and_says_why():
+    ac = load_aircraft("3dr-solo-2018")
+    climbing_only = ac.model_copy(update={"rates": [r for r in ac.rates if r.ascent_rate.si() > 0]})
+    new, note = flight_trim(_hover(), climbing_only)
+    assert new is climbing_only
+    assert "could not give a trim" in note and "no model for ascent rate 0" in note

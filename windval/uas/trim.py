@@ -32,7 +32,7 @@ import numpy as np
 import xarray as xr
 
 from windval.config.aircraft import Aircraft
-from windval.errors import DataError
+from windval.errors import ConfigError, DataError
 from windval.uas.calibration import apply_attitude_trim, fit_attitude_trim
 
 __all__ = ["TrimSettings", "flight_trim", "turning_span"]
@@ -187,7 +187,7 @@ def flight_trim(
             wind_block_s=block_s,
             min_heading_span=s.min_span_deg * 0.9,
         )
-    except DataError as exc:
+    except (DataError, ConfigError) as exc:  # ConfigError: no model at the turn's rate
         return aircraft, f"the heading turn could not give a trim ({exc.message}): descriptor's"
     when = f"{np.datetime_as_string(t[first], 's')}Z-{np.datetime_as_string(t[last], 's')}Z"
     note = (
