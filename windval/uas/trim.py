@@ -14,13 +14,14 @@ that flight's trim and its standard error, which the estimator's systematic erro
 carries (``conventions.attitude_trim``). Without such a turn the descriptor's trim is kept,
 with its level-error scatter as the standard error, and the note says so.
 
-Field procedure: before each measurement, at the measurement height, yaw six full circles at
-a steady 24 deg/s (90 s) and hold 10 s; keep the position (LOITER / POSCTL). Any steady turn
+Field procedure: before each measurement, at the measurement height, yaw twelve full circles
+at a steady 24 deg/s (180 s) and hold 10 s; keep the position (LOITER / POSCTL). Any steady turn
 of at least one circle at 2-45 deg/s is found and used, but turbulence during the turn is
 what limits the trim's precision (its standard error is printed): the gusts at the turn's
 own frequency look like a level error, and a faster turn puts that frequency where the
-gusts are weaker (three circles in 90 s: 0.083 deg RMS on the twin, six: 0.059 deg;
-``docs/estimator.md``, in-flight trim).
+gusts are weaker (three circles in 90 s: 0.083 deg RMS on the twin, six: 0.059 deg), and a
+longer one averages more of them (twelve in 180 s: 0.041 deg against 0.062 deg for six in
+90 s on the same flights; ``docs/estimator.md``, in-flight trim).
 """
 
 from __future__ import annotations
