@@ -116,6 +116,41 @@ def test_check_spans_finds_the_four_pulses_and_nothing_in_a_hover():
     assert check_spans(one_way, HeadingSettings(min_spread_deg=0.0))[2] == 2
 
 
+def _blank(ds: xr.Dataset, seconds: list[tuple[float, float]], names=None) -> xr.Dataset:
+    """``ds`` with NaN in ``names`` (all variables) over each ``(begin, end)`` [s]."""
+    t = (ds["time"].values - ds["time"].values[0]) / np.timedelta64(1, "s")
+    gap = np.zeros(t.size, bool)
+    for a, b in seconds:
+        gap |= (t >= a) & (t < b)
+    out = ds.copy(deep=True)
+    for name in names or list(ds.data_vars):
+        out[name] = out[name].where(~gap)
+    return out
+
+
+def test_telemetry_dropouts_inside_the_pulses_do_not_hide_the_check():
+    # a tlog loses the link for 0.7-2 s at a time (13 such gaps in the 867 s of the real
+    # 2018-09-17 sample): a 1-s dropout of every variable in the middle of each pulse (the
+    # pulses are 8-s bumps from 20 + 13 i s) leaves the same four pulses and the same span
+    # (its ends are seconds away from the gaps), and the fit the same offset
+    ds = _check_state(3.0)
+    clean = check_spans(ds)
+    gappy = _blank(ds, [(20.0 + 13.0 * i + 3.5, 20.0 + 13.0 * i + 4.5) for i in range(4)])
+    assert check_spans(gappy) == clean
+    first, last, _ = clean
+    fit = fit_heading_offset(gappy.isel(time=slice(first, last + 1)))
+    assert math.degrees(fit.offset) == pytest.approx(3.0, abs=0.03)
+
+
+def test_a_missing_yaw_sample_near_300_deg_is_no_yaw_rate():
+    # the logged heading is 303 deg: one missing yaw sample in every 30 (3 s) is a gap of
+    # 0.1 s, not a turn through north and back; the check is the clean one
+    ds = _check_state(3.0)
+    t = (ds["time"].values - ds["time"].values[0]) / np.timedelta64(1, "s")
+    lost = [(x - 0.01, x + 0.01) for x in t[5::30]]
+    assert check_spans(_blank(ds, lost, ["platform_yaw"])) == check_spans(ds)
+
+
 @pytest.mark.parametrize("offset", [-4.0, 0.0, 3.0])
 def test_the_offset_and_the_drag_come_back_from_noise_free_pulses(offset):
     ds = _check_state(offset)

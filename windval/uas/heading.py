@@ -49,6 +49,7 @@ from scipy.spatial.transform import Rotation
 from windval.config.aircraft import Aircraft, Quantity
 from windval.errors import DataError
 from windval.uas.calibration.stats import effective_sample_factor
+from windval.uas.schedule import moving_average
 
 __all__ = ["HeadingSettings", "HeadingFit", "check_spans", "fit_heading_offset", "flight_heading"]
 
@@ -119,10 +120,6 @@ def _seconds(uas: xr.Dataset) -> np.ndarray:
     return (t - t[0]).astype("timedelta64[ns]").astype(np.int64) * 1e-9
 
 
-def _smooth(x: np.ndarray, w: int) -> np.ndarray:
-    return np.convolve(np.nan_to_num(x), np.ones(w) / w, mode="same")
-
-
 def check_spans(
     uas: xr.Dataset, settings: HeadingSettings | None = None
 ) -> tuple[int, int, int] | None:
@@ -150,15 +147,22 @@ def check_spans(
     vn = uas["velocity_north"].values.astype(float)
     ve = uas["velocity_east"].values.astype(float)
     yaw = np.radians(uas["platform_yaw"].values.astype(float))
-    finite = np.isfinite(vn) & np.isfinite(ve) & np.isfinite(yaw)
-    yaw_u = np.unwrap(np.where(finite, yaw, 0.0))
-    rate = np.degrees(_smooth(np.gradient(yaw_u, ts), w))
-    speed = np.hypot(_smooth(vn, w), _smooth(ve, w))
-    ok = finite & (speed >= s.min_speed) & (np.abs(rate) <= s.max_yaw_rate_dps)
-    if "velocity_down" in uas:
-        ok &= np.abs(_smooth(uas["velocity_down"].values.astype(float), w)) <= s.max_climb
-    if "height" in uas:
-        ok &= np.nan_to_num(uas["height"].values.astype(float), nan=0.0) > 2.0
+    # 2-s means that skip missing samples (a short dropout is bridged, a gap is no pulse),
+    # and the yaw rate between the samples that have a yaw (a missing one is no turn)
+    w |= 1
+    have = np.isfinite(yaw)
+    rate = np.full(ts.size, np.nan)
+    if have.sum() >= 2:
+        rate[have] = np.gradient(np.unwrap(yaw[have]), ts[have])
+    rate = np.degrees(moving_average(rate, w))
+    speed = np.hypot(moving_average(vn, w), moving_average(ve, w))
+    with np.errstate(invalid="ignore"):
+        ok = (speed >= s.min_speed) & (np.abs(rate) <= s.max_yaw_rate_dps)
+        if "velocity_down" in uas:
+            climb = moving_average(uas["velocity_down"].values.astype(float), w)
+            ok &= np.abs(climb) <= s.max_climb
+        if "height" in uas:
+            ok &= moving_average(uas["height"].values.astype(float), w) > 2.0
     edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(int), [0]])))
     runs = [(a, b - 1) for a, b in zip(edges[::2], edges[1::2], strict=True) if b - a >= w]
     if not runs:
