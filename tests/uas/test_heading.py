@@ -55,8 +55,15 @@ def _check_state(
     gust: float = 0.0,
     seed: int = 0,
     quiet_s: float = 20.0,
+    nose_first: bool = False,
+    roll_error_deg: float = 0.0,
 ) -> xr.Dataset:
-    """A hover with four pulses (heading frame directions) at 10 Hz, logged ``offset`` off."""
+    """A hover with four pulses (heading frame directions) at 10 Hz, logged ``offset`` off.
+
+    ``nose_first``: the aircraft turns (in 4 s, from 0.5 s after each pulse) to fly each
+    pulse nose first, as a pilot flying a box does; ``roll_error_deg``: the logged roll's
+    level error.
+    """
     rng = np.random.default_rng(seed)
     dt = 0.1
     n_pulse = len(directions_deg)
@@ -65,9 +72,14 @@ def _check_state(
     ve = np.zeros_like(t)
     an = np.zeros_like(t)
     ae = np.zeros_like(t)
+    yaw = np.full(t.size, PSI + (math.radians(directions_deg[0]) if nose_first else 0.0))
     for i, d in enumerate(directions_deg):
         y, dy = _bump(t, quiet_s + 13.0 * i, 8.0)
         az = PSI + math.radians(d)
+        if nose_first and i + 1 < len(directions_deg):
+            turn = math.radians(directions_deg[i + 1] - d)
+            frac = np.clip((t - (quiet_s + 13.0 * i + 8.5)) / 4.0, 0.0, 1.0)
+            yaw = np.where(frac > 0.0, az + turn * frac, yaw)
         vn += speed * math.cos(az) * y
         ve += speed * math.sin(az) * y
         an += speed * math.cos(az) * dy
@@ -79,10 +91,10 @@ def _check_state(
     )
     fn = an + DRAG * (vn - WIND[0] - gn)
     fe = ae + DRAG * (ve - WIND[1] - ge)
-    c, s = math.cos(PSI), math.sin(PSI)
+    c, s = np.cos(yaw), np.sin(yaw)
     f_fwd, f_right = c * fn + s * fe, -s * fn + c * fe
     pitch = -np.arctan(f_fwd / G)
-    roll = np.arctan(f_right * np.cos(pitch) / G)
+    roll = np.arctan(f_right * np.cos(pitch) / G) + math.radians(roll_error_deg)
     time = np.datetime64("2018-06-05T22:00:00", "ns") + (t * 1e9).astype("timedelta64[ns]")
     deg = {"units": "degree"}
     ms = {"units": "m s-1"}
@@ -90,7 +102,7 @@ def _check_state(
         {
             "platform_roll": ("time", np.degrees(roll), deg),
             "platform_pitch": ("time", np.degrees(pitch), deg),
-            "platform_yaw": ("time", np.full(t.size, math.degrees(PSI) + offset_deg), deg),
+            "platform_yaw": ("time", np.degrees(yaw) + offset_deg, deg),
             "velocity_north": ("time", vn, ms),
             "velocity_east": ("time", ve, ms),
             "velocity_down": ("time", np.zeros(t.size), ms),
@@ -149,6 +161,22 @@ def test_a_missing_yaw_sample_near_300_deg_is_no_yaw_rate():
     t = (ds["time"].values - ds["time"].values[0]) / np.timedelta64(1, "s")
     lost = [(x - 0.01, x + 0.01) for x in t[5::30]]
     assert check_spans(_blank(ds, lost, ["platform_yaw"])) == check_spans(ds)
+
+
+def test_a_level_error_goes_into_the_constant_only_while_the_heading_holds():
+    # a 1-deg roll level error (the logged roll reads 1 deg right of the true one) is a
+    # constant acceleration g tan(1 deg) = 0.17 m/s2 in the earth frame while the heading
+    # holds: the fit's constant takes it and the offset comes back
+    held = _check_state(3.0, roll_error_deg=1.0)
+    first, last, _ = check_spans(held)
+    fit = fit_heading_offset(held.isel(time=slice(first, last + 1)))
+    assert math.degrees(fit.offset) == pytest.approx(3.0, abs=0.03)
+    # a box flown nose first (the heading turns 90 deg between the legs): the same error
+    # turns with the nose and is at right angles to each leg's thrust, as a heading error
+    # is (about 0.17 / (D v) rad); no heading check there (the check needs one heading)
+    box = _check_state(0.0, nose_first=True, roll_error_deg=1.0)
+    assert check_spans(box) is None
+    assert check_spans(_check_state(0.0, nose_first=True, directions_deg=(0.0, 180.0))) is None
 
 
 @pytest.mark.parametrize("offset", [-4.0, 0.0, 3.0])

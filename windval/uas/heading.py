@@ -24,8 +24,8 @@ gusts are the residual. Its standard error is the least-squares one, inflated fo
 the residual's autocorrelation (:func:`windval.uas.calibration.stats.effective_sample_factor`).
 
 :func:`flight_heading` finds the pulses in a flight's UAS state by itself (airborne, holding
-its height and heading, ground speed above ``min_speed``, at least two pulses in different
-directions), fits the offset there and returns the aircraft with that flight's offset
+its height and one heading, ground speed above ``min_speed``, at least two pulses in
+different directions), fits the offset there and returns the aircraft with that flight's offset
 (``conventions.attitude_trim["psi"]``, logged minus true heading) and its standard error,
 which the estimators take off the yaw (:func:`windval.uas.result.trimmed_heading`) and
 whose standard error replaces the assumed heading bias in the systematic error
@@ -68,6 +68,11 @@ class HeadingSettings:
         Largest vertical speed [m/s] (2-s mean): climbs and descents are not pulses.
     max_yaw_rate_dps : float
         Largest yaw rate [deg/s] (2-s mean): the heading must hold.
+    max_turn_deg : float
+        Largest change of heading over the check [deg], from its first pulse's heading: the
+        wind and a level error are a constant of the fit only while the heading holds (a box
+        flown nose first turns a 1-deg roll level error with each leg, at right angles to
+        its thrust as a heading error is, and gave a 2.3-deg offset out of none).
     min_pulses : int
         Least number of pulses.
     min_spread_deg : float
@@ -85,6 +90,7 @@ class HeadingSettings:
     min_speed: float = 1.5
     max_climb: float = 0.5
     max_yaw_rate_dps: float = 5.0
+    max_turn_deg: float = 10.0
     min_pulses: int = 2
     min_spread_deg: float = 60.0
     join_s: float = 20.0
@@ -151,10 +157,11 @@ def check_spans(
     # and the yaw rate between the samples that have a yaw (a missing one is no turn)
     w |= 1
     have = np.isfinite(yaw)
-    rate = np.full(ts.size, np.nan)
+    turn, rate = np.full(ts.size, np.nan), np.full(ts.size, np.nan)
     if have.sum() >= 2:
-        rate[have] = np.gradient(np.unwrap(yaw[have]), ts[have])
-    rate = np.degrees(moving_average(rate, w))
+        turn[have] = np.degrees(np.unwrap(yaw[have]))
+        rate[have] = np.gradient(turn[have], ts[have])
+    rate = moving_average(rate, w)
     speed = np.hypot(moving_average(vn, w), moving_average(ve, w))
     with np.errstate(invalid="ignore"):
         ok = (speed >= s.min_speed) & (np.abs(rate) <= s.max_yaw_rate_dps)
@@ -167,14 +174,22 @@ def check_spans(
     runs = [(a, b - 1) for a, b in zip(edges[::2], edges[1::2], strict=True) if b - a >= w]
     if not runs:
         return None
+
+    def held(a: int, b: int, ref: float) -> bool:  # the heading within max_turn_deg
+        with np.errstate(invalid="ignore"):
+            return not np.any(np.abs(turn[a : b + 1] - ref) > s.max_turn_deg)
+
     groups: list[list[tuple[int, int]]] = [[runs[0]]]
+    refs = [float(np.nanmean(turn[runs[0][0] : runs[0][1] + 1]))]
     for run in runs[1:]:
-        if ts[run[0]] - ts[groups[-1][-1][1]] <= s.join_s:
-            groups[-1].append(run)
+        g = groups[-1]
+        if ts[run[0]] - ts[g[-1][1]] <= s.join_s and held(g[0][0], run[1], refs[-1]):
+            g.append(run)
         else:
             groups.append([run])
-    best = None
-    for g in groups:
+            refs.append(float(np.nanmean(turn[run[0] : run[1] + 1])))
+    best, ref = None, 0.0
+    for g, r in zip(groups, refs, strict=True):
         heads = [np.arctan2(np.nanmean(ve[a : b + 1]), np.nanmean(vn[a : b + 1])) for a, b in g]
         spread = max(
             (abs(np.degrees(np.angle(np.exp(1j * (x - y))))) for x in heads for y in heads),
@@ -182,11 +197,21 @@ def check_spans(
         )
         enough = len(g) >= s.min_pulses and spread >= s.min_spread_deg
         if enough and (best is None or len(g) > len(best)):
-            best = g
+            best, ref = g, r
     if best is None:
         return None
     pad = int(round(s.pad_s / dt))
-    return max(best[0][0] - pad, 0), min(best[-1][1] + pad, ts.size - 1), len(best)
+    first, last = max(best[0][0] - pad, 0), min(best[-1][1] + pad, ts.size - 1)
+    # the padding stops where the heading leaves the check's
+    with np.errstate(invalid="ignore"):
+        off = np.abs(turn - ref) > s.max_turn_deg
+    before = np.flatnonzero(off[first : best[0][0]])
+    if before.size:
+        first += int(before[-1]) + 1
+    after = np.flatnonzero(off[best[-1][1] + 1 : last + 1])
+    if after.size:
+        last = best[-1][1] + int(after[0])
+    return first, last, len(best)
 
 
 def _thrust_acceleration(
