@@ -28,11 +28,19 @@ def _trimmed() -> object:
     return with_attitude_trim(solo, np.radians(0.4), np.radians(-0.3), 0.001, 0.001, "test")
 
 
-@pytest.mark.parametrize("trim", [False, True])
+def _turned() -> object:
+    """The trimmed Solo whose flight's compass reads 3 deg clockwise of the true heading."""
+    from windval.uas.heading import with_heading_offset
+
+    return with_heading_offset(_trimmed(), np.radians(3.0), np.radians(0.5), "test")
+
+
+@pytest.mark.parametrize("trim", ["none", "attitude", "heading"])
 def test_live_estimator_equals_drbwindpro_on_the_same_samples(arrays, trim) -> None:
-    """Also with an attitude trim: both remove it from the attitude and the commands."""
+    """Also with an attitude trim (both remove it from the attitude and the commands) and a
+    heading offset (both take it off the yaw)."""
     a = arrays
-    aircraft = _trimmed() if trim else "3dr-solo-2018"
+    aircraft = {"none": "3dr-solo-2018", "attitude": _trimmed(), "heading": _turned()}[trim]
     batch = drbwindpro(
         aircraft, a["time"], a["roll"], a["pitch"], a["yaw"], a["p"], a["q"], a["r"],
         a["vn"], a["ve"], a["vd"], d_roll=a.get("d_roll"), d_pitch=a.get("d_pitch"),

@@ -54,6 +54,7 @@ from windval.uas.result import (
     resolve_aircraft,
     rotate_to_heading,
     trimmed_attitude,
+    trimmed_heading,
 )
 from windval.uas.schedule import (
     dilate,
@@ -194,7 +195,10 @@ class LiveEstimator:
         ----------
         sample : dict
             Values of :data:`SAMPLE_FIELDS` (rad, rad/s, m/s, -1..1); a missing key or NaN
-            is a missing value (a sample of a gap is all NaN).
+            is a missing value (a sample of a gap is all NaN). The yaw is the logged one:
+            the descriptor's heading offset (``attitude_trim["psi"]``,
+            :func:`windval.uas.result.trimmed_heading`) is taken off it here, as the batch
+            estimator does.
 
         Returns
         -------
@@ -202,6 +206,7 @@ class LiveEstimator:
             Number of samples filtered by this call.
         """
         row = np.array([float(sample.get(k, np.nan)) for k in SAMPLE_FIELDS])
+        row[2] = trimmed_heading(self.aircraft, row[2])  # the flight's compass error (batch too)
         self.inp.append(row)
         self.n_in += 1
         return self._advance(final=False)

@@ -51,7 +51,14 @@ from windval.errors import DataError
 from windval.uas.calibration.stats import effective_sample_factor
 from windval.uas.schedule import moving_average
 
-__all__ = ["HeadingSettings", "HeadingFit", "check_spans", "fit_heading_offset", "flight_heading"]
+__all__ = [
+    "HeadingSettings",
+    "HeadingFit",
+    "check_spans",
+    "fit_heading_offset",
+    "flight_heading",
+    "with_heading_offset",
+]
 
 GRAVITY = 9.80665
 
