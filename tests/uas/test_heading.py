@@ -184,9 +184,22 @@ def test_the_offset_and_the_drag_come_back_from_noise_free_pulses(offset):
     ds = _check_state(offset)
     first, last, _ = check_spans(ds)
     fit = fit_heading_offset(ds.isel(time=slice(first, last + 1)))
-    # small-angle linearisation: the fit's delta is sin-like, exact within 1e-3 relative
+    # within the integration of the 10-Hz samples
     assert math.degrees(fit.offset) == pytest.approx(offset, abs=0.02 + 0.002 * abs(offset))
     assert fit.drag_rate == pytest.approx(DRAG, rel=0.02)
+
+
+@pytest.mark.parametrize("offset", [20.0, -30.0, 45.0])
+def test_a_large_compass_error_comes_back_whole(offset):
+    # magnetic interference can put a compass tens of degrees off: the logged thrust is the
+    # true one turned by the offset (not f + offset J f), and the fit must give it back
+    # from noise-free pulses as it does a small one (a linear fit gave 29.45 for 30 and
+    # 42.4 for 45)
+    ds = _check_state(offset)
+    first, last, _ = check_spans(ds)
+    fit = fit_heading_offset(ds.isel(time=slice(first, last + 1)))
+    assert math.degrees(fit.offset) == pytest.approx(offset, abs=0.01)
+    assert fit.drag_rate == pytest.approx(DRAG, rel=0.01)
 
 
 def test_its_standard_error_covers_the_errors_of_noisy_checks():

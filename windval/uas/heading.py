@@ -11,7 +11,7 @@ over a few seconds of stick pulses (a *heading check*) the velocity the aircraft
 by how much (ArduPilot's EKF-GSF yaw estimator uses the same physics to align a compass-less
 EKF in flight).
 
-The fit (:func:`fit_heading_offset`) is linear least squares on 1-s intervals of the
+The fit (:func:`fit_heading_offset`) is least squares on 1-s intervals of the
 horizontal momentum balance in the earth frame::
 
     dv = (f - delta * J f - D v + c) dt,       J f = (-f_E, f_N)
@@ -20,7 +20,10 @@ horizontal momentum balance in the earth frame::
 ``Rotation``; the thrust balances gravity and the vertical acceleration), ``D`` a linear
 drag rate and ``c = D W + (level error)`` a constant over the check: the wind and a
 body-fixed level error do not turn while the heading holds, so neither biases ``delta``; the
-gusts are the residual. Its standard error is the least-squares one, inflated for
+gusts are the residual. A lag of the velocity behind the thrust is fitted too
+(``f(t - tau) = f - tau df/dt``). ``delta J f`` is the turn by ``delta`` to first order
+only: the fit turns the thrust by the offset found so far and fits again (Gauss-Newton)
+until the rest is nil. Its standard error is the least-squares one, inflated for
 the residual's autocorrelation (:func:`windval.uas.calibration.stats.effective_sample_factor`).
 
 :func:`flight_heading` finds the pulses in a flight's UAS state by itself (airborne, holding
@@ -234,6 +237,36 @@ def _thrust_acceleration(
     return -thrust[:, None] * down[:, :2]
 
 
+def _momentum_rows(
+    ts: np.ndarray, v: np.ndarray, f: np.ndarray, pairs: list[tuple[int, int]]
+) -> tuple[np.ndarray, np.ndarray]:
+    """The least-squares rows of the momentum balance over each interval ``(a, b)``.
+
+    Unknowns: ``delta``, ``D``, a lag of the velocity behind the thrust (``f(t - tau)``
+    taken as ``f - tau df/dt``), and ``c`` north and east; two rows (north, east) per
+    interval.
+    """
+    jf = np.column_stack([-f[:, 1], f[:, 0]])
+    rows, rhs = [], []
+    for a, b in pairs:
+        seg = slice(a, b + 1)
+        tt = ts[seg]
+        integral = {
+            k: np.trapezoid(x[seg], tt, axis=0) for k, x in (("f", f), ("jf", jf), ("v", v))
+        }
+        dv = v[b] - v[a] - integral["f"]
+        tau = tt[-1] - tt[0]
+        for k in range(2):
+            row = np.zeros(5)
+            row[0] = -integral["jf"][k]
+            row[1] = -integral["v"][k]
+            row[2] = -(f[b, k] - f[a, k])
+            row[3 + k] = tau
+            rows.append(row)
+            rhs.append(dv[k])
+    return np.array(rows), np.array(rhs)
+
+
 def fit_heading_offset(uas: xr.Dataset, settings: HeadingSettings | None = None) -> HeadingFit:
     """Fit the heading offset on a stretch of UAS state with horizontal accelerations.
 
@@ -278,42 +311,36 @@ def fit_heading_offset(uas: xr.Dataset, settings: HeadingSettings | None = None)
     ts, v, vd, yaw = ts[good], v[good], vd[good], yaw[good]
     roll, pitch = rad["roll"][good], rad["pitch"][good]
     a_down = np.gradient(vd, ts) if ts.size > 2 else np.zeros(ts.size)
-    f = _thrust_acceleration(roll, pitch, yaw, a_down)
-    jf = np.column_stack([-f[:, 1], f[:, 0]])
     # 1-s intervals between samples (no interval across a gap of more than two samples)
     dt_med = float(np.median(np.diff(ts)))
     step = max(int(round(s.interval_s / dt_med)), 1)
     idx = np.arange(0, ts.size, step)
-    rows, rhs = [], []
-    for a, b in itertools.pairwise(idx):
-        seg = slice(a, b + 1)
-        if ts[b] - ts[a] > 1.5 * step * dt_med + 1e-9:
-            continue
-        tt = ts[seg]
-        integral = {
-            k: np.trapezoid(x[seg], tt, axis=0) for k, x in (("f", f), ("jf", jf), ("v", v))
-        }
-        dv = v[b] - v[a] - integral["f"]
-        tau = tt[-1] - tt[0]
-        for k in range(2):
-            row = np.zeros(5)
-            row[0] = -integral["jf"][k]
-            row[1] = -integral["v"][k]
-            row[2] = -(f[b, k] - f[a, k])
-            row[3 + k] = tau
-            rows.append(row)
-            rhs.append(dv[k])
-    a_mat, y = np.array(rows), np.array(rhs)
-    n = y.size // 2
-    if n < 8:
-        raise DataError(f"only {n} complete {s.interval_s:g}-s intervals to fit the heading")
-    coef, *_ = np.linalg.lstsq(a_mat, y, rcond=None)
+    pairs = [
+        (a, b) for a, b in itertools.pairwise(idx) if ts[b] - ts[a] <= 1.5 * step * dt_med + 1e-9
+    ]
+    if len(pairs) < 8:
+        raise DataError(
+            f"only {len(pairs)} complete {s.interval_s:g}-s intervals to fit the heading"
+        )
+    # the model is linear in delta only for small offsets (f turned by delta is
+    # f cos(delta) - J f sin(delta)): Gauss-Newton, the thrust turned by the offset so far
+    # and the rest fitted again, until the rest is below 1e-9 rad (two or three rounds)
+    delta = 0.0
+    for _ in range(20):
+        a_mat, y = _momentum_rows(
+            ts, v, _thrust_acceleration(roll, pitch, yaw - delta, a_down), pairs
+        )
+        coef, *_ = np.linalg.lstsq(a_mat, y, rcond=None)
+        delta += float(coef[0])
+        if abs(coef[0]) < 1e-9:
+            break
+    n = len(pairs)
     res = y - a_mat @ coef
     dof = max(y.size - coef.size, 1)
     cov = float(res @ res) / dof * np.linalg.pinv(a_mat.T @ a_mat)
     inflation = max(effective_sample_factor(a_mat[k::2, 0], res[k::2]) for k in range(2))
     return HeadingFit(
-        offset=float(coef[0]),
+        offset=delta,
         offset_se=float(np.sqrt(cov[0, 0] * inflation)),
         drag_rate=float(coef[1]),
         n=int(n),
