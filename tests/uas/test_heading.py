@@ -228,6 +228,21 @@ def test_flight_heading_sets_the_offset_and_without_a_check_keeps_the_descriptor
     assert "no heading check" in why
 
 
+def test_a_check_no_better_than_the_assumed_heading_bias_is_not_used():
+    # pulses of 2 m/s in 0.8 m/s gusts: a fit whose standard error (4.0 deg here) is larger
+    # than the heading bias assumed without a check (2 deg, HEADING_BIAS_DEG) would turn
+    # the winds by more error than it takes away; the logged heading is kept, and the note
+    # gives the fit
+    base = load_aircraft("3dr-solo-2018")
+    ds = _check_state(3.0, speed=2.0, gust=0.8, seed=1)
+    first, last, _ = check_spans(ds)
+    fit = fit_heading_offset(ds.isel(time=slice(first, last + 1)))
+    assert math.degrees(fit.offset_se) > 2.0
+    same, why = flight_heading(ds, base)
+    assert same is base
+    assert "no better than" in why and f"{math.degrees(fit.offset_se):.2f}" in why
+
+
 def test_the_estimators_take_the_offset_off_the_heading():
     base = load_aircraft("3dr-solo-2018")
     ac, _ = flight_heading(_check_state(3.0), base)

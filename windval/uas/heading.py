@@ -53,6 +53,7 @@ from windval.config.aircraft import Aircraft, Quantity
 from windval.errors import DataError
 from windval.uas.calibration.stats import effective_sample_factor
 from windval.uas.schedule import moving_average
+from windval.uas.uncertainty import HEADING_BIAS_DEG
 
 __all__ = [
     "HeadingSettings",
@@ -95,6 +96,11 @@ class HeadingSettings:
         ``min_speed``, the braking after it).
     interval_s : float
         Length of the fit's intervals [s].
+    max_se_deg : float
+        Largest standard error of an offset that is used [deg]: one less certain than the
+        heading bias assumed without a check (:data:`~windval.uas.uncertainty.HEADING_BIAS_DEG`)
+        would turn the winds by more error than it takes off (slow pulses in gusts), so the
+        logged heading is kept.
     """
 
     min_speed: float = 1.5
@@ -106,6 +112,7 @@ class HeadingSettings:
     join_s: float = 20.0
     pad_s: float = 5.0
     interval_s: float = 1.0
+    max_se_deg: float = HEADING_BIAS_DEG
 
 
 @dataclasses.dataclass(frozen=True)
@@ -371,7 +378,8 @@ def flight_heading(
     uas : xarray.Dataset
         The flight's UAS state.
     aircraft : Aircraft
-        Its descriptor (returned unchanged when the flight has no check or the fit fails).
+        Its descriptor (returned unchanged when the flight has no check, the fit fails or
+        its standard error is above ``settings.max_se_deg``).
     settings : HeadingSettings, optional
 
     Returns
@@ -394,9 +402,14 @@ def flight_heading(
         return aircraft, f"the heading check could not give a heading ({exc.message}): logged"
     t = uas["time"].values
     when = f"{np.datetime_as_string(t[first], 's')}Z-{np.datetime_as_string(t[last], 's')}Z"
-    note = (
+    found = (
         f"heading offset from the flight's own heading check ({pulses} pulses, {when}): "
         f"{np.degrees(fit.offset):+.2f} +- {np.degrees(fit.offset_se):.2f} deg "
         "(logged minus true)"
     )
-    return with_heading_offset(aircraft, fit.offset, fit.offset_se, note), note
+    if np.degrees(fit.offset_se) > s.max_se_deg:
+        return aircraft, (
+            f"{found}, no better than the assumed heading bias of {s.max_se_deg:g} deg: the "
+            "logged heading is used"
+        )
+    return with_heading_offset(aircraft, fit.offset, fit.offset_se, found), found
