@@ -243,6 +243,18 @@ def test_a_check_no_better_than_the_assumed_heading_bias_is_not_used():
     assert "no better than" in why and f"{math.degrees(fit.offset_se):.2f}" in why
 
 
+def test_a_trim_fitted_after_the_heading_keeps_the_heading_offset():
+    # the trim and the heading offset are separate entries of attitude_trim: setting the
+    # trim (a trim sweep, a calibration) after the heading must not drop the offset
+    from windval.uas.calibration.gains import with_attitude_trim
+
+    ac, _ = flight_heading(_check_state(3.0), load_aircraft("3dr-solo-2018"))
+    both = with_attitude_trim(ac, math.radians(0.4), math.radians(-0.3), 0.001, 0.001, "t")
+    trim = both.conventions.attitude_trim
+    assert trim["psi"] == ac.conventions.attitude_trim["psi"]
+    assert trim["theta"].value == pytest.approx(0.4) and trim["phi"].value == pytest.approx(-0.3)
+
+
 def test_the_estimators_take_the_offset_off_the_heading():
     base = load_aircraft("3dr-solo-2018")
     ac, _ = flight_heading(_check_state(3.0), base)

@@ -248,8 +248,10 @@ def apply_axis_gains(
 def with_attitude_trim(
     aircraft: Aircraft, theta: float, phi: float, theta_se: float, phi_se: float, note: str
 ) -> Aircraft:
-    """Copy with ``conventions.attitude_trim`` set (degrees, with standard errors)."""
+    """Copy with ``conventions.attitude_trim`` phi and theta set (degrees, with standard
+    errors); its other entries (a heading offset ``psi``) are kept."""
     trim = {
+        **aircraft.conventions.attitude_trim,
         "phi": Quantity(value=float(np.degrees(phi)), se=float(np.degrees(phi_se)),
                         units="deg", note=note),
         "theta": Quantity(value=float(np.degrees(theta)), se=float(np.degrees(theta_se)),
