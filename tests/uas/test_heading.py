@@ -266,6 +266,34 @@ def test_the_estimators_take_the_offset_off_the_heading():
     assert trimmed_heading(base, yaw) is yaw
 
 
+@pytest.mark.parametrize("method", ["drbwindpro", "steady", "tilt"])
+def test_every_method_takes_the_offset_off_the_logged_yaw(method):
+    # the estimate of the corrected aircraft on the log is the plain aircraft's on the log
+    # whose yaw is lowered by the offset by hand (all of each method's use of the heading);
+    # the tilt method's direction is the yaw plus the lean's azimuth, so it turns by exactly
+    # the offset
+    from windval.config.aircraft import TiltCalibration
+    from windval.uas.wind import estimate_wind
+
+    tilt = TiltCalibration(
+        curve="sqrt_tan", a={"value": 30.0, "units": "m s-1"}, b={"value": -4.1, "units": "m s-1"}
+    )
+    base = load_aircraft("3dr-solo-2018").model_copy(update={"tilt_calibration": tilt})
+    ds = _check_state(3.0)
+    ac, _ = flight_heading(ds, base)
+    psi = ac.conventions.attitude_trim["psi"].value
+    by_hand = ds.assign(platform_yaw=ds["platform_yaw"] - psi)
+    fixed, ref = estimate_wind(ds, ac, method), estimate_wind(by_hand, base, method)
+    for name in ("northward_wind", "eastward_wind"):
+        assert np.isfinite(fixed[name].values).sum() > 100
+        np.testing.assert_allclose(fixed[name].values, ref[name].values, atol=1e-9)
+    if method == "tilt":
+        plain = estimate_wind(ds, base, method)["wind_from_direction"].values
+        turned = (plain - fixed["wind_from_direction"].values) % 360.0
+        ok = np.isfinite(turned)
+        assert turned[ok] == pytest.approx(np.full(ok.sum(), psi), abs=1e-9)
+
+
 def test_the_systematic_error_uses_the_fitted_standard_error():
     base = load_aircraft("3dr-solo-2018")
     ac, _ = flight_heading(_check_state(3.0, gust=0.5), base)
