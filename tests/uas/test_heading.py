@@ -294,6 +294,20 @@ def test_every_method_takes_the_offset_off_the_logged_yaw(method):
         assert turned[ok] == pytest.approx(np.full(ok.sum(), psi), abs=1e-9)
 
 
+def test_in_flight_corrections_do_not_claim_the_autopilots_wind():
+    # the ekf method is the autopilot's own wind, which takes neither the trim nor the
+    # heading offset: the logged values come out, and no note says an offset was taken off
+    ds = _check_state(3.0)
+    n = ds.sizes["time"]
+    ekf = {"eastward_wind_ekf": -2.0, "northward_wind_ekf": 1.0, "wind_speed_ekf": 5**0.5}
+    ds = ds.assign({k: ("time", np.full(n, v), {"units": "m s-1"}) for k, v in ekf.items()})
+    ds["wind_from_direction_ekf"] = ("time", np.full(n, 360.0 - 63.43494882), {"units": "degree"})
+    out = estimate_winds([ds], "3dr-solo-2018", "ekf", corrections=flight_corrections)
+    assert out["eastward_wind"].values == pytest.approx(np.full(n, -2.0))
+    for name in ("heading_offset_source", "attitude_trim_source"):
+        assert "not applied" in out.attrs[name]
+
+
 def test_the_systematic_error_uses_the_fitted_standard_error():
     base = load_aircraft("3dr-solo-2018")
     ac, _ = flight_heading(_check_state(3.0, gust=0.5), base)
