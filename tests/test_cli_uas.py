@@ -12,6 +12,7 @@ import windval
 from windval.api import open_state
 from windval.cli import main
 from windval.config.aircraft import load_aircraft
+from windval.uas.inflight import flight_corrections
 from windval.uas.wind import estimate_wind
 
 BIN_344 = "uas/ardupilot_bin/copter-3.4.4rc1_pixhawk1_althold_2016-12-23.bin"
@@ -48,6 +49,20 @@ def test_in_flight_says_what_it_found_on_a_log_without_the_manoeuvres(samples, t
     assert "no heading turn" in est.attrs["attitude_trim_source"]
     assert "no heading check" in est.attrs["heading_offset_source"]
     np.testing.assert_array_equal(est["wind_speed"].values, ref["wind_speed"].values)
+
+
+def test_in_flight_on_a_one_second_log_is_refused_like_the_plain_estimate(
+    samples, tmp_path, capsys
+):
+    # the truncated 64-KiB ArduPlane log (1 s, 10 samples): the in-flight corrections find
+    # no manoeuvre in it (no traceback from a smoothing window longer than the log), and the
+    # estimate refuses the fixed wing as it does without them (exit 2, one line)
+    log = str(samples / "uas/ardupilot_bin/plane-3.8.2dev_pixracer_truncated64k_2017-10-29.BIN")
+    for extra in ([], ["--in-flight"]):
+        assert main(["estimate", log, "-o", str(tmp_path / "e.nc"), *extra]) == 2
+        assert "fixed wing" in capsys.readouterr().err
+    _, notes = flight_corrections(open_state(log), load_aircraft("3dr-solo-2018"))
+    assert "no heading turn" in notes["trim"] and "no heading check" in notes["heading"]
 
 
 def test_a_state_netcdf_keeps_its_grid_and_says_so(samples, tmp_path, capsys):

@@ -103,6 +103,8 @@ def turning_span(
     if not np.isfinite(yaw).all():
         return None
     w = max(int(round(2.0 / dt)), 1)
+    if ts.size <= w:  # shorter than the 2-s smoothing ("same" would be the kernel's length)
+        return None
     kernel = np.ones(w) / w
     rate = np.degrees(np.convolve(np.gradient(yaw, ts), kernel, mode="same"))
     ok = (np.abs(rate) >= s.min_rate_dps) & (np.abs(rate) <= s.max_rate_dps)
