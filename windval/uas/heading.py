@@ -11,7 +11,7 @@ over a few seconds of stick pulses (a *heading check*) the velocity the aircraft
 by how much (ArduPilot's EKF-GSF yaw estimator uses the same physics to align a compass-less
 EKF in flight).
 
-The fit (:func:`fit_heading_offset`) is linear least squares on 1-s intervals of the
+The fit (:func:`fit_heading_offset`) is least squares on 1-s intervals of the
 horizontal momentum balance in the earth frame::
 
     dv = (f - delta * J f - D v + c) dt,       J f = (-f_E, f_N)
@@ -20,12 +20,15 @@ horizontal momentum balance in the earth frame::
 ``Rotation``; the thrust balances gravity and the vertical acceleration), ``D`` a linear
 drag rate and ``c = D W + (level error)`` a constant over the check: the wind and a
 body-fixed level error do not turn while the heading holds, so neither biases ``delta``; the
-gusts are the residual. Its standard error is the least-squares one, inflated for
+gusts are the residual. A lag of the velocity behind the thrust is fitted too
+(``f(t - tau) = f - tau df/dt``). ``delta J f`` is the turn by ``delta`` to first order
+only: the fit turns the thrust by the offset found so far and fits again (Gauss-Newton)
+until the rest is nil. Its standard error is the least-squares one, inflated for
 the residual's autocorrelation (:func:`windval.uas.calibration.stats.effective_sample_factor`).
 
 :func:`flight_heading` finds the pulses in a flight's UAS state by itself (airborne, holding
-its height and heading, ground speed above ``min_speed``, at least two pulses in different
-directions), fits the offset there and returns the aircraft with that flight's offset
+its height and one heading, ground speed above ``min_speed``, at least two pulses in
+different directions), fits the offset there and returns the aircraft with that flight's offset
 (``conventions.attitude_trim["psi"]``, logged minus true heading) and its standard error,
 which the estimators take off the yaw (:func:`windval.uas.result.trimmed_heading`) and
 whose standard error replaces the assumed heading bias in the systematic error
@@ -49,8 +52,17 @@ from scipy.spatial.transform import Rotation
 from windval.config.aircraft import Aircraft, Quantity
 from windval.errors import DataError
 from windval.uas.calibration.stats import effective_sample_factor
+from windval.uas.schedule import moving_average
+from windval.uas.uncertainty import HEADING_BIAS_DEG
 
-__all__ = ["HeadingSettings", "HeadingFit", "check_spans", "fit_heading_offset", "flight_heading"]
+__all__ = [
+    "HeadingSettings",
+    "HeadingFit",
+    "check_spans",
+    "fit_heading_offset",
+    "flight_heading",
+    "with_heading_offset",
+]
 
 GRAVITY = 9.80665
 
@@ -67,6 +79,11 @@ class HeadingSettings:
         Largest vertical speed [m/s] (2-s mean): climbs and descents are not pulses.
     max_yaw_rate_dps : float
         Largest yaw rate [deg/s] (2-s mean): the heading must hold.
+    max_turn_deg : float
+        Largest change of heading over the check [deg], from its first pulse's heading: the
+        wind and a level error are a constant of the fit only while the heading holds (a box
+        flown nose first turns a 1-deg roll level error with each leg, at right angles to
+        its thrust as a heading error is, and gave a 2.3-deg offset out of none).
     min_pulses : int
         Least number of pulses.
     min_spread_deg : float
@@ -79,16 +96,23 @@ class HeadingSettings:
         ``min_speed``, the braking after it).
     interval_s : float
         Length of the fit's intervals [s].
+    max_se_deg : float
+        Largest standard error of an offset that is used [deg]: one less certain than the
+        heading bias assumed without a check (:data:`~windval.uas.uncertainty.HEADING_BIAS_DEG`)
+        would turn the winds by more error than it takes off (slow pulses in gusts), so the
+        logged heading is kept.
     """
 
     min_speed: float = 1.5
     max_climb: float = 0.5
     max_yaw_rate_dps: float = 5.0
+    max_turn_deg: float = 10.0
     min_pulses: int = 2
     min_spread_deg: float = 60.0
     join_s: float = 20.0
     pad_s: float = 5.0
     interval_s: float = 1.0
+    max_se_deg: float = HEADING_BIAS_DEG
 
 
 @dataclasses.dataclass(frozen=True)
@@ -119,10 +143,6 @@ def _seconds(uas: xr.Dataset) -> np.ndarray:
     return (t - t[0]).astype("timedelta64[ns]").astype(np.int64) * 1e-9
 
 
-def _smooth(x: np.ndarray, w: int) -> np.ndarray:
-    return np.convolve(np.nan_to_num(x), np.ones(w) / w, mode="same")
-
-
 def check_spans(
     uas: xr.Dataset, settings: HeadingSettings | None = None
 ) -> tuple[int, int, int] | None:
@@ -150,27 +170,43 @@ def check_spans(
     vn = uas["velocity_north"].values.astype(float)
     ve = uas["velocity_east"].values.astype(float)
     yaw = np.radians(uas["platform_yaw"].values.astype(float))
-    finite = np.isfinite(vn) & np.isfinite(ve) & np.isfinite(yaw)
-    yaw_u = np.unwrap(np.where(finite, yaw, 0.0))
-    rate = np.degrees(_smooth(np.gradient(yaw_u, ts), w))
-    speed = np.hypot(_smooth(vn, w), _smooth(ve, w))
-    ok = finite & (speed >= s.min_speed) & (np.abs(rate) <= s.max_yaw_rate_dps)
-    if "velocity_down" in uas:
-        ok &= np.abs(_smooth(uas["velocity_down"].values.astype(float), w)) <= s.max_climb
-    if "height" in uas:
-        ok &= np.nan_to_num(uas["height"].values.astype(float), nan=0.0) > 2.0
+    # 2-s means that skip missing samples (a short dropout is bridged, a gap is no pulse),
+    # and the yaw rate between the samples that have a yaw (a missing one is no turn)
+    w |= 1
+    have = np.isfinite(yaw)
+    turn, rate = np.full(ts.size, np.nan), np.full(ts.size, np.nan)
+    if have.sum() >= 2:
+        turn[have] = np.degrees(np.unwrap(yaw[have]))
+        rate[have] = np.gradient(turn[have], ts[have])
+    rate = moving_average(rate, w)
+    speed = np.hypot(moving_average(vn, w), moving_average(ve, w))
+    with np.errstate(invalid="ignore"):
+        ok = (speed >= s.min_speed) & (np.abs(rate) <= s.max_yaw_rate_dps)
+        if "velocity_down" in uas:
+            climb = moving_average(uas["velocity_down"].values.astype(float), w)
+            ok &= np.abs(climb) <= s.max_climb
+        if "height" in uas:
+            ok &= moving_average(uas["height"].values.astype(float), w) > 2.0
     edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(int), [0]])))
     runs = [(a, b - 1) for a, b in zip(edges[::2], edges[1::2], strict=True) if b - a >= w]
     if not runs:
         return None
+
+    def held(a: int, b: int, ref: float) -> bool:  # the heading within max_turn_deg
+        with np.errstate(invalid="ignore"):
+            return not np.any(np.abs(turn[a : b + 1] - ref) > s.max_turn_deg)
+
     groups: list[list[tuple[int, int]]] = [[runs[0]]]
+    refs = [float(np.nanmean(turn[runs[0][0] : runs[0][1] + 1]))]
     for run in runs[1:]:
-        if ts[run[0]] - ts[groups[-1][-1][1]] <= s.join_s:
-            groups[-1].append(run)
+        g = groups[-1]
+        if ts[run[0]] - ts[g[-1][1]] <= s.join_s and held(g[0][0], run[1], refs[-1]):
+            g.append(run)
         else:
             groups.append([run])
-    best = None
-    for g in groups:
+            refs.append(float(np.nanmean(turn[run[0] : run[1] + 1])))
+    best, ref = None, 0.0
+    for g, r in zip(groups, refs, strict=True):
         heads = [np.arctan2(np.nanmean(ve[a : b + 1]), np.nanmean(vn[a : b + 1])) for a, b in g]
         spread = max(
             (abs(np.degrees(np.angle(np.exp(1j * (x - y))))) for x in heads for y in heads),
@@ -178,11 +214,21 @@ def check_spans(
         )
         enough = len(g) >= s.min_pulses and spread >= s.min_spread_deg
         if enough and (best is None or len(g) > len(best)):
-            best = g
+            best, ref = g, r
     if best is None:
         return None
     pad = int(round(s.pad_s / dt))
-    return max(best[0][0] - pad, 0), min(best[-1][1] + pad, ts.size - 1), len(best)
+    first, last = max(best[0][0] - pad, 0), min(best[-1][1] + pad, ts.size - 1)
+    # the padding stops where the heading leaves the check's
+    with np.errstate(invalid="ignore"):
+        off = np.abs(turn - ref) > s.max_turn_deg
+    before = np.flatnonzero(off[first : best[0][0]])
+    if before.size:
+        first += int(before[-1]) + 1
+    after = np.flatnonzero(off[best[-1][1] + 1 : last + 1])
+    if after.size:
+        last = best[-1][1] + int(after[0])
+    return first, last, len(best)
 
 
 def _thrust_acceleration(
@@ -196,6 +242,36 @@ def _thrust_acceleration(
     down = Rotation.from_euler("ZYX", np.column_stack([yaw, pitch, roll])).apply([0.0, 0.0, 1.0])
     thrust = (GRAVITY - a_down) / down[:, 2]
     return -thrust[:, None] * down[:, :2]
+
+
+def _momentum_rows(
+    ts: np.ndarray, v: np.ndarray, f: np.ndarray, pairs: list[tuple[int, int]]
+) -> tuple[np.ndarray, np.ndarray]:
+    """The least-squares rows of the momentum balance over each interval ``(a, b)``.
+
+    Unknowns: ``delta``, ``D``, a lag of the velocity behind the thrust (``f(t - tau)``
+    taken as ``f - tau df/dt``), and ``c`` north and east; two rows (north, east) per
+    interval.
+    """
+    jf = np.column_stack([-f[:, 1], f[:, 0]])
+    rows, rhs = [], []
+    for a, b in pairs:
+        seg = slice(a, b + 1)
+        tt = ts[seg]
+        integral = {
+            k: np.trapezoid(x[seg], tt, axis=0) for k, x in (("f", f), ("jf", jf), ("v", v))
+        }
+        dv = v[b] - v[a] - integral["f"]
+        tau = tt[-1] - tt[0]
+        for k in range(2):
+            row = np.zeros(5)
+            row[0] = -integral["jf"][k]
+            row[1] = -integral["v"][k]
+            row[2] = -(f[b, k] - f[a, k])
+            row[3 + k] = tau
+            rows.append(row)
+            rhs.append(dv[k])
+    return np.array(rows), np.array(rhs)
 
 
 def fit_heading_offset(uas: xr.Dataset, settings: HeadingSettings | None = None) -> HeadingFit:
@@ -242,42 +318,36 @@ def fit_heading_offset(uas: xr.Dataset, settings: HeadingSettings | None = None)
     ts, v, vd, yaw = ts[good], v[good], vd[good], yaw[good]
     roll, pitch = rad["roll"][good], rad["pitch"][good]
     a_down = np.gradient(vd, ts) if ts.size > 2 else np.zeros(ts.size)
-    f = _thrust_acceleration(roll, pitch, yaw, a_down)
-    jf = np.column_stack([-f[:, 1], f[:, 0]])
     # 1-s intervals between samples (no interval across a gap of more than two samples)
     dt_med = float(np.median(np.diff(ts)))
     step = max(int(round(s.interval_s / dt_med)), 1)
     idx = np.arange(0, ts.size, step)
-    rows, rhs = [], []
-    for a, b in itertools.pairwise(idx):
-        seg = slice(a, b + 1)
-        if ts[b] - ts[a] > 1.5 * step * dt_med + 1e-9:
-            continue
-        tt = ts[seg]
-        integral = {
-            k: np.trapezoid(x[seg], tt, axis=0) for k, x in (("f", f), ("jf", jf), ("v", v))
-        }
-        dv = v[b] - v[a] - integral["f"]
-        tau = tt[-1] - tt[0]
-        for k in range(2):
-            row = np.zeros(5)
-            row[0] = -integral["jf"][k]
-            row[1] = -integral["v"][k]
-            row[2] = -(f[b, k] - f[a, k])
-            row[3 + k] = tau
-            rows.append(row)
-            rhs.append(dv[k])
-    a_mat, y = np.array(rows), np.array(rhs)
-    n = y.size // 2
-    if n < 8:
-        raise DataError(f"only {n} complete {s.interval_s:g}-s intervals to fit the heading")
-    coef, *_ = np.linalg.lstsq(a_mat, y, rcond=None)
+    pairs = [
+        (a, b) for a, b in itertools.pairwise(idx) if ts[b] - ts[a] <= 1.5 * step * dt_med + 1e-9
+    ]
+    if len(pairs) < 8:
+        raise DataError(
+            f"only {len(pairs)} complete {s.interval_s:g}-s intervals to fit the heading"
+        )
+    # the model is linear in delta only for small offsets (f turned by delta is
+    # f cos(delta) - J f sin(delta)): Gauss-Newton, the thrust turned by the offset so far
+    # and the rest fitted again, until the rest is below 1e-9 rad (two or three rounds)
+    delta = 0.0
+    for _ in range(20):
+        a_mat, y = _momentum_rows(
+            ts, v, _thrust_acceleration(roll, pitch, yaw - delta, a_down), pairs
+        )
+        coef, *_ = np.linalg.lstsq(a_mat, y, rcond=None)
+        delta += float(coef[0])
+        if abs(coef[0]) < 1e-9:
+            break
+    n = len(pairs)
     res = y - a_mat @ coef
     dof = max(y.size - coef.size, 1)
     cov = float(res @ res) / dof * np.linalg.pinv(a_mat.T @ a_mat)
     inflation = max(effective_sample_factor(a_mat[k::2, 0], res[k::2]) for k in range(2))
     return HeadingFit(
-        offset=float(coef[0]),
+        offset=delta,
         offset_se=float(np.sqrt(cov[0, 0] * inflation)),
         drag_rate=float(coef[1]),
         n=int(n),
@@ -308,7 +378,8 @@ def flight_heading(
     uas : xarray.Dataset
         The flight's UAS state.
     aircraft : Aircraft
-        Its descriptor (returned unchanged when the flight has no check or the fit fails).
+        Its descriptor (returned unchanged when the flight has no check, the fit fails or
+        its standard error is above ``settings.max_se_deg``).
     settings : HeadingSettings, optional
 
     Returns
@@ -331,9 +402,14 @@ def flight_heading(
         return aircraft, f"the heading check could not give a heading ({exc.message}): logged"
     t = uas["time"].values
     when = f"{np.datetime_as_string(t[first], 's')}Z-{np.datetime_as_string(t[last], 's')}Z"
-    note = (
+    found = (
         f"heading offset from the flight's own heading check ({pulses} pulses, {when}): "
         f"{np.degrees(fit.offset):+.2f} +- {np.degrees(fit.offset_se):.2f} deg "
         "(logged minus true)"
     )
-    return with_heading_offset(aircraft, fit.offset, fit.offset_se, note), note
+    if np.degrees(fit.offset_se) > s.max_se_deg:
+        return aircraft, (
+            f"{found}, no better than the assumed heading bias of {s.max_se_deg:g} deg: the "
+            "logged heading is used"
+        )
+    return with_heading_offset(aircraft, fit.offset, fit.offset_se, found), found
