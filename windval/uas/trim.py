@@ -14,8 +14,9 @@ that flight's trim and its standard error, which the estimator's systematic erro
 carries (``conventions.attitude_trim``). Without such a turn the descriptor's trim is kept,
 with its level-error scatter as the standard error, and the note says so.
 
-Field procedure: before each measurement, at the measurement height, yaw twelve full circles
-at a steady 24 deg/s (180 s) and hold 10 s; keep the position (LOITER / POSCTL). Any steady turn
+Field procedure: before each measurement, at the measurement height, yaw six full circles at
+a steady 24 deg/s (90 s; twelve in 180 s where the schedule allows) and hold 10 s; keep the
+position (LOITER / POSCTL). Any steady turn
 of at least one circle at 2-45 deg/s is found and used, but turbulence during the turn is
 what limits the trim's precision (its standard error is printed): the gusts at the turn's
 own frequency look like a level error, and a faster turn puts that frequency where the

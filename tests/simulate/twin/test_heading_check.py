@@ -34,7 +34,7 @@ def test_pulse_sticks_and_window_by_hand():
     assert plain.start - both.start == pytest.approx(4 * 13.0 + 10.0)
     begin, stop = both.windows["heading_check"]
     assert (begin, stop) == (start - 62.0, start - 10.0)
-    assert both.windows["trim_sweep"] == (start - 252.0, start - 72.0)  # sweep, 10 s, check
+    assert both.windows["trim_sweep"] == (start - 162.0, start - 72.0)  # sweep, 10 s, check
     t = both.start + np.arange(both.excitation.shape[0]) / 50.0
     roll, pitch = both.excitation[:, 0], both.excitation[:, 1]
     # forward (pitch stick down), back, right (roll stick right), left

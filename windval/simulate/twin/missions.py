@@ -116,8 +116,8 @@ class TrimSweep:
         Hold between the turn's end and the measurement [s].
     """
 
-    duration_s: float = 180.0
-    turns: float = 12.0
+    duration_s: float = 90.0
+    turns: float = 6.0
     settle_s: float = 10.0
 
     @property

@@ -225,8 +225,8 @@ class TrimSweepSpec(_ManoeuvreSpec):
         Hold after the turn, before the measurement [s].
     """
 
-    duration_s: float = Field(default=180.0, ge=20.0, le=600.0)
-    turns: float = Field(default=12.0, gt=0.0, le=20.0)
+    duration_s: float = Field(default=90.0, ge=20.0, le=600.0)
+    turns: float = Field(default=6.0, gt=0.0, le=20.0)
     settle_s: float = Field(default=10.0, ge=0.0, le=120.0)
 
     @model_validator(mode="after")
