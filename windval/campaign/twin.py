@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import datetime as _dt
 import fnmatch
+import itertools
 import os
 from collections.abc import Iterable
 from pathlib import Path, PurePosixPath
@@ -194,6 +195,32 @@ def _instrument(
     )
 
 
+def _one_aircraft(flights: list[FlightTask], campaign: Campaign) -> None:
+    """Refuse a day whose flights overlap in the air: the campaign has one aircraft.
+
+    The twin flies every flight on its own, so it would fly them as two aircraft, and the
+    SoDARs would hear both; the manoeuvres before a measurement (``twin.trim_sweep``,
+    ``twin.heading_check``) make every flight take off earlier.
+    """
+    planned = sorted(
+        (f.day, *f.mission.airborne, f.name) for f in flights if f.mission.airborne is not None
+    )
+    for (day_a, _, land, a), (day_b, up, _, b) in itertools.pairwise(planned):
+        if day_a == day_b and up < land:
+            raise ConfigError(
+                f"flights {a} and {b} overlap in the air on the twin: {b} takes off at "
+                f"{_hms(up)}, {land - up:.0f} s before {a} lands at {_hms(land)}, and the "
+                "campaign has one aircraft; shorten twin.trim_sweep or twin.heading_check, "
+                "or move the flights apart",
+                path=campaign.path,
+            )
+
+
+def _hms(seconds: float) -> str:
+    s = int(round(seconds))
+    return f"{s // 3600:02d}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
 def scenario_from_campaign(campaign: Campaign, seed: int = 0) -> Scenario:
     """The twin scenario of a campaign (missions, instruments, vehicle, days).
 
@@ -254,6 +281,7 @@ def scenario_from_campaign(campaign: Campaign, seed: int = 0) -> Scenario:
                 f.name, mission, campaign.flight_date(f), f.log, origin, twin.heading_deg, False
             )
         )
+    _one_aircraft(flights, campaign)
     ident = campaign.identification
     ident_day = ident.date if ident is not None else campaign.date
     if ident is not None:

@@ -19,6 +19,7 @@ import pytest
 from windval.api import open_dataset
 from windval.campaign.schema import load_campaign
 from windval.campaign.twin import scenario_from_campaign
+from windval.errors import ConfigError
 from windval.simulate.twin.missions import HeadingCheck, TrimSweep, hover_mission
 from windval.simulate.twin.run import _atmosphere, _write_flight, simulate_flight_task
 from windval.simulate.twin.spec import parse_clock
@@ -105,3 +106,16 @@ def test_the_flown_pulses_go_where_the_true_heading_points_and_give_back_its_err
     truth = float(np.median(nav[:, 8]))  # logged minus true heading [rad]
     assert abs(fit.offset - truth) < 3.0 * fit.offset_se
     assert math.degrees(fit.offset_se) < 1.5
+
+
+def test_a_day_whose_flights_overlap_in_the_air_is_refused():
+    # twelve circles in 180 s and the check: hover-1819 (18:19) would take off 4 min after
+    # hover-1805 ends, minus 10+25+20 s of climb and margins, 190 s of sweep and 62 s of
+    # check, i.e. at 18:14:13, while hover-1805 hovers until 18:15:00 and lands at
+    # 18:15:00 + 10 m / 1.5 m/s = 18:15:07
+    c = load_campaign(KENTLAND)
+    long = c.twin.trim_sweep.model_copy(update={"duration_s": 180.0, "turns": 12.0})
+    c = c.model_copy(update={"twin": c.twin.model_copy(update={"trim_sweep": long})})
+    with pytest.raises(ConfigError, match="hover-1805 and hover-1819 overlap") as err:
+        scenario_from_campaign(c, 0)
+    assert "takes off at 18:14:13, 54 s before hover-1805 lands at 18:15:07" in err.value.message

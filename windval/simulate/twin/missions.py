@@ -84,6 +84,8 @@ class Mission:
         ``climb``, ``excite_roll`` ...), for the truth file and the tests.
     ascent_rate : float
         The mission's ascent rate [m s-1] (0 for hovers).
+    airborne : tuple of float or None
+        Planned take-off and touch-down [s after local midnight] (hovers and profiles).
     """
 
     kind: str
@@ -93,6 +95,7 @@ class Mission:
     excitation: np.ndarray
     windows: dict[str, tuple[float, float]]
     ascent_rate: float = 0.0
+    airborne: tuple[float, float] | None = None
 
 
 def _blank(duration: float) -> np.ndarray:
@@ -262,7 +265,8 @@ def hover_mission(
     excitation = _blank(duration)
     windows = {"hover": (start, end)}
     _before(excitation, windows, t0, start, trim_sweep, heading_check)
-    return Mission("hover", t0, legs, duration, excitation, windows)
+    airborne = (t0 + _TAKEOFF_S, end + height / _DESCENT)
+    return Mission("hover", t0, legs, duration, excitation, windows, airborne=airborne)
 
 
 def profile_mission(
@@ -294,7 +298,10 @@ def profile_mission(
     windows = {"climb": (start, start + climb), "top": (t0 + t_top, t0 + t_top + 10.0)}
     excitation = _blank(duration)
     _before(excitation, windows, t0, start, trim_sweep, heading_check)
-    return Mission("profile", t0, legs, duration, excitation, windows, ascent_rate)
+    airborne = (t0 + _TAKEOFF_S, t0 + t_top + 10.0 + top / _DESCENT)
+    return Mission(
+        "profile", t0, legs, duration, excitation, windows, ascent_rate, airborne=airborne
+    )
 
 
 def sweep(
