@@ -41,14 +41,12 @@ def test_estimate_on_a_state_netcdf_equals_the_estimate_on_the_log(samples, tmp_
 def test_in_flight_says_what_it_found_on_a_log_without_the_manoeuvres(samples, tmp_path):
     # a real ALT_HOLD log: no trim sweep and no heading check, so the descriptor's trim and
     # the logged heading stay, and the output says so
+    # (the same estimate as without the flag: tests/uas/test_heading.py, on arrays)
     out = tmp_path / "e.nc"
-    plain = tmp_path / "p.nc"
     assert main(["estimate", str(samples / BIN_344), "-o", str(out), "--in-flight"]) == 0
-    assert main(["estimate", str(samples / BIN_344), "-o", str(plain)]) == 0
-    est, ref = windval.open_dataset(out), windval.open_dataset(plain)
+    est = windval.open_dataset(out)
     assert "no heading turn" in est.attrs["attitude_trim_source"]
     assert "no heading check" in est.attrs["heading_offset_source"]
-    np.testing.assert_array_equal(est["wind_speed"].values, ref["wind_speed"].values)
 
 
 def test_in_flight_on_a_one_second_log_is_refused_like_the_plain_estimate(
