@@ -472,11 +472,11 @@ def _estimate(job: Job) -> tuple[list[str], dict[str, Any]]:
     method = "tilt" if model == "calibrated" else est_cfg.method
     aircraft = load_aircraft(job.params["aircraft"])
     state = open_once(flight.log, rate_hz=est_cfg.rate_hz, **flight.reader)
-    # the tilt method keeps its calibrated offset; every method takes the compass error off
     aircraft, notes = flight_corrections(
         state,
         aircraft,
-        trim=est_cfg.trim == "flight" and method != "tilt",
+        method,
+        trim=est_cfg.trim == "flight",
         heading=est_cfg.heading == "flight",
     )
     ds = estimate_wind(state, aircraft, method, smooth=est_cfg.smooth)  # type: ignore[arg-type]

@@ -790,13 +790,12 @@ def systematic_components(
         sources.append(drag["source"])
     elif aircraft.drag is None:
         notes.append(LINEAR_DRAG_NOTE)
+    fitted = aircraft.conventions.attitude_trim.get("psi")  # the flight's heading check
+    if fitted is not None and fitted.se is not None:
+        heading_bias_deg = float(np.degrees(fitted.se_si({})))
     if wind is None:
         notes.append("heading bias not included (no wind given)")
-    else:
-        fitted = aircraft.conventions.attitude_trim.get("psi")  # the flight's heading check
-        if fitted is not None and fitted.se is not None:
-            heading_bias_deg = float(np.degrees(fitted.se_si({})))
-    if wind is not None and heading_bias_deg > 0:
+    elif heading_bias_deg > 0:
         bias = np.radians(heading_bias_deg)
         wn, we = np.asarray(wind[0], float), np.asarray(wind[1], float)
         comps.append(np.stack([-we * bias, wn * bias], axis=-1))

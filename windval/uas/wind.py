@@ -31,7 +31,6 @@ from windval.uas.significance import tilt_calibration_weakness
 __all__ = [
     "METHODS",
     "NOTE_ATTRS",
-    "EKF_NOT_CORRECTED",
     "estimate_wind",
     "estimate_winds",
     "concat_estimates",
@@ -44,12 +43,6 @@ __all__ = [
 #: Attribute of an estimate that carries each in-flight correction's note
 #: (:func:`windval.uas.inflight.flight_corrections`).
 NOTE_ATTRS = {"trim": "attitude_trim_source", "heading": "heading_offset_source"}
-
-#: The note of each in-flight correction of the ``ekf`` method.
-EKF_NOT_CORRECTED = (
-    "not applied: the ekf method is the autopilot's own wind, which takes neither the "
-    "flight's trim nor its heading offset"
-)
 
 #: Methods of :func:`estimate_wind`.
 METHODS = ("drbwindpro", "steady", "tilt", "ekf", "all")
@@ -496,12 +489,10 @@ def estimate_winds(
     corrections : callable, optional
         Correct each flight by its own manoeuvres first:
         :func:`windval.uas.inflight.flight_corrections` (the attitude trim from a trim sweep,
-        the compass error from a heading check, where the flight flew them), called as
-        ``corrections(state, aircraft, trim=method != "tilt")`` (the tilt method's
-        calibration carries its own offset; not called for ``ekf``, the autopilot's own
-        wind, whose notes say so: :data:`EKF_NOT_CORRECTED`); each note becomes the
-        estimate's attribute named by ``NOTE_ATTRS`` (``attitude_trim_source``,
-        ``heading_offset_source``). Passed
+        the compass error from a heading check, where the flight flew them, and which of
+        them ``method`` takes), called as ``corrections(state, aircraft, method)``; each
+        note becomes the estimate's attribute named by ``NOTE_ATTRS``
+        (``attitude_trim_source``, ``heading_offset_source``). Passed
         in, not imported: the trim fit goes through :mod:`windval.uas.calibration`, which
         estimates with this module.
     **options
@@ -533,12 +524,7 @@ def estimate_winds(
                 f"estimate_winds takes UAS state datasets (windval.open_state), not {ds!r}"
             )
         try:
-            if corrections is None:
-                flight_ac, notes = ac, {}
-            elif method == "ekf":  # the autopilot's own wind: nothing of ours to correct
-                flight_ac, notes = ac, dict.fromkeys(NOTE_ATTRS, EKF_NOT_CORRECTED)
-            else:
-                flight_ac, notes = corrections(ds, ac, trim=method != "tilt")
+            flight_ac, notes = (ac, {}) if corrections is None else corrections(ds, ac, method)
             part = estimate_wind(ds, flight_ac, method, **options)
         except WindvalError as exc:
             raise exc.with_path(_source_of(ds)) from None
