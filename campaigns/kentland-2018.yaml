@@ -103,14 +103,15 @@ identification:
 twin:
   heading_deg: 300
   angle_max_deg: 30
-  # Before each hover and each profile's climb the pilot yaws six full circles in 90 s
+  # Before each hover and each profile's climb the pilot yaws twelve full circles in 180 s
   # (24 deg/s) and holds 10 s (a trim sweep: an addition to the 2018 procedure, which held one
-  # heading; the flights take off 100 s earlier, their measurements stay as planned).  The
-  # runner fits each flight's attitude level error on it (estimation.trim: flight).  Twelve
-  # circles in 180 s give a trim error a third smaller (docs/estimator.md, in-flight trim)
-  # but do not fit the day: hover-1819 would take off while hover-1805 still hovers.  Turn it
-  # off to fly the day exactly as flown:  trim_sweep: {enabled: false}
-  trim_sweep: {enabled: true, duration_s: 90, turns: 6, settle_s: 10}
+  # heading; the flights take off 190 s earlier, their measurements stay as planned).  The
+  # runner fits each flight's attitude level error on it (estimation.trim: flight); twelve
+  # circles give a trim error a third smaller than six in 90 s (docs/estimator.md, in-flight
+  # trim).  hover-1819 starts 4 minutes after hover-1805 ends, too soon for a sweep before it:
+  # it turns after its measurement, before landing (`after`).  Turn it off to fly the day
+  # exactly as flown:  trim_sweep: {enabled: false}
+  trim_sweep: {enabled: true, duration_s: 180, turns: 12, settle_s: 10, after: [hover-1819]}
   # After the turn, a heading check (also an addition): in LOITER the pilot pushes the stick
   # for 5 s (about 5.6 m/s), lets go, and flies back the same way; then in a second direction
   # (52 s and a 10-s hold; the flights take off that much earlier).  The aircraft accelerates

@@ -216,6 +216,19 @@ def _one_aircraft(flights: list[FlightTask], campaign: Campaign) -> None:
             )
 
 
+def _after_names(campaign: Campaign) -> None:
+    """Refuse a manoeuvre's ``after`` that names anything but a hover of the campaign."""
+    assert campaign.twin is not None
+    hovers = {f.name for f in campaign.flights if f.kind == "hover"}
+    for key in ("trim_sweep", "heading_check"):
+        if wrong := [n for n in getattr(campaign.twin, key).after if n not in hovers]:
+            raise ConfigError(
+                f"twin.{key}.after names {', '.join(wrong)}: only hovers of this campaign "
+                f"can fly it after their measurement ({', '.join(sorted(hovers)) or 'none'})",
+                path=campaign.path,
+            )
+
+
 def _hms(seconds: float) -> str:
     s = int(round(seconds))
     return f"{s // 3600:02d}:{s % 3600 // 60:02d}:{s % 60:02d}"
@@ -250,6 +263,7 @@ def scenario_from_campaign(campaign: Campaign, seed: int = 0) -> Scenario:
     origin = (campaign.aircraft.take_off.east, campaign.aircraft.take_off.north)
     flights = []
     ts, hc = twin.trim_sweep, twin.heading_check
+    _after_names(campaign)
     for f in campaign.flights:
         start = parse_clock(f.start)
         sweep = (
@@ -268,9 +282,13 @@ def scenario_from_campaign(campaign: Campaign, seed: int = 0) -> Scenario:
             if hc.enabled and f.kind in hc.kinds
             else None
         )
+        after = [
+            name for name, m in (("trim_sweep", ts), ("heading_check", hc)) if f.name in m.after
+        ]
         if f.kind == "hover":
             assert f.end is not None
-            mission = hover_mission(start, parse_clock(f.end), f.height_m, sweep, check)
+            end = parse_clock(f.end)
+            mission = hover_mission(start, end, f.height_m, sweep, check, after=after)
         else:
             assert f.ascent_rate is not None
             mission = profile_mission(

@@ -109,13 +109,38 @@ def test_the_flown_pulses_go_where_the_true_heading_points_and_give_back_its_err
 
 
 def test_a_day_whose_flights_overlap_in_the_air_is_refused():
-    # twelve circles in 180 s and the check: hover-1819 (18:19) would take off 4 min after
-    # hover-1805 ends, minus 10+25+20 s of climb and margins, 190 s of sweep and 62 s of
-    # check, i.e. at 18:14:13, while hover-1805 hovers until 18:15:00 and lands at
+    # twelve circles in 180 s and the check, all before: hover-1819 (18:19) would take off
+    # 4 min after hover-1805 ends, minus 10+25+20 s of climb and margins, 190 s of sweep and
+    # 62 s of check, i.e. at 18:14:13, while hover-1805 hovers until 18:15:00 and lands at
     # 18:15:00 + 10 m / 1.5 m/s = 18:15:07
     c = load_campaign(KENTLAND)
-    long = c.twin.trim_sweep.model_copy(update={"duration_s": 180.0, "turns": 12.0})
-    c = c.model_copy(update={"twin": c.twin.model_copy(update={"trim_sweep": long})})
+    before = c.twin.trim_sweep.model_copy(update={"after": []})
+    c = c.model_copy(update={"twin": c.twin.model_copy(update={"trim_sweep": before})})
     with pytest.raises(ConfigError, match="hover-1805 and hover-1819 overlap") as err:
         scenario_from_campaign(c, 0)
     assert "takes off at 18:14:13, 54 s before hover-1805 lands at 18:15:07" in err.value.message
+
+
+def test_a_hover_that_turns_after_its_measurement_fits_the_day():
+    # the shipped file: hover-1819 flies its check before (takes off at 18:19:00 - 62 - 55 +
+    # 20 s = 18:17:23, 136 s after hover-1805 lands) and its sweep after: 18:27:00-18:30:00,
+    # 10 s of hold, then 10 m at 1.5 m/s, down at 18:30:17, 56 s before profile-1836 takes off
+    c = load_campaign(KENTLAND)
+    assert c.twin.trim_sweep.after == ["hover-1819"]
+    (task,) = [f for f in scenario_from_campaign(c, 0).flights if f.name == "hover-1819"]
+    m = task.mission
+    assert m.windows["hover"] == (parse_clock("18:19"), parse_clock("18:27"))
+    assert m.windows["trim_sweep"] == (parse_clock("18:27"), parse_clock("18:30"))
+    assert m.windows["heading_check"][1] == parse_clock("18:19") - 10.0
+    assert m.airborne == pytest.approx((parse_clock("18:17:23"), parse_clock("18:30:10") + 20 / 3))
+    assert m.legs[1].until == pytest.approx(parse_clock("18:30:10") - m.start)  # then descends
+
+
+def test_only_a_hover_can_fly_a_manoeuvre_after_its_measurement():
+    c = load_campaign(KENTLAND)
+    check = c.twin.heading_check.model_copy(update={"after": ["profile-1836", "nowhere"]})
+    c = c.model_copy(update={"twin": c.twin.model_copy(update={"heading_check": check})})
+    with pytest.raises(ConfigError, match=r"heading_check\.after names profile-1836, nowhere"):
+        scenario_from_campaign(c, 0)
+    with pytest.raises(ValueError, match="no manoeuvre"):
+        hover_mission(0.0, 100.0, after=["landing"])

@@ -48,6 +48,15 @@ class Scheduled:
     height: float  # hover height, or the bottom of the climb
     top: float | None
     rate: float  # ascent rate (0 for hovers)
+    tail: float = 0.0  # a hover's manoeuvres after its end, before the descent [s]
+
+
+def _tail(c, name: str) -> float:
+    """What a hover flies after its end: the sweep and hold, the check's pulses and hold."""
+    ts, hc = c.twin.trim_sweep, c.twin.heading_check
+    tail = ts.duration_s + ts.settle_s if name in ts.after else 0.0
+    one = 2 * 1.0 + hc.hold_s + hc.rest_s  # ramps of 1 s (docs/twin.md)
+    return tail + (2 * len(hc.directions_deg) * one + hc.settle_s if name in hc.after else 0.0)
 
 
 def _schedule() -> list[Scheduled]:
@@ -55,11 +64,9 @@ def _schedule() -> list[Scheduled]:
     out = []
     for f in c.flights:
         if f.kind == "hover":
-            out.append(
-                Scheduled(
-                    f.name, "hover", parse_clock(f.start), parse_clock(f.end), f.height_m, None, 0
-                )
-            )
+            start, end = parse_clock(f.start), parse_clock(f.end)
+            tail = _tail(c, f.name)
+            out.append(Scheduled(f.name, "hover", start, end, f.height_m, None, 0, tail))
         else:
             bottom, top = f.heights_m
             out.append(
@@ -185,8 +192,9 @@ def test_every_whole_flight_covers_its_scheduled_window(every_day):
                 _airborne(record, s.start, s.end) and _height_ok(record, s.start, s.end, s.height)
             ):
                 found.append(f"not hovering at {s.height} m over [start, end]")
-            if abs(_leg_start(record, 2) - s.end) > STEP:
-                found.append(f"descent starts {_leg_start(record, 2) - s.end:+.2f} s off end")
+            if abs(_leg_start(record, 2) - s.end - s.tail) > STEP:
+                late = _leg_start(record, 2) - s.end - s.tail
+                found.append(f"descent starts {late:+.2f} s off end + {s.tail:g} s")
         elif s.top is not None:
             climb = (s.top - s.height) / s.rate
             top = np.interp(s.start + climb + 5.0, record.time, record.height)

@@ -1,7 +1,7 @@
 """The twin's trim sweep: a steady yaw turn before each measurement (issue 18).
 
 Oracles: the stick by hand (3 turns in 90 s = 12 deg/s, over ArduCopter's full-stick yaw
-rate of 200 deg/s: 0.06; the campaign's 6 turns in 90 s, 24 deg/s: 0.12); the flown heading
+rate of 200 deg/s: 0.06; the campaign's 12 turns in 180 s, 24 deg/s: 0.12); the flown heading
 from the flight record, which must turn through the commanded circles within the sweep's
 window and hold still outside it, while the flight stays at its height (the position hold
 keeps it in place).
@@ -53,10 +53,10 @@ def test_the_campaign_flies_it_by_default_and_a_key_turns_it_off():
     off = c.model_copy(update={"twin": c.twin.model_copy(update={"trim_sweep": sweep})})
     flights = {f.name: f for f in scenario_from_campaign(off, 0).flights}
     assert "trim_sweep" not in flights["hover-1805"].mission.windows
-    assert flights["hover-1805"].mission.start - on["hover-1805"].mission.start == 100.0
+    assert flights["hover-1805"].mission.start - on["hover-1805"].mission.start == 190.0
 
 
-def test_the_flown_heading_turns_six_times_in_the_window():
+def test_the_flown_heading_turns_twelve_times_in_the_window():
     c = load_campaign(KENTLAND)
     scenario = scenario_from_campaign(c, 0)
     (task,) = [f for f in scenario.flights if f.name == "hover-1805"]
@@ -70,7 +70,7 @@ def test_the_flown_heading_turns_six_times_in_the_window():
     t = record.time
     yaw = np.unwrap(record["yaw"])
     turned = math.degrees(np.interp(stop, t, yaw) - np.interp(begin, t, yaw))
-    assert turned == pytest.approx(6 * 360.0, abs=15.0)  # the yaw loop's lag at each end
+    assert turned == pytest.approx(12 * 360.0, abs=15.0)  # the yaw loop's lag at each end
     still = (t > stop + 3.0) & (t <= until)
     assert np.ptp(np.degrees(yaw[still])) < 2.0
     during = (t > begin) & (t < stop)

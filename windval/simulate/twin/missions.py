@@ -10,6 +10,7 @@ Hover (the seed's hover table)
 Trim sweep (an addition to the 2018 procedure, :class:`TrimSweep`)
     Before a hover's ``start`` or a profile's climb, a slow constant-rate yaw through full
     circles at the hover height, then a short hold; the flight takes off that much earlier.
+    A hover may fly it (and the heading check) after its ``end`` instead, before landing.
 Heading check (an addition to the 2018 procedure, :class:`HeadingCheck`)
     After the trim sweep, still before the measurement: in LOITER, the pilot pushes the
     stick one way for a few seconds, lets go (the aircraft brakes and holds), then back the
@@ -38,6 +39,7 @@ Drag flight (calm air, ALT_HOLD: :func:`drag_mission`)
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass
 
 import numpy as np
@@ -125,16 +127,16 @@ class TrimSweep:
 
     @property
     def length(self) -> float:
-        """Time the sweep adds before the measurement [s]."""
+        """Time the sweep adds to the flight: the turn and the hold after it [s]."""
         return self.duration_s + self.settle_s
 
-    def fly(self, excitation: np.ndarray, t0: float, measure: float) -> tuple[float, float]:
+    def fly(self, excitation: np.ndarray, t0: float, begin: float) -> tuple[float, float]:
         """Write the yaw stick into ``excitation`` (50 Hz from ``t0``); the turn's window.
 
-        The stick is the yaw rate over ArduCopter's full-stick rate
-        (:data:`~windval.simulate.twin.controller.DEFAULT_GAINS`' ``yaw_stick_rate``).
+        The turn starts at ``begin`` [s]. The stick is the yaw rate over ArduCopter's
+        full-stick rate (:data:`~windval.simulate.twin.controller.DEFAULT_GAINS`'
+        ``yaw_stick_rate``).
         """
-        begin = measure - self.length
         end = begin + self.duration_s
         rate = 2.0 * math.pi * self.turns / self.duration_s
         stick = rate / DEFAULT_GAINS.yaw_stick_rate
@@ -186,15 +188,17 @@ class HeadingCheck:
 
     @property
     def length(self) -> float:
-        """Time the check adds before the measurement [s]."""
+        """Time the check adds to the flight: the pulses and the hold after them [s]."""
         return 2 * len(self.directions_deg) * self._one + self.settle_s
 
     @property
     def _one(self) -> float:
         return 2 * self.ramp_s + self.hold_s + self.rest_s
 
-    def fly(self, excitation: np.ndarray, t0: float, measure: float) -> tuple[float, float]:
+    def fly(self, excitation: np.ndarray, t0: float, begin: float) -> tuple[float, float]:
         """Write the roll and pitch sticks into ``excitation`` (50 Hz from ``t0``); the window.
+
+        The first pulse starts at ``begin`` [s].
 
         Raises
         ------
@@ -203,7 +207,6 @@ class HeadingCheck:
         """
         if not 0.0 < self.stick <= 1.0:
             raise ValueError(f"a heading-check stick of {self.stick:g} is outside (0, 1]")
-        begin = measure - self.length
         t = np.arange(excitation.shape[0]) / _REC_HZ + t0
         pulses = self.pulses
         for i, (roll, pitch) in enumerate(pulses):
@@ -217,27 +220,30 @@ class HeadingCheck:
         return begin, begin + len(pulses) * self._one
 
 
+def _length(trim_sweep: TrimSweep | None, check: HeadingCheck | None) -> float:
+    """Time the sweep and the check add to a flight [s]."""
+    return sum(m.length for m in (trim_sweep, check) if m is not None)
+
+
 def _lead(height: float, trim_sweep: TrimSweep | None, check: HeadingCheck | None) -> float:
     """Time from arming to the measurement: take-off, climb, the sweep and the check."""
-    lead = _TAKEOFF_S + height / _CLIMB_TO_START + 25.0
-    lead += trim_sweep.length if trim_sweep is not None else 0.0
-    return lead + (check.length if check is not None else 0.0)
+    return _TAKEOFF_S + height / _CLIMB_TO_START + 25.0 + _length(trim_sweep, check)
 
 
-def _before(
+def _fly_manoeuvres(
     excitation: np.ndarray,
     windows: dict[str, tuple[float, float]],
     t0: float,
-    start: float,
+    begin: float,
     trim_sweep: TrimSweep | None,
     check: HeadingCheck | None,
 ) -> None:
-    """Fly the trim sweep, then the heading check, ending before ``start``."""
-    sweep_end = start - (check.length if check is not None else 0.0)
+    """Fly the trim sweep, then the heading check, from ``begin``."""
     if trim_sweep is not None:
-        windows["trim_sweep"] = trim_sweep.fly(excitation, t0, sweep_end)
+        windows["trim_sweep"] = trim_sweep.fly(excitation, t0, begin)
+        begin += trim_sweep.length
     if check is not None:
-        windows["heading_check"] = check.fly(excitation, t0, start)
+        windows["heading_check"] = check.fly(excitation, t0, begin)
 
 
 def hover_mission(
@@ -246,26 +252,36 @@ def hover_mission(
     height: float = 10.0,
     trim_sweep: TrimSweep | None = None,
     heading_check: HeadingCheck | None = None,
+    *,
+    after: Collection[str] = (),
 ) -> Mission:
     """A LOITER hover at ``height`` [m] from ``start`` to ``end`` [s after local midnight].
 
     With ``trim_sweep``, the turn is flown at ``height`` before ``start``; with
-    ``heading_check``, its pulses after the turn.
+    ``heading_check``, its pulses after the turn. A manoeuvre named in ``after``
+    (``"trim_sweep"``, ``"heading_check"``) is flown after the measurement instead, from
+    ``end``, and the descent waits for it.
     """
     if end <= start:
         raise ValueError("a hover needs end > start")
-    lead = _lead(height, trim_sweep, heading_check)
-    t0 = start - lead
+    if unknown := set(after) - {"trim_sweep", "heading_check"}:
+        raise ValueError(f"no manoeuvre {sorted(unknown)} to fly after a hover")
+    sweep_after, check_after = "trim_sweep" in after, "heading_check" in after
+    first = (None if sweep_after else trim_sweep, None if check_after else heading_check)
+    last = (trim_sweep if sweep_after else None, heading_check if check_after else None)
+    t0 = start - _lead(height, *first)
+    land = end + _length(*last)
     legs = [
         Leg(0.0, 0.0, _TAKEOFF_S, MODE_LOITER),
-        Leg(height, _CLIMB_TO_START, end - t0, MODE_LOITER),
+        Leg(height, _CLIMB_TO_START, land - t0, MODE_LOITER),
         Leg(0.0, _DESCENT, 0.0, MODE_LOITER),
     ]
-    duration = end - t0 + height / _DESCENT + 20.0
+    duration = land - t0 + height / _DESCENT + 20.0
     excitation = _blank(duration)
     windows = {"hover": (start, end)}
-    _before(excitation, windows, t0, start, trim_sweep, heading_check)
-    airborne = (t0 + _TAKEOFF_S, end + height / _DESCENT)
+    _fly_manoeuvres(excitation, windows, t0, start - _length(*first), *first)
+    _fly_manoeuvres(excitation, windows, t0, end, *last)
+    airborne = (t0 + _TAKEOFF_S, land + height / _DESCENT)
     return Mission("hover", t0, legs, duration, excitation, windows, airborne=airborne)
 
 
@@ -297,7 +313,8 @@ def profile_mission(
     duration = t_top + 10.0 + top / _DESCENT + 25.0
     windows = {"climb": (start, start + climb), "top": (t0 + t_top, t0 + t_top + 10.0)}
     excitation = _blank(duration)
-    _before(excitation, windows, t0, start, trim_sweep, heading_check)
+    begin = start - _length(trim_sweep, heading_check)
+    _fly_manoeuvres(excitation, windows, t0, begin, trim_sweep, heading_check)
     airborne = (t0 + _TAKEOFF_S, t0 + t_top + 10.0 + top / _DESCENT)
     return Mission(
         "profile", t0, legs, duration, excitation, windows, ascent_rate, airborne=airborne

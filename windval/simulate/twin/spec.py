@@ -188,7 +188,7 @@ TRIM_SWEEP_RATES_DPS = (2.0, 45.0)
 
 
 class _ManoeuvreSpec(_Model):
-    """A manoeuvre flown before the measurement: whether, and on which flights.
+    """A manoeuvre flown before the measurement: whether, on which flights, and when.
 
     Attributes
     ----------
@@ -196,10 +196,16 @@ class _ManoeuvreSpec(_Model):
         Fly it (``false``: the day exactly as flown in 2018).
     kinds : list of {"hover", "profile"}
         Which flights fly it.
+    after : list of str
+        Hovers (by name) that fly it after their measurement, before landing, instead of
+        before it: for a schedule with no room before (on the Kentland day hover-1819 starts
+        4 minutes after hover-1805 ends). The estimator finds the manoeuvre anywhere in the
+        log. Profiles fly it before their climb only.
     """
 
     enabled: bool = True
     kinds: list[Literal["hover", "profile"]] = Field(default_factory=lambda: ["hover", "profile"])
+    after: list[str] = Field(default_factory=list)
 
 
 class TrimSweepSpec(_ManoeuvreSpec):
