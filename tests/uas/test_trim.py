@@ -103,3 +103,35 @@ def test_a_descriptor_without_a_hover_model_keeps_its_trim_and_says_why():
     new, note = flight_trim(_hover(), climbing_only)
     assert new is climbing_only
     assert "could not give a trim" in note and "no model for ascent rate 0" in note
+
+
+def test_yaw_dropouts_do_not_hide_the_turn():
+    # a log's yaw drops out for single samples (telemetry): the turn and the trim are the
+    # same; before, one missing yaw sample anywhere in the log meant "no heading turn"
+    ds = _hover()
+    yaw = ds["platform_yaw"].values.copy()
+    yaw[[5, 450, 620, 777, 901, 1500]] = np.nan  # before, inside and after the 40-100 s turn
+    ds["platform_yaw"] = ("time", yaw)
+    first, last, span = turning_span(ds)
+    t = (ds.time.values - ds.time.values[0]) / np.timedelta64(1, "s")
+    assert span == pytest.approx(360.0, abs=6.0)
+    assert t[first] == pytest.approx(35.0, abs=1.5) and t[last] == pytest.approx(105.0, abs=1.5)
+    new, note = flight_trim(ds, load_aircraft("3dr-solo-2018"))
+    assert "heading turn" in note and "no heading turn" not in note
+    trim = new.conventions.attitude_trim
+    assert trim["phi"].value == pytest.approx(np.degrees(PHI0), abs=0.01)
+    assert trim["theta"].value == pytest.approx(np.degrees(THETA0), abs=0.01)
+
+
+def test_a_long_yaw_gap_ends_the_turn():
+    # 15 s without yaw in a four-circle turn (40-100 s at 24 deg/s): its halves are
+    # 40-60 s (480 deg) and 75-100 s (600 deg); the longer is the turn, padded by 5 s
+    ds = _hover(turn_dps=24.0)
+    t = (ds.time.values - ds.time.values[0]) / np.timedelta64(1, "s")
+    yaw = ds["platform_yaw"].values.copy()
+    yaw[(t >= 60.0) & (t < 75.0)] = np.nan
+    ds["platform_yaw"] = ("time", yaw)
+    first, last, span = turning_span(ds)
+    assert span == pytest.approx(600.0, abs=30.0)
+    assert t[first] == pytest.approx(70.0, abs=1.5) and t[last] == pytest.approx(105.0, abs=1.5)
+    assert turning_span(ds.assign(platform_yaw=ds["platform_yaw"] * np.nan)) is None

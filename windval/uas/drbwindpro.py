@@ -48,6 +48,7 @@ from windval.uas.result import (
     rotate_to_heading,
     trimmed_attitude,
     trimmed_heading,
+    unwrap_finite,
 )
 from windval.uas.schedule import (
     dilate,
@@ -274,8 +275,7 @@ def drbwindpro(
     yaw_ok = np.isfinite(psi)
     if not yaw_ok.any():
         raise DataError("no valid heading (yaw)")
-    unwrapped = np.full(n, np.nan)
-    unwrapped[yaw_ok] = np.unwrap(psi[yaw_ok])
+    unwrapped = unwrap_finite(psi)
     psi_ref = unwrapped[np.flatnonzero(yaw_ok)[0]]
     vx, vy = rotate_to_heading(arrays["vn"], arrays["ve"], psi)
     roll_t, pitch_t = trimmed_attitude(ac, arrays["roll"], arrays["pitch"])

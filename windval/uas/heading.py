@@ -52,6 +52,7 @@ from scipy.spatial.transform import Rotation
 from windval.config.aircraft import Aircraft, Quantity
 from windval.errors import DataError
 from windval.uas.calibration.stats import effective_sample_factor
+from windval.uas.result import unwrap_finite
 from windval.uas.schedule import moving_average
 from windval.uas.uncertainty import HEADING_BIAS_DEG
 
@@ -176,7 +177,7 @@ def check_spans(
     have = np.isfinite(yaw)
     turn, rate = np.full(ts.size, np.nan), np.full(ts.size, np.nan)
     if have.sum() >= 2:
-        turn[have] = np.degrees(np.unwrap(yaw[have]))
+        turn = np.degrees(unwrap_finite(yaw))
         rate[have] = np.gradient(turn[have], ts[have])
     rate = moving_average(rate, w)
     speed = np.hypot(moving_average(vn, w), moving_average(ve, w))

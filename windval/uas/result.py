@@ -26,6 +26,7 @@ __all__ = [
     "speed_direction_se",
     "trimmed_attitude",
     "trimmed_heading",
+    "unwrap_finite",
 ]
 
 
@@ -202,6 +203,23 @@ def rotate_to_heading(
 ) -> tuple[np.ndarray, np.ndarray]:
     c, s = np.cos(psi), np.sin(psi)
     return c * vn + s * ve, -s * vn + c * ve
+
+
+def unwrap_finite(angle: np.ndarray) -> np.ndarray:
+    """Angles [rad] unwrapped over their finite samples; NaN where they are missing.
+
+    ``numpy.unwrap`` carries a NaN into every later sample; a log's dropouts must not.
+
+    Examples
+    --------
+    >>> unwrap_finite(np.array([3.0, np.nan, -3.0])).round(3)
+    array([3.   ,   nan, 3.283])
+    """
+    out = np.full(angle.shape, np.nan)
+    ok = np.isfinite(angle)
+    if ok.any():
+        out[ok] = np.unwrap(angle[ok])
+    return out
 
 
 def rotate_to_ned(wx: np.ndarray, wy: np.ndarray, psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

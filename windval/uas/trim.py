@@ -36,6 +36,8 @@ import xarray as xr
 from windval.config.aircraft import Aircraft
 from windval.errors import ConfigError, DataError
 from windval.uas.calibration import apply_attitude_trim, fit_attitude_trim
+from windval.uas.result import unwrap_finite
+from windval.uas.schedule import moving_average
 
 __all__ = ["TrimSettings", "flight_trim", "turning_span"]
 
@@ -101,15 +103,19 @@ def turning_span(
     if ts.size < 10:
         return None
     dt = float(np.median(np.diff(ts)))
-    yaw = np.unwrap(np.radians(uas["platform_yaw"].values.astype(float)))
-    if not np.isfinite(yaw).all():
-        return None
+    yaw = unwrap_finite(np.radians(uas["platform_yaw"].values.astype(float)))
+    have = np.isfinite(yaw)
     w = max(int(round(2.0 / dt)), 1)
-    if ts.size <= w:  # shorter than the 2-s smoothing ("same" would be the kernel's length)
+    if ts.size <= w or have.sum() < 2:  # shorter than the 2-s smoothing, or no yaw
         return None
     kernel = np.ones(w) / w
-    rate = np.degrees(np.convolve(np.gradient(yaw, ts), kernel, mode="same"))
-    ok = (np.abs(rate) >= s.min_rate_dps) & (np.abs(rate) <= s.max_rate_dps)
+    # the yaw rate between the samples that have a yaw, smoothed over 2 s skipping the
+    # missing ones: a dropout shorter than that is bridged, a longer gap ends the turn
+    rate = np.full(ts.size, np.nan)
+    rate[have] = np.gradient(yaw[have], ts[have])
+    rate = np.degrees(moving_average(rate, w))
+    with np.errstate(invalid="ignore"):
+        ok = (np.abs(rate) >= s.min_rate_dps) & (np.abs(rate) <= s.max_rate_dps)
     if "velocity_down" in uas:
         vz = np.convolve(np.nan_to_num(uas["velocity_down"].values.astype(float)), kernel, "same")
         ok &= np.abs(vz) <= s.max_climb
@@ -127,7 +133,7 @@ def turning_span(
         sign = np.sign(rate[k])
         while j + 1 < n and ok[j + 1] and np.sign(rate[j + 1]) == sign:
             j += 1
-        span = abs(float(np.degrees(yaw[j] - yaw[k])))
+        span = abs(float(np.degrees(np.nanmax(yaw[k : j + 1]) - np.nanmin(yaw[k : j + 1]))))
         if best is None or span > best[2]:
             best = (k, j, span)
         k = j + 1

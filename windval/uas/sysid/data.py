@@ -35,6 +35,7 @@ import scipy.signal
 import xarray as xr
 
 from windval.errors import ConfigError, DataError
+from windval.uas.result import unwrap_finite
 from windval.uas.sysid.estimation import Segment
 
 __all__ = [
@@ -143,10 +144,7 @@ def flight_signals(ds: xr.Dataset, ascent_rate: float) -> FlightSignals:
         return ds[name].values.astype(np.float64)
 
     yaw = np.radians(val("platform_yaw"))
-    ok = np.isfinite(yaw)
-    psi = np.full(yaw.size, np.nan)
-    if ok.any():
-        psi[ok] = np.unwrap(yaw[ok])
+    psi = unwrap_finite(yaw)
     vn, ve, vd = val("velocity_north"), val("velocity_east"), val("velocity_down")
     c, s = np.cos(yaw), np.sin(yaw)
     sig = {
