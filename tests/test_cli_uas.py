@@ -442,3 +442,18 @@ def test_calibrate_takes_a_rate_option_for_the_estimates_read(samples, tmp_path,
     capsys.readouterr()
     a, b = load_aircraft(plain).tilt_calibration, load_aircraft(fast).tilt_calibration
     assert (a.a.value, a.b.value) == (b.a.value, b.b.value)
+
+
+def test_calibrate_trim_without_a_turn_or_with_a_reference_is_one_line(samples, tmp_path, capsys):
+    # the real ALT_HOLD log has no heading turn: nothing to pool, nothing written
+    out = tmp_path / "trimmed.yaml"
+    assert main(["calibrate", "--trim", str(samples / BIN_344), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "no flight has a heading turn" in err and len(err.splitlines()) == 1
+    assert not out.exists()
+    ref = str(samples / GILL)
+    assert (
+        main(["calibrate", "--trim", str(samples / BIN_344), "-o", str(out), "--reference", ref])
+        == 2
+    )
+    assert "takes no --reference" in capsys.readouterr().err

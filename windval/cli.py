@@ -667,6 +667,39 @@ def estimate(
         )
 
 
+def _calibrate_trim(
+    logs: tuple[str, ...],
+    output: str,
+    aircraft: str,
+    name: str | None,
+    unused: tuple[tuple[str, ...], tuple[str, ...], str | None],
+    fmt: str | None,
+    options: dict[str, Any],
+) -> None:
+    """``windval calibrate --trim``: the flights' pooled attitude trim into a descriptor."""
+    from windval.api import open_state
+    from windval.config.aircraft import load_aircraft, save_aircraft
+    from windval.uas.trim import pooled_trim
+
+    if any(unused):
+        raise ConfigError(
+            "--trim fits the trim from the logs' own heading turns: it takes no --reference, "
+            "--check or --json"
+        )
+    _output(output, logs)
+    base = load_aircraft(aircraft)
+    states = []
+    for path in logs:
+        states.append(open_state(path, format=fmt, **options))
+        _report(states[-1])
+    new, notes = pooled_trim(states, base, names=[Path(p).name for p in logs])
+    new = new.model_copy(update={"name": name or f"{base.name}-trimmed"})
+    save_aircraft(new, output)
+    for note in notes:
+        _summary(note)
+    _summary(f"wrote {output}")
+
+
 @cli.command()
 @click.argument("logs", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @_output_opt
@@ -705,6 +738,12 @@ def estimate(
     type=click.Path(dir_okay=False),
     help="Write the validation metrics (per method and segment kind) as JSON.",
 )
+@click.option(
+    "--trim",
+    is_flag=True,
+    help="Fit only the attitude trim, from each log's own heading turn (a trim sweep; no "
+    "reference needed): the flights' trims pooled into the descriptor.",
+)
 @_format_opt
 @_utc_opt
 @_option_opt
@@ -719,6 +758,7 @@ def calibrate(
     force: bool,
     checks: tuple[str, ...],
     json_out: str | None,
+    trim: bool,
     fmt: str | None,
     utc_offset: str | None,
     option: tuple[str, ...],
@@ -734,7 +774,14 @@ def calibrate(
     validation is reported, and with --check the same metrics on other flights. Every
     input is read and checked before anything is written. A fit that is not significant
     is refused unless --force.
+
+    With --trim, no reference: each log's attitude trim (the autopilot's level error) is
+    fitted on its own heading turn, and the flights' trims are pooled into the descriptor.
     """
+    if trim:
+        _calibrate_trim(logs, output, aircraft, name, (references, checks, json_out), fmt,
+                        _reader_options(utc_offset, None, option))  # fmt: skip
+        return
     import json
 
     from windval.api import open_reference, open_state

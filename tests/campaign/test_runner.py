@@ -439,3 +439,19 @@ def test_headline_pools_the_blocks_from_the_truth_files(kentland_run):
     pairs = {r["name"] for r in summary["headline"]["sensors"]}
     assert "sonic-vs-sr-sodar/sonic@10m" in pairs
     assert "Headline" in run.report.read_text()
+
+
+def test_calibrate_trim_writes_the_trim_the_campaign_fitted_on_the_same_log(kentland_run, tmp_path):
+    # hover-1805 flies its trim sweep before the hover: `windval calibrate --trim` on its log
+    # (one flight pools to itself) writes the trim the campaign's estimate noted
+    _, run = kentland_run
+    log = run.out / "twin" / "flights" / "hover-1805.bin"
+    est = windval.open_dataset(run.out / "netcdf" / "estimates" / "hover-1805.identified.nc")
+    out = tmp_path / "trimmed.yaml"
+    ident = str(run.out / "aircraft" / "identified.yaml")
+    args = ["calibrate", "--trim", str(log), "-o", str(out), "--aircraft", ident]
+    assert main([*args, "--option", "rate_hz=10", "-q"]) == 0
+    trim = windval.load_aircraft(out).conventions.attitude_trim
+    noted = est.attrs["attitude_trim_source"]
+    assert f"roll {trim['phi'].value:+.2f} +- {trim['phi'].se:.2f} deg" in noted
+    assert f"pitch {trim['theta'].value:+.2f} +- {trim['theta'].se:.2f} deg" in noted

@@ -15,7 +15,8 @@ import pytest
 import xarray as xr
 
 from windval.config.aircraft import load_aircraft
-from windval.uas.trim import TrimSettings, flight_trim, turning_span
+from windval.errors import DataError
+from windval.uas.trim import TrimSettings, flight_trim, pooled_trim, turning_span
 
 PHI0, THETA0 = np.radians(0.3), np.radians(-0.2)
 
@@ -135,3 +136,27 @@ def test_a_long_yaw_gap_ends_the_turn():
     assert span == pytest.approx(600.0, abs=30.0)
     assert t[first] == pytest.approx(70.0, abs=1.5) and t[last] == pytest.approx(105.0, abs=1.5)
     assert turning_span(ds.assign(platform_yaw=ds["platform_yaw"] * np.nan)) is None
+
+
+def _offset(ds: xr.Dataset, roll_deg: float) -> xr.Dataset:
+    """The same hover flown with ``roll_deg`` more of body-fixed roll offset."""
+    return ds.assign(platform_roll=ds["platform_roll"] + roll_deg)
+
+
+def test_flights_pool_to_the_mean_offset_with_their_scatter():
+    # two hovers with roll offsets 0.3 and 0.1 deg (the second 0.2 deg less) and the same
+    # pitch offset: equal weights, so the pool is 0.2 deg; their own SEs are far below
+    # their difference, so the SE is the scatter's: sqrt(chi2 / 1) x s / sqrt(2) = d / 2
+    ac = load_aircraft("3dr-solo-2018")
+    a = _hover(seed=1)
+    b = _offset(a, -0.2)  # the same noise: the same SEs
+    new, notes = pooled_trim([a, b, _hover(turn_dps=0.0)], ac, names=["a", "b", "still"])
+    trim = new.conventions.attitude_trim
+    assert trim["phi"].value == pytest.approx(0.2, abs=0.005)
+    assert trim["phi"].se == pytest.approx(0.1, abs=0.005)
+    assert trim["theta"].value == pytest.approx(np.degrees(THETA0), abs=0.01)
+    assert trim["theta"].se < 0.01  # the pitch offsets agree: their own SE
+    assert notes[2].startswith("still: no heading turn")
+    assert "pooled over 2 of 3 flights" in notes[-1]
+    with pytest.raises(DataError, match="no flight has a heading turn"):
+        pooled_trim([_hover(turn_dps=0.0)], ac)

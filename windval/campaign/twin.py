@@ -217,14 +217,16 @@ def _one_aircraft(flights: list[FlightTask], campaign: Campaign) -> None:
 
 
 def _after_names(campaign: Campaign) -> None:
-    """Refuse a manoeuvre's ``after`` that names anything but a hover of the campaign."""
+    """Refuse a manoeuvre's ``after`` that names a profile (only a hover can fly it after
+    its measurement); names of no flight of the campaign are left alone, so that a reduced
+    copy of a campaign keeps its twin section."""
     assert campaign.twin is not None
-    hovers = {f.name for f in campaign.flights if f.kind == "hover"}
+    profiles = {f.name for f in campaign.flights if f.kind != "hover"}
     for key in ("trim_sweep", "heading_check"):
-        if wrong := [n for n in getattr(campaign.twin, key).after if n not in hovers]:
+        if wrong := [n for n in getattr(campaign.twin, key).after if n in profiles]:
             raise ConfigError(
-                f"twin.{key}.after names {', '.join(wrong)}: only hovers of this campaign "
-                f"can fly it after their measurement ({', '.join(sorted(hovers)) or 'none'})",
+                f"twin.{key}.after names {', '.join(wrong)}: only a hover can fly it after its "
+                "measurement (a profile flies it before its climb)",
                 path=campaign.path,
             )
 

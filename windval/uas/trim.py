@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import xarray as xr
@@ -36,10 +37,11 @@ import xarray as xr
 from windval.config.aircraft import Aircraft
 from windval.errors import ConfigError, DataError
 from windval.uas.calibration import apply_attitude_trim, fit_attitude_trim
+from windval.uas.calibration.gains import with_attitude_trim
 from windval.uas.result import unwrap_finite
 from windval.uas.schedule import moving_average
 
-__all__ = ["TrimSettings", "flight_trim", "turning_span"]
+__all__ = ["TrimSettings", "flight_trim", "pooled_trim", "turning_span"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -207,3 +209,82 @@ def flight_trim(
         f"pitch {np.degrees(fit.theta):+.2f} +- {np.degrees(fit.theta_se):.2f} deg"
     )
     return apply_attitude_trim(aircraft, fit, note=note), note
+
+
+def pooled_trim(
+    states: Sequence[xr.Dataset],
+    aircraft: Aircraft,
+    *,
+    names: Sequence[str] | None = None,
+    settings: TrimSettings | None = None,
+) -> tuple[Aircraft, list[str]]:
+    """The aircraft with the attitude trim of several flights, each from its own turn.
+
+    Each flight's trim comes from :func:`flight_trim`; the flights that have a turn are
+    pooled per axis by their inverse variances, and the standard error of the mean is
+    inflated by the scatter between the flights when that is larger than their own
+    standard errors allow (the Birge ratio ``sqrt(chi2 / (n - 1))``, when above 1). The
+    level error changes from flight to flight, so the pooled trim is the aircraft's usual
+    one; a flight with its own turn is better corrected by its own
+    (``windval estimate --in-flight``, the campaign's ``estimation.trim: flight``).
+
+    Parameters
+    ----------
+    states : sequence of xarray.Dataset
+        The flights' UAS states.
+    aircraft : Aircraft
+    names : sequence of str, optional
+        The flights' names for the notes (default: their positions).
+    settings : TrimSettings, optional
+
+    Returns
+    -------
+    (Aircraft, list of str)
+        The descriptor with the pooled ``attitude_trim`` (roll and pitch; a heading offset
+        is kept), and a note per flight and one for the pool.
+
+    Raises
+    ------
+    DataError
+        When no flight has a heading turn that gives a trim.
+
+    Examples
+    --------
+    See ``tests/uas/test_trim.py``: two hovers flown with offsets of 0.3 and 0.1 deg of roll
+    pool to 0.2 deg, with a standard error of half their difference.
+    """
+    names = list(names) if names is not None else [f"flight {k + 1}" for k in range(len(states))]
+    values: dict[str, list[tuple[float, float]]] = {"phi": [], "theta": []}
+    notes = []
+    for name, uas in zip(names, states, strict=True):
+        fitted, note = flight_trim(uas, aircraft, settings=settings)
+        notes.append(f"{name}: {note}")
+        if fitted is aircraft:
+            continue
+        trim = fitted.conventions.attitude_trim
+        for axis in values:
+            values[axis].append((trim[axis].value, trim[axis].se))
+    n = len(values["phi"])
+    if n == 0:
+        raise DataError(
+            "no flight has a heading turn that gives a trim: yaw at least one full circle at "
+            "2-45 deg/s while hovering (a trim sweep: twelve circles in 180 s)"
+        )
+    pooled = {}
+    for axis, pairs in values.items():
+        x, se = np.array(pairs).T
+        w = 1.0 / se**2
+        mean = float(np.sum(w * x) / np.sum(w))
+        err = float(np.sqrt(1.0 / np.sum(w)))
+        if n > 1:
+            err *= max(1.0, float(np.sqrt(np.sum(w * (x - mean) ** 2) / (n - 1))))
+        pooled[axis] = (np.radians(mean), np.radians(err))
+    note = (
+        f"attitude trim pooled over {n} of {len(states)} flights' own heading turns: "
+        f"roll {np.degrees(pooled['phi'][0]):+.2f} +- {np.degrees(pooled['phi'][1]):.2f} deg, "
+        f"pitch {np.degrees(pooled['theta'][0]):+.2f} +- {np.degrees(pooled['theta'][1]):.2f} deg"
+    )
+    new = with_attitude_trim(
+        aircraft, pooled["theta"][0], pooled["phi"][0], pooled["theta"][1], pooled["phi"][1], note
+    )
+    return new, [*notes, note]

@@ -140,7 +140,12 @@ def test_only_a_hover_can_fly_a_manoeuvre_after_its_measurement():
     c = load_campaign(KENTLAND)
     check = c.twin.heading_check.model_copy(update={"after": ["profile-1836", "nowhere"]})
     c = c.model_copy(update={"twin": c.twin.model_copy(update={"heading_check": check})})
-    with pytest.raises(ConfigError, match=r"heading_check\.after names profile-1836, nowhere"):
+    with pytest.raises(ConfigError, match=r"heading_check\.after names profile-1836: only a"):
         scenario_from_campaign(c, 0)
     with pytest.raises(ValueError, match="no manoeuvre"):
         hover_mission(0.0, 100.0, after=["landing"])
+    # a reduced copy without hover-1819 keeps the twin section: its name is left alone
+    fewer = [f for f in load_campaign(KENTLAND).flights if f.name != "hover-1819"]
+    c = load_campaign(KENTLAND)
+    c = c.model_copy(update={"flights": fewer})
+    assert "hover-1819" not in {f.name for f in scenario_from_campaign(c, 0).flights}
