@@ -22,6 +22,10 @@ def reduced_kentland(folder: Path, *, models: list[str] | None = None) -> Path:
     data = yaml.safe_load(KENTLAND.read_text())
     data["flights"] = [f for f in data["flights"] if f["name"] in FLIGHTS]
     data["period"] = dict(PERIOD)
+    for manoeuvre in ("trim_sweep", "heading_check"):  # flown after a hover: one kept
+        entry = data["twin"].get(manoeuvre) or {}
+        if "after" in entry:
+            entry["after"] = [n for n in entry["after"] if n in FLIGHTS]
     for inst in data["instruments"].values():
         inst.pop("period", None)
     data["identification"].update(ascent_rates=[0.0, 1.5], repeats=1)
