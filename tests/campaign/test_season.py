@@ -21,6 +21,7 @@ from windval.campaign.season import DAILY_COLUMNS, FIGURE_CAPTION
 from windval.campaign.twin import day_scenarios, simulate_campaign
 from windval.errors import ConfigError
 from windval.simulate.twin.scenario import DAY_SPEED_SIGMA, day_seed, day_weather
+from windval.simulate.twin.spec import parse_clock
 
 CAMPAIGN = Path(__file__).resolve().parents[2] / "campaigns" / "kentland-2018.yaml"
 DAY = dt.date(2018, 6, 5)
@@ -161,6 +162,26 @@ def test_each_flight_is_flown_on_each_day_with_its_own_name_and_log():
     ]
     assert expand_days(c) is c  # expanding twice changes nothing
     assert len({f.name for f in c.flights}) == len(c.flights)
+
+
+def test_the_days_share_one_mission_per_flight_of_the_schedule():
+    # a mission's 50-Hz excitation is megabytes: a season holds one per scheduled flight, the
+    # same mission the one-day campaign flies (hover_mission/profile_mission of its entry)
+    c = load_campaign(CAMPAIGN)
+    [(one, _)] = day_scenarios(c, 0)
+    flown = {f.name: f.mission for f in one.flights if not f.identification}
+    by_name: dict[str, list] = {}
+    for scenario, _ in day_scenarios(with_days(c, 3), 0):
+        for f in scenario.flights:
+            if not f.identification:
+                by_name.setdefault(f.name.rsplit("-", 1)[0], []).append(f.mission)
+    assert sorted(by_name) == sorted(flown)
+    for name, missions in by_name.items():
+        assert len(missions) == 3 and all(m is missions[0] for m in missions)
+        assert repr(missions[0]) == repr(flown[name])
+        assert np.array_equal(missions[0].excitation, flown[name].excitation)
+    # hover-1819 turns after its hover on every day (the `after` names follow the copies)
+    assert by_name["hover-1819"][0].windows["trim_sweep"][0] > parse_clock("18:19")
 
 
 # --------------------------------------------------------------------------- day seeds

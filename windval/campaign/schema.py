@@ -1023,7 +1023,8 @@ def expand_days(campaign: Campaign) -> Campaign:
 
     Flight ``hover-1805`` on 6 June 2018 becomes ``hover-1805-20180606`` with its log
     ``flights/hover-1805-20180606.bin`` and its ``date``; the comparisons' ``flights:``
-    lists name every day's copy.  A campaign of one day (or one already expanded) is
+    lists and the twin's ``trim_sweep.after`` and ``heading_check.after`` name every day's
+    copy.  A campaign of one day (or one already expanded) is
     returned as it is, so one day keeps its names, paths and products.
 
     Parameters
@@ -1063,7 +1064,22 @@ def expand_days(campaign: Campaign) -> Campaign:
         else c.model_copy(update={"flights": [n for old in c.flights for n in copies[old]]})
         for c in campaign.comparisons
     ]
-    out = campaign.model_copy(update={"flights": flights, "comparisons": comparisons})
+    update: dict[str, Any] = {"flights": flights, "comparisons": comparisons}
+    if campaign.twin is not None:  # a manoeuvre flown after a hover: after each day's copy
+        twin = campaign.twin
+        update["twin"] = twin.model_copy(
+            update={
+                key: getattr(twin, key).model_copy(
+                    update={
+                        "after": [
+                            n for old in getattr(twin, key).after for n in copies.get(old, [old])
+                        ]
+                    }
+                )
+                for key in ("trim_sweep", "heading_check")
+            }
+        )
+    out = campaign.model_copy(update=update)
     out._path = campaign._path
     return out
 

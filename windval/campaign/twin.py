@@ -23,6 +23,7 @@ import itertools
 import os
 from collections.abc import Iterable
 from pathlib import Path, PurePosixPath
+from typing import Any
 
 import numpy as np
 
@@ -42,6 +43,7 @@ from windval.simulate.twin.controller import DEFAULT_GAINS
 from windval.simulate.twin.instruments import SodarSetup, SonicSetup
 from windval.simulate.twin.missions import (
     HeadingCheck,
+    Mission,
     TrimSweep,
     drag_mission,
     hover_mission,
@@ -262,6 +264,7 @@ def scenario_from_campaign(campaign: Campaign, seed: int = 0) -> Scenario:
     )
     origin = (campaign.aircraft.take_off.east, campaign.aircraft.take_off.north)
     flights = []
+    missions: dict[tuple[Any, ...], Mission] = {}
     ts, hc = twin.trim_sweep, twin.heading_check
     _after_names(campaign)
     for f in campaign.flights:
@@ -285,15 +288,21 @@ def scenario_from_campaign(campaign: Campaign, seed: int = 0) -> Scenario:
         after = [
             name for name, m in (("trim_sweep", ts), ("heading_check", hc)) if f.name in m.after
         ]
+        # one object per distinct mission: a season's days fly the same ones, and a
+        # mission's 50-Hz excitation is megabytes (30 days of copies were 0.1 GB)
         if f.kind == "hover":
             assert f.end is not None
-            end = parse_clock(f.end)
-            mission = hover_mission(start, end, f.height_m, sweep, check, after=after)
+            key: tuple[Any, ...] = (start, parse_clock(f.end), f.height_m, sweep, check, *after)
+            if key not in missions:
+                missions[key] = hover_mission(*key[:5], after=after)
         else:
             assert f.ascent_rate is not None
-            mission = profile_mission(
-                start, f.ascent_rate, *f.heights_m, trim_sweep=sweep, heading_check=check
-            )
+            key = (start, f.ascent_rate, *f.heights_m, sweep, check)
+            if key not in missions:
+                missions[key] = profile_mission(
+                    start, f.ascent_rate, *f.heights_m, trim_sweep=sweep, heading_check=check
+                )
+        mission = missions[key]
         flights.append(
             FlightTask(
                 f.name, mission, campaign.flight_date(f), f.log, origin, twin.heading_deg, False
