@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import os
 import re
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -194,14 +195,26 @@ def to_netcdf(ds: xr.Dataset, path: str | os.PathLike[str], *, compress: bool = 
     return Path(path)
 
 
-def read_netcdf(path: str | os.PathLike[str], *, descriptor: object = None) -> xr.Dataset:
-    """Read a NetCDF file fully into memory (the file is closed afterwards).
+def read_netcdf(
+    path: str | os.PathLike[str],
+    *,
+    descriptor: object = None,
+    time: slice | Sequence[int] | np.ndarray | None = None,
+    variables: Iterable[str] | None = None,
+) -> xr.Dataset:
+    """Read a NetCDF file fully into memory, or some of its records (the file is closed
+    afterwards).
 
     Parameters
     ----------
     path : path-like
     descriptor : ignored
         Accepted for a uniform reader signature.
+    time : slice or sequence of int, optional
+        Only these records (positions along ``time``), the others not read: the same
+        dataset as ``read_netcdf(path).isel(time=time)`` (a season's product a day at a time).
+    variables : iterable of str, optional
+        Only those of these data variables that the file has, with the coordinates.
 
     Returns
     -------
@@ -211,6 +224,11 @@ def read_netcdf(path: str | os.PathLike[str], *, descriptor: object = None) -> x
         with xr.open_dataset(
             path, engine="netcdf4", decode_times=False, mask_and_scale=False
         ) as raw:
+            if variables is not None:
+                wanted = set(variables)
+                raw = raw.drop_vars([v for v in raw.data_vars if v not in wanted])
+            if time is not None and "time" in raw.dims:
+                raw = raw.isel(time=time)
             raw = raw.load()
         ds = _decode_times(raw)
     except (OSError, ValueError, TypeError) as exc:

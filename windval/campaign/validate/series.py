@@ -10,16 +10,10 @@ import numpy as np
 from windval.campaign.plan import Plan, local_time
 from windval.campaign.schema import ComparisonEntry
 from windval.campaign.tasks import Job
-from windval.campaign.validate.rows import (
-    Part,
-    has_direction,
-    open_product,
-    rounded,
-    summary_row,
-    time_between,
-)
-from windval.validation.averages import speed_only
-from windval.validation.compare import compare
+from windval.campaign.validate.days import Product, cut_by_day, day_starts
+from windval.campaign.validate.rows import Part, rounded, summary_row
+from windval.validation.averages import block_average
+from windval.validation.compare import compare_averaged
 from windval.validation.figures import comparison_figure, scatter_figure, speed_bin_figure
 from windval.validation.metrics import (
     Comparison,
@@ -41,15 +35,15 @@ def _local_windows(
     ]
 
 
-def _within(ds: Any, spans: list[tuple[np.datetime64, np.datetime64]]) -> Any:
-    """The samples of ``ds`` in any of the spans (each ``[start, end)``)."""
-    if len(spans) == 1:
-        return time_between(ds, *spans[0])
-    t = ds["time"].values
+def _kept(product: Product, spans: list[tuple[np.datetime64, np.datetime64]] | None) -> Any:
+    """The records of a product in any of the spans (each ``[start, end)``); None: all."""
+    if spans is None:
+        return None
+    t = product.times
     keep = np.zeros(t.shape, bool)
     for a, b in spans:
         keep |= (t >= a) & (t < b)
-    return ds.isel(time=np.flatnonzero(keep))
+    return keep
 
 
 def _paper_row(sensor: str, height: Any, c: Comparison, which: str) -> list[Any]:
@@ -83,32 +77,54 @@ _PAPER_COLUMNS = (
 
 
 def series_job(job: Job) -> tuple[list[str], dict[str, Any]]:
-    """A ``series`` comparison job: two instruments at their heights."""
+    """A ``series`` comparison job: two instruments at their heights.
+
+    The products are read a day at a time (:mod:`~windval.campaign.validate.days`): each
+    series is cut at its heights day by day and averaged whole, so the comparison is
+    :func:`~windval.validation.compare.compare` of the whole products (the same decisions
+    on direction, the same blocks) without holding them.
+    """
     plan, layout = job.plan, job.layout
     comp = plan.campaign.comparison(job.params["comparison"])
     part = Part(job, "series")
     assert comp.candidate is not None
-    cand = open_product(layout.instrument(comp.candidate))
     spans = _local_windows(plan, comp)
-    if spans is not None:
-        cand = _within(cand, spans)
+    starts = day_starts(plan)
+    heights = comp.heights or [None]
+    cand = Product(layout.instrument(comp.candidate))
+    cand_keep = _kept(cand, spans)
+    cand_direction = cand.flags(starts, cand_keep)[0]
+    cand_sides: dict[tuple[bool, bool], dict[Any, tuple[Any, str]]] = {}
+    options = {"min_coverage": comp.min_coverage}
     rows: list[list[Any]] = []
     bins: dict[str, list[dict[str, Any]]] = {}
     for ref_name in comp.references:
-        ref = open_product(layout.instrument(ref_name))
-        if spans is not None:
-            ref = _within(ref, spans)
-        scalar = not (has_direction(ref) and has_direction(cand))
-        r, k = (speed_only(ref), speed_only(cand)) if scalar else (ref, cand)
-        for h in comp.heights or [None]:
-            c = compare(
-                r,
-                k,
-                comp.period,
+        ref = Product(layout.instrument(ref_name))
+        ref_keep = _kept(ref, spans)
+        scalar = not (ref.flags(starts, ref_keep)[0] and cand_direction)
+        # compare()'s own decision, on the series made speed only or not
+        vectors = [
+            (ref_name, ref.flags(starts, ref_keep, scalar=scalar)[1]),
+            (comp.candidate, cand.flags(starts, cand_keep, scalar=scalar)[1]),
+        ]
+        both = not all(d for _, d in vectors)
+        variant = (scalar, both)
+        if variant not in cand_sides:
+            cuts = cut_by_day(cand, starts, heights, keep=cand_keep, scalar=scalar or both)
+            cand_sides[variant] = {
+                h: (block_average(cut, comp.period, **options), note)
+                for h, (cut, note) in cuts.items()
+            }
+        ref_cuts = cut_by_day(ref, starts, heights, keep=ref_keep, scalar=scalar or both)
+        for h in heights:
+            ref_cut, ref_note = ref_cuts[h]
+            c = compare_averaged(
+                (block_average(ref_cut, comp.period, **options), ref_note),
+                cand_sides[variant][h],
                 height=h,
-                min_coverage=comp.min_coverage,
                 min_speed=comp.min_speed,
                 names=(ref_name, comp.candidate),
+                without_direction=[n for n, d in vectors if both and not d],
             )
             at = f"@{h:g}m" if h is not None else ""
             if scalar:

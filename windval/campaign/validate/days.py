@@ -1,0 +1,171 @@
+"""A season's products a day at a time: what the jobs that span every day share.
+
+A series comparison, the hover comparison and the fused grid need every day of an
+instrument's product, but never all its records at once: each day's records are read
+(:func:`windval.io.netcdf.read_netcdf` with ``time=``), used and let go, so a job's memory
+does not grow with the days of a season (issue 19). Each gives the numbers the whole
+product read at once gives: the records of a day are exactly the whole product's records of
+that day, and what a job combines over the days (a series' cut at its height, concatenated
+before it is averaged) is what it made of the whole.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from windval.campaign.plan import Plan, local_time
+from windval.campaign.validate.rows import has_direction as rows_direction
+from windval.io.netcdf import read_netcdf
+from windval.validation.averages import has_direction as averages_direction
+from windval.validation.averages import speed_only
+from windval.validation.compare import at_height
+
+__all__ = ["Product", "day_starts", "cut_by_day"]
+
+
+def day_starts(plan: Plan, days: Sequence[_dt.date] | None = None) -> list[np.datetime64]:
+    """UTC of local midnight of each day but the first (the campaign's days by default):
+    where one day's records end and the next day's begin."""
+    c = plan.campaign
+    days = list(c.days if days is None else days)
+    return [local_time(c, day, 0.0) for day in days[1:]]
+
+
+class Product:
+    """A NetCDF product of the run, read a span of records at a time.
+
+    Opening reads the coordinates alone (``time``, its bounds, gates, station); the records
+    are read by :meth:`records` and :meth:`between`, each call its own dataset.
+
+    Parameters
+    ----------
+    path : path-like
+        A product written by the run (:func:`windval.io.netcdf.to_netcdf`).
+    """
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = path
+        self.axis = read_netcdf(path, variables=("time_bounds",))
+        self.times = self.axis["time"].values
+
+    def records(self, positions: np.ndarray, **options: Any) -> xr.Dataset:
+        """The records at these positions along ``time`` (``read_netcdf(path).isel(time=
+        positions)``); ``variables=`` as for :func:`~windval.io.netcdf.read_netcdf`."""
+        positions = np.asarray(positions, dtype=np.int64)
+        run = positions.size and np.array_equal(
+            positions, np.arange(positions[0], positions[0] + positions.size)
+        )
+        where = slice(int(positions[0]), int(positions[-1]) + 1) if run else positions
+        return read_netcdf(self.path, time=where, **options)
+
+    def between(self, start: Any, end: Any) -> xr.Dataset:
+        """The records in [start, end): :func:`~windval.campaign.validate.rows.time_between`
+        of the whole product."""
+        t = self.times
+        keep = (t >= np.datetime64(start, "ns")) & (t < np.datetime64(end, "ns"))
+        return self.records(np.flatnonzero(keep))
+
+    def by_day(
+        self, starts: Sequence[np.datetime64], keep: np.ndarray | None = None
+    ) -> Iterator[np.ndarray]:
+        """The positions of the records (of ``keep``, a mask on ``time``) of each day that
+        has any, the days split at ``starts`` (:func:`day_starts`)."""
+        day = np.searchsorted(np.asarray(starts, dtype="datetime64[ns]"), self.times, "right")
+        keep = np.ones(self.times.shape, bool) if keep is None else keep
+        for k in range(len(starts) + 1):
+            positions = np.flatnonzero(keep & (day == k))
+            if positions.size:
+                yield positions
+
+    def flags(
+        self,
+        starts: Sequence[np.datetime64],
+        keep: np.ndarray | None = None,
+        *,
+        scalar: bool = False,
+    ) -> tuple[bool, bool]:
+        """Whether the records of ``keep`` (all by default) have a direction, by
+        :func:`~windval.campaign.validate.rows.has_direction` and by
+        :func:`~windval.validation.averages.has_direction` (of their
+        :func:`~windval.validation.averages.speed_only` with ``scalar``): what a series job
+        and :func:`~windval.validation.compare.compare` decide on the whole product, read a
+        day at a time until both are true."""
+        found = [False, False]
+        for positions in self.by_day(starts, keep):
+            ds = self.records(positions)
+            found[0] = found[0] or rows_direction(ds)
+            found[1] = found[1] or averages_direction(speed_only(ds) if scalar else ds)
+            if all(found):
+                break
+        return found[0], found[1]
+
+
+def cut_by_day(
+    product: Product,
+    starts: Sequence[np.datetime64],
+    heights: Sequence[float | None],
+    *,
+    keep: np.ndarray | None = None,
+    scalar: bool = False,
+) -> dict[float | None, tuple[xr.Dataset, str]]:
+    """A series cut at heights (:func:`~windval.validation.compare.at_height`), a day at a
+    time, the days' cuts joined: what ``at_height`` makes of the whole product (a profiler's
+    gate or a point sensor: the cut of each record does not depend on the others).
+
+    Parameters
+    ----------
+    product : Product
+    starts : sequence of numpy.datetime64
+        Where the days split (:func:`day_starts`).
+    heights : sequence of float or None
+    keep : numpy.ndarray, optional
+        The records to use (a mask on ``time``), default all.
+    scalar : bool
+        Make each day :func:`~windval.validation.averages.speed_only` first.
+
+    Returns
+    -------
+    dict
+        Height -> ``(cut, note)``, the note what ``at_height`` selected.
+    """
+    cuts: dict[float | None, list[xr.Dataset]] = {h: [] for h in heights}
+    notes: dict[float | None, str] = {}
+    for positions in _or_none(product.by_day(starts, keep)):
+        ds = product.records(positions)
+        ds = speed_only(ds) if scalar else ds
+        for h in heights:
+            cut, notes[h] = at_height(ds, h)
+            cuts[h].append(cut)
+    return {h: (_joined(parts), notes[h]) for h, parts in cuts.items()}
+
+
+def _joined(parts: list[xr.Dataset]) -> xr.Dataset:
+    """Days' records of one series along ``time``, as they were in the whole product."""
+    if len(parts) == 1:
+        return parts[0]
+    return xr.concat(
+        parts,
+        dim="time",
+        data_vars="minimal",
+        coords="minimal",
+        compat="override",
+        join="outer",
+        combine_attrs="override",
+    )
+
+
+def _or_none(days: Iterator[np.ndarray]) -> Iterator[np.ndarray]:
+    """The days' positions, or one empty selection when no day has a record (the cut of
+    nothing, whose average is the error it was)."""
+    empty = True
+    for positions in days:
+        empty = False
+        yield positions
+    if empty:
+        yield np.zeros(0, dtype=np.int64)
