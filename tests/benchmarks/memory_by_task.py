@@ -3,7 +3,7 @@
 Run on demand (not part of the test suite)::
 
     python tests/benchmarks/memory_by_task.py OUT [--days 30] [--window 18:00-18:20]
-        [--seed 0] [--twin DIR]
+        [--seed 0] [--twin DIR] [--cache-mb MB] [--trim]
 
 Runs the reduced Kentland campaign of ``tests/campaign/conftest.py`` (published model only,
 as ``bench_season.py`` does) over ``--days`` days of the twin into ``OUT``, serially, in this
@@ -11,12 +11,17 @@ process, and prints after each task (the runner's progress callback, the twin's 
 included) the resident set (``VmRSS``) and the peak resident set since the previous task
 (``VmHWM``, reset after each task through ``/proc/self/clear_refs``, Linux), in GB, then the
 task that reached the run's peak. ``--twin DIR`` reuses the twin of an earlier run's output
-folder (copied, with its manifest record), so the run is the rest alone.
+folder (copied, with its manifest record), so the run is the rest alone. Experiments:
+``--cache-mb`` sets the read cache's budget (``windval.campaign.reads.CACHE_BYTES``, half of
+it the largest dataset kept; 0 keeps nothing), ``--trim`` runs ``gc.collect()`` and glibc's
+``malloc_trim(0)`` after every task.
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
+import gc
 import json
 import re
 import shutil
@@ -44,9 +49,17 @@ def main() -> None:
     parser.add_argument("--window", default="18:00-18:20")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--twin", type=Path, default=None)
+    parser.add_argument("--cache-mb", type=float, default=None)
+    parser.add_argument("--trim", action="store_true")
     args = parser.parse_args()
     sys.path.insert(0, str(ROOT))
     import windval.campaign
+    import windval.campaign.reads
+
+    if args.cache_mb is not None:
+        windval.campaign.reads.CACHE_BYTES = int(args.cache_mb * 2**20)
+        windval.campaign.reads.LARGEST_KEPT = windval.campaign.reads.CACHE_BYTES // 2 or -1
+    libc = ctypes.CDLL("libc.so.6") if args.trim else None
     from tests.campaign.conftest import reduced_kentland
 
     args.out.mkdir(parents=True, exist_ok=True)
@@ -63,6 +76,9 @@ def main() -> None:
     rows: list[tuple[str, float, float]] = []
 
     def progress(what: str, done: int, total: int) -> None:
+        if libc is not None:
+            gc.collect()
+            libc.malloc_trim(0)
         rss, hwm = _status()
         rows.append((what, rss, hwm))
         print(f"{rss:6.3f} GB  peak {hwm:6.3f} GB  {what}", flush=True)

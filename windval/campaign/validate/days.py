@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -26,7 +26,11 @@ from windval.validation.averages import has_direction as averages_direction
 from windval.validation.averages import speed_only
 from windval.validation.compare import at_height
 
-__all__ = ["Product", "day_starts", "cut_by_day"]
+__all__ = ["READ_BYTES", "Product", "day_starts", "cut_by_day"]
+
+#: The most one read of a product holds [bytes]: several days of a small product are read
+#: at once (a 30-day twin's LR-SoDAR, 24 MB, in two reads), a large one a day at a time.
+READ_BYTES = 16 * 2**20
 
 
 def day_starts(plan: Plan, days: Sequence[_dt.date] | None = None) -> list[np.datetime64]:
@@ -41,7 +45,7 @@ class Product:
     """A NetCDF product of the run, read a span of records at a time.
 
     Opening reads the coordinates alone (``time``, its bounds, gates, station); the records
-    are read by :meth:`records` and :meth:`between`, each call its own dataset.
+    are read by :meth:`records` and :meth:`each`, each call its own dataset.
 
     Parameters
     ----------
@@ -53,6 +57,11 @@ class Product:
         self.path = path
         self.axis = read_netcdf(path, variables=("time_bounds",))
         self.times = self.axis["time"].values
+        with xr.open_dataset(path, engine="netcdf4", decode_times=False) as raw:  # no data
+            on_time = [v for v in raw.variables.values() if "time" in v.dims]
+            size = sum(v.dtype.itemsize * v.size for v in on_time)
+        #: bytes of one record in memory (every variable on ``time``)
+        self.record_bytes = size / max(1, self.times.size)
 
     def records(self, positions: np.ndarray, **options: Any) -> xr.Dataset:
         """The records at these positions along ``time`` (``read_netcdf(path).isel(time=
@@ -64,12 +73,39 @@ class Product:
         where = slice(int(positions[0]), int(positions[-1]) + 1) if run else positions
         return read_netcdf(self.path, time=where, **options)
 
-    def between(self, start: Any, end: Any) -> xr.Dataset:
-        """The records in [start, end): :func:`~windval.campaign.validate.rows.time_between`
-        of the whole product."""
+    def span(self, start: Any, end: Any) -> np.ndarray:
+        """The positions of the records in [start, end) (as
+        :func:`~windval.campaign.validate.rows.time_between` selects them)."""
         t = self.times
-        keep = (t >= np.datetime64(start, "ns")) & (t < np.datetime64(end, "ns"))
-        return self.records(np.flatnonzero(keep))
+        return np.flatnonzero((t >= np.datetime64(start, "ns")) & (t < np.datetime64(end, "ns")))
+
+    def each(self, selections: Iterable[np.ndarray], **options: Any) -> Iterator[xr.Dataset]:
+        """The records of each selection (positions along ``time``, increasing, the
+        selections in order; an empty one gives no record), as :meth:`records` gives
+        them; consecutive selections are read together while the span they cover holds at
+        most :data:`READ_BYTES` (a file's variable is one compressed chunk: each read
+        decompresses it whole)."""
+        group: list[np.ndarray] = []
+        first: int | None = None
+        for sel in selections:
+            over = first is not None and (int(sel[-1]) + 1 - first) * self.record_bytes
+            if sel.size and over and over > READ_BYTES:
+                yield from self._group(group, first, **options)
+                group, first = [], None
+            if sel.size and first is None:
+                first = int(sel[0])
+            group.append(sel)
+        if group:
+            yield from self._group(group, first, **options)
+
+    def _group(
+        self, group: list[np.ndarray], first: int | None, **options: Any
+    ) -> Iterator[xr.Dataset]:
+        first = 0 if first is None else first
+        end = max([first, *(int(sel[-1]) + 1 for sel in group if sel.size)])
+        ds = self.records(np.arange(first, end), **options)
+        for sel in group:
+            yield ds.isel(time=sel - first)
 
     def by_day(
         self, starts: Sequence[np.datetime64], keep: np.ndarray | None = None
@@ -97,8 +133,7 @@ class Product:
         and :func:`~windval.validation.compare.compare` decide on the whole product, read a
         day at a time until both are true."""
         found = [False, False]
-        for positions in self.by_day(starts, keep):
-            ds = self.records(positions)
+        for ds in self.each(self.by_day(starts, keep)):
             found[0] = found[0] or rows_direction(ds)
             found[1] = found[1] or averages_direction(speed_only(ds) if scalar else ds)
             if all(found):
@@ -136,8 +171,7 @@ def cut_by_day(
     """
     cuts: dict[float | None, list[xr.Dataset]] = {h: [] for h in heights}
     notes: dict[float | None, str] = {}
-    for positions in _or_none(product.by_day(starts, keep)):
-        ds = product.records(positions)
+    for ds in product.each(_or_none(product.by_day(starts, keep))):
         ds = speed_only(ds) if scalar else ds
         for h in heights:
             cut, notes[h] = at_height(ds, h)

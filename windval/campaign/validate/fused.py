@@ -10,12 +10,12 @@ import xarray as xr
 
 from windval.campaign.plan import Plan, local_time
 from windval.campaign.tasks import Job, Layout
+from windval.campaign.validate.days import Product
 from windval.campaign.validate.rows import (
     Part,
     has_direction,
     model_names,
     open_estimate,
-    open_product,
     time_between,
 )
 from windval.io.netcdf import to_netcdf
@@ -31,7 +31,7 @@ def fused_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     c = plan.campaign
     out = c.outputs
     part = Part(job, "fused")
-    instruments = {name: open_product(layout.instrument(name)) for name in plan.instruments}
+    products = {name: Product(layout.instrument(name)) for name in plan.instruments}
     model = model_names(plan)[0]
     heights = out.fuse_heights_m
     if heights is None:
@@ -43,13 +43,14 @@ def fused_job(job: Job) -> tuple[list[str], dict[str, Any]]:
             or None
         )
     days = plan.days() or [c.date]
+    # one grid per local day: fuse refuses sources days apart (a dating mistake); each
+    # product's records read a day at a time (a few days at once when small)
+    spans = [(lo, lo + np.timedelta64(24, "h")) for lo in (local_time(c, d, 0.0) for d in days)]
+    records = {n: p.each([p.span(lo, hi) for lo, hi in spans]) for n, p in products.items()}
     for day in days:
-        # one grid per local day: fuse refuses sources days apart (a dating mistake)
-        lo = local_time(c, day, 0.0)
-        hi = lo + np.timedelta64(24, "h")
         sources = {}
-        for n, ds in instruments.items():
-            ds = time_between(ds, lo, hi)
+        for n, each in records.items():
+            ds = next(each)
             if not ds.sizes["time"]:
                 continue
             if not _has_height(ds):
