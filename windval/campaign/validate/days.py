@@ -26,7 +26,7 @@ from windval.validation.averages import has_direction as averages_direction
 from windval.validation.averages import speed_only
 from windval.validation.compare import at_height
 
-__all__ = ["READ_BYTES", "Product", "day_starts", "cut_by_day"]
+__all__ = ["READ_BYTES", "Product", "DayRecords", "day_starts", "cut_by_day"]
 
 #: The most one read of a product holds [bytes]: several days of a small product are read
 #: at once (a 30-day twin's LR-SoDAR, 24 MB, in two reads), a large one a day at a time.
@@ -139,6 +139,49 @@ class Product:
             if all(found):
                 break
         return found[0], found[1]
+
+
+class DayRecords:
+    """A product's records around flights, a day at a time.
+
+    Each day's span, from its first flight's start to its last flight's end widened by
+    ``margin``, is read when a flight of that day asks for it (the days in order, several
+    small days in one read: :meth:`Product.each`) and let go when another day is asked for.
+    A flight's records in any span inside its day's are those of the whole product.
+
+    Parameters
+    ----------
+    product : Product
+    flights : sequence of FlightPlan
+    margin : numpy.timedelta64
+    """
+
+    def __init__(self, product: Product, flights: Sequence[Any], margin: np.timedelta64) -> None:
+        self.product = product
+        self.days = sorted({f.day for f in flights})
+        self.spans = [
+            (
+                min(f.start for f in flights if f.day == day) - margin,
+                max(f.end for f in flights if f.day == day) + margin,
+            )
+            for day in self.days
+        ]
+        self._at = -1
+        self._records: Iterator[xr.Dataset] = iter(())
+        self._ds: xr.Dataset | None = None
+
+    def of(self, day: _dt.date) -> xr.Dataset:
+        """The records of ``day``'s span."""
+        k = self.days.index(day)
+        if k < self._at or self._ds is None:
+            p = self.product
+            self._records = p.each([p.span(*span) for span in self.spans[k:]])
+            self._at = k - 1
+        while self._at < k:
+            self._ds = next(self._records)
+            self._at += 1
+        assert self._ds is not None
+        return self._ds
 
 
 def cut_by_day(

@@ -11,6 +11,7 @@ import xarray as xr
 
 from windval.campaign.figures import hover_figure
 from windval.campaign.tasks import Job
+from windval.campaign.validate.days import DayRecords, Product, day_starts
 from windval.campaign.validate.rows import (
     Part,
     clock_span,
@@ -20,7 +21,6 @@ from windval.campaign.validate.rows import (
     iso_time,
     model_names,
     open_estimate,
-    open_product,
     rounded,
     summary_row,
     time_between,
@@ -59,20 +59,28 @@ def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     plan, layout = job.plan, job.layout
     comp = plan.campaign.comparison(job.params["comparison"])
     part = Part(job, "hover")
-    refs = {name: open_product(layout.instrument(name)) for name in comp.references}
     flights = compared_flights(plan, comp)
+    # the references a day at a time: each hover's hour either side (and the figure's ten
+    # minutes) from its day's span; whether each has a direction decided on all its days
+    products = {name: Product(layout.instrument(name)) for name in comp.references}
+    starts = day_starts(plan)
+    directions = {name: p.flags(starts)[0] for name, p in products.items()}
+    refs = {name: DayRecords(p, flights, np.timedelta64(1, "h")) for name, p in products.items()}
     table_rows: list[list[Any]] = []
     columns = ["model", "flight", "flight_time", "height_m", "block_start_utc"]
     columns += [f"speed_bias_{r}_m_s" for r in refs] + [f"direction_bias_{r}_deg" for r in refs]
     bins: dict[str, dict[str, list[dict[str, Any]]]] = {r: {} for r in refs}
     options = {"min_coverage": comp.min_coverage}
-    # every series is read and averaged once: each estimate once per model, each reference
-    # once per hover (and whether made speed only), whatever it is compared with
+    # every series is averaged once: each estimate once per model, each reference once per
+    # hover (and whether made speed only), whatever it is compared with; the estimates of
+    # one hover are kept while it is compared (a season's would add up)
     estimates: dict[tuple[str, str], xr.Dataset] = {}
     sides: dict[tuple[str, str, str, bool], tuple[xr.Dataset, str]] = {}
 
     def estimate(f: Any, model: str) -> xr.Dataset:
         if (f.name, model) not in estimates:
+            if any(name != f.name for name, _ in estimates):
+                estimates.clear()
             est = open_estimate(layout, f.name, model)
             estimates[f.name, model] = time_between(est, f.start, f.end)
         return estimates[f.name, model]
@@ -85,11 +93,13 @@ def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
             height = comp.heights[0] if comp.heights else f.height_m
             per_block: dict[str, dict[np.datetime64, tuple[float, float]]] = {}
             blocks_fig: dict[str, xr.Dataset] = {}
-            for ref_name, ref in refs.items():
-                scalar = not (has_direction(ref) and has_direction(est))
+            for ref_name, day in refs.items():
+                scalar = not (directions[ref_name] and has_direction(est))
                 if ("ref", ref_name, f.name, scalar) not in sides:
                     r = time_between(
-                        ref, f.start - np.timedelta64(1, "h"), f.end + np.timedelta64(1, "h")
+                        day.of(f.day),
+                        f.start - np.timedelta64(1, "h"),
+                        f.end + np.timedelta64(1, "h"),
                     )
                     sides["ref", ref_name, f.name, scalar] = averaged(
                         speed_only(r) if scalar else r, comp.period, height, **options
@@ -152,8 +162,8 @@ def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
             if model == model_names(plan)[0]:
                 ests = {m: estimate(f, m) for m in model_names(plan)}
                 own = {}
-                for ref_name, ref in refs.items():
-                    near = time_between(ref, f.start - _MARGIN, f.end + _MARGIN)
+                for ref_name, day in refs.items():
+                    near = time_between(day.of(f.day), f.start - _MARGIN, f.end + _MARGIN)
                     try:
                         own[ref_name] = at_height(near, height)[0]
                     except DataError as exc:
