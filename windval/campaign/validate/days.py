@@ -88,8 +88,8 @@ class Product:
         group: list[np.ndarray] = []
         first: int | None = None
         for sel in selections:
-            over = first is not None and (int(sel[-1]) + 1 - first) * self.record_bytes
-            if sel.size and over and over > READ_BYTES:
+            span = int(sel[-1]) + 1 - first if sel.size and first is not None else 0
+            if span * self.record_bytes > READ_BYTES:
                 yield from self._group(group, first, **options)
                 group, first = [], None
             if sel.size and first is None:
