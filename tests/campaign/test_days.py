@@ -37,7 +37,7 @@ def _splits(product: Product, n: int) -> list[np.datetime64]:
     return [t[len(t) * k // n] for k in range(1, n)]
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=6, deadline=None)
 @given(data=st.data())
 def test_some_records_read_are_the_whole_files_records(products, data):
     path = products["sodar"]

@@ -34,6 +34,7 @@ from windval.campaign.executor import make_executor
 from windval.campaign.identification import identification_jobs, merge_job
 from windval.campaign.plan import Plan, make_plan
 from windval.campaign.products import Manifest, Record, config_hash, resolve
+from windval.campaign.reads import clear as clear_reads
 from windval.campaign.report import assemble
 from windval.campaign.schema import Campaign, expand_days, load_campaign, with_days
 from windval.campaign.season import SEASON_LAYOUT, season_job, season_tables
@@ -417,6 +418,10 @@ def run(
         for stage in (stage1, stage2, stage3):
             records.update(ex.run(stage, manifest, force=force, progress=progress))
         checks = validation_jobs(plan, layout)
+        # the flight logs this process read (the SoDARs' flags, the estimates) are not read
+        # again: the validation reads products. A season's logs filled the read cache
+        # (campaign.reads, 64 MB) for nothing but memory
+        clear_reads()
         records.update(ex.run(checks, manifest, force=force, progress=progress))
         parts = [
             str(resolve(o, root))
