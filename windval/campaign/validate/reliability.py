@@ -12,6 +12,7 @@ from windval.campaign.products import clean_json
 from windval.campaign.tasks import Job
 from windval.campaign.validate.rows import Part, job_spans, open_product, rounded
 from windval.errors import DataError
+from windval.io.netcdf import read_netcdf
 from windval.validation.figures import snr_noise_figure, time_height_figure
 
 __all__ = ["RELIABILITY_HEIGHTS", "reliability_heights", "reliability_job"]
@@ -40,7 +41,9 @@ def reliability_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     plan, layout = job.plan, job.layout
     name = job.params["name"]
     part = Part(job, "reliability")
-    ds = open_product(layout.instrument(name))
+    # the whole product (its figures show every day), read here and not kept in the read
+    # cache: a season's SoDAR held there and copied out was twice its size
+    ds = read_netcdf(layout.instrument(name))
     spans = job_spans(job)
     heights = reliability_heights(plan)
     try:
