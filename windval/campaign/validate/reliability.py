@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import xarray as xr
 
 from windval.campaign.plan import Plan
 from windval.campaign.products import clean_json
@@ -13,7 +14,9 @@ from windval.campaign.tasks import Job
 from windval.campaign.validate.rows import Part, job_spans, open_product, rounded
 from windval.errors import DataError
 from windval.io.netcdf import read_netcdf
+from windval.validation.averages import wind_only
 from windval.validation.figures import snr_noise_figure, time_height_figure
+from windval.validation.interference import DEFAULT_INDICATORS
 
 __all__ = ["RELIABILITY_HEIGHTS", "reliability_heights", "reliability_job"]
 
@@ -41,9 +44,13 @@ def reliability_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     plan, layout = job.plan, job.layout
     name = job.params["name"]
     part = Part(job, "reliability")
-    # the whole product (its figures show every day), read here and not kept in the read
-    # cache: a season's SoDAR held there and copied out was twice its size
-    ds = read_netcdf(layout.instrument(name))
+    # every day (the figures show them all) of what the figures draw: the wind and the SNR
+    # and noise, a fifth of a SoDAR product, read here and not kept in the read cache (a
+    # season's SoDAR held there and copied out was twice its size)
+    path = layout.instrument(name)
+    with xr.open_dataset(path, engine="netcdf4", decode_times=False) as raw:  # names only
+        drawn = [*wind_only(raw).data_vars, *(v for v in DEFAULT_INDICATORS if v in raw)]
+    ds = read_netcdf(path, variables=drawn)
     spans = job_spans(job)
     heights = reliability_heights(plan)
     try:
