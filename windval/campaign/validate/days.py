@@ -33,12 +33,20 @@ __all__ = ["READ_BYTES", "Product", "DayRecords", "day_starts", "cut_by_day"]
 READ_BYTES = 16 * 2**20
 
 
-def day_starts(plan: Plan, days: Sequence[_dt.date] | None = None) -> list[np.datetime64]:
-    """UTC of local midnight of each day but the first (the campaign's days by default):
-    where one day's records end and the next day's begin."""
+def day_starts(plan: Plan) -> list[np.datetime64]:
+    """Where one day's records end and the next day's begin.
+
+    Parameters
+    ----------
+    plan : Plan
+
+    Returns
+    -------
+    list of numpy.datetime64
+        UTC of local midnight of each of the campaign's days but the first.
+    """
     c = plan.campaign
-    days = list(c.days if days is None else days)
-    return [local_time(c, day, 0.0) for day in days[1:]]
+    return [local_time(c, day, 0.0) for day in c.days[1:]]
 
 
 class Product:
