@@ -11,6 +11,9 @@ file system).
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import gc
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
@@ -22,10 +25,33 @@ from windval.campaign.tasks import Job, execute
 from windval.errors import ConfigError
 from windval.simulate.twin.run import serial_tasks
 
-__all__ = ["Executor", "SerialExecutor", "DaskExecutor", "make_executor"]
+__all__ = ["Executor", "SerialExecutor", "DaskExecutor", "make_executor", "release_memory"]
 
 #: ``progress(description, done, total)``.
 Progress = Callable[[str, int, int], None]
+
+
+def _malloc_trim() -> Callable[[int], int] | None:
+    """glibc's ``malloc_trim`` (None elsewhere: musl, macOS, Windows)."""
+    try:
+        return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
+    except (OSError, AttributeError):
+        return None
+
+
+_TRIM = _malloc_trim()
+
+
+def release_memory() -> None:
+    """Give what the last task freed back to the system: the garbage collector, then glibc's
+    ``malloc_trim(0)`` (free pages inside the heap too), where there is one.
+
+    A serial run does it after each task, so that a season's tasks, one after the other in
+    one process, start from the memory the task before left, not from its peak.
+    """
+    gc.collect()
+    if _TRIM is not None:
+        _TRIM(0)
 
 
 class Executor:
@@ -88,15 +114,26 @@ class Executor:
 
 
 class SerialExecutor(Executor):
-    """Every job in this process, in order."""
+    """Every job in this process, in order, the memory each freed released after it
+    (:func:`release_memory`)."""
 
     name = "serial"
+
+    def map(
+        self, fn: Callable[..., Any], common: Sequence[Any], each: Sequence[Sequence[Any]]
+    ) -> Iterator[Any]:
+        """As :meth:`Executor.map`, the memory released after each task."""
+        for result in serial_tasks(fn, common, each):
+            release_memory()
+            yield result
 
     def _records(
         self, jobs: Sequence[Job], manifest: Manifest, force: bool
     ) -> Iterator[tuple[Job, Record]]:
         for job in jobs:
-            yield job, execute(job, manifest.get(job.key), force)
+            record = execute(job, manifest.get(job.key), force)
+            release_memory()
+            yield job, record
 
 
 class DaskExecutor(Executor):

@@ -29,8 +29,8 @@ from windval.validation.compare import at_height
 __all__ = ["READ_BYTES", "Product", "DayRecords", "day_starts", "cut_by_day"]
 
 #: The most one read of a product holds [bytes]: several days of a small product are read
-#: at once (a 30-day twin's LR-SoDAR, 24 MB, in two reads), a large one a day at a time.
-READ_BYTES = 16 * 2**20
+#: at once (a 30-day twin's LR-SoDAR, 24 MB, in six reads), a large one a day at a time.
+READ_BYTES = 4 * 2**20
 
 
 def day_starts(plan: Plan) -> list[np.datetime64]:

@@ -15,10 +15,9 @@ from windval.campaign.validate.rows import (
     Part,
     has_direction,
     model_names,
-    open_estimate,
     time_between,
 )
-from windval.io.netcdf import to_netcdf
+from windval.io.netcdf import read_netcdf, to_netcdf
 from windval.validation.compare import point_height
 from windval.validation.fuse import fuse
 
@@ -59,7 +58,9 @@ def fused_job(job: Job) -> tuple[list[str], dict[str, Any]]:
             sources[n] = ds
         for f in plan.flights:
             if f.kind == "hover" and f.day == day:
-                est = time_between(open_estimate(layout, f.name, model), f.start, f.end)
+                # read here, not through the read cache: a season's would fill it
+                est = read_netcdf(layout.estimate(f.name, model))
+                est = time_between(est, f.start, f.end)
                 if not has_direction(est):
                     part.data["notes"].append(
                         f"{f.name}.{model} is not on the fused grid: no wind direction"
