@@ -16,4 +16,4 @@ def test_serial_map_gives_each_result_in_order_releasing_memory_after_each(monke
 
 def test_release_memory_runs_where_there_is_no_malloc_trim(monkeypatch):
     monkeypatch.setattr(executor, "_TRIM", None)
-    executor.release_memory()  # the garbage collector alone
+    executor.release_memory()  # nothing to call: no error

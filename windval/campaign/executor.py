@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
-import gc
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
@@ -43,13 +42,14 @@ _TRIM = _malloc_trim()
 
 
 def release_memory() -> None:
-    """Give what the last task freed back to the system: the garbage collector, then glibc's
-    ``malloc_trim(0)`` (free pages inside the heap too), where there is one.
+    """Give what the last task freed back to the system: glibc's ``malloc_trim(0)`` (free
+    pages inside the heap too), where there is one.
 
     A serial run does it after each task, so that a season's tasks, one after the other in
-    one process, start from the memory the task before left, not from its peak.
+    one process, start from the memory the task before left, not from its peak. No full
+    garbage collection: ``gc.collect()`` on a campaign's heap cost 0.18 s a call (4.2 of an
+    up-to-date reduced day's 7.3 s of CPU, 23 calls), and the collector runs on its own.
     """
-    gc.collect()
     if _TRIM is not None:
         _TRIM(0)
 
