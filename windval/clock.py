@@ -14,6 +14,7 @@ Two facts drive this module (see ``docs/uas-logs.md``):
 
 from __future__ import annotations
 
+import datetime
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +23,7 @@ from scipy.stats import median_abs_deviation
 from windval.errors import DataError
 
 __all__ = [
+    "utc_days",
     "GPS_EPOCH",
     "LEAP_SECONDS",
     "gps_to_utc",
@@ -333,3 +335,16 @@ def fit_boot_clock(
         residual_max_abs_s=float(np.max(np.abs(res))),
         source=source,
     )
+
+
+def utc_days(time: np.ndarray) -> list[datetime.date]:
+    """The UTC dates of the times ``time``, sorted (NaT ignored).
+
+    Examples
+    --------
+    >>> utc_days(np.array(["2026-05-01T23:59", "NaT", "2026-05-02T00:01"], "datetime64[s]"))
+    [datetime.date(2026, 5, 1), datetime.date(2026, 5, 2)]
+    """
+    t = np.asarray(time, dtype="datetime64[ns]")
+    t = t[~np.isnat(t)]
+    return [d.item() for d in np.unique(t.astype("datetime64[D]"))]

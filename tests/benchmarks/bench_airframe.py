@@ -46,7 +46,7 @@ from windval.uas.result import QC_FLAGS
 from windval.uas.uncertainty import average_uncertainty
 from windval.validation.averages import block_average
 
-START = np.datetime64("2026-05-01T12:00:00", "s")
+START = np.datetime64("2026-05-01T04:00:00", "s")  # 40 flights 20 min apart: one UTC day
 BLOCK_S = 10.0
 METHODS = ("tilt", "steady", "drbwindpro")
 TARGETS = "RMSE <= 0.70, |bias| <= 0.15, r >= 0.9, +-1 SE covers 58-78 %, SE/err <= 1.5"

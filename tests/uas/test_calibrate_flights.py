@@ -11,8 +11,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
+import windval
 from windval.cli import main
 from windval.config.aircraft import load_aircraft
+from windval.uas.calibration import Flight, calibrate_flights
+from windval.uas.calibration.flights import MIN_LEVEL_SIGMA_DEG
 
 CROWE = "uas/crowe2020_solo_sonic/"
 DAYS = {"mar": "data_032620-concat-solo.csv", "jun": "drone_and_sonic_data_060320-concat-solo.csv"}
@@ -142,3 +145,77 @@ def test_directions_from_the_heading_the_export_implies(pieces, tmp_path):
     dd = pd.concat(diffs)
     assert got == pytest.approx(np.sqrt(np.mean(dd**2)), abs=1.0)
     assert 3.0 < got < 15.0  # the March hovers: 7.6 deg
+
+
+def _oracle_level(paths, window=60):
+    """The flight-to-flight level error [deg] by hand: each piece's mean leave-one-out error
+    (numpy's polyfit on the other pieces' 60-s windows), their variance beyond their random
+    part, through the pooled slope."""
+    wins = [_oracle_windows(p, window) for p in paths]
+    means, random_var = [], []
+    for k, held in enumerate(wins):
+        rest = pd.concat([w for j, w in enumerate(wins) if j != k])
+        a, b = np.polyfit(rest["tilt"], rest["ref"], 1)
+        e = a * held["tilt"] + b - held["ref"]
+        means.append(e.mean())
+        random_var.append(e.var(ddof=1) / e.size)
+    a_all = np.polyfit(pd.concat(wins)["tilt"], pd.concat(wins)["ref"], 1)[0]
+    return np.degrees(np.sqrt(np.var(means, ddof=1) - np.mean(random_var)) / a_all)
+
+
+def test_one_days_flights_measure_the_flight_to_flight_level_and_assume_the_day_to_day(
+    pieces, tmp_path
+):
+    # the six pieces on one relative day (2021-01-01): March and June both, so that the
+    # pieces differ by a real level offset (the Solo's two days, 0.42 deg)
+    out = tmp_path / "one-day.yaml"
+    paths = [*pieces["mar"], *pieces["jun"]]
+    args = ["-q", "calibrate", *map(str, paths), "-o", str(out), *RELATIVE,
+            "--average", "60", "--curve", "linear"]  # fmt: skip
+    assert main(args) == 0
+    tc = load_aircraft(out).tilt_calibration
+    oracle = _oracle_level(paths)
+    assert 0.1 < oracle < 0.5
+    assert tc.flight_level_sigma.value == pytest.approx(oracle, rel=0.1)
+    assert tc.level_sigma.value == 0.5  # one day cannot see the day-to-day level: assumed
+    assert any("level error" in a for a in tc.assumed)
+    assert [str(d) for d in tc.dates] == ["2021-01-01"]
+    # a flight on that day gets the flight-to-flight level, one on the next day the
+    # day-to-day one; the systematic SE by hand: sqrt(x² σa² + σb² + 2xρσaσb + (a σlevel)²)
+    opts = {"preset": "crowe2020_solo", "time_column": "t", "time_format": "elapsed_s"}
+    ac = load_aircraft(out)
+    for start, level in (("2021-01-01T00:00:00Z", oracle), ("2021-01-02T00:00:00Z", 0.5)):
+        state = windval.open_state(pieces["jun"][0], **opts, start_time=start)
+        est = windval.estimate_wind(state, ac, "tilt")
+        x = np.arccos(
+            np.cos(np.radians(state["platform_roll"].values))
+            * np.cos(np.radians(state["platform_pitch"].values))
+        )
+        sa, sb, rho = tc.a.se, tc.b.se, tc.ab_correlation
+        var = x**2 * sa**2 + sb**2 + 2 * x * rho * sa * sb + (tc.a.value * np.radians(level)) ** 2
+        got = est["wind_speed_systematic_error"].values
+        ok = np.isfinite(got)
+        np.testing.assert_allclose(got[ok], np.sqrt(var[ok]), rtol=0.1 if level < 0.5 else 1e-9)
+        assert ("flight-to-flight" if level < 0.5 else "day to day") in est.attrs["windval_notes"]
+
+
+def test_flights_on_several_days_measure_the_day_to_day_level(pieces):
+    # March's pieces on 2021-01-01 and June's on 2021-01-02: the scatter of the flights
+    # holds the day-to-day level, which is then measured, not assumed
+    opts = {"preset": "crowe2020_solo", "time_column": "t", "time_format": "elapsed_s"}
+    fl = []
+    for tag, start in (("mar", "2021-01-01T00:00:00Z"), ("jun", "2021-01-02T00:00:00Z")):
+        for p in pieces[tag]:
+            state = windval.open_state(p, **opts, start_time=start)
+            ref = windval.open_reference(p, source="log", **opts, start_time=start)
+            fl.append(Flight(p.stem, state, ref))
+    new, report = calibrate_flights(
+        fl, load_aircraft("3dr-solo-2018"), curve="linear", average_s=60.0
+    )
+    tc = new.tilt_calibration
+    oracle = _oracle_level([*pieces["mar"], *pieces["jun"]])
+    assert tc.flight_level_sigma.value == pytest.approx(oracle, rel=0.1)
+    assert tc.level_sigma.value == pytest.approx(max(oracle, MIN_LEVEL_SIGMA_DEG), rel=0.1)
+    assert not any("level error" in a for a in tc.assumed)
+    assert [str(d) for d in tc.dates] == ["2021-01-01", "2021-01-02"]
+    assert any("over 2 days" in n for n in report["notes"])

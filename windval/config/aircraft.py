@@ -19,10 +19,11 @@ radians) by :meth:`Quantity.si`.
 
 from __future__ import annotations
 
+import datetime
 import os
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 import yaml
@@ -424,10 +425,21 @@ class TiltCalibration(_Base):
         Correlation of the ``a`` and ``b`` estimates (with their SEs, the parameters'
         covariance: the systematic part).
     level_sigma : Quantity or None
-        Assumed standard error of the attitude's level from one day (flight, battery,
-        IMU calibration) to another [angle]: a systematic error ``a·dx/dtilt·σ`` of every
-        tilt estimate that no single day's fit can see (the Crowe Solo's two days differ
-        by 0.42° in a common-slope fit).
+        Standard error of the attitude's level from one day (flight, battery, IMU
+        calibration) to another [angle]: a systematic error ``a·dx/dtilt·σ`` of a tilt
+        estimate on a day the calibration did not fly, which no single day's fit can see
+        (the Crowe Solo's two days differ by 0.42° in a common-slope fit).  Assumed, unless
+        the calibration's flights span several days (then measured, as
+        ``flight_level_sigma``).
+    flight_level_sigma : Quantity or None
+        The level error from one flight to another on the calibration's own days [angle]:
+        the scatter of the calibration flights' mean errors beyond their random part,
+        measured (:func:`windval.uas.calibration.calibrate_flights`).  It replaces
+        ``level_sigma`` for a flight on one of ``dates`` (:meth:`for_days`).  None: not
+        measured (``level_sigma`` on every day).
+    dates : list of datetime.date
+        The UTC days of the calibration's data (empty: not recorded, e.g. a hand-written
+        curve; every flight then gets ``level_sigma``).
     climb_rate_min, climb_rate_max : Quantity or None
         Range of smoothed climb rates of the calibration data [m/s]; tilt estimates
         outside it are flagged ``outside_envelope``.
@@ -455,6 +467,9 @@ class TiltCalibration(_Base):
     filter_error_scale: float | None = Field(default=None, gt=0)
     ab_correlation: float | None = Field(default=None, ge=-1, le=1)
     level_sigma: Quantity | None = None
+    flight_level_sigma: Quantity | None = None
+    # ISO strings in YAML: the one field parsed leniently
+    dates: list[Annotated[datetime.date, Field(strict=False)]] = Field(default_factory=list)
     climb_rate_min: Quantity | None = None
     climb_rate_max: Quantity | None = None
     max_tilt: Quantity | None = None
@@ -470,6 +485,63 @@ class TiltCalibration(_Base):
         rho = self.ab_correlation or 0.0
         x = np.asarray(x, dtype=float)
         return np.maximum(x**2 * sa**2 + sb**2 + 2 * x * rho * sa * sb, 0.0)
+
+    def for_days(self, days: Iterable[datetime.date]) -> tuple[TiltCalibration, str | None]:
+        """This calibration for a flight on ``days`` (its UTC dates), and a note.
+
+        On the calibration's own days (every one of ``days`` among :attr:`dates`) a flight's
+        level error is the flight-to-flight one the calibration measured
+        (:attr:`flight_level_sigma`, which then becomes :attr:`level_sigma`); on any other
+        day, or without recorded dates or a measured flight-to-flight level, it is the
+        day-to-day :attr:`level_sigma`.
+
+        Parameters
+        ----------
+        days : iterable of datetime.date
+            The flight's UTC dates (empty: unknown, the day-to-day level).
+
+        Returns
+        -------
+        (TiltCalibration, str or None)
+            The calibration to estimate with (this one, or a copy), and a note saying which
+            level error applies (None without a level error).
+
+        Examples
+        --------
+        >>> import datetime
+        >>> tc = TiltCalibration(curve="linear", a={"value": 44.0, "units": "m/s/rad"},
+        ...     b={"value": 0.3, "units": "m/s"}, dates=[datetime.date(2026, 5, 1)],
+        ...     level_sigma={"value": 0.5, "units": "degree"},
+        ...     flight_level_sigma={"value": 0.02, "units": "degree"})
+        >>> tc.for_days([datetime.date(2026, 5, 1)])[0].level_sigma.value
+        0.02
+        >>> tc.for_days([datetime.date(2026, 5, 2)])[0].level_sigma.value
+        0.5
+        """
+        days = sorted(set(days))
+        if self.level_sigma is None and self.flight_level_sigma is None:
+            return self, None
+        own = bool(days) and bool(self.dates) and set(days) <= set(self.dates)
+        if own and self.flight_level_sigma is not None:
+            q = self.flight_level_sigma
+            note = (
+                f"level error {q.value:.3g} {q.units} (the flight-to-flight level the "
+                "calibration measured: the flight is on one of its days)"
+            )
+            return self.model_copy(update={"level_sigma": q}), note
+        q = self.level_sigma
+        if q is None:
+            return self, None
+        why = (
+            "no calibration days recorded"
+            if not self.dates
+            else "the flight's day is unknown"
+            if not days
+            else "the flight is on a day the calibration did not fly"
+            if not own
+            else "no flight-to-flight level measured"
+        )
+        return self, f"level error {q.value:.3g} {q.units} (day to day: {why})"
 
     def window_sigma(self, speed: np.ndarray) -> np.ndarray:
         """The random error of a window mean at each speed.
@@ -686,6 +758,7 @@ class Aircraft(_Base):
                 ("climb_rate_max", _SPEED),
                 ("max_tilt", {}),
                 ("level_sigma", {}),
+                ("flight_level_sigma", {}),
             ):
                 q = getattr(t, key)
                 if q is not None:

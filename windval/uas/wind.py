@@ -18,6 +18,7 @@ import numpy as np
 import xarray as xr
 
 from windval import contract
+from windval.clock import utc_days
 from windval.config.aircraft import Aircraft, load_aircraft
 from windval.errors import ConfigError, DataError, ModelError, WindvalError
 from windval.io.common import OPTIONS_NOT_APPLIED
@@ -38,6 +39,7 @@ __all__ = [
     "summarise_estimate",
     "estimate_variables",
     "add_estimate_flags",
+    "level_for_flight",
 ]
 
 #: Attribute of an estimate that carries each in-flight correction's note
@@ -335,10 +337,11 @@ def estimate_wind(
             + ("" if kind in ("vtol", "fixed_wing") else "; a ground or water vehicle cannot")
         )
     ac = aircraft if isinstance(aircraft, Aircraft) else load_aircraft(aircraft)
+    ac, level_note = level_for_flight(ac, ds["time"].values)
     arrays = state_arrays(ds, need_velocity=method not in ("tilt", "ekf"))
     runs = ["drbwindpro", "steady", "tilt", "ekf"] if method == "all" else [method]
     out = xr.Dataset(coords={"time": ds["time"]})
-    notes = []
+    notes = [f"systematic error: {level_note}"] if level_note and method != "ekf" else []
     on_ground = ~airborne_mask(ds, unknown_height=True)
     forward = _forward_flight(ds, arrays, ac, kind) & ~on_ground if not_multirotor else None
     for i, name in enumerate(runs):
@@ -412,6 +415,33 @@ def estimate_wind(
     trajectory = str(ds["trajectory"].values) if "trajectory" in ds.variables else None
     raw = str(ds.attrs.get("raw_files", "")).split("; ")[0]
     return contract.trajectory_layout(out, trajectory_id=trajectory or Path(raw).stem or "flight")
+
+
+def level_for_flight(aircraft: Aircraft, time: np.ndarray) -> tuple[Aircraft, str | None]:
+    """The aircraft with its tilt calibration's level error for a flight at ``time``.
+
+    On one of the calibration's days the flight-to-flight level it measured applies, on
+    any other the day-to-day one (:meth:`~windval.config.aircraft.TiltCalibration.for_days`).
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    time : ndarray of datetime64
+        The flight's sample times (UTC; NaT ignored).
+
+    Returns
+    -------
+    (Aircraft, str or None)
+        The descriptor (a copy where the level changes) and the note on which level applies
+        (None without a tilt calibration or a level error).
+    """
+    tc = aircraft.tilt_calibration
+    if tc is None:
+        return aircraft, None
+    new, note = tc.for_days(utc_days(time))
+    if new is not tc:
+        aircraft = aircraft.model_copy(update={"tilt_calibration": new})
+    return aircraft, note
 
 
 #: ArduPlane's VTOL (QuadPlane) flight modes: QSTABILIZE, QHOVER, QLOITER, QLAND, QRTL,

@@ -15,6 +15,7 @@ import xarray as xr
 from scipy.stats import median_abs_deviation
 
 from windval import contract
+from windval.clock import utc_days
 from windval.config.aircraft import Aircraft, Quantity, TiltCalibration
 from windval.errors import ConfigError, WindvalError
 from windval.state.segments import segment_flight
@@ -47,8 +48,8 @@ CLIMB_BINS = (-4.0, -3.0, -2.0, -1.0, -0.5, 0.5, 1.0, 2.0, 3.0, 4.0)
 MIN_BIN_WINDOWS = 12
 #: Fewest calibration flights with windows from which the level scatter is measured.
 MIN_LEVEL_FLIGHTS = 5
-#: Floor of a measured level scatter [deg] (the attitude's resolution and the windows'
-#: residual autocorrelation make a smaller one unreliable).
+#: Floor of a day-to-day level error measured over several days [deg] (a few days measure
+#: it poorly); the flight-to-flight level of one day's flights has none.
 MIN_LEVEL_SIGMA_DEG = 0.05
 _USED_KINDS = ("hover", "climb", "descent")
 
@@ -255,12 +256,16 @@ def calibrate_flights(
     curve, average_s, name, force
         As for :func:`calibrate`.
     level_sigma_deg : float, optional
-        The level error [deg] of the tilt method's systematic standard error.  Default:
-        measured from the flights when at least :data:`MIN_LEVEL_FLIGHTS` have windows
-        (the scatter of the flights' mean leave-one-flight-out tilt errors beyond their
-        random part, as a level offset, at least :data:`MIN_LEVEL_SIGMA_DEG`: flights on
-        several days include the day-to-day level error, flights of one day do not), else
-        :data:`DEFAULT_LEVEL_SIGMA_DEG` (assumed).
+        The day-to-day level error [deg] of the tilt method's systematic standard error,
+        given (nothing is then measured).  Default: when at least
+        :data:`MIN_LEVEL_FLIGHTS` flights have windows, the scatter of their mean
+        leave-one-flight-out tilt errors beyond their random part, as a level offset, is
+        the flight-to-flight level error (``tilt_calibration.flight_level_sigma``: it
+        applies to a flight on one of the calibration's days, ``dates``).  Flights of one
+        day cannot see the day-to-day level error: it stays
+        :data:`DEFAULT_LEVEL_SIGMA_DEG` (assumed) for a flight on another day.  Flights on
+        several days hold it: it is then the measured scatter, at least
+        :data:`MIN_LEVEL_SIGMA_DEG`.
 
     Returns
     -------
@@ -299,15 +304,17 @@ def calibrate_flights(
             m = _model_windows(ac_fold, t)
             held.append((t, est, m))
         lofo = _pooled_metrics(held)
-    level, level_note = _level_scatter(held, allw, level_sigma_deg)
+    days = sorted({d for f in flights for d in utc_days(f.state["time"].values)})
+    measured = None if level_sigma_deg is not None else _level_scatter(held, allw)
+    level, flight_level, level_note = _levels(measured, days, level_sigma_deg)
     # the pooled fit: the descriptor through calibrate() on the concatenated flights
     state, ref = _concatenated(flights, tables, average_s)
     new, report = calibrate(
         state, ref, aircraft, curve=curve, average_s=average_s, name=name, force=force,
-        level_sigma_deg=level,
+        level_sigma_deg=level, dates=days,
     )  # fmt: skip
     if level_note:
-        new, report = _measured_level(new, report, level_note)
+        new, report = _measured_level(new, report, flight_level, len(days) > 1, level_note)
         notes.append(f"level error: {level_note}")
     if new.tilt_calibration.models_follow:
         new, report, skipped = _filter_error_scale(new, report, flights, average_s)
@@ -405,15 +412,11 @@ def _concatenated(
     return state, ref
 
 
-def _level_scatter(
-    held: list, windows: pd.DataFrame, level_sigma_deg: float | None
-) -> tuple[float, str | None]:
-    """The level error [deg] for the tilt method's systematic SE and, when measured, a
-    note: the between-flight variance of the held-out flights' mean tilt errors minus
-    their random part (window variance over window count), as an angle through the
-    pooled linear slope of ``windows``."""
-    if level_sigma_deg is not None:
-        return float(level_sigma_deg), None
+def _level_scatter(held: list, windows: pd.DataFrame) -> tuple[float, str] | None:
+    """The flight-to-flight level error [deg] the held-out flights measure, and its note:
+    the between-flight variance of their mean tilt errors minus their random part (window
+    variance over window count), as an angle through the pooled linear slope of
+    ``windows``.  None with fewer than :data:`MIN_LEVEL_FLIGHTS` flights."""
     means, random_var = [], []
     for t, est, _ in held:
         err = (est["speed"] - t["speed_ref"]).to_numpy()
@@ -423,18 +426,53 @@ def _level_scatter(
         means.append(err.mean())
         random_var.append(err.var(ddof=1) / err.size)
     if len(means) < MIN_LEVEL_FLIGHTS:
-        return DEFAULT_LEVEL_SIGMA_DEG, None
+        return None
     between = float(np.var(means, ddof=1) - np.mean(random_var))
     a = tilt_fit_of(windows, "linear").a
     sigma = float(np.degrees(np.sqrt(max(between, 0.0)) / a)) if a > 0 else np.nan
     if not np.isfinite(sigma):
-        return DEFAULT_LEVEL_SIGMA_DEG, None
-    level = max(sigma, MIN_LEVEL_SIGMA_DEG)
-    return level, (
-        f"{level:.3g} deg (one sigma), measured: the scatter of {len(means)} flights' mean "
+        return None
+    return sigma, (
+        f"{sigma:.3g} deg (one sigma), measured: the scatter of {len(means)} flights' mean "
         f"leave-one-flight-out tilt errors beyond their random part, through the slope "
-        f"{a:.4g} m/s/rad (floor {MIN_LEVEL_SIGMA_DEG:g} deg); it holds the day-to-day "
-        "level error only if the flights span days"
+        f"{a:.4g} m/s/rad"
+    )
+
+
+def _levels(
+    measured: tuple[float, str] | None, days: Sequence, level_sigma_deg: float | None
+) -> tuple[float, float | None, str | None]:
+    """The day-to-day level error [deg], the flight-to-flight one (None: not measured) and
+    a note on both.
+
+    Given ``level_sigma_deg``, it is the day-to-day level and nothing is measured.  Flights
+    of one day measure the flight-to-flight level (no floor: it is the scatter these very
+    flights show); the day-to-day level is then assumed (:data:`DEFAULT_LEVEL_SIGMA_DEG`).
+    Flights on several days measure both at once, the day-to-day one at least
+    :data:`MIN_LEVEL_SIGMA_DEG` (a few days measure it poorly)."""
+    if level_sigma_deg is not None:
+        return float(level_sigma_deg), None, None
+    if measured is None:
+        return DEFAULT_LEVEL_SIGMA_DEG, None, None
+    sigma, note = measured
+    if len(days) > 1:
+        level = max(sigma, MIN_LEVEL_SIGMA_DEG)
+        return (
+            level,
+            sigma,
+            (
+                f"{note}, over {len(days)} days: it holds the day-to-day level error too "
+                f"(as such at least {MIN_LEVEL_SIGMA_DEG:g} deg: {level:.3g} deg)"
+            ),
+        )
+    return (
+        DEFAULT_LEVEL_SIGMA_DEG,
+        sigma,
+        (
+            f"{note}, on one day: a flight on that day gets it; one on another day gets the "
+            f"assumed day-to-day level error ({DEFAULT_LEVEL_SIGMA_DEG:g} deg), which one day's "
+            "flights cannot measure"
+        ),
     )
 
 
@@ -508,16 +546,25 @@ def _filter_error_scale(
 
 
 def _measured_level(
-    aircraft: Aircraft, report: dict[str, object], note: str
+    aircraft: Aircraft,
+    report: dict[str, object],
+    flight_level_deg: float,
+    days_measured: bool,
+    note: str,
 ) -> tuple[Aircraft, dict[str, object]]:
-    """The descriptor and report with the level error listed as measured, not assumed."""
+    """The descriptor and report with the measured flight-to-flight level error, and the
+    day-to-day one listed as measured (``days_measured``: flights on several days) or
+    still assumed."""
     tc = aircraft.tilt_calibration
-    assumed = [a for a in tc.assumed if "level error" not in a]
-    calibrated = [*tc.calibrated, f"level error of the tilt method's systematic SE: {note}"]
-    tc.assumed[:] = assumed
-    tc.calibrated[:] = calibrated
-    tc.level_sigma = tc.level_sigma.model_copy(
-        update={"note": "measured flight-to-flight level scatter (systematic)"}
+    tc.flight_level_sigma = Quantity(
+        value=flight_level_deg, units="deg", note="measured flight-to-flight level scatter"
     )
-    report["calibrated"], report["assumed"] = calibrated, assumed
+    calibrated = [*tc.calibrated, f"level error of the tilt method's systematic SE: {note}"]
+    if days_measured:
+        tc.assumed[:] = [a for a in tc.assumed if "level error" not in a]
+        tc.level_sigma = tc.level_sigma.model_copy(
+            update={"note": "measured flight-to-flight level scatter over several days"}
+        )
+    tc.calibrated[:] = calibrated
+    report["calibrated"], report["assumed"] = calibrated, tc.assumed
     return aircraft, report

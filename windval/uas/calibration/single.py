@@ -5,10 +5,14 @@ tilt fit, the trim, the envelope, and what is calibrated and what assumed.
 
 from __future__ import annotations
 
+import datetime
+from collections.abc import Sequence
+
 import numpy as np
 import pandas as pd
 import xarray as xr
 
+from windval.clock import utc_days
 from windval.config.aircraft import Aircraft, Quantity, TiltCalibration
 from windval.errors import ConfigError, DataError
 from windval.uas.calibration.align import (
@@ -47,6 +51,7 @@ def calibrate(
     name: str | None = None,
     force: bool = False,
     level_sigma_deg: float = DEFAULT_LEVEL_SIGMA_DEG,
+    dates: Sequence[datetime.date] | None = None,
 ) -> tuple[Aircraft, dict[str, object]]:
     """Calibrate an aircraft from a hover beside a reference anemometer.
 
@@ -72,6 +77,10 @@ def calibrate(
     level_sigma_deg : float
         Assumed day-to-day level error [deg] (:data:`DEFAULT_LEVEL_SIGMA_DEG`), written as
         ``tilt_calibration.level_sigma`` and listed among the assumptions.
+    dates : sequence of datetime.date, optional
+        The UTC days of the data, ``tilt_calibration.dates`` (default: those of ``uas``'s
+        time; :func:`~windval.uas.calibration.calibrate_flights` gives its flights' own,
+        since it fits them on a common pseudo-clock).
 
     Returns
     -------
@@ -152,6 +161,7 @@ def calibrate(
             note="assumed day-to-day level error (systematic)",
         ),
         **_climb_envelope(climb),
+        dates=sorted(set(dates)) if dates is not None else utc_days(uas["time"].values),
     )
     new = aircraft.model_copy(
         update={
