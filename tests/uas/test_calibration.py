@@ -256,3 +256,21 @@ def test_tilt_standard_error_covers_the_cross_day_errors(samples, solo, fit_on, 
     assert err.size > 30
     assert np.mean(np.abs(err) <= 2 * se) >= 0.9
     assert np.sqrt(np.mean(err**2)) > 0.4  # the target the cross-day bias does not allow
+
+
+def test_the_scatters_growth_is_measured_about_the_fit_not_each_halfs_median():
+    """A curve that misses the drag's shape leaves the faster half's windows off zero: an
+    estimate at that speed is off by as much, so the scatter counts it. By hand: the slower
+    half (2 m/s) at +-0.06 m/s, the faster half (5 m/s) all +0.12 m/s (no scatter about its
+    own median): s1 = 1.4826 x 0.06 = 0.088956, s2 = 1.4826 x 0.12 = 0.177912,
+    rel² = (s2² - s1²) / (5² - 2²) = 0.00113045, floor² = s1² - 4 rel² = 0.00339136."""
+    from windval.uas.calibration.stats import scatter_by_speed
+
+    speed = np.r_[np.full(20, 2.0), np.full(20, 5.0)]
+    residual = np.r_[np.tile([0.06, -0.06], 10), np.full(20, 0.12)]
+    floor, rel = scatter_by_speed(speed, residual)
+    assert rel == pytest.approx(np.sqrt(0.00113045), rel=1e-5)
+    assert floor == pytest.approx(np.sqrt(0.00339136), rel=1e-5)
+    # a faster half that scatters less: no growth, the whole fit's scatter about zero
+    floor, rel = scatter_by_speed(speed, np.r_[np.full(20, 0.12), np.tile([0.06, -0.06], 10)])
+    assert rel == 0.0 and floor == pytest.approx(1.4826 * 0.09, rel=1e-9)

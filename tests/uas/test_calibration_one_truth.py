@@ -175,8 +175,8 @@ def test_the_tilt_fits_scatter_is_the_robust_sigma_of_its_window_residuals():
     # by hand: the 1-s window means (pairs of samples), their residuals about the line
     x, y = tilt.reshape(-1, 2).mean(1), speed.reshape(-1, 2).mean(1)
     res = y - (fit.a * x + fit.b)
-    mad = np.median(np.abs(res - np.median(res)))
-    assert fit.scatter == pytest.approx(1.4826 * mad, rel=1e-3)
+    # about the line (zero), not about the residuals' median: a curve's misfit is an error
+    assert fit.scatter == pytest.approx(1.4826 * np.median(np.abs(res)), rel=1e-3)
     assert fit.rmse == pytest.approx(np.sqrt(np.mean(res**2)), rel=1e-9)
     # the bulk's sigma (0.1 / sqrt 2 for a mean of two), not widened by the outliers as the RMSE
     assert fit.scatter == pytest.approx(0.1 / np.sqrt(2.0), rel=0.1)

@@ -406,7 +406,7 @@ class TiltCalibration(_Base):
         of this length.
     residual_sigma : Quantity or None
         Robust standard deviation of the fit's window residuals [m/s] (turbulence sampling
-        and aircraft noise at ``average_s``; 1.4826 times their median absolute deviation,
+        and aircraft noise at ``average_s``; 1.4826 times their median absolute value,
         so that a few windows in the tails do not widen every estimate's error): the random
         part of a tilt estimate's error.
     residual_floor : Quantity or None

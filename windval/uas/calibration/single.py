@@ -146,8 +146,8 @@ def calibrate(
             value=fit.scatter,
             units="m/s",
             note=(
-                f"robust scatter (1.4826 MAD) of the {fit.n} window residuals; their RMSE "
-                f"{fit.rmse:.3g} m/s holds the tails too"
+                f"robust scatter (1.4826 median |residual|) of the {fit.n} window "
+                f"residuals; their RMSE {fit.rmse:.3g} m/s holds the tails too"
             ),
         ),
         **_scatter_growth(fit),

@@ -12,12 +12,12 @@ rho_e(k)`` for an offset, summed while both autocorrelations are positive).
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import median_abs_deviation
 
 __all__ = [
     "complete_window_means",
     "effective_sample_factor",
     "fit_line",
+    "scatter_about_fit",
     "scatter_by_speed",
     "MIN_SCATTER_WINDOWS",
 ]
@@ -125,12 +125,18 @@ MIN_SCATTER_WINDOWS = 20
 def scatter_by_speed(speed: np.ndarray, residual: np.ndarray) -> tuple[float, float] | None:
     """How a fit's window scatter grows with the wind: ``sigma(U)² = floor² + (rel U)²``.
 
-    The windows are split at their median speed; the robust scatter (1.4826 MAD) of each
-    half, at the half's median speed, fixes the two parameters.  Turbulence grows with
-    the wind (a near-constant turbulence intensity), so a window mean's error does too: one
-    scatter for all winds is too wide in light wind and too narrow in strong wind.  The
-    floor is at least half the slower half's scatter (no calm reads an error of zero); a
-    faster half that scatters less gives ``rel = 0`` and the whole fit's scatter as floor.
+    The windows are split at their median speed; the robust scatter of each half about the
+    fit (1.4826 times the median absolute residual), at the half's median speed, fixes the
+    two parameters.  Turbulence grows with the wind (a near-constant turbulence
+    intensity), so a window mean's error does too: one scatter for all winds is too wide
+    in light wind and too narrow in strong wind.  The floor is at least half the slower
+    half's scatter (no calm reads an error of zero); a faster half that scatters less
+    gives ``rel = 0`` and the whole fit's scatter as floor.  The scatter is taken about
+    the fit, not about each half's own median: where the curve's shape misses the
+    aircraft's (a linear curve on a concave drag), a half's residuals sit off zero, and an
+    estimate at that speed is off by as much (until ``e6a9383`` each half was centred on
+    its own median, which hid it: on one held-out airframe the floor came out 0.088 m/s
+    against a whole-fit scatter of 0.135).
 
     Parameters
     ----------
@@ -152,8 +158,8 @@ def scatter_by_speed(speed: np.ndarray, residual: np.ndarray) -> tuple[float, fl
     rel² 2²) = 0.03928``.
 
     >>> rng = np.random.default_rng(0)
-    >>> z = rng.standard_normal(4000)
-    >>> z = z / (1.4826 * np.median(np.abs(z - np.median(z))))  # robust sigma exactly 1
+    >>> z = rng.standard_normal(2000)
+    >>> z = np.r_[z, -z] / (1.4826 * np.median(np.abs(z)))  # about 0, robust sigma exactly 1
     >>> speed = np.r_[np.full(4000, 2.0), np.full(4000, 5.0)]
     >>> floor, rel = scatter_by_speed(speed, np.r_[0.06 * z, 0.12 * z])
     >>> round(floor, 4), round(rel, 5)
@@ -169,10 +175,14 @@ def scatter_by_speed(speed: np.ndarray, residual: np.ndarray) -> tuple[float, fl
     u1, u2 = float(np.median(u[slow])), float(np.median(u[fast]))
     if not u2 > u1:
         return None
-    s1 = float(median_abs_deviation(r[slow], scale="normal"))
-    s2 = float(median_abs_deviation(r[fast], scale="normal"))
+    s1, s2 = (scatter_about_fit(r[half]) for half in (slow, fast))
     if s2 <= s1:
-        return float(median_abs_deviation(r, scale="normal")), 0.0
+        return scatter_about_fit(r), 0.0
     rel2 = (s2**2 - s1**2) / (u2**2 - u1**2)
     floor2 = max(s1**2 - rel2 * u1**2, 0.25 * s1**2)
     return float(np.sqrt(floor2)), float(np.sqrt(rel2))
+
+
+def scatter_about_fit(residual: np.ndarray) -> float:
+    """1.4826 times the median absolute residual: a robust sigma about the fit (zero)."""
+    return float(1.4826 * np.median(np.abs(residual)))

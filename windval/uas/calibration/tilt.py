@@ -10,11 +10,15 @@ from typing import Literal
 
 import numpy as np
 import pandas as pd
-from scipy.stats import median_abs_deviation
 
 from windval.config.aircraft import TiltCalibration
 from windval.errors import DataError
-from windval.uas.calibration.stats import complete_window_means, fit_line, scatter_by_speed
+from windval.uas.calibration.stats import (
+    complete_window_means,
+    fit_line,
+    scatter_about_fit,
+    scatter_by_speed,
+)
 from windval.uas.significance import slope_weakness
 
 __all__ = [
@@ -50,9 +54,9 @@ class TiltFit:
     rmse, bias, r : float
         In-sample RMSE [m/s], mean error [m/s] and correlation of the fit.
     scatter : float
-        Robust scatter of the window residuals [m/s]: 1.4826 times their median absolute
-        deviation (:func:`scipy.stats.median_abs_deviation`, ``scale="normal"``), the
-        standard deviation of their Gaussian bulk without the tails' weight.  The random
+        Robust scatter of the window residuals about the fit [m/s]: 1.4826 times their
+        median absolute value (:func:`~windval.uas.calibration.stats.scatter_about_fit`),
+        the standard deviation of their Gaussian bulk without the tails' weight.  The random
         error the calibrated descriptor carries (``tilt_calibration.residual_sigma``).
     scatter_floor, scatter_relative : float
         The scatter's growth with the wind, ``sigma(U)² = floor² + (relative U)²``
@@ -209,6 +213,6 @@ def _fitted(reg: np.ndarray, ref: np.ndarray, curve: Curve, average_s: float) ->
         bias=float(np.mean(-res)), r=r, n=int(reg.size), average_s=average_s,
         a_se_white=float(np.sqrt(white[0, 0])), b_se_white=float(np.sqrt(white[1, 1])),
         n_effective=fit["n_effective"], ab_cov=float(cov[0, 1]),
-        scatter=float(median_abs_deviation(res, scale="normal")),
+        scatter=scatter_about_fit(res),
         scatter_floor=growth[0], scatter_relative=growth[1],
     )  # fmt: skip
