@@ -178,8 +178,10 @@ def test_the_tilt_fits_scatter_is_the_robust_sigma_of_its_window_residuals():
     # about the line (zero), not about the residuals' median: a curve's misfit is an error
     assert fit.scatter == pytest.approx(1.4826 * np.median(np.abs(res)), rel=1e-3)
     assert fit.rmse == pytest.approx(np.sqrt(np.mean(res**2)), rel=1e-9)
-    # the bulk's sigma (0.1 / sqrt 2 for a mean of two), not widened by the outliers as the RMSE
-    assert fit.scatter == pytest.approx(0.1 / np.sqrt(2.0), rel=0.1)
+    # the bulk's sigma (0.1 / sqrt 2 for a mean of two) and its offset from the line (the
+    # outliers, +2 m/s in one window of 37, pull the line 2/37 m/s above the bulk), not
+    # widened by the outliers themselves as the RMSE is
+    assert fit.scatter == pytest.approx(np.hypot(0.1 / np.sqrt(2.0), 2.0 / 37), rel=0.1)
     assert fit.rmse > 2.0 * fit.scatter
 
 
