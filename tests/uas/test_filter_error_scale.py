@@ -10,6 +10,7 @@ the scale multiplies the filter's random error sample by sample.
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 import xarray as xr
 from scipy.stats import median_abs_deviation
@@ -156,10 +157,48 @@ def test_the_estimates_state_is_read_when_needed_and_a_failed_read_is_noted(flig
     new, report = calibrate_flights(lazy, solo, average_s=WINDOW)
     assert calls == [f.name for f in fl]
     assert any(
-        n.startswith("f0: not in DRBWindPro's error scale (the log went away")
+        n.startswith("f0: not in the estimates' random errors (the log went away")
         for n in report["notes"]
     )
     # the scale of the other five flights, as the oracle computes it on them
     assert new.tilt_calibration.filter_error_scale == pytest.approx(
         _oracle_scale(new, fl[1:]), rel=1e-6
     )
+
+
+def test_the_tilt_methods_random_error_is_the_scatter_of_its_airborne_window_errors(
+    flights, calibrated
+):
+    """The tilt method's ``residual_sigma``: 1.4826 times the median |error| of its 10-s
+    window means against the reference's, over every airborne window of the calibration
+    flights (by hand: the curve on the logged attitude, pandas windows from each flight's
+    start, at least half a window of samples)."""
+    from windval.state.segments import airborne_mask
+
+    _, fl = flights
+    new, report = calibrated
+    tc = new.tilt_calibration
+    errs = []
+    for f in fl:
+        st = f.state
+        tilt = np.arccos(
+            np.cos(np.radians(st["platform_roll"].values))
+            * np.cos(np.radians(st["platform_pitch"].values))
+        )
+        x = np.sqrt(np.tan(tilt)) if tc.curve == "sqrt_tan" else tilt
+        speed = np.maximum(tc.a.value * x + tc.b.value, 0.0)
+        ref = f.reference["wind_speed"].to_series()
+        ref = ref.reindex(ref.index.union(st["time"].values)).interpolate("time")
+        ref = ref.reindex(st["time"].values).to_numpy()
+        ok = airborne_mask(st, unknown_height=True) & np.isfinite(speed) & np.isfinite(ref)
+        t = st["time"].values
+        frame = pd.DataFrame({"e": speed, "r": ref, "ok": ok}, index=t)
+        n_full = frame["ok"].resample(f"{WINDOW:g}s", origin=t[0]).size()
+        kept = frame[frame["ok"]].resample(f"{WINDOW:g}s", origin=t[0])
+        m = kept.mean()
+        m = m[kept.size().reindex(m.index) >= 0.5 * n_full.reindex(m.index)]
+        errs.append((m["e"] - m["r"]).dropna().to_numpy())
+    e = np.concatenate(errs)
+    assert report["tilt_window_scatter"]["n"] == e.size
+    assert tc.residual_sigma.value == pytest.approx(1.4826 * np.median(np.abs(e)), rel=1e-6)
+    assert any("the tilt method's random error" in c for c in tc.calibrated)

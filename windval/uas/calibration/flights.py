@@ -26,7 +26,11 @@ from windval.uas.calibration.align import (
 )
 from windval.uas.calibration.gains import set_model_gains
 from windval.uas.calibration.single import DEFAULT_LEVEL_SIGMA_DEG, calibrate, climb_rate_of
-from windval.uas.calibration.stats import MIN_SCATTER_WINDOWS
+from windval.uas.calibration.stats import (
+    MIN_SCATTER_WINDOWS,
+    scatter_about_fit,
+    scatter_by_speed,
+)
 from windval.uas.calibration.tilt import Curve, TiltFit, tilt_fit_of, tilt_speed
 from windval.uas.drag import steady_wind
 from windval.uas.result import trimmed_attitude
@@ -316,9 +320,8 @@ def calibrate_flights(
     if level_note:
         new, report = _measured_level(new, report, flight_level, len(days) > 1, level_note)
         notes.append(f"level error: {level_note}")
-    if new.tilt_calibration.models_follow:
-        new, report, skipped = _filter_error_scale(new, report, flights, average_s)
-        notes.extend(skipped)
+    new, report, skipped = _estimate_errors(new, report, flights, average_s)
+    notes.extend(skipped)
     report["leave_one_flight_out"] = lofo
     report["notes"] = notes
     report["flights"] = {
@@ -476,50 +479,101 @@ def _levels(
     )
 
 
-def _filter_error_scale(
+def _estimate_errors(
     aircraft: Aircraft, report: dict[str, object], flights: Sequence[Flight], average_s: float
 ) -> tuple[Aircraft, dict[str, object], list[str]]:
-    """DRBWindPro's window errors on the calibration flights in units of its filter's own
-    random error: ``tilt_calibration.filter_error_scale``, the robust scatter (1.4826 MAD)
-    of ``(e − median e) / σ_filter`` over every airborne window of the flights (as a user
-    estimates a whole flight; at least
-    :data:`~windval.uas.calibration.stats.MIN_SCATTER_WINDOWS`).  The filter's random error
-    comes from the base's observer tuning and noise, which no calibration measured; this
-    measures how far it is off.  Flights the filter cannot run on (no heading or ground
-    velocity) are left out, each with a note (the third value returned); without enough
-    windows nothing is written."""
+    """The random errors of the estimates, measured on the calibration flights as a user
+    estimates them (``windval estimate`` on every airborne ``average_s`` window of each
+    flight, the state as it reads it: each read once): the tilt method's window scatter
+    (:func:`_tilt_scatter`) and, when the models follow the curve, DRBWindPro's error
+    scale (:func:`_filter_scale`).  A flight a method cannot run on is left out of it
+    with a note (the third value returned)."""
     tc = aircraft.tilt_calibration
     bare = aircraft.model_copy(
         update={"tilt_calibration": tc.model_copy(update={"residual_sigma": None})}
     )
-    errors, sigmas, skipped = [], [], []
+    tilt: tuple[list, list] = ([], [])
+    drb: tuple[list, list] = ([], [])
+    skipped = []
     for f in flights:
         try:
             state = f.estimate_state() if callable(f.estimate_state) else f.estimate_state
             state = f.state if state is None else state
+            ts, _, ref_speed, _ = aligned_tilt_and_reference(state, f.reference)
+        except WindvalError as exc:
+            skipped.append(f"{f.name}: not in the estimates' random errors ({exc.message})")
+            continue
+        try:
+            est = estimate_wind(state, aircraft, "tilt")
+            n_win = int(np.floor(ts[-1] / average_s)) + 1 if ts.size else 0
+            win, keep = _airborne_windows(est, ts, ref_speed, average_s, n_win)
+            full = np.bincount(win[(win >= 0) & (win < n_win)], minlength=n_win)
+            est_mean = _window_means(win, keep, est["wind_speed"].values, n_win, full)
+            tilt[0].append(est_mean - _window_means(win, keep, ref_speed, n_win, full))
+            tilt[1].append(est_mean)
+        except WindvalError as exc:
+            skipped.append(f"{f.name}: not in the tilt method's window scatter ({exc.message})")
+        if not tc.models_follow:
+            continue
+        try:
             est = estimate_wind(state, bare, "drbwindpro")
             avg = average_uncertainty(est, average_s, exclude=("not_airborne",))
-            ts, _, ref_speed, _ = aligned_tilt_and_reference(state, f.reference)
         except WindvalError as exc:
             skipped.append(f"{f.name}: not in DRBWindPro's error scale ({exc.message})")
             continue
-        keep = np.isfinite(est["wind_speed"].values) & np.isfinite(ref_speed)
-        keep &= ~contract.qc_mask(est, "eastward_wind", ["not_airborne"]).values.astype(bool)
         n_win = avg.sizes["time"]
-        win = np.floor(ts / average_s).astype(np.int64)
-        keep &= win < n_win
-        count = np.bincount(win[keep], minlength=n_win)
-        total = np.bincount(win[keep], weights=ref_speed[keep], minlength=n_win)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            ref_mean = np.where(count >= 0.5 * avg["n_samples"].values, total / count, np.nan)
-        errors.append(avg["wind_speed"].values - ref_mean)
-        sigmas.append(avg["wind_speed_random_error"].values)
-    e = np.concatenate(errors) if errors else np.zeros(0)
-    sig = np.concatenate(sigmas) if sigmas else np.zeros(0)
+        win, keep = _airborne_windows(est, ts, ref_speed, average_s, n_win)
+        ref_mean = _window_means(win, keep, ref_speed, n_win, avg["n_samples"].values)
+        drb[0].append(avg["wind_speed"].values - ref_mean)
+        drb[1].append(avg["wind_speed_random_error"].values)
+    aircraft, report = _tilt_scatter(aircraft, report, *map(_joined, tilt), average_s)
+    if tc.models_follow:
+        aircraft, report = _filter_scale(aircraft, report, *map(_joined, drb))
+    return aircraft, report, skipped
+
+
+def _joined(parts: list[np.ndarray]) -> np.ndarray:
+    return np.concatenate(parts) if parts else np.zeros(0)
+
+
+def _airborne_windows(
+    est: xr.Dataset, ts: np.ndarray, ref_speed: np.ndarray, average_s: float, n_win: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each sample's window (from the first sample, ``average_s`` long) and whether it
+    counts: airborne, with an estimate and a reference, in one of the ``n_win`` windows."""
+    keep = np.isfinite(est["wind_speed"].values) & np.isfinite(ref_speed)
+    keep &= ~contract.qc_mask(est, "wind_speed", ["not_airborne"]).values.astype(bool)
+    win = np.floor(ts / average_s).astype(np.int64)
+    keep &= (win >= 0) & (win < n_win)
+    return win, keep
+
+
+def _window_means(
+    win: np.ndarray, keep: np.ndarray, values: np.ndarray, n_win: int, full: np.ndarray
+) -> np.ndarray:
+    """Means of ``values`` per window over the kept samples; NaN where fewer than half of
+    ``full`` (each window's sample count) are kept."""
+    count = np.bincount(win[keep], minlength=n_win)
+    total = np.bincount(win[keep], weights=values[keep], minlength=n_win)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count >= 0.5 * full, total / count, np.nan)
+
+
+def _filter_scale(
+    aircraft: Aircraft, report: dict[str, object], e: np.ndarray, sig: np.ndarray
+) -> tuple[Aircraft, dict[str, object]]:
+    """DRBWindPro's window errors ``e`` on the calibration flights in units of its filter's
+    own window random error ``sig``: ``tilt_calibration.filter_error_scale``, the robust
+    scatter (1.4826 MAD) of ``(e − median e) / σ_filter`` over every airborne window of
+    the flights (as a user estimates a whole flight; at least
+    :data:`~windval.uas.calibration.stats.MIN_SCATTER_WINDOWS`).  The filter's random error
+    comes from the base's observer tuning and noise, which no calibration measured; this
+    measures how far it is off.  Without enough windows nothing is written."""
+    tc = aircraft.tilt_calibration
     ok = np.isfinite(e) & np.isfinite(sig) & (sig > 0)
     if ok.sum() < MIN_SCATTER_WINDOWS:
         report["filter_error_scale"] = None
-        return aircraft, report, skipped
+        return aircraft, report
     z = (e[ok] - np.median(e[ok])) / sig[ok]
     scale = float(median_abs_deviation(z, scale="normal"))
     note = (
@@ -542,7 +596,49 @@ def _filter_error_scale(
     )
     report["filter_error_scale"] = scale
     report["calibrated"], report["assumed"] = tc.calibrated, tc.assumed
-    return aircraft.model_copy(update={"tilt_calibration": tc}), report, skipped
+    return aircraft.model_copy(update={"tilt_calibration": tc}), report
+
+
+def _tilt_scatter(
+    aircraft: Aircraft,
+    report: dict[str, object],
+    e: np.ndarray,
+    u: np.ndarray,
+    average_s: float,
+) -> tuple[Aircraft, dict[str, object]]:
+    """The tilt method's random error as its estimates show it: the robust scatter about
+    zero (:func:`~windval.uas.calibration.stats.scatter_about_fit`), and its growth with
+    the wind (:func:`~windval.uas.calibration.stats.scatter_by_speed`), of its window
+    errors ``e`` at its window speeds ``u`` over every airborne window of the calibration
+    flights, written as ``residual_sigma``, ``residual_floor`` and ``residual_relative``.
+    The fit's own windows are those of the hover, climb and descent segments, some cut
+    short by a segment's end, whose scatter is not that of the windows a user averages
+    (on the held-out airframe up to 1.5 times theirs).  Without
+    :data:`~windval.uas.calibration.stats.MIN_SCATTER_WINDOWS` windows the fit's stays."""
+    ok = np.isfinite(e) & np.isfinite(u)
+    if ok.sum() < MIN_SCATTER_WINDOWS:
+        return aircraft, report
+    tc = aircraft.tilt_calibration
+    sigma = scatter_about_fit(e[ok])
+    floor, rel = scatter_by_speed(u[ok], e[ok]) or (None, None)
+    note = (
+        f"the tilt method's random error: the robust scatter of its {int(ok.sum())} airborne "
+        f"{average_s:g}-s window errors on the calibration flights, {sigma:.3g} m/s"
+        + (f", growing with the wind as sqrt({floor:.3g}² + ({rel:.3g} U)²)" if floor else "")
+        + f" (the fit's own segment windows: {tc.residual_sigma.value:.3g} m/s)"
+    )
+    tc = tc.model_copy(
+        update={
+            "residual_sigma": Quantity(value=sigma, units="m/s", note=note),
+            "residual_floor": None if floor is None else Quantity(value=floor, units="m/s"),
+            "residual_relative": rel,
+            "calibrated": [*tc.calibrated, note],
+        }
+    )
+    report["calibrated"] = tc.calibrated
+    report["tilt_window_scatter"] = {"n": int(ok.sum()), "sigma": sigma, "floor": floor,
+                                     "relative": rel}  # fmt: skip
+    return aircraft.model_copy(update={"tilt_calibration": tc}), report
 
 
 def _measured_level(
