@@ -40,6 +40,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from airframe_flights import generate
 
 import windval
+from windval import contract
 from windval.config.aircraft import load_aircraft
 from windval.state.segments import airborne_mask
 from windval.uas.result import QC_FLAGS
@@ -82,8 +83,9 @@ def calibrate(paths: list[Path], mapping: Path, out: Path, checks: list[Path]) -
 def block_se(est: xr.Dataset) -> dict[str, np.ndarray] | None:
     """10-s standard error of the mean speed (``total``) and its ``random`` and
     ``systematic`` parts: DRBWindPro's from :func:`windval.uas.uncertainty.average_uncertainty`,
-    the baselines' as the block mean of their per-sample errors (the total in quadrature;
-    None without any)."""
+    the baselines' as the block mean of their airborne per-sample errors (the total in
+    quadrature; NaN where fewer than half a block's samples are airborne, as
+    ``average_uncertainty`` leaves them; None without any)."""
     if "eastward_wind_systematic_component" in est:
         avg = average_uncertainty(est, BLOCK_S, exclude=("not_airborne",))
         return {
@@ -96,6 +98,8 @@ def block_se(est: xr.Dataset) -> dict[str, np.ndarray] | None:
     t = (est["time"].values - est["time"].values[0]) / np.timedelta64(1, "s")
     idx = np.floor(t / BLOCK_S).astype(int)
     finite = np.isfinite(est["wind_speed"].values)
+    finite &= ~contract.qc_mask(est, "wind_speed", ["not_airborne"]).values.astype(bool)
+    full = np.bincount(idx)
     parts = {
         "random": est["wind_speed_standard_error"].fillna(0.0).values,
         "systematic": est["wind_speed_systematic_error"].fillna(0.0).values
@@ -104,7 +108,8 @@ def block_se(est: xr.Dataset) -> dict[str, np.ndarray] | None:
     }
     parts["total"] = np.hypot(parts["random"], parts["systematic"])
     return {
-        k: np.array([np.mean(v[(idx == i) & finite]) if ((idx == i) & finite).any() else np.nan
+        k: np.array([np.mean(v[(idx == i) & finite])
+                     if ((idx == i) & finite).sum() >= 0.5 * full[i] else np.nan
                      for i in range(idx.max() + 1)])
         for k, v in parts.items()
     }  # fmt: skip
@@ -161,14 +166,19 @@ def metrics(rows: list[dict], unflagged: bool = False) -> dict[str, float]:
         return {"n": int(ok.sum())}
     err = est[ok] - ref[ok]
     se_ok = se[ok]
-    has_se = np.isfinite(se_ok).any()
+    # coverage and ratio over the blocks that have an SE (a block whose airborne samples are
+    # too few for one, such as a landing's last, has a mean but no SE: counted apart)
+    with_se = np.isfinite(se_ok)
+    has_se = with_se.any()
+    e_se, se_se = err[with_se], se_ok[with_se]
     return {
         "n": int(ok.sum()),
         "rmse": float(np.sqrt(np.mean(err**2))),
         "bias": float(np.mean(err)),
         "r": float(np.corrcoef(est[ok], ref[ok])[0, 1]),
-        "cover1": float(np.mean(np.abs(err) <= se_ok)) if has_se else float("nan"),
-        "se_ratio": float(np.nanmedian(se_ok) / np.median(np.abs(err))) if has_se else np.nan,
+        "cover1": float(np.mean(np.abs(e_se) <= se_se)) if has_se else float("nan"),
+        "se_ratio": float(np.median(se_se) / np.median(np.abs(e_se))) if has_se else np.nan,
+        "no_se": float(np.mean(~with_se)),
         "flagged": float(np.mean(flagged[ok])),
         # 1.4826 x the median absolute deviation: the errors' sigma without their tails
         "robust_sigma": float(median_abs_deviation(err, scale="normal")),
@@ -203,7 +213,7 @@ def main(argv: list[str] | None = None) -> None:
             per[method].append(row)
     print(f"\n{'method':11s} {'n':>5s} {'RMSE':>6s} {'bias':>7s} {'r':>6s} "
           f"{'+-1SE':>6s} {'SE/err':>6s} {'flagged':>7s} {'robust':>6s} {'SE rand':>7s} "
-          f"{'SE sys':>6s}")  # fmt: skip
+          f"{'SE sys':>6s} {'no SE':>6s}")  # fmt: skip
     for (method, rows), unflagged in itertools.product(per.items(), (False, True)):
         m = metrics(rows, unflagged)
         if m["n"] < 3:
@@ -212,12 +222,14 @@ def main(argv: list[str] | None = None) -> None:
         print(
             f"{label:11s} {m['n']:5d} {m['rmse']:6.3f} {m['bias']:+7.3f} {m['r']:6.3f} "
             f"{100 * m['cover1']:5.1f}% {m['se_ratio']:6.2f} {100 * m['flagged']:6.1f}% "
-            f"{m['robust_sigma']:6.3f} {m['median_random']:7.3f} {m['median_systematic']:6.3f}"
+            f"{m['robust_sigma']:6.3f} {m['median_random']:7.3f} {m['median_systematic']:6.3f} "
+            f"{100 * m['no_se']:5.1f}%"
         )
     print(
         "(robust: 1.4826 x the median absolute deviation of the errors; SE rand / sys: the "
         "median random and systematic parts of the 10-s SE; 'unfl.': the blocks without a "
-        "QC flag only)"
+        "QC flag only; '+-1SE' and 'SE/err' over the blocks with an SE, 'no SE' the share of "
+        "blocks without one)"
     )
 
 

@@ -235,10 +235,10 @@ def test_calibrate_refuses_windows_without_two_samples(samples, solo, average_s,
 @pytest.mark.parametrize(("fit_on", "check_on"), [("mar", "jun"), ("jun", "mar")])
 def test_tilt_standard_error_covers_the_cross_day_errors(samples, solo, fit_on, check_on):
     # Issue 17: the tilt method had no SE. Calibrated at 60 s on one Crowe day, checked on
-    # the other: +-2 SE (random: the fit's robust residual scatter; systematic: the
-    # parameter covariance and the assumed 0.5 deg day-to-day level) covers >= 90 % of the
-    # 60-s errors both ways. The level SE was chosen on this check (docs/estimator.md 5);
-    # June -> March covers 36 of 39 windows (92 %), one window above the bound.
+    # the other: +-2 SE (random: the half-width holding 68 % of the fit's window residuals;
+    # systematic: the parameter covariance and the assumed 0.5 deg day-to-day level) covers
+    # >= 90 % of the 60-s errors both ways. The level SE was chosen on this check
+    # (docs/estimator.md 5); June -> March covers 37 of 39 windows (95 %).
     days = {
         "mar": _crowe(samples, "data_032620-concat-solo.csv"),
         "jun": _crowe(samples, "drone_and_sonic_data_060320-concat-solo.csv", utc_offset=0),
@@ -274,3 +274,19 @@ def test_the_scatters_growth_is_measured_about_the_fit_not_each_halfs_median():
     # a faster half that scatters less: no growth, the whole fit's scatter about zero
     floor, rel = scatter_by_speed(speed, np.r_[np.full(20, 0.12), np.tile([0.06, -0.06], 10)])
     assert rel == 0.0 and floor == pytest.approx(1.4826 * 0.09, rel=1e-9)
+
+
+def test_interval_sigma_is_the_half_width_holding_one_sigma_of_the_values():
+    """By hand: |z| sorted 0.2, 0.5, 1, 2, 3; the one-sigma share of scipy's normal,
+    0.682689, is at position 4 x 0.682689 = 2.73076, between 1 and 2: 1.73076. For a large
+    Gaussian sample it is its sigma (1.96-sigma: 95 %)."""
+    from scipy.stats import norm
+
+    from windval.uas.calibration.stats import interval_sigma
+
+    assert interval_sigma(np.array([-1.0, 0.5, 2.0, -0.2, 3.0, np.nan])) == pytest.approx(
+        1 + 4 * (norm.cdf(1) - norm.cdf(-1)) - 2, rel=1e-12
+    )
+    z = np.random.default_rng(1).normal(0.0, 0.3, 200_000)
+    assert interval_sigma(z) == pytest.approx(0.3, rel=0.01)
+    assert np.isnan(interval_sigma(np.array([np.nan])))

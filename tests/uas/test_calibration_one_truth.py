@@ -151,7 +151,7 @@ def test_tilt_standard_errors_from_the_fit(calibrated):
     tau = np.radians(5.0)
     roll, pitch, z = np.full(n, tau), np.zeros(n), np.zeros(n)
     est = tilt_method(t, roll, pitch, z, calibration=tc)
-    # random: the robust residual scatter of the fit's windows; systematic: [x 1] C [x 1]^T
+    # random: the residual scatter of the fit's windows; systematic: [x 1] C [x 1]^T
     # and the level
     assert est.wind_speed_standard_error[0] == pytest.approx(fit.scatter)
     assert tc.residual_sigma.value == pytest.approx(fit.scatter)
@@ -163,7 +163,9 @@ def test_tilt_standard_errors_from_the_fit(calibrated):
     assert est.wind_speed_systematic_error[0] == pytest.approx(expected, rel=1e-6)
 
 
-def test_the_tilt_fits_scatter_is_the_robust_sigma_of_its_window_residuals():
+def test_the_tilt_fits_scatter_is_the_half_width_holding_68_percent_of_its_residuals():
+    from scipy.stats import norm
+
     from windval.uas.calibration.tilt import fit_tilt_curve
 
     rng = np.random.default_rng(1)
@@ -175,8 +177,10 @@ def test_the_tilt_fits_scatter_is_the_robust_sigma_of_its_window_residuals():
     # by hand: the 1-s window means (pairs of samples), their residuals about the line
     x, y = tilt.reshape(-1, 2).mean(1), speed.reshape(-1, 2).mean(1)
     res = y - (fit.a * x + fit.b)
-    # about the line (zero), not about the residuals' median: a curve's misfit is an error
-    assert fit.scatter == pytest.approx(1.4826 * np.median(np.abs(res)), rel=1e-3)
+    # about the line (zero), not about the residuals' median: a curve's misfit is an error;
+    # the share +-1 SE claims, scipy's normal within one sigma
+    one_sigma = norm.cdf(1.0) - norm.cdf(-1.0)
+    assert fit.scatter == pytest.approx(np.quantile(np.abs(res), one_sigma), rel=1e-3)
     assert fit.rmse == pytest.approx(np.sqrt(np.mean(res**2)), rel=1e-9)
     # the bulk's sigma (0.1 / sqrt 2 for a mean of two) and its offset from the line (the
     # outliers, +2 m/s in one window of 37, pull the line 2/37 m/s above the bulk), not

@@ -1,10 +1,11 @@
 """Issue 17: DRBWindPro's random error measured on the calibration flights.
 
-``calibrate_flights`` writes ``tilt_calibration.filter_error_scale``: the robust scatter of
-DRBWindPro's 10-s errors against the reference, in units of its filter's own random error.
-The oracle recomputes it with pandas (10-s windows from each flight's start, the reference's
-scalar mean over the estimate's airborne samples) and scipy's ``median_abs_deviation``; and
-the scale multiplies the filter's random error sample by sample.
+``calibrate_flights`` writes ``tilt_calibration.filter_error_scale``: the half-width about
+zero holding 68.27 % of DRBWindPro's 10-s errors against the reference, in units of its
+filter's own random error. The oracle recomputes it with pandas (10-s windows from each
+flight's start, the reference's scalar mean over the estimate's airborne samples) and the
+one-sigma share of scipy's normal distribution; and the scale multiplies the filter's random
+error sample by sample.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
-from scipy.stats import median_abs_deviation
+from scipy.stats import norm
 
 import windval
 from windval import contract
@@ -26,6 +27,7 @@ from windval.uas.uncertainty import average_uncertainty
 from windval.uas.wind import estimate_wind
 
 WINDOW = 10.0
+ONE_SIGMA = norm.cdf(1.0) - norm.cdf(-1.0)  # the share +-1 SE claims
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +87,7 @@ def _oracle_scale(aircraft, flights):
         z_sig.append(avg["wind_speed_random_error"].values[:n])
     e, s = np.concatenate(z_err), np.concatenate(z_sig)
     ok = np.isfinite(e) & np.isfinite(s)
-    return float(median_abs_deviation((e[ok] - np.median(e[ok])) / s[ok], scale="normal"))
+    return float(np.quantile(np.abs(e[ok] / s[ok]), ONE_SIGMA))
 
 
 @pytest.fixture(scope="module")
@@ -94,7 +96,9 @@ def calibrated(flights):
     return calibrate_flights(fl, solo, average_s=WINDOW)
 
 
-def test_the_scale_is_the_robust_scatter_of_the_standardised_window_errors(flights, calibrated):
+def test_the_scale_makes_one_se_hold_68_percent_of_the_standardised_window_errors(
+    flights, calibrated
+):
     _, fl = flights
     new, report = calibrated
     scale = new.tilt_calibration.filter_error_scale
@@ -169,10 +173,11 @@ def test_the_estimates_state_is_read_when_needed_and_a_failed_read_is_noted(flig
 def test_the_tilt_methods_random_error_is_the_scatter_of_its_airborne_window_errors(
     flights, calibrated
 ):
-    """The tilt method's ``residual_sigma``: 1.4826 times the median |error| of its 10-s
-    window means against the reference's, over every airborne window of the calibration
-    flights (by hand: the curve on the logged attitude, pandas windows from each flight's
-    start, at least half a window of samples)."""
+    """The tilt method's ``residual_sigma``: the half-width holding 68.27 % of the |errors|
+    of its 10-s window means against the reference's, over every airborne window of the
+    calibration flights (by hand: the curve on the logged attitude, pandas windows from each
+    flight's start, at least half a window of samples); and its growth with the wind makes
+    ±1 SE, a window's root-mean-square sample SE, hold 68.27 % of them too."""
     from windval.state.segments import airborne_mask
 
     _, fl = flights
@@ -197,8 +202,14 @@ def test_the_tilt_methods_random_error_is_the_scatter_of_its_airborne_window_err
         kept = frame[frame["ok"]].resample(f"{WINDOW:g}s", origin=t[0])
         m = kept.mean()
         m = m[kept.size().reindex(m.index) >= 0.5 * n_full.reindex(m.index)]
-        errs.append((m["e"] - m["r"]).dropna().to_numpy())
-    e = np.concatenate(errs)
+        frame["e2"] = frame["e"] ** 2
+        m2 = frame[frame["ok"]].resample(f"{WINDOW:g}s", origin=t[0])["e2"].mean()
+        d = pd.DataFrame({"err": m["e"] - m["r"], "u2": m2.reindex(m.index)}).dropna()
+        errs.append(d.to_numpy())
+    e, u2 = np.concatenate(errs).T
     assert report["tilt_window_scatter"]["n"] == e.size
-    assert tc.residual_sigma.value == pytest.approx(1.4826 * np.median(np.abs(e)), rel=1e-6)
+    assert tc.residual_sigma.value == pytest.approx(np.quantile(np.abs(e), ONE_SIGMA), rel=1e-6)
+    assert tc.residual_floor is not None and tc.residual_relative > 0
+    se = np.hypot(tc.residual_floor.value, tc.residual_relative * np.sqrt(u2))
+    assert np.mean(np.abs(e) <= se * (1 + 1e-9)) == pytest.approx(ONE_SIGMA, abs=1.0 / e.size)
     assert any("the tilt method's random error" in c for c in tc.calibrated)

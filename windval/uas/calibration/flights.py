@@ -12,7 +12,6 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 import xarray as xr
-from scipy.stats import median_abs_deviation
 
 from windval import contract
 from windval.clock import utc_days
@@ -26,11 +25,7 @@ from windval.uas.calibration.align import (
 )
 from windval.uas.calibration.gains import set_model_gains
 from windval.uas.calibration.single import DEFAULT_LEVEL_SIGMA_DEG, calibrate, climb_rate_of
-from windval.uas.calibration.stats import (
-    MIN_SCATTER_WINDOWS,
-    scatter_about_fit,
-    scatter_by_speed,
-)
+from windval.uas.calibration.stats import MIN_SCATTER_WINDOWS, interval_sigma, window_scatter
 from windval.uas.calibration.tilt import Curve, TiltFit, tilt_fit_of, tilt_speed
 from windval.uas.drag import steady_wind
 from windval.uas.result import trimmed_attitude
@@ -492,7 +487,7 @@ def _estimate_errors(
     bare = aircraft.model_copy(
         update={"tilt_calibration": tc.model_copy(update={"residual_sigma": None})}
     )
-    tilt: tuple[list, list] = ([], [])
+    tilt: tuple[list, list, list] = ([], [], [])
     drb: tuple[list, list] = ([], [])
     skipped = []
     for f in flights:
@@ -508,9 +503,11 @@ def _estimate_errors(
             n_win = int(np.floor(ts[-1] / average_s)) + 1 if ts.size else 0
             win, keep = _airborne_windows(est, ts, ref_speed, average_s, n_win)
             full = np.bincount(win[(win >= 0) & (win < n_win)], minlength=n_win)
-            est_mean = _window_means(win, keep, est["wind_speed"].values, n_win, full)
+            speed = est["wind_speed"].values
+            est_mean = _window_means(win, keep, speed, n_win, full)
             tilt[0].append(est_mean - _window_means(win, keep, ref_speed, n_win, full))
             tilt[1].append(est_mean)
+            tilt[2].append(_window_means(win, keep, speed**2, n_win, full))
         except WindvalError as exc:
             skipped.append(f"{f.name}: not in the tilt method's window scatter ({exc.message})")
         if not tc.models_follow:
@@ -563,8 +560,9 @@ def _filter_scale(
     aircraft: Aircraft, report: dict[str, object], e: np.ndarray, sig: np.ndarray
 ) -> tuple[Aircraft, dict[str, object]]:
     """DRBWindPro's window errors ``e`` on the calibration flights in units of its filter's
-    own window random error ``sig``: ``tilt_calibration.filter_error_scale``, the robust
-    scatter (1.4826 MAD) of ``(e − median e) / σ_filter`` over every airborne window of
+    own window random error ``sig``: ``tilt_calibration.filter_error_scale``, the
+    half-width about zero holding 68.27 % of ``e / σ_filter``
+    (:func:`~windval.uas.calibration.stats.interval_sigma`) over every airborne window of
     the flights (as a user estimates a whole flight; at least
     :data:`~windval.uas.calibration.stats.MIN_SCATTER_WINDOWS`).  The filter's random error
     comes from the base's observer tuning and noise, which no calibration measured; this
@@ -574,12 +572,11 @@ def _filter_scale(
     if ok.sum() < MIN_SCATTER_WINDOWS:
         report["filter_error_scale"] = None
         return aircraft, report
-    z = (e[ok] - np.median(e[ok])) / sig[ok]
-    scale = float(median_abs_deviation(z, scale="normal"))
+    scale = interval_sigma(e[ok] / sig[ok])
     note = (
-        f"DRBWindPro's random error scaled by {scale:.3g}: the robust scatter of its "
-        f"{int(ok.sum())} airborne window errors on the calibration flights in units of its "
-        "filter's own random error (the base's observer tuning and noise)"
+        f"DRBWindPro's random error scaled by {scale:.3g}: the half-width holding 68 % of "
+        f"its {int(ok.sum())} airborne window errors on the calibration flights in units of "
+        "its filter's own random error (the base's observer tuning and noise)"
     )
     assumed = [
         f"{a} (their random error's size is measured: filter_error_scale)"
@@ -604,26 +601,32 @@ def _tilt_scatter(
     report: dict[str, object],
     e: np.ndarray,
     u: np.ndarray,
+    u2: np.ndarray,
     average_s: float,
 ) -> tuple[Aircraft, dict[str, object]]:
-    """The tilt method's random error as its estimates show it: the robust scatter about
-    zero (:func:`~windval.uas.calibration.stats.scatter_about_fit`), and its growth with
-    the wind (:func:`~windval.uas.calibration.stats.scatter_by_speed`), of its window
-    errors ``e`` at its window speeds ``u`` over every airborne window of the calibration
-    flights, written as ``residual_sigma``, ``residual_floor`` and ``residual_relative``.
-    The fit's own windows are those of the hover, climb and descent segments, some cut
-    short by a segment's end, whose scatter is not that of the windows a user averages
-    (on the held-out airframe up to 1.5 times theirs).  Without
-    :data:`~windval.uas.calibration.stats.MIN_SCATTER_WINDOWS` windows the fit's stays."""
-    ok = np.isfinite(e) & np.isfinite(u)
+    """The tilt method's random error as its estimates show it, from its window errors
+    ``e`` over every airborne window of the calibration flights (``u``: each window's mean
+    speed, ``u2``: its mean squared sample speed), written as ``residual_sigma``,
+    ``residual_floor`` and ``residual_relative``.
+
+    :func:`~windval.uas.calibration.stats.window_scatter`: ``residual_sigma`` the
+    half-width holding 68.27 % of the errors, and its growth with the wind scaled so that
+    ±1 SE holds 68.27 % of them, each at its own window's SE as a block mean gives it (the
+    root mean square of its samples' SEs).  The fit's own windows are those of
+    the hover, climb and descent segments, some cut short by a segment's end, whose
+    scatter is not that of the windows a user averages (on the held-out airframe up to 1.5
+    times theirs).  Without :data:`~windval.uas.calibration.stats.MIN_SCATTER_WINDOWS`
+    windows the fit's stays."""
+    ok = np.isfinite(e) & np.isfinite(u) & np.isfinite(u2)
     if ok.sum() < MIN_SCATTER_WINDOWS:
         return aircraft, report
+    e, u, u2 = e[ok], u[ok], u2[ok]
     tc = aircraft.tilt_calibration
-    sigma = scatter_about_fit(e[ok])
-    floor, rel = scatter_by_speed(u[ok], e[ok]) or (None, None)
+    sigma, floor, rel = window_scatter(e, u, u2)
+    floor, rel = (floor, rel) if np.isfinite(floor) else (None, None)
     note = (
-        f"the tilt method's random error: the robust scatter of its {int(ok.sum())} airborne "
-        f"{average_s:g}-s window errors on the calibration flights, {sigma:.3g} m/s"
+        f"the tilt method's random error: the half-width holding 68 % of its {e.size} "
+        f"airborne {average_s:g}-s window errors on the calibration flights, {sigma:.3g} m/s"
         + (f", growing with the wind as sqrt({floor:.3g}² + ({rel:.3g} U)²)" if floor else "")
         + f" (the fit's own segment windows: {tc.residual_sigma.value:.3g} m/s)"
     )
@@ -636,7 +639,7 @@ def _tilt_scatter(
         }
     )
     report["calibrated"] = tc.calibrated
-    report["tilt_window_scatter"] = {"n": int(ok.sum()), "sigma": sigma, "floor": floor,
+    report["tilt_window_scatter"] = {"n": int(e.size), "sigma": sigma, "floor": floor,
                                      "relative": rel}  # fmt: skip
     return aircraft.model_copy(update={"tilt_calibration": tc}), report
 

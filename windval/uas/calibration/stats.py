@@ -17,8 +17,10 @@ __all__ = [
     "complete_window_means",
     "effective_sample_factor",
     "fit_line",
+    "interval_sigma",
     "scatter_about_fit",
     "scatter_by_speed",
+    "window_scatter",
     "MIN_SCATTER_WINDOWS",
 ]
 
@@ -186,3 +188,89 @@ def scatter_by_speed(speed: np.ndarray, residual: np.ndarray) -> tuple[float, fl
 def scatter_about_fit(residual: np.ndarray) -> float:
     """1.4826 times the median absolute residual: a robust sigma about the fit (zero)."""
     return float(1.4826 * np.median(np.abs(residual)))
+
+
+#: Share of a Gaussian within one sigma of its mean: what "+-1 standard error" claims.
+ONE_SIGMA_SHARE = 0.6826894921370859
+
+
+def interval_sigma(z: np.ndarray) -> float:
+    """The half-width about zero that holds 68.27 % of ``z``: the standard error a "±1 SE"
+    interval needs to cover what it claims.
+
+    For Gaussian values it is their sigma, as is 1.4826 times their median absolute value
+    (:func:`scatter_about_fit`); for others the two differ, and only this one makes ±1 SE
+    cover 68 %.  The window errors of a calibrated aircraft are not Gaussian: each flight
+    has its own offset, so within a wind they bunch about a few levels.  On the held-out
+    airframe (``tests/benchmarks/bench_airframe.py``, seeds 2026-2035) the tilt method's
+    SE from 1.4826 times its calibration flights' median absolute window error covered
+    73-90 % (median 81 %) of the other flights' 10-s errors.
+
+    Parameters
+    ----------
+    z : ndarray
+        Errors, or errors in units of a predicted scale; NaN ignored.
+
+    Returns
+    -------
+    float
+        The 68.27th percentile of ``|z|`` (linear interpolation); NaN without finite values.
+
+    Examples
+    --------
+    >>> round(interval_sigma(np.array([-1.0, 0.5, 2.0, -0.2, 3.0, np.nan])), 4)
+    1.7308
+    """
+    a = np.abs(np.asarray(z, dtype=float))
+    a = a[np.isfinite(a)]
+    return float(np.quantile(a, ONE_SIGMA_SHARE)) if a.size else float("nan")
+
+
+def window_scatter(
+    residual: np.ndarray, speed: np.ndarray, speed_sq: np.ndarray | None = None
+) -> tuple[float, float, float]:
+    """The random error of a window mean: its size, and how it grows with the wind.
+
+    ``sigma`` is :func:`interval_sigma` of the residuals.  The growth,
+    ``sigma(U)² = floor² + (rel U)²``, has its shape from :func:`scatter_by_speed` and its
+    size scaled so that ±1 ``sigma(U)`` holds 68.27 % of the residuals, each window's at its
+    root-mean-square sample speed ``sqrt(speed_sq)`` (a block mean's SE is the root mean
+    square of its samples' SEs; default: the window speed).
+
+    Parameters
+    ----------
+    residual, speed : ndarray
+        Each window's error and mean speed (m/s); non-finite windows are left out.
+    speed_sq : ndarray, optional
+        Each window's mean squared sample speed (m²/s²).
+
+    Returns
+    -------
+    (sigma, floor, rel)
+        m/s, m/s, dimensionless; ``floor`` and ``rel`` NaN where :func:`scatter_by_speed`
+        finds no growth to fit.
+
+    Examples
+    --------
+    Windows at 2 m/s with errors of ±0.05 m/s, at 4 m/s with ±0.1: 68.27 % of the |errors|
+    are within 0.1.  The halves' robust scatters (0.0741, 0.1483) give ``rel² =
+    0.001374``, a floor at its minimum, half the slower half's (0.0371 = ``rel``); in those
+    units the errors are 0.603 and 0.654, whose 68.27th percentile, 0.654, scales both:
+
+    >>> r = np.array([0.05, -0.05, 0.1, -0.1] * 10)
+    >>> u = np.array([2.0, 2.0, 4.0, 4.0] * 10)
+    >>> sigma, floor, rel = window_scatter(r, u)
+    >>> round(sigma, 4), round(floor, 4), round(rel, 4)
+    (0.1, 0.0243, 0.0243)
+    """
+    r, u = np.asarray(residual, float), np.asarray(speed, float)
+    u2 = u**2 if speed_sq is None else np.asarray(speed_sq, float)
+    ok = np.isfinite(r) & np.isfinite(u) & np.isfinite(u2)
+    r, u, u2 = r[ok], u[ok], u2[ok]
+    sigma = interval_sigma(r)
+    growth = scatter_by_speed(u, r)
+    if growth is None:
+        return sigma, float("nan"), float("nan")
+    floor, rel = growth
+    scale = interval_sigma(r / np.sqrt(floor**2 + rel**2 * u2))
+    return sigma, scale * floor, scale * rel

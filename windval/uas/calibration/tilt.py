@@ -13,12 +13,7 @@ import pandas as pd
 
 from windval.config.aircraft import TiltCalibration
 from windval.errors import DataError
-from windval.uas.calibration.stats import (
-    complete_window_means,
-    fit_line,
-    scatter_about_fit,
-    scatter_by_speed,
-)
+from windval.uas.calibration.stats import complete_window_means, fit_line, window_scatter
 from windval.uas.significance import slope_weakness
 
 __all__ = [
@@ -54,14 +49,13 @@ class TiltFit:
     rmse, bias, r : float
         In-sample RMSE [m/s], mean error [m/s] and correlation of the fit.
     scatter : float
-        Robust scatter of the window residuals about the fit [m/s]: 1.4826 times their
-        median absolute value (:func:`~windval.uas.calibration.stats.scatter_about_fit`),
-        the standard deviation of their Gaussian bulk without the tails' weight.  The random
-        error the calibrated descriptor carries (``tilt_calibration.residual_sigma``).
+        Scatter of the window residuals about the fit [m/s]: the half-width about zero that
+        holds 68.27 % of them (:func:`~windval.uas.calibration.stats.window_scatter`).  The
+        random error the calibrated descriptor carries (``tilt_calibration.residual_sigma``).
     scatter_floor, scatter_relative : float
-        The scatter's growth with the wind, ``sigma(U)² = floor² + (relative U)²``
-        (:func:`~windval.uas.calibration.stats.scatter_by_speed`; NaN with too few
-        windows): the random error the descriptor carries at each speed.
+        The scatter's growth with the wind, ``sigma(U)² = floor² + (relative U)²``, scaled
+        so that ±1 ``sigma(U)`` holds 68.27 % of the residuals (NaN with too few windows):
+        the random error the descriptor carries at each speed.
     n : int
         Number of averaging windows used.
     average_s : float
@@ -206,13 +200,12 @@ def _fitted(reg: np.ndarray, ref: np.ndarray, curve: Curve, average_s: float) ->
     fit = fit_line(reg, ref)
     res, cov, white = fit["residual"], fit["cov"], fit["cov_white"]
     r = float(np.corrcoef(reg, ref)[0, 1]) if np.std(reg) > 0 and np.std(ref) > 0 else float("nan")
-    growth = scatter_by_speed(ref - res, res) or (float("nan"), float("nan"))
+    scatter, floor, relative = window_scatter(res, ref - res)
     return TiltFit(
         curve=curve, a=fit["a"], b=fit["b"], a_se=float(np.sqrt(cov[0, 0])),
         b_se=float(np.sqrt(cov[1, 1])), rmse=float(np.sqrt(np.mean(res**2))),
         bias=float(np.mean(-res)), r=r, n=int(reg.size), average_s=average_s,
         a_se_white=float(np.sqrt(white[0, 0])), b_se_white=float(np.sqrt(white[1, 1])),
         n_effective=fit["n_effective"], ab_cov=float(cov[0, 1]),
-        scatter=scatter_about_fit(res),
-        scatter_floor=growth[0], scatter_relative=growth[1],
+        scatter=scatter, scatter_floor=floor, scatter_relative=relative,
     )  # fmt: skip
