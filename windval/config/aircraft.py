@@ -405,21 +405,24 @@ class TiltCalibration(_Base):
         Averaging window of the fit [s]: ``residual_sigma`` is the scatter of window means
         of this length.
     residual_sigma : Quantity or None
-        Robust standard deviation of the fit's window residuals [m/s] (turbulence sampling
-        and aircraft noise at ``average_s``; 1.4826 times their median absolute value,
-        so that a few windows in the tails do not widen every estimate's error): the random
-        part of a tilt estimate's error.
+        Scatter of the window errors at ``average_s`` [m/s] (turbulence sampling and
+        aircraft noise): the half-width about zero that holds 68.27 % of them
+        (:func:`windval.uas.calibration.stats.interval_sigma`; of the tilt method's own
+        window errors on the calibration flights, or of a one-log fit's residuals), so that
+        ±1 SE covers what it claims: the random part of a tilt estimate's error.
     residual_floor : Quantity or None
         With ``residual_relative``, the scatter's growth with the wind [m/s]:
-        ``sigma(U) = sqrt(floor² + (relative U)²)`` at the estimate's speed ``U``, fitted to
-        the slower and the faster half of the windows (turbulence grows with the wind).
+        ``sigma(U) = sqrt(floor² + (relative U)²)`` at the estimate's speed ``U``, its shape
+        from the slower and the faster half of the windows (turbulence grows with the
+        wind), its size such that ±1 ``sigma(U)`` holds 68.27 % of the window errors.
         None: ``residual_sigma`` at every speed.
     residual_relative : float or None
         The part of the scatter proportional to the wind speed (dimensionless).
     filter_error_scale : float or None
         DRBWindPro's random error over its filter's own, measured on the calibration
-        flights (the robust scatter of its window errors in units of the filter's window
-        random error): the filter's random covariance is scaled by its square.  None: not
+        flights (the half-width holding 68.27 % of its window errors in units of the
+        filter's window random error): the filter's random covariance is scaled by its
+        square.  None: not
         measured (the filter's own random error).
     ab_correlation : float or None
         Correlation of the ``a`` and ``b`` estimates (with their SEs, the parameters'
