@@ -512,10 +512,10 @@ class TiltCalibration(_Base):
         Examples
         --------
         >>> import datetime
-        >>> tc = TiltCalibration(curve="linear", a={"value": 44.0, "units": "m/s/rad"},
-        ...     b={"value": 0.3, "units": "m/s"}, dates=[datetime.date(2026, 5, 1)],
-        ...     level_sigma={"value": 0.5, "units": "degree"},
-        ...     flight_level_sigma={"value": 0.02, "units": "degree"})
+        >>> tc = TiltCalibration(curve="linear", a=Quantity(value=44.0, units="m/s/rad"),
+        ...     b=Quantity(value=0.3, units="m/s"), dates=[datetime.date(2026, 5, 1)],
+        ...     level_sigma=Quantity(value=0.5, units="degree"),
+        ...     flight_level_sigma=Quantity(value=0.02, units="degree"))
         >>> tc.for_days([datetime.date(2026, 5, 1)])[0].level_sigma.value
         0.02
         >>> tc.for_days([datetime.date(2026, 5, 2)])[0].level_sigma.value
