@@ -26,14 +26,17 @@ from windval.api import open_dataset
 
 __all__ = ["CACHE_BYTES", "LARGEST_KEPT", "open_once", "clear"]
 
-#: What the cache holds at most [bytes]. A day's working set is about 30 MB (the LR-SoDAR's
-#: product, which every profile job reads) plus a few MB per log and estimate; a larger
-#: budget made a 30-day season's peak memory 1.6 times a day's (its sonic file, 220 MB, kept
-#: beside the copy each job made of it).
-CACHE_BYTES = 64 * 2**20
+#: What the cache holds at most [bytes]. A day's working set is about 35 MB (the LR-SoDAR's
+#: product, 27.5 MB on the Kentland day, which every profile job reads, with the job's
+#: estimates of a few MB each); a season fills whatever the budget is with estimates and
+#: logs read by one job or two, and a day does not: at 64 MB a 30-day twin's peak memory was
+#: 1.25 times a day's, at 40 MB 1.19 (``tests/benchmarks/bench_season.py``), the Kentland
+#: day as fast (88.9 s against 89.5, serially; docs/performance.md, round 5).
+CACHE_BYTES = 40 * 2**20
 
-#: The largest dataset kept [bytes]: a season's instrument file is read each time instead.
-LARGEST_KEPT = CACHE_BYTES // 2
+#: The largest dataset kept [bytes]: the Kentland day's LR-SoDAR product (27.5 MB) is kept,
+#: a season's instrument file is read each time instead.
+LARGEST_KEPT = 32 * 2**20
 
 _CACHE: OrderedDict[tuple[Any, ...], xr.Dataset] = OrderedDict()
 _LOCK = threading.Lock()
