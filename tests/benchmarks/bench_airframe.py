@@ -83,9 +83,10 @@ def calibrate(paths: list[Path], mapping: Path, out: Path, checks: list[Path]) -
 def block_se(est: xr.Dataset) -> dict[str, np.ndarray] | None:
     """10-s standard error of the mean speed (``total``) and its ``random`` and
     ``systematic`` parts: DRBWindPro's from :func:`windval.uas.uncertainty.average_uncertainty`,
-    the baselines' as the block mean of their airborne per-sample errors (the total in
-    quadrature; NaN where fewer than half a block's samples are airborne, as
-    ``average_uncertainty`` leaves them; None without any)."""
+    the baselines' over their airborne samples as ``block_average`` combines per-sample
+    errors without a correlation time, the random part the root mean square and the
+    systematic the mean (the total in quadrature; NaN where the airborne samples cover less
+    than half the block, ``average_uncertainty``'s rule; None without any)."""
     if "eastward_wind_systematic_component" in est:
         avg = average_uncertainty(est, BLOCK_S, exclude=("not_airborne",))
         return {
@@ -99,20 +100,23 @@ def block_se(est: xr.Dataset) -> dict[str, np.ndarray] | None:
     idx = np.floor(t / BLOCK_S).astype(int)
     finite = np.isfinite(est["wind_speed"].values)
     finite &= ~contract.qc_mask(est, "wind_speed", ["not_airborne"]).values.astype(bool)
-    full = np.bincount(idx)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else BLOCK_S
     parts = {
         "random": est["wind_speed_standard_error"].fillna(0.0).values,
         "systematic": est["wind_speed_systematic_error"].fillna(0.0).values
         if "wind_speed_systematic_error" in est
         else np.zeros(t.size),
     }
-    parts["total"] = np.hypot(parts["random"], parts["systematic"])
-    return {
-        k: np.array([np.mean(v[(idx == i) & finite])
-                     if ((idx == i) & finite).sum() >= 0.5 * full[i] else np.nan
-                     for i in range(idx.max() + 1)])
-        for k, v in parts.items()
+    blocks = [(idx == i) & finite for i in range(idx.max() + 1)]
+    enough = [b.sum() * dt >= 0.5 * BLOCK_S for b in blocks]
+    out = {
+        "random": np.array([np.sqrt(np.mean(parts["random"][b] ** 2)) if ok else np.nan
+                            for b, ok in zip(blocks, enough, strict=True)]),
+        "systematic": np.array([np.mean(parts["systematic"][b]) if ok else np.nan
+                                for b, ok in zip(blocks, enough, strict=True)]),
     }  # fmt: skip
+    out["total"] = np.hypot(out["random"], out["systematic"])
+    return out
 
 
 def check_flight(path: Path, mapping: Path, k: int, aircraft) -> dict[str, dict]:

@@ -12,8 +12,9 @@ included) the resident set (``VmRSS``) and the peak resident set since the previ
 (``VmHWM``, reset after each task through ``/proc/self/clear_refs``, Linux), in GB, then the
 task that reached the run's peak. ``--twin DIR`` reuses the twin of an earlier run's output
 folder (copied, with its manifest record), so the run is the rest alone. Experiments:
-``--cache-mb`` sets the read cache's budget (``windval.campaign.reads.CACHE_BYTES``, half of
-it the largest dataset kept; 0 keeps nothing), ``--trim`` runs ``gc.collect()`` and glibc's
+``--cache-mb`` sets the read cache's budget (``windval.campaign.reads.CACHE_BYTES``; the
+largest dataset kept stays ``LARGEST_KEPT`` unless the budget is smaller; 0 keeps
+nothing), ``--trim`` runs ``gc.collect()`` and glibc's
 ``malloc_trim(0)`` after every task.
 """
 
@@ -58,7 +59,8 @@ def main() -> None:
 
     if args.cache_mb is not None:
         windval.campaign.reads.CACHE_BYTES = int(args.cache_mb * 2**20)
-        windval.campaign.reads.LARGEST_KEPT = windval.campaign.reads.CACHE_BYTES // 2 or -1
+        reads = windval.campaign.reads
+        reads.LARGEST_KEPT = min(reads.LARGEST_KEPT, reads.CACHE_BYTES) or -1
     libc = ctypes.CDLL("libc.so.6") if args.trim else None
     from tests.campaign.conftest import reduced_kentland
 

@@ -204,12 +204,23 @@ def test_the_tilt_methods_random_error_is_the_scatter_of_its_airborne_window_err
         m = m[kept.size().reindex(m.index) >= 0.5 * n_full.reindex(m.index)]
         frame["e2"] = frame["e"] ** 2
         m2 = frame[frame["ok"]].resample(f"{WINDOW:g}s", origin=t[0])["e2"].mean()
-        d = pd.DataFrame({"err": m["e"] - m["r"], "u2": m2.reindex(m.index)}).dropna()
-        errs.append(d.to_numpy())
-    e, u2 = np.concatenate(errs).T
+        d = pd.DataFrame({"err": m["e"] - m["r"], "u": m["e"], "u2": m2.reindex(m.index)})
+        errs.append(d.dropna().to_numpy())
+    e, u, u2 = np.concatenate(errs).T
     assert report["tilt_window_scatter"]["n"] == e.size
     assert tc.residual_sigma.value == pytest.approx(np.quantile(np.abs(e), ONE_SIGMA), rel=1e-6)
-    assert tc.residual_floor is not None and tc.residual_relative > 0
+    # the growth's shape by hand: the windows split at their median speed, each half's
+    # 1.4826 x median |error| at the half's median speed through sigma² = floor² + (rel U)²
+    order = np.argsort(u, kind="stable")
+    halves = order[: u.size // 2], order[u.size // 2 :]
+    (u1, s1), (u2_, s2) = ((np.median(u[h]), 1.4826 * np.median(np.abs(e[h]))) for h in halves)
+    assert s2 > s1
+    rel2 = (s2**2 - s1**2) / (u2_**2 - u1**2)
+    floor2 = max(s1**2 - rel2 * u1**2, 0.25 * s1**2)
+    assert tc.residual_floor.value / tc.residual_relative == pytest.approx(
+        np.sqrt(floor2 / rel2), rel=1e-6
+    )
+    # and its size: +-1 SE, a window's root-mean-square sample SE, holds 68.27 % of them
     se = np.hypot(tc.residual_floor.value, tc.residual_relative * np.sqrt(u2))
     assert np.mean(np.abs(e) <= se * (1 + 1e-9)) == pytest.approx(ONE_SIGMA, abs=1.0 / e.size)
     assert any("the tilt method's random error" in c for c in tc.calibrated)

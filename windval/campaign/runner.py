@@ -420,7 +420,7 @@ def run(
         checks = validation_jobs(plan, layout)
         # the flight logs this process read (the SoDARs' flags, the estimates) are not read
         # again: the validation reads products. A season's logs filled the read cache
-        # (campaign.reads, 64 MB) for nothing but memory
+        # (campaign.reads) for nothing but memory
         clear_reads()
         records.update(ex.run(checks, manifest, force=force, progress=progress))
         parts = [

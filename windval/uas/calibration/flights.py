@@ -623,6 +623,8 @@ def _tilt_scatter(
     e, u, u2 = e[ok], u[ok], u2[ok]
     tc = aircraft.tilt_calibration
     sigma, floor, rel = window_scatter(e, u, u2)
+    if not sigma > 0:  # errors all zero: no scatter measured, the fit's stays
+        return aircraft, report
     floor, rel = (floor, rel) if np.isfinite(floor) else (None, None)
     note = (
         f"the tilt method's random error: the half-width holding 68 % of its {e.size} "

@@ -146,8 +146,8 @@ def calibrate(
             value=fit.scatter,
             units="m/s",
             note=(
-                f"robust scatter (1.4826 median |residual|) of the {fit.n} window "
-                f"residuals; their RMSE {fit.rmse:.3g} m/s holds the tails too"
+                f"the half-width holding 68 % of the {fit.n} window residuals (±1 SE "
+                f"covers what it claims); their RMSE {fit.rmse:.3g} m/s holds the tails too"
             ),
         ),
         **_scatter_growth(fit),
@@ -289,7 +289,7 @@ def calibrate(
 
 def _scatter_growth(fit: TiltFit) -> dict[str, object]:
     """``residual_floor`` and ``residual_relative`` of a fit whose scatter grows with the
-    wind (:func:`~windval.uas.calibration.stats.scatter_by_speed`), else nothing."""
+    wind (:func:`~windval.uas.calibration.stats.window_scatter`), else nothing."""
     if not (np.isfinite(fit.scatter_floor) and np.isfinite(fit.scatter_relative)):
         return {}
     return {
@@ -297,8 +297,9 @@ def _scatter_growth(fit: TiltFit) -> dict[str, object]:
             value=fit.scatter_floor, units="m/s",
             note=(
                 "the window scatter's growth with the wind: sigma(U) = sqrt(floor^2 + "
-                "(relative U)^2), from the robust scatter of the slower and the faster half "
-                "of the windows"
+                "(relative U)^2), its shape from the robust scatter of the slower and the "
+                "faster half of the windows, its size such that +-1 sigma(U) holds 68 % of "
+                "the residuals"
             ),
         ),
         "residual_relative": fit.scatter_relative,

@@ -202,14 +202,15 @@ def interval_sigma(z: np.ndarray) -> float:
     (:func:`scatter_about_fit`); for others the two differ, and only this one makes ±1 SE
     cover 68 %.  The window errors of a calibrated aircraft are not Gaussian: each flight
     has its own offset, so within a wind they bunch about a few levels.  On the held-out
-    airframe (``tests/benchmarks/bench_airframe.py``, seeds 2026-2035) the tilt method's
+    airframe (``tests/benchmarks/bench_airframe.py``, seeds 2026-2041) the tilt method's
     SE from 1.4826 times its calibration flights' median absolute window error covered
-    73-90 % (median 81 %) of the other flights' 10-s errors.
+    61-92 % (median 82 %) of the other flights' 10-s errors; this half-width, 59-82 % (median
+    72 %).
 
     Parameters
     ----------
     z : ndarray
-        Errors, or errors in units of a predicted scale; NaN ignored.
+        Errors, or errors in units of a predicted scale; NaN ignored (±inf kept).
 
     Returns
     -------
@@ -222,7 +223,7 @@ def interval_sigma(z: np.ndarray) -> float:
     1.7308
     """
     a = np.abs(np.asarray(z, dtype=float))
-    a = a[np.isfinite(a)]
+    a = a[~np.isnan(a)]  # an infinite error is an error (it widens the half-width)
     return float(np.quantile(a, ONE_SIGMA_SHARE)) if a.size else float("nan")
 
 
@@ -248,7 +249,8 @@ def window_scatter(
     -------
     (sigma, floor, rel)
         m/s, m/s, dimensionless; ``floor`` and ``rel`` NaN where :func:`scatter_by_speed`
-        finds no growth to fit.
+        finds no growth to fit or its floor is zero (the slower half without scatter: a
+        window at no speed would get no error).
 
     Examples
     --------
@@ -269,7 +271,7 @@ def window_scatter(
     r, u, u2 = r[ok], u[ok], u2[ok]
     sigma = interval_sigma(r)
     growth = scatter_by_speed(u, r)
-    if growth is None:
+    if growth is None or not growth[0] > 0:
         return sigma, float("nan"), float("nan")
     floor, rel = growth
     scale = interval_sigma(r / np.sqrt(floor**2 + rel**2 * u2))
