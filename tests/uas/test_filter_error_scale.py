@@ -224,3 +224,33 @@ def test_the_tilt_methods_random_error_is_the_scatter_of_its_airborne_window_err
     se = np.hypot(tc.residual_floor.value, tc.residual_relative * np.sqrt(u2))
     assert np.mean(np.abs(e) <= se * (1 + 1e-9)) == pytest.approx(ONE_SIGMA, abs=1.0 / e.size)
     assert any("the tilt method's random error" in c for c in tc.calibrated)
+
+
+def test_a_tilt_estimates_block_means_carry_its_standard_error(flights, calibrated):
+    """The tilt method's random error is on its wind components, correlated over the
+    calibration's window, so ``block_average`` carries it. By hand, from the documented rule
+    ``sqrt(min(mean(se²), sum(se² tau/dt) / n²))`` with tau = ``average_s`` = 10 s and the same
+    se on both components (so the speed's SE is it too): a 10-s block's SE is the root mean
+    square of its samples' SEs, a 20-s block's that over sqrt 2; the systematic error of each
+    component is ``|u_c| / U`` of the speed's (an error along the wind)."""
+    from windval.validation.averages import block_average
+
+    _, fl = flights
+    new, _ = calibrated
+    est = estimate_wind(fl[0].state, new, "tilt")
+    assert est.attrs.get("windval_method", "tilt") == "tilt"
+    se = est["wind_speed_standard_error"].to_series()
+    sys_ = est["wind_speed_systematic_error"].to_series()
+    share = (est["eastward_wind"] / est["wind_speed"]).to_series().abs()
+    np.testing.assert_allclose(
+        est["eastward_wind_systematic_error"].values, (sys_ * share).values, rtol=1e-9
+    )
+    t0 = est["time"].values[0]
+    for length, factor in ((10, 1.0), (20, np.sqrt(0.5))):
+        b = block_average(est, f"{length}s", exclude_flagged=False, min_coverage=0.99)
+        by_hand = (se**2).resample(f"{length}s", origin="epoch").mean() ** 0.5 * factor
+        full = b["wind_speed_standard_error"].where(b["sample_coverage"] >= 0.999)
+        full = full.to_series().dropna()
+        full = full[full.index > t0]  # the first block may start before the log
+        assert len(full) > 5
+        np.testing.assert_allclose(full.values, by_hand.reindex(full.index).values, rtol=1e-6)

@@ -190,8 +190,10 @@ def tilt_method(
         ``wind_speed_systematic_error`` the curve's parameter error,
         ``sqrt(x² σ_a² + σ_b² + 2 x ρ σ_a σ_b + (a dx/dtilt σ_level)²)`` with ``x`` the
         curve's regressor and ``σ_level`` the calibration's assumed day-to-day level
-        error (``level_sigma``). NaN where the
-        tilt is 90 deg or more (upside down).
+        error (``level_sigma``); the same random error is on each wind component, with the
+        calibration's window as its correlation time, and the systematic one along the
+        wind (``|u_c| / U`` of it on component ``u_c``), so that a block mean carries both.
+        NaN where the tilt is 90 deg or more (upside down).
     """
     if calibration is not None:
         curve, a, b = calibration.curve, calibration.a.si(), calibration.b.si()
@@ -256,6 +258,7 @@ def tilt_method(
         with np.errstate(invalid="ignore"):
             qc[tilt > max_tilt] |= QC_FLAGS["tilt_beyond_linear_range"]
     random_se = systematic_se = None
+    errors: dict[str, np.ndarray] = {}
     if calibration is not None and calibration.residual_sigma is not None:
         x = np.sqrt(np.tan(tilt)) if curve == "sqrt_tan" else tilt
         var = calibration.parameter_variance(x)
@@ -269,6 +272,7 @@ def tilt_method(
             var = var + (a * dx * calibration.level_sigma.si({})) ** 2
         systematic_se = np.sqrt(var)
         random_se = calibration.window_sigma(speed)
+        errors = _tilt_component_errors(wn, we, speed, random_se, systematic_se, calibration)
     return WindEstimate(
         time=time,
         eastward_wind=we,
@@ -282,7 +286,42 @@ def tilt_method(
         info=info,
         wind_speed_standard_error=random_se,
         wind_speed_systematic_error=systematic_se,
+        **errors,
     )
+
+
+def _tilt_component_errors(
+    wn: np.ndarray,
+    we: np.ndarray,
+    speed: np.ndarray,
+    random_se: np.ndarray,
+    systematic_se: np.ndarray,
+    calibration: TiltCalibration,
+) -> dict[str, np.ndarray]:
+    """The tilt method's errors on the wind components, so that a block mean carries them
+    (:func:`windval.validation.averages.block_average` averages component errors).
+
+    The random error is the same on both components (the scatter of a window mean has no
+    preferred direction), correlated over the calibration's window (``average_s``): a block
+    of that length keeps it, a longer one shrinks it as ``sqrt(average_s / length)``.  The
+    systematic error (the curve's parameters, the level) is along the wind: ``|u_c| / U``
+    of it on each component ``u_c``.  Without a heading the components, and so these, are
+    NaN."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        share_n = np.where(speed > 0, np.abs(wn) / speed, np.nan)
+        share_e = np.where(speed > 0, np.abs(we) / speed, np.nan)
+    have = np.isfinite(wn) & np.isfinite(we)
+    out = {
+        "northward_wind_standard_error": np.where(have, random_se, np.nan),
+        "eastward_wind_standard_error": np.where(have, random_se, np.nan),
+        "northward_wind_systematic_error": systematic_se * share_n,
+        "eastward_wind_systematic_error": systematic_se * share_e,
+    }
+    if calibration.average_s:
+        tau = np.where(have, float(calibration.average_s), np.nan)
+        out["northward_wind_error_correlation_time"] = tau
+        out["eastward_wind_error_correlation_time"] = tau.copy()
+    return out
 
 
 def _tilt_envelope(
