@@ -13,12 +13,19 @@ stored as cm/s).  ``TimeUS`` is integer microseconds.
 
 Example
 -------
+>>> import tempfile
+>>> import numpy as np
+>>> t_us = np.arange(0, 1_000_000, 100_000)
+>>> roll_deg = pitch_deg = yaw_deg = np.zeros(t_us.size)
 >>> w = DataFlashWriter()
 >>> w.define_standard("ATT", "PARM")
 >>> w.write_columns("ATT", TimeUS=t_us, Roll=roll_deg, Pitch=pitch_deg, Yaw=yaw_deg)
+10
 >>> w.param("MOT_THST_HOVER", 0.35)
 >>> w.message("ArduCopter V3.6.4 (synthetic)")
->>> w.save("flight.bin")
+>>> path = w.save(os.path.join(tempfile.mkdtemp(), "flight.bin"))
+>>> path.name, path.stat().st_size > 0
+('flight.bin', True)
 """
 
 from __future__ import annotations

@@ -58,8 +58,14 @@ def psi_m(zeta: np.ndarray) -> np.ndarray:
 
     Examples
     --------
-    >>> float(psi_m(np.array(0.0)))
-    0.0
+    Neutral (zero, here as -0.0), and the unstable value at zeta = -1 by hand (x = 17^0.25):
+
+    >>> float(psi_m(np.array(0.0))) == 0.0
+    True
+    >>> x = 17**0.25
+    >>> bool(np.isclose(psi_m(np.array(-1.0)), 2 * np.log((1 + x) / 2)
+    ...      + np.log((1 + x * x) / 2) - 2 * np.arctan(x) + np.pi / 2))
+    True
     """
     zeta = np.asarray(zeta, dtype=float)
     out = np.zeros_like(zeta)
