@@ -1489,6 +1489,15 @@ def replay(log: str, to: str, speed: float) -> None:
     metavar="SECONDS",
     help="Stop when nothing has arrived for this long.",
 )
+@click.option(
+    "--request-rate",
+    type=_positive,
+    default=None,
+    metavar="HZ",
+    help="Ask the vehicle for attitude, position, commands and RC at this rate (10 is "
+    "what the estimator uses), at its first heartbeat and after a reboot; default: ask "
+    "nothing.",
+)
 def live(
     connection: str,
     aircraft: str,
@@ -1499,6 +1508,7 @@ def live(
     snapshot: float,
     every: float,
     idle_timeout: float | None,
+    request_rate: float | None,
 ) -> None:
     """Estimate the wind live from a MAVLink CONNECTION (udpin:127.0.0.1:14550, tcp:...,
     /dev/ttyUSB0 with --baud): causal DRBWindPro, a line every few seconds."""
@@ -1514,6 +1524,7 @@ def live(
         echo=_out,
         note=_note,
         idle_timeout=idle_timeout,
+        request_rate=request_rate,
         snapshot_s=snapshot,
         print_s=every,
     )

@@ -3,8 +3,11 @@
 Run on demand (not part of the test suite)::
 
     python tests/benchmarks/bench_live.py [--minutes 5] [--start 300] [--update 1] [--no-loss]
+        [--log FILE.tlog|FILE.bin] [--aircraft NAME_OR_FILE]
 
-A stretch of the real 2018-09-25 ArduCopter tlog (``../shared/samples``) is decoded with
+A stretch of a log (default: the real 2018-09-25 ArduCopter tlog in ``../shared/samples``,
+whose ATTITUDE arrives at 1.1-3.1 Hz; a DataFlash ``.bin``, such as a twin flight of
+``windval simulate``, is converted to MAVLink frames at its own rates) is decoded with
 pymavlink and fed to :class:`windval.live.LiveSession` message by message; the same
 stretch, written as a tlog, is estimated by the batch path (``open_dataset`` +
 ``estimate_wind``, no smoother). Printed:
@@ -14,7 +17,10 @@ stretch, written as a tlog, is estimated by the batch path (``open_dataset`` +
 * live against batch, sample by sample: the share of samples within 0.05 m/s and 1 deg
   (direction where the speed exceeds 0.5 m/s), NaN against a value counted as a miss;
 * 10 % of the frames dropped at random (3 seeds): the largest difference of the 60-s mean
-  speeds from the lossless live run (target 0.1 m/s).
+  speeds from the lossless live run (target 0.1 m/s), three ways: each run's own estimated
+  samples, the samples both estimate, and the 60-s means of
+  :func:`windval.uas.uncertainty.average_uncertainty` (flagged samples left out, what a
+  user averages).
 """
 
 from __future__ import annotations
@@ -33,16 +39,18 @@ sys.path.insert(0, str(ROOT))
 from tests.live.conftest import TLOG, write_tlog  # noqa: E402
 from tests.live.test_session import _messages  # noqa: E402
 from windval.live import LiveSession, Perturb  # noqa: E402
-from windval.live.replay import tlog_frames  # noqa: E402
+from windval.live.replay import log_frames  # noqa: E402
+from windval.uas.uncertainty import average_uncertainty  # noqa: E402
 
 SAMPLES = ROOT.parent / "shared" / "samples"
 
 
 UPDATE_S = [1.0]
+AIRCRAFT = ["3dr-solo-2018"]
 
 
 def _run(frames) -> tuple[LiveSession, float]:
-    s = LiveSession("3dr-solo-2018", update_s=UPDATE_S[0])
+    s = LiveSession(AIRCRAFT[0], update_s=UPDATE_S[0])
     msgs = _messages(frames)
     t0 = time.perf_counter()
     for m, t in msgs:
@@ -60,14 +68,17 @@ def main() -> None:
     ap.add_argument("--start", type=float, default=300.0)
     ap.add_argument("--update", type=float, default=1.0, help="state update interval [s]")
     ap.add_argument("--no-loss", action="store_true", help="skip the 10 %% loss runs")
+    ap.add_argument("--log", default=str(SAMPLES / TLOG), help="a .tlog or DataFlash .bin")
+    ap.add_argument("--aircraft", default="3dr-solo-2018")
     args = ap.parse_args()
     UPDATE_S[0] = args.update
-    frames = tlog_frames(SAMPLES / TLOG)
+    AIRCRAFT[0] = args.aircraft
+    frames = log_frames(args.log)
     t0 = frames[0][0]
     part = [f for f in frames if args.start <= f[0] - t0 < args.start + 60 * args.minutes]
     with tempfile.TemporaryDirectory() as tmp:
         path = write_tlog(Path(tmp) / "part.tlog", part)
-        ref = estimate_wind(windval.open_dataset(path), aircraft="3dr-solo-2018")
+        ref = estimate_wind(windval.open_dataset(path), aircraft=args.aircraft, smooth=False)
     live, wall = _run(part)
     est = live.estimator
     n = est.n_filtered
@@ -96,9 +107,10 @@ def main() -> None:
         f"(max {np.nanmax(d):.3f}); direction within 1 deg on "
         f"{100 * np.mean(dd[strong] <= 1.0):.1f} % of samples above 0.5 m/s"
     )
-    worst_own, worst_common = 0.0, 0.0
+    worst_own, worst_common, worst_user = 0.0, 0.0, 0.0
     if args.no_loss:
         return
+    user = average_uncertainty(ds, 60.0).wind_speed
     for seed in range(3):
         lossy = _run(Perturb(drop=0.1, seed=seed).apply(part))[0].dataset()
         t = np.intersect1d(lossy.time.values, ds.time.values)
@@ -110,13 +122,20 @@ def main() -> None:
             own = abs(np.nanmean(a[sl]) - np.nanmean(b[sl]))
             common = abs(np.mean(a[sl][both[sl]]) - np.mean(b[sl][both[sl]]))
             worst_own, worst_common = max(worst_own, own), max(worst_common, common)
+        lossy_user = average_uncertainty(lossy, 60.0).wind_speed
+        d_user = np.abs(user - lossy_user).values  # aligned on the windows' times
+        n_user = int(np.isfinite(d_user).sum())
+        if n_user:
+            worst_user = max(worst_user, float(np.nanmax(d_user)))
         print(
             f"  seed {seed}: {np.mean(np.isfinite(a)):.3f} of the samples estimated "
-            f"(lossless {np.mean(np.isfinite(b)):.3f})"
+            f"(lossless {np.mean(np.isfinite(b)):.3f}); {n_user} 60-s means with unflagged "
+            f"samples in both"
         )
     print(
         f"10 % loss: largest 60-s mean difference {worst_own:.3f} m/s (each run's own "
-        f"estimated samples), {worst_common:.3f} m/s (the samples both estimate); 3 seeds"
+        f"estimated samples), {worst_common:.3f} m/s (the samples both estimate), "
+        f"{worst_user:.3f} m/s (average_uncertainty's means, flags honoured); 3 seeds"
     )
 
 

@@ -179,3 +179,64 @@ def test_a_ctrl_c_during_a_snapshot_waits_for_the_write():
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     finally:
         signal.signal(signal.SIGINT, before)
+
+
+def test_live_asks_the_vehicle_for_its_rates_and_again_after_a_reboot() -> None:
+    """--request-rate: SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM, decoded by pymavlink
+    on the vehicle's side of a loopback link; the values by hand (ATTITUDE is message 30, 10 Hz
+    is an interval of 100 000 us; SYSTEM_TIME, message 2, at 1 Hz)."""
+    port = _free_port()
+    notes: list[str] = []
+    got: list = []
+
+    def vehicle() -> None:
+        time.sleep(0.5)  # the receiver binds first
+        v = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{port}", source_system=1, source_component=1
+        )
+        try:
+            boot_ms = 20_000
+            for i in range(40):
+                if i == 20:
+                    boot_ms = 1_000  # a reboot: the boot clock back by 20 s
+                v.mav.heartbeat_send(2, 3, 0, 0, 4)  # a quadrotor, ArduPilot
+                v.mav.attitude_send(boot_ms, 0.01, 0.02, 0.3, 0, 0, 0)
+                v.mav.global_position_int_send(boot_ms, 0, 0, 10_000, 10_000, 0, 0, 0, 0)
+                v.mav.system_time_send(1_537_900_000_000_000 + 100_000 * i, boot_ms)
+                boot_ms += 100
+                while (m := v.recv_match(blocking=False)) is not None:
+                    got.append(m)
+                time.sleep(0.05)
+            end = time.monotonic() + 1.0
+            while time.monotonic() < end:
+                m = v.recv_match(blocking=True, timeout=0.1)
+                if m is not None:
+                    got.append(m)
+        finally:
+            v.close()
+
+    tx = threading.Thread(target=vehicle, daemon=True)
+    tx.start()
+    try:
+        summary = run_live(
+            f"udpin:127.0.0.1:{port}",
+            "3dr-solo-2018",
+            duration=5.0,
+            echo=None,
+            note=notes.append,
+            idle_timeout=1.5,
+            request_rate=10.0,
+        )
+    finally:
+        tx.join(timeout=10)
+    assert summary.stats.reboots == 1
+    intervals = [m for m in got if m.get_type() == "COMMAND_LONG" and m.command == 511]
+    streams = [m for m in got if m.get_type() == "REQUEST_DATA_STREAM"]
+    assert len(intervals) == 14 and len(streams) == 10  # twice: first heartbeat, reboot
+    by_id = {int(m.param1): m.param2 for m in intervals}
+    assert by_id[30] == 100_000 and by_id[33] == 100_000 and by_id[2] == 1_000_000
+    assert all(m.target_system == 1 and m.target_component == 1 for m in intervals)
+    extra1 = [m for m in streams if m.req_stream_id == 10]
+    assert [m.req_message_rate for m in extra1] == [10, 10] and extra1[0].start_stop == 1
+    asked = [n for n in notes if n.startswith("asked system 1")]
+    assert len(asked) == 2 and "again (reboot)" in asked[1]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from pymavlink import mavutil
@@ -161,3 +163,33 @@ def test_a_dataflash_log_replayed_as_mavlink(samples) -> None:
     d = np.abs(a - b)
     assert np.nanmedian(d) < 0.01
     assert abs(np.nanmean(a) - np.nanmean(b)) < 0.02
+
+
+def test_a_converted_dataflash_log_numbers_its_frames(samples) -> None:
+    """Consecutive sequence numbers (pymavlink decodes them), so no heartbeat is a duplicate."""
+    from windval.live.replay import dataflash_frames
+
+    path = samples / "uas/ardupilot_bin/copter-3.6.4_fmuv5_shorthovers_2019-03-27.bin"
+    frames = dataflash_frames(path)[:600]
+    seqs = [m.get_seq() for m, _ in _messages(frames)]
+    assert len(seqs) == 600
+    assert all((b - a) % 256 == 1 for a, b in itertools.pairwise(seqs))
+    s = _run(frames)
+    assert s.summary.stats.duplicates == 0 and s.summary.stats.lost == 0
+
+
+def test_a_slow_attitude_stream_is_said_once(excerpt_frames) -> None:
+    """The real tlog's ATTITUDE arrives at 2-3 Hz: one note, and the rate counted by hand
+    from pymavlink's decoding (distinct vehicle times over the last 10 s)."""
+    notes: list[str] = []
+    s = LiveSession(AIRCRAFT, note=notes.append)
+    for msg, t in _messages(excerpt_frames):
+        s.feed(msg, t)
+    assert len(notes) == 1 and notes[0].startswith("ATTITUDE arrives at")
+    boot = sorted(
+        {m.time_boot_ms for m, _ in _messages(excerpt_frames) if m.get_type() == "ATTITUDE"}
+    )
+    last = [b for b in boot if b >= boot[-1] - 10_000]
+    by_hand = (len(last) - 1) / ((last[-1] - last[0]) / 1e3)
+    assert 1.0 < by_hand < 4.0
+    assert abs(s.summary.attitude_rate_hz - by_hand) < 0.05

@@ -196,6 +196,10 @@ def dataflash_frames(path: str | Path) -> list[tuple[float, bytes]]:
     out = []
     for t, msg in events:
         out.append((utc_us(t) * 1e-6, bytes(msg.pack(mav))))
+        # pack() leaves the sequence number alone (MAVLink.send advances it): without this
+        # every frame would carry sequence 0 and the 1-Hz heartbeats, then byte-identical,
+        # would be dropped as duplicates
+        mav.seq = (mav.seq + 1) % 256
     return out
 
 

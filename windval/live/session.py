@@ -35,6 +35,7 @@ from windval.io.atomic import check_output
 from windval.live.estimator import SAMPLE_FIELDS, LiveEstimator
 from windval.live.link import LinkStats, MessageLog
 from windval.live.state import window_state
+from windval.live.streams import RateWatch, StreamRequest
 from windval.state.segments import airborne_mask
 from windval.uas.result import QC_FLAGS
 from windval.uas.wind import add_estimate_flags, estimate_variables
@@ -64,6 +65,8 @@ class LiveSummary:
     output : str or None
     state_update_ms : float
         Mean processing time per grid sample (state building and filter) [ms].
+    attitude_rate_hz : float or None
+        The attitude's rate over the last 10 s of vehicle time (:class:`RateWatch`).
     """
 
     samples: int = 0
@@ -73,6 +76,7 @@ class LiveSummary:
     stats: LinkStats = dataclasses.field(default_factory=LinkStats)
     output: str | None = None
     state_update_ms: float = float("nan")
+    attitude_rate_hz: float | None = None
 
 
 def _flag_names(bits: int) -> str:
@@ -121,6 +125,8 @@ class LiveSession:
         console intervals [s of vehicle time].
     echo : callable, optional
         Where the console lines go (None: silent).
+    note : callable, optional
+        Where status lines go (a slow attitude stream, :class:`RateWatch`).
     forward : callable, optional
         Called with ``(time_usec, row)`` after each update (the WIND_COV sender).
     wind_time_constant : float, optional
@@ -139,6 +145,7 @@ class LiveSession:
         snapshot_s: float = 10.0,
         print_s: float = 5.0,
         echo: Callable[[str], None] | None = None,
+        note: Callable[[str], None] | None = None,
         forward: Callable[[int, dict[str, float]], None] | None = None,
         wind_time_constant: float | None = None,
     ) -> None:
@@ -154,7 +161,9 @@ class LiveSession:
         self.snapshot_us = snapshot_s * 1e6
         self.print_us = print_s * 1e6
         self.echo = echo
+        self.note = note
         self.forward = forward
+        self._rates = RateWatch()
         self.estimator = LiveEstimator(
             self.aircraft, 1.0 / rate_hz, wind_time_constant=wind_time_constant
         )
@@ -178,6 +187,10 @@ class LiveSession:
         now = self.log.newest_boot_us
         if now is None:
             return
+        slow = self._rates.observe(msg.get_type(), now)
+        self.summary.attitude_rate_hz = self._rates.rate_hz
+        if slow is not None and self.note is not None:
+            self.note(slow)
         if self.log.epoch != self._epoch:  # a reboot: the schedule restarts on the new clock
             self._epoch = self.log.epoch
             self._next_update = self._next_snapshot = self._next_print = None
@@ -434,6 +447,7 @@ def run_live(
     echo: Callable[[str], None] | None = print,
     idle_timeout: float | None = None,
     note: Callable[[str], None] | None = None,
+    request_rate: float | None = None,
     **options: Any,
 ) -> LiveSummary:
     """Estimate the wind live from a MAVLink connection until ``duration`` or Ctrl-C.
@@ -458,7 +472,11 @@ def run_live(
         End when nothing has arrived for this many seconds (after something has).
     note : callable, optional
         Status lines (``listening on ...`` once the connection is open and the estimator
-        built, so a sender knows it may start).
+        built, so a sender knows it may start), the stream requests, a slow attitude.
+    request_rate : float, optional
+        Ask the vehicle for the messages live wind reads at this rate [Hz]
+        (:class:`windval.live.streams.StreamRequest`): at its first heartbeat and after
+        each reboot. None: ask nothing (the rates another ground station set stay).
     **options
         Passed to :class:`LiveSession`.
 
@@ -479,8 +497,9 @@ def run_live(
             with contextlib.suppress(OSError):
                 fwd.mav.send(wind_cov_message(fwd.mav, time_usec, row))
 
+    request = None if request_rate is None else StreamRequest(conn.mav, request_rate)
     session = LiveSession(
-        aircraft, name=connection, output=output, echo=echo, forward=send, **options
+        aircraft, name=connection, output=output, echo=echo, note=note, forward=send, **options
     )
     inbox: queue.Queue = queue.Queue()
     stop = threading.Event()
@@ -502,6 +521,11 @@ def run_live(
                 break
             last_msg = _time.monotonic()
             session.feed(*item)
+            if request is not None:
+                with contextlib.suppress(OSError):  # a link that cannot send still receives
+                    line = request.observe(item[0], reboots=session.log.stats.reboots)
+                    if line is not None and note is not None:
+                        note(line)
     except KeyboardInterrupt:
         session.summary.interrupted = True
     finally:
