@@ -110,7 +110,6 @@ def main() -> None:
     worst_own, worst_common, worst_user = 0.0, 0.0, 0.0
     if args.no_loss:
         return
-    user = average_uncertainty(ds, 60.0).wind_speed
     for seed in range(3):
         lossy = _run(Perturb(drop=0.1, seed=seed).apply(part))[0].dataset()
         t = np.intersect1d(lossy.time.values, ds.time.values)
@@ -122,8 +121,10 @@ def main() -> None:
             own = abs(np.nanmean(a[sl]) - np.nanmean(b[sl]))
             common = abs(np.mean(a[sl][both[sl]]) - np.mean(b[sl][both[sl]]))
             worst_own, worst_common = max(worst_own, own), max(worst_common, common)
-        lossy_user = average_uncertainty(lossy, 60.0).wind_speed
-        d_user = np.abs(user - lossy_user).values  # aligned on the windows' times
+        # on the common times, so that both runs' windows start at the same sample
+        user = average_uncertainty(ds.sel(time=t), 60.0).wind_speed.values
+        lossy_user = average_uncertainty(lossy.sel(time=t), 60.0).wind_speed.values
+        d_user = np.abs(user - lossy_user)
         n_user = int(np.isfinite(d_user).sum())
         if n_user:
             worst_user = max(worst_user, float(np.nanmax(d_user)))

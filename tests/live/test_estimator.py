@@ -35,12 +35,30 @@ def _turned() -> object:
     return with_heading_offset(_trimmed(), np.radians(3.0), np.radians(0.5), "test")
 
 
-@pytest.mark.parametrize("trim", ["none", "attitude", "heading"])
+def _leading() -> object:
+    """The Solo with command dead times of -0.077 s (roll), -0.15 s (pitch) and +0.13 s
+    (plunge): identification of the twin found the attitude leading the logged command by
+    about 0.077 s; a negative dead time makes the batch engine read the next samples."""
+    from windval.config.aircraft import load_aircraft
+
+    ac = load_aircraft("3dr-solo-2018")
+    for name, value in (("tau_roll", -0.077), ("tau_pitch", -0.15), ("tau_plunge", 0.13)):
+        ac = ac.with_parameter(None, name, value)
+    return ac
+
+
+@pytest.mark.parametrize("trim", ["none", "attitude", "heading", "lead"])
 def test_live_estimator_equals_drbwindpro_on_the_same_samples(arrays, trim) -> None:
-    """Also with an attitude trim (both remove it from the attitude and the commands) and a
-    heading offset (both take it off the yaw)."""
+    """Also with an attitude trim (both remove it from the attitude and the commands), a
+    heading offset (both take it off the yaw) and negative dead times (the live filter
+    waits for the next inputs)."""
     a = arrays
-    aircraft = {"none": "3dr-solo-2018", "attitude": _trimmed(), "heading": _turned()}[trim]
+    aircraft = {
+        "none": "3dr-solo-2018",
+        "attitude": _trimmed(),
+        "heading": _turned(),
+        "lead": _leading(),
+    }[trim]
     batch = drbwindpro(
         aircraft, a["time"], a["roll"], a["pitch"], a["yaw"], a["p"], a["q"], a["r"],
         a["vn"], a["ve"], a["vd"], d_roll=a.get("d_roll"), d_pitch=a.get("d_pitch"),

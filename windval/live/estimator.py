@@ -156,6 +156,10 @@ class LiveEstimator:
         self.taus = np.array(
             [[float(a.base.parameters.get(n, 0.0)) for n in _LAGS] for a in self.augs]
         )
+        # a negative dead time (identification can find the attitude leading the logged
+        # command) delays by a fraction of a sample the other way: the batch engine then
+        # reads the next input(s), so a sample is filtered only once they have arrived
+        self.lead = int(math.ceil(max(0.0, -float(self.taus.min())) / self.dt - 1e-9))
         obs = ac.observer
         n_smooth = max(1, int(round(obs.climb_rate_smoothing.si() / self.dt))) | 1
         self.half = n_smooth // 2
@@ -302,7 +306,8 @@ class LiveEstimator:
             return 0
         assert self.filter is not None
         zs, us = self.z.view(), self.u.view()
-        while self.n_filtered < len(self._models):
+        limit = len(self._models) if final else len(self._models) - self.lead
+        while self.n_filtered < limit:
             k = self.n_filtered
             m = self._models[k]
             # the batch engine delays every input column of the sample's model
@@ -314,14 +319,23 @@ class LiveEstimator:
         return done
 
     def _delayed_at(self, k: int, model: int, us: np.ndarray) -> np.ndarray:
+        """Sample ``k``'s inputs delayed by the model's dead times: the batch engine's
+        ``np.interp`` on the uniform grid, from the two neighbouring samples only (held at
+        the ends, as ``np.interp`` holds)."""
         taus = self.taus[model]
         if not np.any(taus):
             return us[k]
-        t = np.arange(us.shape[0]) * self.dt
         out = us[k].copy()
+        last = us.shape[0] - 1
         for col, tau in enumerate(taus):
             if tau:
-                out[col] = np.interp(t[k] - tau, t, us[:, col])
+                x = k - tau / self.dt  # position on the grid, in samples
+                if x <= 0.0 or x >= last:
+                    out[col] = us[0 if x <= 0.0 else last, col]
+                    continue
+                i = int(math.floor(x))
+                f = x - i
+                out[col] = us[i, col] + f * (us[i + 1, col] - us[i, col])
         return out
 
     def _unknown_append(self, unknown: bool) -> None:
@@ -333,8 +347,9 @@ class LiveEstimator:
             return False
         z, u = self.z.view(), self.u.view()
         mi = np.asarray(self._models)
+        delayed = np.array([self._delayed_at(k, int(mi[k]), u) for k in range(n)])
         try:
-            x0 = initial_state(self.augs[mi[0]], z, u, self.dt, 1.0)
+            x0 = initial_state(self.augs[mi[0]], z, delayed, self.dt, 1.0)
         except DataError:
             if final:
                 raise
