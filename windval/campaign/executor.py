@@ -20,6 +20,7 @@ import dask
 from distributed import Client, LocalCluster, as_completed
 
 from windval.campaign.products import Manifest, Record
+from windval.campaign.render import BackgroundFigures, cores
 from windval.campaign.tasks import Job, execute
 from windval.errors import ConfigError
 from windval.simulate.twin.run import serial_tasks
@@ -115,9 +116,42 @@ class Executor:
 
 class SerialExecutor(Executor):
     """Every job in this process, in order, the memory each freed released after it
-    (:func:`release_memory`)."""
+    (:func:`release_memory`).
+
+    Parameters
+    ----------
+    background_figures : bool, optional
+        Render the jobs' figures in a second process while the next job runs
+        (:class:`~windval.campaign.render.BackgroundFigures`); default: where this process
+        may use two cores or more.
+    """
 
     name = "serial"
+
+    def __init__(self, background_figures: bool | None = None) -> None:
+        super().__init__()
+        if background_figures is None:
+            background_figures = cores() >= 2
+        self._figures = BackgroundFigures() if background_figures else None
+
+    def close(self) -> None:
+        """Stop the figure process, if one was started."""
+        if self._figures is not None:
+            self._figures.close()
+
+    def run(
+        self,
+        jobs: Sequence[Job],
+        manifest: Manifest,
+        *,
+        force: bool = False,
+        progress: Progress | None = None,
+    ) -> dict[str, Record]:
+        """As :meth:`Executor.run`; the stage's figures are all written when it returns."""
+        if self._figures is None:
+            return super().run(jobs, manifest, force=force, progress=progress)
+        with self._figures.active():
+            return super().run(jobs, manifest, force=force, progress=progress)
 
     def map(
         self, fn: Callable[..., Any], common: Sequence[Any], each: Sequence[Sequence[Any]]

@@ -33,9 +33,9 @@ from pathlib import Path
 from typing import Any
 
 from windval.api import open_dataset
-from windval.campaign.figures import figure_bytes
 from windval.campaign.plan import Plan
 from windval.campaign.products import config_hash
+from windval.campaign.render import write_figure
 from windval.campaign.tasks import Job, Layout
 from windval.config.aircraft import load_aircraft, save_aircraft
 from windval.config.yamlfile import find_descriptor
@@ -302,7 +302,7 @@ def _merge(job: Job) -> tuple[list[str], dict[str, Any]]:
         if len(rates) > 1:
             fig = plot_ascent_rate_dependence(ascent_rate_dependence(merged))
             target = layout.figures / f"identification_ascent_rate.{out.figure_format}"
-            write_bytes(target, figure_bytes(fig, out.figure_format, out.dpi))
+            write_figure(target, fig, out.figure_format, out.dpi)
             outputs.append(str(target))
             figures.append(
                 {

@@ -29,10 +29,9 @@ from typing import Any
 
 from matplotlib.figure import Figure
 
-from windval.campaign.figures import figure_bytes
 from windval.campaign.products import clean_json
+from windval.campaign.render import write_figure
 from windval.campaign.tasks import Job
-from windval.io.atomic import write_bytes
 from windval.validation.agreement import pooled
 
 __all__ = [
@@ -235,7 +234,7 @@ def season_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     if c.outputs.figures and daily:
         fig = _speed_error_figure(daily, f"{c.title or c.name}: speed error per day")
         path = layout.figures / f"season_speed_error.{c.outputs.figure_format}"
-        write_bytes(path, figure_bytes(fig, c.outputs.figure_format, c.outputs.dpi))
+        write_figure(path, fig, c.outputs.figure_format, c.outputs.dpi)
         outputs.append(str(path))
         figures.append({"file": path.name, "caption": FIGURE_CAPTION})
     season = {

@@ -10,13 +10,13 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from windval.campaign.figures import figure_bytes
 from windval.campaign.plan import FlightPlan, Plan
 from windval.campaign.products import clean_json
 from windval.campaign.reads import open_once
+from windval.campaign.render import write_figure
 from windval.campaign.schema import ComparisonEntry
 from windval.campaign.tasks import Job, Layout
-from windval.io.atomic import write_bytes, write_text
+from windval.io.atomic import write_text
 from windval.validation.metrics import (
     ROW_KEYS,
     Comparison,
@@ -130,7 +130,7 @@ class Part:
         if not out.figures:
             return
         path = self.job.layout.figures / f"{stem}.{out.figure_format}"
-        write_bytes(path, figure_bytes(fig, out.figure_format, out.dpi))
+        write_figure(path, fig, out.figure_format, out.dpi)
         self.outputs.append(str(path))
         self.data["figures"].append({"file": path.name, "caption": caption})
 
