@@ -1491,7 +1491,7 @@ def replay(log: str, to: str, speed: float) -> None:
 )
 @click.option(
     "--request-rate",
-    type=_positive,
+    type=_Finite(1.0),
     default=None,
     metavar="HZ",
     help="Ask the vehicle for attitude, position, commands and RC at this rate (10 is "

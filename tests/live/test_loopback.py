@@ -182,9 +182,10 @@ def test_a_ctrl_c_during_a_snapshot_waits_for_the_write():
 
 
 def test_live_asks_the_vehicle_for_its_rates_and_again_after_a_reboot() -> None:
-    """--request-rate: SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM, decoded by pymavlink
-    on the vehicle's side of a loopback link; the values by hand (ATTITUDE is message 30, 10 Hz
-    is an interval of 100 000 us; SYSTEM_TIME, message 2, at 1 Hz)."""
+    """--request-rate: REQUEST_DATA_STREAM, then SET_MESSAGE_INTERVAL, decoded by pymavlink
+    on the vehicle's side of a loopback link; the values by hand (ATTITUDE is message 30, 2.5 Hz
+    an interval of 400 000 us, its group EXTRA1 (10) at 3 Hz, whole hertz rounded up;
+    SYSTEM_TIME, message 2, at 1 Hz)."""
     port = _free_port()
     notes: list[str] = []
     got: list = []
@@ -225,18 +226,21 @@ def test_live_asks_the_vehicle_for_its_rates_and_again_after_a_reboot() -> None:
             echo=None,
             note=notes.append,
             idle_timeout=1.5,
-            request_rate=10.0,
+            request_rate=2.5,
         )
     finally:
         tx.join(timeout=10)
     assert summary.stats.reboots == 1
     intervals = [m for m in got if m.get_type() == "COMMAND_LONG" and m.command == 511]
     streams = [m for m in got if m.get_type() == "REQUEST_DATA_STREAM"]
-    assert len(intervals) == 14 and len(streams) == 10  # twice: first heartbeat, reboot
+    assert len(intervals) == 14 and len(streams) == 6  # twice: first heartbeat, reboot
     by_id = {int(m.param1): m.param2 for m in intervals}
-    assert by_id[30] == 100_000 and by_id[33] == 100_000 and by_id[2] == 1_000_000
+    assert by_id[30] == 400_000 and by_id[33] == 400_000 and by_id[2] == 1_000_000
     assert all(m.target_system == 1 and m.target_component == 1 for m in intervals)
     extra1 = [m for m in streams if m.req_stream_id == 10]
-    assert [m.req_message_rate for m in extra1] == [10, 10] and extra1[0].start_stop == 1
+    assert [m.req_message_rate for m in extra1] == [3, 3] and extra1[0].start_stop == 1
+    # the groups before the intervals, which then set the exact rates
+    kinds = [m.get_type() for m in got if m.get_type() in ("COMMAND_LONG", "REQUEST_DATA_STREAM")]
+    assert kinds == (["REQUEST_DATA_STREAM"] * 3 + ["COMMAND_LONG"] * 7) * 2
     asked = [n for n in notes if n.startswith("asked system 1")]
-    assert len(asked) == 2 and "again (reboot)" in asked[1]
+    assert len(asked) == 2 and "again (reboot)" in asked[1] and "at 2.5 Hz" in asked[0]

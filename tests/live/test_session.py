@@ -179,8 +179,9 @@ def test_a_converted_dataflash_log_numbers_its_frames(samples) -> None:
 
 
 def test_a_slow_attitude_stream_is_said_once(excerpt_frames) -> None:
-    """The real tlog's ATTITUDE arrives at 2-3 Hz: one note, and the rate counted by hand
-    from pymavlink's decoding (distinct vehicle times over the last 10 s)."""
+    """The real tlog's ATTITUDE arrives at 1-3 Hz: one note, and the rate by hand from
+    pymavlink's decoding (one over the median interval of the distinct vehicle times in the
+    last 10 s)."""
     notes: list[str] = []
     s = LiveSession(AIRCRAFT, note=notes.append)
     for msg, t in _messages(excerpt_frames):
@@ -190,6 +191,6 @@ def test_a_slow_attitude_stream_is_said_once(excerpt_frames) -> None:
         {m.time_boot_ms for m, _ in _messages(excerpt_frames) if m.get_type() == "ATTITUDE"}
     )
     last = [b for b in boot if b >= boot[-1] - 10_000]
-    by_hand = (len(last) - 1) / ((last[-1] - last[0]) / 1e3)
-    assert 1.0 < by_hand < 4.0
+    by_hand = 1e3 / float(np.median(np.diff(last)))
+    assert 0.5 < by_hand < 3.0
     assert abs(s.summary.attitude_rate_hz - by_hand) < 0.05

@@ -347,18 +347,24 @@ class LiveEstimator:
             return False
         z, u = self.z.view(), self.u.view()
         mi = np.asarray(self._models)
-        delayed = np.array([self._delayed_at(k, int(mi[k]), u) for k in range(n)])
+        ok = np.all(np.isfinite(z[:, [0, 1, 2, 6, 7, 8]]), axis=1) & np.all(
+            np.isfinite(z[:, 3:6]), axis=1
+        )
+        valid = np.flatnonzero(ok)
+        window = max(1, int(round(1.0 / self.dt)))  # initial_state's first valid second
+        if not final and (valid.size == 0 or valid[0] + window + self.lead > n):
+            return False  # the first valid second (and the inputs it reads) not complete yet
+        # its inputs delayed as the batch engine delays them (only those rows are read)
+        delayed = u.copy()
+        if valid.size:
+            for k in range(int(valid[0]), min(int(valid[0]) + window, n)):
+                delayed[k] = self._delayed_at(k, int(mi[k]), u)
         try:
             x0 = initial_state(self.augs[mi[0]], z, delayed, self.dt, 1.0)
         except DataError:
             if final:
                 raise
             return False
-        ok = np.all(np.isfinite(z[:, [0, 1, 2, 6, 7, 8]]), axis=1) & np.all(
-            np.isfinite(z[:, 3:6]), axis=1
-        )
-        if not final and np.flatnonzero(ok)[0] + int(round(1.0 / self.dt)) > n:
-            return False  # the first valid second is not complete yet
         p0 = initial_covariance(self.systems, z, mi)
         sigma0 = self.aircraft.observer.initial_wind_sigma
         if sigma0 is not None:

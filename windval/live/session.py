@@ -187,7 +187,7 @@ class LiveSession:
         now = self.log.newest_boot_us
         if now is None:
             return
-        slow = self._rates.observe(msg.get_type(), now)
+        slow = self._rates.observe(msg.get_type(), now, int(msg.get_srcSystem()))
         self.summary.attitude_rate_hz = self._rates.rate_hz
         if slow is not None and self.note is not None:
             self.note(slow)

@@ -1,27 +1,35 @@
 """The telemetry rates live wind needs: asked of the autopilot, and watched.
 
-A ground link often carries the attitude at 1–4 Hz (ArduPilot's ``SRn_EXTRA1`` default is
+A ground link often carries the attitude at 1-4 Hz (ArduPilot's ``SRn_EXTRA1`` default is
 4 Hz, some radios are set lower). The state's gap rule (:func:`windval.state.build.long_gaps`)
 blanks an interval longer than 0.5 s and than three typical intervals, so at 1.5 Hz two lost
 frames leave seconds without attitude, while at 10 Hz it takes five in a row
 (``docs/live.md``, measured). Two pieces:
 
-* :class:`StreamRequest` asks the vehicle for the messages of :data:`STREAMS` at a rate, with
-  ``MAV_CMD_SET_MESSAGE_INTERVAL`` (ArduPilot 4, PX4) and ``REQUEST_DATA_STREAM`` (older
-  ArduPilot), when the vehicle's first heartbeat arrives and again after each reboot (an
-  autopilot forgets requested rates when it restarts). Off unless asked
-  (``windval live --request-rate HZ``): another ground station on the same vehicle may
-  have set its own rates.
-* :class:`RateWatch` measures the attitude's rate over the last 10 s of vehicle time and says
-  once when it is below :data:`SLOW_HZ`.
+* :class:`StreamRequest` asks the vehicle for the messages of :data:`STREAMS` when its
+  autopilot's first heartbeat arrives and again after each reboot: first
+  ``REQUEST_DATA_STREAM`` for ArduPilot's groups holding the attitude, position and RC
+  messages (what older ArduPilot understands; ArduPilot applies it to every message of the
+  group, in whole hertz, and may save it in its ``SRn_*`` parameters), then one
+  ``MAV_CMD_SET_MESSAGE_INTERVAL`` per message (ArduPilot 4, PX4; not saved), which sets the
+  exact rate last. Off unless asked (``windval live --request-rate HZ``): another ground
+  station on the same vehicle may have set rates of its own.
+* :class:`RateWatch` measures the attitude's rate (the median interval over the last 10 s of
+  vehicle time, so that one dropout does not read as a slow stream) and says once per vehicle
+  and boot when it is below :data:`SLOW_HZ`.
 """
 
 from __future__ import annotations
 
 import collections
+import math
 from typing import Any
 
-__all__ = ["SLOW_HZ", "STREAMS", "RateWatch", "StreamRequest"]
+import numpy as np
+
+from windval.errors import ConfigError
+
+__all__ = ["SLOW_HZ", "STREAMS", "RateWatch", "StreamRequest", "is_vehicle_heartbeat"]
 
 #: Messages live wind reads (``windval.io.logs.mavlink.MESSAGE_FIELDS``) and their rate:
 #: None for the requested rate, a number for a fixed one [Hz].
@@ -35,28 +43,39 @@ STREAMS: dict[str, float | None] = {
     "SYSTEM_TIME": 1.0,
 }
 
-#: ArduPilot's data-stream groups holding those messages (``REQUEST_DATA_STREAM``) and their
-#: rate: EXTRA1 (ATTITUDE), POSITION (GLOBAL_POSITION_INT, LOCAL_POSITION_NED), RC_CHANNELS,
-#: EXTENDED_STATUS (NAV_CONTROLLER_OUTPUT), EXTRA3 (SYSTEM_TIME).
-_DATA_STREAMS: dict[str, float | None] = {
-    "MAV_DATA_STREAM_EXTRA1": None,
-    "MAV_DATA_STREAM_POSITION": None,
-    "MAV_DATA_STREAM_RC_CHANNELS": None,
-    "MAV_DATA_STREAM_EXTENDED_STATUS": 2.0,
-    "MAV_DATA_STREAM_EXTRA3": 1.0,
-}
+#: ArduPilot's data-stream groups of the messages at the requested rate
+#: (``REQUEST_DATA_STREAM``): EXTRA1 (ATTITUDE), POSITION (GLOBAL_POSITION_INT,
+#: LOCAL_POSITION_NED), RC_CHANNELS. The groups of NAV_CONTROLLER_OUTPUT and SYSTEM_TIME
+#: (EXTENDED_STATUS, EXTRA3) are left alone: a group rate would change every other message
+#: in them (SYS_STATUS, GPS_RAW_INT, the battery ...).
+_DATA_STREAMS = ("MAV_DATA_STREAM_EXTRA1", "MAV_DATA_STREAM_POSITION", "MAV_DATA_STREAM_RC_CHANNELS")
 
-#: Attitude rate below which :class:`RateWatch` speaks [Hz].
-SLOW_HZ = 4.0
+#: Attitude rate below which :class:`RateWatch` speaks [Hz]: under ArduPilot's 4-Hz default,
+#: where three frames lost in a row already blank the state.
+SLOW_HZ = 3.0
 _WATCH_S = 10.0
 _MAV_TYPE_GCS = 6
 _MAV_AUTOPILOT_INVALID = 8
+_MAV_COMP_ID_AUTOPILOT1 = 1
 
 
 def is_vehicle_heartbeat(msg: Any) -> bool:
-    """A HEARTBEAT of an autopilot (not of a ground station or a companion program)."""
+    """Whether a message is the HEARTBEAT of an autopilot.
+
+    Parameters
+    ----------
+    msg : pymavlink message
+
+    Returns
+    -------
+    bool
+        True for a HEARTBEAT from component 1 (``MAV_COMP_ID_AUTOPILOT1``, where ArduPilot
+        and PX4 run) that is neither a ground station's nor of an invalid autopilot (a
+        gimbal, camera or companion program sends from its own component).
+    """
     return (
         msg.get_type() == "HEARTBEAT"
+        and int(msg.get_srcComponent()) == _MAV_COMP_ID_AUTOPILOT1
         and int(msg.type) != _MAV_TYPE_GCS
         and int(msg.autopilot) != _MAV_AUTOPILOT_INVALID
     )
@@ -65,12 +84,17 @@ def is_vehicle_heartbeat(msg: Any) -> bool:
 class StreamRequest:
     """Ask a vehicle for :data:`STREAMS` at ``rate_hz``.
 
+    The vehicle is the sender of the first autopilot heartbeat (:func:`is_vehicle_heartbeat`);
+    it is asked then and again after each reboot the link counts. A request that could not be
+    sent (an ``OSError`` of the link) is tried again at the next message.
+
     Parameters
     ----------
     mav : pymavlink MAVLink object
         The connection's encoder (``connection.mav``): its ``*_send`` methods are used.
     rate_hz : float
-        Rate of the attitude, position, command and RC messages [Hz].
+        Rate of the attitude, position, command and RC messages [Hz], at least 1 (the
+        data-stream requests are in whole hertz, and 0 there means stop).
 
     Examples
     --------
@@ -88,15 +112,15 @@ class StreamRequest:
     >>> print(req.observe(hb, reboots=0))  # doctest: +NORMALIZE_WHITESPACE
     asked system 1 for ATTITUDE, ATTITUDE_TARGET, GLOBAL_POSITION_INT,
     LOCAL_POSITION_NED, RC_CHANNELS at 10 Hz
-    >>> len(sink.frames)  # 7 SET_MESSAGE_INTERVAL, 5 REQUEST_DATA_STREAM
-    12
+    >>> len(sink.frames)  # 3 REQUEST_DATA_STREAM, then 7 SET_MESSAGE_INTERVAL
+    10
     >>> req.observe(hb, reboots=0) is None  # asked once per boot
     True
     """
 
     def __init__(self, mav: Any, rate_hz: float) -> None:
-        if not rate_hz > 0:
-            raise ValueError(f"request rate must be positive, got {rate_hz!r}")
+        if not (math.isfinite(rate_hz) and rate_hz >= 1.0):
+            raise ConfigError(f"request rate must be at least 1 Hz, got {rate_hz!r}")
         self.mav = mav
         self.rate_hz = float(rate_hz)
         self.target: tuple[int, int] | None = None
@@ -117,6 +141,11 @@ class StreamRequest:
         -------
         str or None
             A status line when requests were sent.
+
+        Raises
+        ------
+        OSError
+            When the link cannot send (the next call tries again).
         """
         if self.target is None:
             if not is_vehicle_heartbeat(msg):
@@ -124,8 +153,8 @@ class StreamRequest:
             self.target = (int(msg.get_srcSystem()), int(msg.get_srcComponent()))
         if self._asked_at_reboots == reboots:
             return None
-        self._asked_at_reboots = reboots
         self._send()
+        self._asked_at_reboots = reboots
         names = [k for k, v in STREAMS.items() if v is None]
         again = " again (reboot)" if reboots else ""
         return f"asked system {self.target[0]}{again} for {', '.join(names)} at {self.rate_hz:g} Hz"
@@ -134,6 +163,12 @@ class StreamRequest:
         from pymavlink.dialects.v20 import ardupilotmega as mav2
 
         system, component = self.target  # type: ignore[misc]
+        # the groups first: ArduPilot sets every message of a group to its rate, and the
+        # message intervals after them set the exact rates where the autopilot knows them
+        group_rate = int(math.ceil(self.rate_hz))
+        for name in _DATA_STREAMS:
+            self.mav.request_data_stream_send(system, component, getattr(mav2, name), group_rate, 1)
+            self.sent += 1
         for name, fixed in STREAMS.items():
             msg_id = getattr(mav2, f"MAVLINK_MSG_ID_{name}")
             interval_us = 1e6 / (fixed or self.rate_hz)
@@ -142,14 +177,20 @@ class StreamRequest:
                 float(msg_id), float(interval_us), 0, 0, 0, 0, 0,
             )  # fmt: skip
             self.sent += 1
-        for name, fixed in _DATA_STREAMS.items():
-            rate = int(round(fixed or self.rate_hz))
-            self.mav.request_data_stream_send(system, component, getattr(mav2, name), rate, 1)
-            self.sent += 1
 
 
 class RateWatch:
-    """The attitude's rate over the last 10 s of vehicle time; one warning when it is slow.
+    """The attitude's rate over the last 10 s of vehicle time; a warning when it is slow.
+
+    The rate is one over the median interval between a vehicle's ATTITUDE messages in the
+    last 10 s (a dropout in an otherwise fast stream leaves it fast), taken once 10 s of the
+    stream have been seen; each vehicle (MAVLink system) is watched on its own and warned of
+    once per boot (an autopilot that restarts has its own rates again).
+
+    Parameters
+    ----------
+    slow_hz : float
+        The rate below which it warns [Hz].
 
     Examples
     --------
@@ -159,33 +200,57 @@ class RateWatch:
     ['ATTITUDE arrives at 2.0 Hz (the last 10 s)']
     >>> w.observe("ATTITUDE", 12.5e6) is None  # said once
     True
+    >>> fast = RateWatch()
+    >>> times = [t * 0.1e6 for t in range(50)] + [t * 0.1e6 for t in range(140, 200)]
+    >>> [fast.observe("ATTITUDE", t) for t in times].count(None) == len(times)  # a 9-s gap
+    True
+    >>> fast.rate_hz
+    10.0
     """
 
     def __init__(self, slow_hz: float = SLOW_HZ) -> None:
         self.slow_hz = slow_hz
-        self._times: collections.deque[float] = collections.deque()
-        self.warned = False
+        self._times: dict[int, collections.deque[float]] = {}
+        self._start: dict[int, float] = {}
+        self._warned: set[int] = set()
         self.rate_hz: float | None = None
-        self._start = 0.0
 
-    def observe(self, kind: str, boot_us: float | None) -> str | None:
-        """Count one kept message (its type and vehicle time [µs]); a warning or None."""
+    def observe(self, kind: str, boot_us: float | None, system: int = 1) -> str | None:
+        """Count one kept message.
+
+        Parameters
+        ----------
+        kind : str
+            Message type (only ATTITUDE counts).
+        boot_us : float or None
+            Its vehicle time [µs since boot].
+        system : int
+            The MAVLink system that sent it.
+
+        Returns
+        -------
+        str or None
+            The warning, the first time a vehicle's attitude is slower than ``slow_hz``.
+        """
         if kind != "ATTITUDE" or boot_us is None:
             return None
-        times = self._times
+        times = self._times.setdefault(system, collections.deque())
         if not times or boot_us < times[-1]:  # the first, or a reboot: start again
             times.clear()
-            self._start = boot_us
+            self._start[system] = boot_us
+            self._warned.discard(system)
         times.append(boot_us)
         while times[0] < boot_us - _WATCH_S * 1e6:
             times.popleft()
-        span = boot_us - times[0]
-        if boot_us - self._start < 0.95 * _WATCH_S * 1e6 or span <= 0:
+        if boot_us - self._start[system] < 0.95 * _WATCH_S * 1e6 or len(times) < 2:
             return None
-        self.rate_hz = (len(times) - 1) / (span * 1e-6)
-        if self.warned or self.rate_hz >= self.slow_hz:
+        interval = float(np.median(np.diff(np.asarray(times))))
+        if not interval > 0:
             return None
-        self.warned = True
+        self.rate_hz = 1e6 / interval
+        if system in self._warned or self.rate_hz >= self.slow_hz:
+            return None
+        self._warned.add(system)
         return (
             f"ATTITUDE arrives at {self.rate_hz:.1f} Hz (the last 10 s): a few lost frames "
             "leave seconds without attitude; ask for 10 Hz (windval live --request-rate 10, "
