@@ -48,7 +48,11 @@ STREAMS: dict[str, float | None] = {
 #: LOCAL_POSITION_NED), RC_CHANNELS. The groups of NAV_CONTROLLER_OUTPUT and SYSTEM_TIME
 #: (EXTENDED_STATUS, EXTRA3) are left alone: a group rate would change every other message
 #: in them (SYS_STATUS, GPS_RAW_INT, the battery ...).
-_DATA_STREAMS = ("MAV_DATA_STREAM_EXTRA1", "MAV_DATA_STREAM_POSITION", "MAV_DATA_STREAM_RC_CHANNELS")
+_DATA_STREAMS = (
+    "MAV_DATA_STREAM_EXTRA1",
+    "MAV_DATA_STREAM_POSITION",
+    "MAV_DATA_STREAM_RC_CHANNELS",
+)
 
 #: Attitude rate below which :class:`RateWatch` speaks [Hz]: under ArduPilot's 4-Hz default,
 #: where three frames lost in a row already blank the state.
