@@ -660,11 +660,9 @@ def estimate(
             "attribute)"
         )
     elif "aircraft_warning" in ds.attrs:
-        _note(
-            f"aircraft {ds.attrs['aircraft']} carries a plausibility warning, so its absolute "
-            "wind speeds are suspect until you calibrate or identify your aircraft (details "
-            "in the output's aircraft_warning attribute and docs/estimator.md)"
-        )
+        from windval.uas.wind import plausibility_note
+
+        _note(plausibility_note(ds.attrs["aircraft"]))
 
 
 def _calibrate_trim(
@@ -1472,7 +1470,7 @@ def replay(log: str, to: str, speed: float) -> None:
     default=10.0,
     show_default=True,
     metavar="SECONDS",
-    help="Interval of the output file's snapshots.",
+    help="Interval of the output file's snapshots [s of vehicle time].",
 )
 @click.option(
     "--every",
@@ -1480,7 +1478,7 @@ def replay(log: str, to: str, speed: float) -> None:
     default=5.0,
     show_default=True,
     metavar="SECONDS",
-    help="Interval of the printed lines.",
+    help="Interval of the printed lines [s of vehicle time].",
 )
 @click.option(
     "--idle-timeout",
@@ -1529,6 +1527,11 @@ def live(
         print_s=every,
     )
     wrote = f"wrote {output}: " if output and summary.snapshots else ""
+    if output and not summary.snapshots:
+        _note(
+            f"{output} not written: nothing was estimated (no vehicle's messages arrived, "
+            "or too few to start the filter)"
+        )
     _summary(
         f"{wrote}{summary.samples} samples ({summary.gap_samples} without data); "
         f"{summary.stats.line()}"

@@ -244,3 +244,21 @@ def test_live_asks_the_vehicle_for_its_rates_and_again_after_a_reboot() -> None:
     assert kinds == (["REQUEST_DATA_STREAM"] * 3 + ["COMMAND_LONG"] * 7) * 2
     asked = [n for n in notes if n.startswith("asked system 1")]
     assert len(asked) == 2 and "again (reboot)" in asked[1] and "at 2.5 Hz" in asked[0]
+
+
+def test_cli_live_refuses_a_file_as_connection(tmp_path, capsys) -> None:
+    text = tmp_path / "notes.txt"
+    text.write_text("not a link\n")
+    assert main(["live", str(text), "--duration", "1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "is a file, not a MAVLink connection" in err[0]
+
+
+def test_cli_replay_refuses_another_binary_format(tmp_path, capsys) -> None:
+    import xarray as xr
+
+    nc = tmp_path / "wind.nc"
+    xr.Dataset({"u": ("t", np.arange(5000.0))}).to_netcdf(nc)
+    assert main(["replay", str(nc), "--to", "udpout:127.0.0.1:9"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and ("not a telemetry log" in err[0] or "no MAVLink frame" in err[0])

@@ -194,3 +194,65 @@ def test_a_slow_attitude_stream_is_said_once(excerpt_frames) -> None:
     by_hand = 1e3 / float(np.median(np.diff(last)))
     assert 0.5 < by_hand < 3.0
     assert abs(s.summary.attitude_rate_hz - by_hand) < 0.05
+
+
+def test_lost_frames_are_the_vehicles_sequence_jumps(excerpt_frames) -> None:
+    """A tlog records the ground station's own frames too (system 255): their sequence
+    jumps are not losses of the vehicle's link. A third of the ground station's frames are
+    taken out; the losses, by hand from pymavlink's decoding, are the vehicle's alone."""
+    decoded = _messages(excerpt_frames)
+    assert len(decoded) == len(excerpt_frames)  # one message per frame
+    gcs = [i for i, (m, _) in enumerate(decoded) if m.get_srcSystem() == 255]
+    cut = set(gcs[::3])
+    assert len(cut) > 10
+    frames = [f for i, f in enumerate(excerpt_frames) if i not in cut]
+    last: dict[tuple[int, int], int] = {}
+    jumps: dict[tuple[int, int], int] = {}
+    for msg, _ in _messages(frames):
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        seq = msg.get_seq()
+        if src in last:
+            jump = (seq - last[src] - 1) % 256
+            if jump < 128:
+                jumps[src] = jumps.get(src, 0) + jump
+                last[src] = seq
+        else:
+            last[src] = seq
+    assert sum(v for k, v in jumps.items() if k[0] == 255) >= len(cut) - 2  # not the ends
+    s = _run(frames)
+    assert s.summary.stats.lost == jumps.get((1, 1), 0)
+
+
+def test_a_gap_on_the_ground_stays_on_the_ground(samples, tmp_path) -> None:
+    """Before take-off the real tlog has gaps in its streams (from 22:40:31 for 3 s): the live
+    estimate holds the disarmed state across them, as the batch state does, so a sample on
+    the ground is never left unflagged (it was: 134 of the whole log's samples)."""
+    from tests.live.conftest import TLOG
+    from windval.live.replay import tlog_frames
+    from windval.uas.result import QC_FLAGS
+
+    frames = tlog_frames(samples / TLOG)
+    t0 = frames[0][0]
+    part = [f for f in frames if 180.0 <= f[0] - t0 < 270.0]
+    ref = estimate_wind(
+        windval.open_dataset(write_tlog(tmp_path / "ground.tlog", part)), aircraft=AIRCRAFT
+    )
+    live = _run(part).dataset()
+    r = ref.sel(time=live.time)
+    bit = QC_FLAGS["not_airborne"]
+    ground = (r.qc_wind_speed.values & bit) != 0
+    assert ground.mean() > 0.5  # the stretch is mostly on the ground
+    live_ground = (live.qc_wind_speed.values & bit) != 0
+    settled = live.time.values >= live.time.values[0] + np.timedelta64(20, "s")
+    np.testing.assert_array_equal(live_ground[settled], ground[settled])
+
+
+def test_the_live_file_says_what_estimate_says_of_the_aircraft_and_the_filter(
+    excerpt_frames, batch
+) -> None:
+    """The published Solo's plausibility warning and the filter's wind time constants, as
+    ``windval estimate`` writes them (the batch estimate of the same stretch)."""
+    live = _run(excerpt_frames).dataset()
+    for name in ("aircraft_warning", "wind_time_constant_s"):
+        assert live.attrs[name] == batch.attrs[name], name
+    assert live.attrs["wind_random_walk_psd"] == pytest.approx(batch.attrs["wind_random_walk_psd"])

@@ -11,11 +11,13 @@ There is one mapping from MAVLink to the UAS state: the tlog reader's, in
 
 What links do, and what happens here:
 
-* a **duplicated** frame (byte for byte the same as one of the last 256 of its sender) is
+* a **duplicated** frame (byte for byte the same as one of the last 128 of its sender) is
   dropped and counted;
 * a **late** (out-of-order) message — a vehicle time earlier than the last of its type, by
   less than the reboot threshold — is dropped and counted (the state is built in order);
-* a **lost** frame shows as a jump of the MAVLink sequence number: counted; the samples
+* a **lost** frame shows as a jump of the vehicle's MAVLink sequence number: counted (a
+  ground station's own frames, which a telemetry log records too, are not the vehicle's
+  link: their jumps are not counted); the samples
   without data become NaN in the state and the filter predicts across them (the
   ``velocity_gap`` flag where the velocity is missing for more than 1 s);
 * a **reboot** (the vehicle's boot time going back by more than 3 s, the reader's rule)
@@ -41,7 +43,13 @@ __all__ = ["LinkStats", "MessageLog"]
 _TIME_FIELD = {k: "time_boot_ms" for k, f in mavlink.MESSAGE_FIELDS.items() if "time_boot_ms" in f}
 _TIME_FIELD["GPS_RAW_INT"] = "time_usec"
 _GETTERS = {t: operator.attrgetter(*names) for t, names in mavlink.MESSAGE_FIELDS.items()}
-_RECENT = 256
+#: Frames of a sender remembered to recognise a duplicate: fewer than the 256 sequence
+#: numbers, so that a frame whose content and (after the wrap) sequence number repeat those
+#: of one 256 frames earlier (a converted log's constant heartbeat) is not taken for one.
+_RECENT = 128
+#: A HEARTBEAT's ``type`` of a ground station, and the autopilot's component.
+_MAV_TYPE_GCS = 6
+_AUTOPILOT_COMPONENT = 1
 
 
 @dataclasses.dataclass
@@ -92,6 +100,8 @@ class MessageLog:
         self._recent: dict[tuple[int, int], collections.deque] = {}
         self._recent_set: dict[tuple[int, int], set] = {}
         self._seq: dict[tuple[int, int], int] = {}
+        self._lost: dict[tuple[int, int], int] = {}  # sequence jumps of each sender
+        self._vehicles: set[tuple[int, int]] = set()  # senders of an autopilot heartbeat
         self._last: dict[tuple[int, int, str], float] = {}
         self._boot_now: dict[tuple[int, int], float] = {}
         self._order = 0
@@ -134,12 +144,22 @@ class MessageLog:
             seen.add(frame)
             if len(recent) > _RECENT:
                 seen.discard(recent.popleft())
+        if (
+            kind == "HEARTBEAT"
+            and src[1] == _AUTOPILOT_COMPONENT
+            and int(getattr(msg, "type", _MAV_TYPE_GCS)) != _MAV_TYPE_GCS
+            and src not in self._vehicles
+        ):
+            self._vehicles.add(src)
+            self._count_lost()
         seq = int(msg.get_seq())
         if src in self._seq:
             jump = (seq - self._seq[src] - 1) % 256
             if jump < 128:  # a jump back is a late frame, counted below
-                self.stats.lost += jump
+                self._lost[src] = self._lost.get(src, 0) + jump
                 self._seq[src] = seq
+                if jump:
+                    self._count_lost()
         else:
             self._seq[src] = seq
         if kind not in mavlink.MESSAGE_FIELDS:
@@ -153,7 +173,8 @@ class MessageLog:
                 if last - t_us <= mavlink.RESET_US:
                     self.stats.late += 1
                     # a late frame's sequence number was counted as a loss when skipped
-                    self.stats.lost = max(0, self.stats.lost - 1)
+                    self._lost[src] = max(0, self._lost.get(src, 0) - 1)
+                    self._count_lost()
                     return False
                 self._reboot()
             self._last[key] = t_us
@@ -171,6 +192,12 @@ class MessageLog:
             self.newest_boot_us = t_us
         self.stats.kept += 1
         return True
+
+    def _count_lost(self) -> None:
+        """Frames lost on the vehicle's link: the sequence jumps of the senders of an
+        autopilot heartbeat (of every sender until one has been seen)."""
+        senders = self._vehicles or self._lost.keys()
+        self.stats.lost = sum(self._lost.get(s, 0) for s in senders)
 
     def _reboot(self) -> None:
         """A new boot epoch: the old epoch's messages are let go, the counters restart."""

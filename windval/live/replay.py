@@ -89,13 +89,18 @@ class Perturb:
         return out
 
 
+#: Share of a ``.tlog``'s bytes its decoded frames (with their 8-byte times) must fill.
+TLOG_COVERAGE = 0.5
+
+
 def tlog_frames(path: str | Path) -> list[tuple[float, bytes]]:
     """``(reception time [s], raw frame)`` of every decodable frame of a ``.tlog``, in order.
 
     Raises
     ------
     FormatError
-        When the file holds no MAVLink frame.
+        When the file holds no MAVLink frame, or its frames fill less than
+        :data:`TLOG_COVERAGE` of it (another binary format).
     """
     from pymavlink import mavutil
 
@@ -122,6 +127,15 @@ def tlog_frames(path: str | Path) -> list[tuple[float, bytes]]:
         log.close()
     if not out:
         raise FormatError("no MAVLink frame found (not a telemetry log?)", path=str(path))
+    # a tlog is frames, each after its 8-byte time: a file whose frames fill less than half
+    # of it is another format in which a few bytes happened to pass a CRC
+    size = Path(path).stat().st_size
+    covered = sum(8 + len(frame) for _, frame in out)
+    if covered < TLOG_COVERAGE * size:
+        raise FormatError(
+            f"not a telemetry log: {len(out)} MAVLink frame(s) fill {covered} of its {size} bytes",
+            path=str(path),
+        )
     return out
 
 

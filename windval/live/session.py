@@ -38,7 +38,13 @@ from windval.live.state import window_state
 from windval.live.streams import RateWatch, StreamRequest
 from windval.state.segments import airborne_mask
 from windval.uas.result import QC_FLAGS
-from windval.uas.wind import add_estimate_flags, estimate_variables
+from windval.uas.wind import (
+    add_estimate_flags,
+    aircraft_warning,
+    estimate_variables,
+    plausibility_note,
+    result_attrs,
+)
 
 __all__ = ["LiveSession", "LiveSummary", "deferred_interrupt", "run_live", "wind_cov_message"]
 
@@ -130,6 +136,9 @@ class LiveSession:
     forward : callable, optional
         Called with ``(time_usec, row)`` after each update (the WIND_COV sender).
     wind_time_constant : float, optional
+    requested_rate : float, optional
+        The rate ``run_live`` asked the vehicle for (the slow-stream note then says the
+        request was not honoured).
     """
 
     def __init__(
@@ -148,6 +157,7 @@ class LiveSession:
         note: Callable[[str], None] | None = None,
         forward: Callable[[int, dict[str, float]], None] | None = None,
         wind_time_constant: float | None = None,
+        requested_rate: float | None = None,
     ) -> None:
         self.aircraft = aircraft if isinstance(aircraft, Aircraft) else load_aircraft(aircraft)
         self.log = MessageLog(name)
@@ -163,7 +173,7 @@ class LiveSession:
         self.echo = echo
         self.note = note
         self.forward = forward
-        self._rates = RateWatch()
+        self._rates = RateWatch(requested_hz=requested_rate)
         self.estimator = LiveEstimator(
             self.aircraft, 1.0 / rate_hz, wind_time_constant=wind_time_constant
         )
@@ -279,7 +289,13 @@ class LiveSession:
         )
         state = state.drop_vars([k for k in _EXTRA if not np.isfinite(state[k].values).any()])
         if "armed" in state:
-            state["armed"] = state["armed"].fillna(-1)
+            # the armed state holds until a heartbeat says otherwise (the batch state's
+            # rule): a window without a heartbeat event, or a gap, does not make it unknown
+            armed = state["armed"].values
+            known = np.where(armed >= 0, armed, np.nan)
+            last = np.maximum.accumulate(np.where(np.isfinite(known), np.arange(n), -1))
+            held = np.where(last >= 0, known[np.maximum(last, 0)], -1.0)
+            state["armed"] = ("time", held)
         on_ground = ~airborne_mask(state, unknown_height=True)
         result.qc = result.qc.astype(np.uint16) | np.where(on_ground, QC_FLAGS["not_airborne"], 0)
         out = xr.Dataset(coords={"time": contract.time_coord(times)})
@@ -299,7 +315,9 @@ class LiveSession:
             aircraft=self.aircraft.name,
             method=result.method,
         )
-        out.attrs["wind_random_walk_psd"] = float(result.q_w)
+        input_note = result.info.get("input_note") if result.info else None
+        notes = [f"{result.method}: {input_note}"] if input_note else []
+        out.attrs.update(result_attrs(self.aircraft, result, notes))
         out.attrs["windval_live"] = (
             f"causal filter (no smoother); {stats.line()}; "
             f"{self.summary.gap_samples} grid samples without data"
@@ -428,6 +446,8 @@ def open_connection(connection: str, *, baud: int = 57600, source_system: int = 
     mavutil.set_dialect("ardupilotmega")
     if not connection or connection.endswith((".tlog", ".bin", ".log")):
         raise ConfigError(f"{connection!r} is not a MAVLink connection (a log? use replay)")
+    if Path(connection).is_file():  # pymavlink would read it as a log (a device is no file)
+        raise ConfigError(f"{connection!r} is a file, not a MAVLink connection (use replay)")
     try:
         return mavutil.mavlink_connection(
             connection, baud=baud, source_system=source_system, autoreconnect=True
@@ -499,13 +519,22 @@ def run_live(
 
     request = None if request_rate is None else StreamRequest(conn.mav, request_rate)
     session = LiveSession(
-        aircraft, name=connection, output=output, echo=echo, note=note, forward=send, **options
+        aircraft,
+        name=connection,
+        output=output,
+        echo=echo,
+        note=note,
+        forward=send,
+        requested_rate=request_rate,
+        **options,
     )
     inbox: queue.Queue = queue.Queue()
     stop = threading.Event()
     thread = threading.Thread(target=_reader, args=(conn, inbox, stop), daemon=True)
     thread.start()
     if note is not None:
+        if aircraft_warning(session.aircraft, "drbwindpro"):
+            note(plausibility_note(session.aircraft.name))
         note(f"listening on {connection}; Ctrl-C ends and keeps the output")
     end = None if duration is None else _time.monotonic() + duration
     last_msg = None

@@ -115,7 +115,7 @@ class StreamRequest:
     >>> hb = mav2.MAVLink(None).parse_char(frame)
     >>> print(req.observe(hb, reboots=0))  # doctest: +NORMALIZE_WHITESPACE
     asked system 1 for ATTITUDE, ATTITUDE_TARGET, GLOBAL_POSITION_INT,
-    LOCAL_POSITION_NED, RC_CHANNELS at 10 Hz
+    LOCAL_POSITION_NED, RC_CHANNELS at 10 Hz (NAV_CONTROLLER_OUTPUT 2 Hz, SYSTEM_TIME 1 Hz)
     >>> len(sink.frames)  # 3 REQUEST_DATA_STREAM, then 7 SET_MESSAGE_INTERVAL
     10
     >>> req.observe(hb, reboots=0) is None  # asked once per boot
@@ -160,8 +160,12 @@ class StreamRequest:
         self._send()
         self._asked_at_reboots = reboots
         names = [k for k, v in STREAMS.items() if v is None]
+        fixed = ", ".join(f"{k} {v:g} Hz" for k, v in STREAMS.items() if v is not None)
         again = " again (reboot)" if reboots else ""
-        return f"asked system {self.target[0]}{again} for {', '.join(names)} at {self.rate_hz:g} Hz"
+        return (
+            f"asked system {self.target[0]}{again} for {', '.join(names)} at "
+            f"{self.rate_hz:g} Hz ({fixed})"
+        )
 
     def _send(self) -> None:
         from pymavlink.dialects.v20 import ardupilotmega as mav2
@@ -195,6 +199,9 @@ class RateWatch:
     ----------
     slow_hz : float
         The rate below which it warns [Hz].
+    requested_hz : float, optional
+        The rate asked of the vehicle (:class:`StreamRequest`): the warning then says the
+        request was not honoured instead of advising it.
 
     Examples
     --------
@@ -212,8 +219,9 @@ class RateWatch:
     10.0
     """
 
-    def __init__(self, slow_hz: float = SLOW_HZ) -> None:
+    def __init__(self, slow_hz: float = SLOW_HZ, requested_hz: float | None = None) -> None:
         self.slow_hz = slow_hz
+        self.requested_hz = requested_hz
         self._times: dict[int, collections.deque[float]] = {}
         self._start: dict[int, float] = {}
         self._warned: set[int] = set()
@@ -255,6 +263,13 @@ class RateWatch:
         if system in self._warned or self.rate_hz >= self.slow_hz:
             return None
         self._warned.add(system)
+        if self.requested_hz is not None:
+            return (
+                f"ATTITUDE arrives at {self.rate_hz:.1f} Hz (the last 10 s) although "
+                f"{self.requested_hz:g} Hz was asked for: the vehicle or the link did not "
+                "honour it (a request that did not reach the vehicle, an autopilot that takes "
+                "neither command, or a radio whose bandwidth caps the rate)"
+            )
         return (
             f"ATTITUDE arrives at {self.rate_hz:.1f} Hz (the last 10 s): a few lost frames "
             "leave seconds without attitude; ask for 10 Hz (windval live --request-rate 10, "

@@ -39,7 +39,10 @@ __all__ = [
     "summarise_estimate",
     "estimate_variables",
     "add_estimate_flags",
+    "aircraft_warning",
     "level_for_flight",
+    "plausibility_note",
+    "result_attrs",
 ]
 
 #: Attribute of an estimate that carries each in-flight correction's note
@@ -393,21 +396,7 @@ def estimate_wind(
         aircraft=ac.name,
         method=primary.method,
     )
-    if primary.q_w is not None:
-        out.attrs["wind_random_walk_psd"] = float(primary.q_w)
-    if primary.wind_time_constant:
-        out.attrs["wind_time_constant_s"] = "; ".join(
-            f"{rate:g} m/s: x {tx:.2f}, y {ty:.2f}"
-            for rate, (tx, ty) in sorted(primary.wind_time_constant.items())
-        )
-    warning = _aircraft_warning(ac, primary.method)
-    if warning:
-        out.attrs["aircraft_warning"] = " ".join(warning.split())
-    sys_notes = primary.info.get("systematic_notes") if primary.info else None
-    if sys_notes:
-        notes.extend(f"systematic error: {n}" for n in sys_notes)
-    if notes:
-        out.attrs["windval_notes"] = " | ".join(notes)
+    out.attrs.update(result_attrs(ac, primary, notes))
     if ds.attrs.get(OPTIONS_NOT_APPLIED):  # options of the input that did not apply
         out.attrs[OPTIONS_NOT_APPLIED] = ds.attrs[OPTIONS_NOT_APPLIED]
         for note in str(ds.attrs[OPTIONS_NOT_APPLIED]).split("; "):
@@ -474,7 +463,58 @@ def _forward_flight(
     return np.zeros(n, dtype=bool)
 
 
-def _aircraft_warning(ac: Aircraft, method: str) -> str | None:
+def result_attrs(ac: Aircraft, result: WindEstimate, notes: list[str]) -> dict[str, Any]:
+    """Global attributes of an estimate's dataset that describe its method's result.
+
+    Parameters
+    ----------
+    ac : Aircraft
+    result : WindEstimate
+        The (primary) estimate.
+    notes : list of str
+        Notes so far; the result's systematic-error notes are added after them.
+
+    Returns
+    -------
+    dict
+        ``wind_random_walk_psd`` (the filter's), ``wind_time_constant_s`` (per model),
+        ``aircraft_warning`` (:func:`aircraft_warning`) and ``windval_notes``, where they
+        apply (``windval estimate`` and ``windval live`` alike).
+    """
+    attrs: dict[str, Any] = {}
+    if result.q_w is not None:
+        attrs["wind_random_walk_psd"] = float(result.q_w)
+    if result.wind_time_constant:
+        attrs["wind_time_constant_s"] = "; ".join(
+            f"{rate:g} m/s: x {tx:.2f}, y {ty:.2f}"
+            for rate, (tx, ty) in sorted(result.wind_time_constant.items())
+        )
+    warning = aircraft_warning(ac, result.method)
+    if warning:
+        attrs["aircraft_warning"] = " ".join(warning.split())
+    sys_notes = result.info.get("systematic_notes") if result.info else None
+    notes = [*notes, *(f"systematic error: {n}" for n in sys_notes or ())]
+    if notes:
+        attrs["windval_notes"] = " | ".join(notes)
+    return attrs
+
+
+def plausibility_note(name: str) -> str:
+    """The one-line note of an estimate whose aircraft carries a plausibility warning.
+
+    Examples
+    --------
+    >>> plausibility_note("3dr-solo-2018")[:60]
+    'aircraft 3dr-solo-2018 carries a plausibility warning, so it'
+    """
+    return (
+        f"aircraft {name} carries a plausibility warning, so its absolute wind speeds are "
+        "suspect until you calibrate or identify your aircraft (details in the output's "
+        "aircraft_warning attribute and docs/estimator.md)"
+    )
+
+
+def aircraft_warning(ac: Aircraft, method: str) -> str | None:
     """The descriptor's warning that concerns an estimate by ``method``.
 
     The descriptor's ``warning`` is about its models (DRBWindPro, steady inversion); the
