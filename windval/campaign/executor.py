@@ -11,6 +11,7 @@ file system).
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
 from collections.abc import Callable, Iterator, Sequence
@@ -94,18 +95,23 @@ class Executor:
         Each record is stored in the manifest as soon as its job finishes.
         """
         out = {}
-        for job, record in self._records(jobs, manifest, force):
-            out[job.key] = record
-            manifest.put(record)
-            self.done += 1
-            if progress is not None:
-                what = job.label or job.key
-                if record.status != "made":
-                    what += " (up to date)"
-                else:
-                    what += f" (made in {record.seconds:.1f} s)"
-                progress(what, self.done, self.total)
+        with self._stage():
+            for job, record in self._records(jobs, manifest, force):
+                out[job.key] = record
+                manifest.put(record)
+                self.done += 1
+                if progress is not None:
+                    what = job.label or job.key
+                    if record.status != "made":
+                        what += " (up to date)"
+                    else:
+                        what += f" (made in {record.seconds:.1f} s)"
+                    progress(what, self.done, self.total)
         return out
+
+    def _stage(self) -> contextlib.AbstractContextManager[Any]:
+        """What a stage runs inside (nothing here)."""
+        return contextlib.nullcontext()
 
     def _records(
         self, jobs: Sequence[Job], manifest: Manifest, force: bool
@@ -139,19 +145,9 @@ class SerialExecutor(Executor):
         if self._figures is not None:
             self._figures.close()
 
-    def run(
-        self,
-        jobs: Sequence[Job],
-        manifest: Manifest,
-        *,
-        force: bool = False,
-        progress: Progress | None = None,
-    ) -> dict[str, Record]:
-        """As :meth:`Executor.run`; the stage's figures are all written when it returns."""
-        if self._figures is None:
-            return super().run(jobs, manifest, force=force, progress=progress)
-        with self._figures.active():
-            return super().run(jobs, manifest, force=force, progress=progress)
+    def _stage(self) -> contextlib.AbstractContextManager[Any]:
+        """The stage's figures go to the figure process and are all written at its end."""
+        return contextlib.nullcontext() if self._figures is None else self._figures.active()
 
     def map(
         self, fn: Callable[..., Any], common: Sequence[Any], each: Sequence[Sequence[Any]]
