@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from windval.io.logs import mavlink
+from windval.live.streams import is_vehicle_heartbeat
 
 __all__ = ["LinkStats", "MessageLog"]
 
@@ -47,9 +48,6 @@ _GETTERS = {t: operator.attrgetter(*names) for t, names in mavlink.MESSAGE_FIELD
 #: numbers, so that a frame whose content and (after the wrap) sequence number repeat those
 #: of one 256 frames earlier (a converted log's constant heartbeat) is not taken for one.
 _RECENT = 128
-#: A HEARTBEAT's ``type`` of a ground station, and the autopilot's component.
-_MAV_TYPE_GCS = 6
-_AUTOPILOT_COMPONENT = 1
 
 
 @dataclasses.dataclass
@@ -144,12 +142,7 @@ class MessageLog:
             seen.add(frame)
             if len(recent) > _RECENT:
                 seen.discard(recent.popleft())
-        if (
-            kind == "HEARTBEAT"
-            and src[1] == _AUTOPILOT_COMPONENT
-            and int(getattr(msg, "type", _MAV_TYPE_GCS)) != _MAV_TYPE_GCS
-            and src not in self._vehicles
-        ):
+        if src not in self._vehicles and is_vehicle_heartbeat(msg):
             self._vehicles.add(src)
             self._count_lost()
         seq = int(msg.get_seq())

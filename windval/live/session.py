@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 import xarray as xr
 
 from windval import contract
@@ -291,11 +292,8 @@ class LiveSession:
         if "armed" in state:
             # the armed state holds until a heartbeat says otherwise (the batch state's
             # rule): a window without a heartbeat event, or a gap, does not make it unknown
-            armed = state["armed"].values
-            known = np.where(armed >= 0, armed, np.nan)
-            last = np.maximum.accumulate(np.where(np.isfinite(known), np.arange(n), -1))
-            held = np.where(last >= 0, known[np.maximum(last, 0)], -1.0)
-            state["armed"] = ("time", held)
+            known = pd.Series(state["armed"].values).where(lambda a: a >= 0)
+            state["armed"] = ("time", known.ffill().fillna(-1.0).to_numpy())
         on_ground = ~airborne_mask(state, unknown_height=True)
         result.qc = result.qc.astype(np.uint16) | np.where(on_ground, QC_FLAGS["not_airborne"], 0)
         out = xr.Dataset(coords={"time": contract.time_coord(times)})

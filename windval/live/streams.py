@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from windval.errors import ConfigError
+from windval.io.logs.mavlink import vehicle_heartbeats
 
 __all__ = ["SLOW_HZ", "STREAMS", "RateWatch", "StreamRequest", "is_vehicle_heartbeat"]
 
@@ -58,8 +59,6 @@ _DATA_STREAMS = (
 #: where three frames lost in a row already blank the state.
 SLOW_HZ = 3.0
 _WATCH_S = 10.0
-_MAV_TYPE_GCS = 6
-_MAV_AUTOPILOT_INVALID = 8
 _MAV_COMP_ID_AUTOPILOT1 = 1
 
 
@@ -74,14 +73,14 @@ def is_vehicle_heartbeat(msg: Any) -> bool:
     -------
     bool
         True for a HEARTBEAT from component 1 (``MAV_COMP_ID_AUTOPILOT1``, where ArduPilot
-        and PX4 run) that is neither a ground station's nor of an invalid autopilot (a
-        gimbal, camera or companion program sends from its own component).
+        and PX4 run; a gimbal, camera or companion program sends from its own component)
+        that the telemetry-log reader takes for a vehicle's
+        (:func:`windval.io.logs.mavlink.vehicle_heartbeats`).
     """
     return (
         msg.get_type() == "HEARTBEAT"
         and int(msg.get_srcComponent()) == _MAV_COMP_ID_AUTOPILOT1
-        and int(msg.type) != _MAV_TYPE_GCS
-        and int(msg.autopilot) != _MAV_AUTOPILOT_INVALID
+        and bool(vehicle_heartbeats(int(msg.type), int(msg.autopilot), _MAV_COMP_ID_AUTOPILOT1))
     )
 
 

@@ -15,6 +15,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -49,6 +50,7 @@ __all__ = [
     "message_arrays",
     "param_values",
     "utc_by_kind",
+    "vehicle_heartbeats",
     "vehicle_id",
 ]
 
@@ -194,16 +196,37 @@ def message_arrays(rows: list[tuple], names: tuple[str, ...]) -> Messages:
 # --------------------------------------------------------------------------------------
 
 
+def vehicle_heartbeats(mav_type: Any, autopilot: Any, component: Any) -> Any:
+    """Which heartbeats are a vehicle's: not a ground station's, a gimbal's, an ADS-B
+    receiver's or an onboard computer's, nor of an invalid autopilot.
+
+    Parameters
+    ----------
+    mav_type, autopilot, component : int or numpy.ndarray
+        The heartbeats' ``type`` and ``autopilot`` fields and their sender's component.
+
+    Returns
+    -------
+    bool or numpy.ndarray of bool
+
+    Examples
+    --------
+    >>> bool(vehicle_heartbeats(2, 3, 1)), bool(vehicle_heartbeats(6, 8, 190))  # quad, GCS
+    (True, False)
+    """
+    return (
+        ~np.isin(mav_type, _NOT_VEHICLE_TYPES)
+        & (np.asarray(autopilot) != _MAV_AUTOPILOT_INVALID)
+        & (np.asarray(component) != _MAV_COMP_ID_GIMBAL)
+    )
+
+
 def vehicle_id(msgs: dict[str, Messages]) -> tuple[int, int]:
     """(system, component) of the vehicle: most vehicle-like heartbeats, else most ATTITUDE."""
     hb = msgs["HEARTBEAT"]
     if len(hb):
         f = hb.fields
-        vehicle = (
-            ~np.isin(f["type"], _NOT_VEHICLE_TYPES)
-            & (f["autopilot"] != _MAV_AUTOPILOT_INVALID)
-            & (hb.comp != _MAV_COMP_ID_GIMBAL)
-        )
+        vehicle = vehicle_heartbeats(f["type"], f["autopilot"], hb.comp)
         if vehicle.any():
             pairs, counts = np.unique(
                 np.stack([hb.sys[vehicle], hb.comp[vehicle]], axis=1), axis=0, return_counts=True
