@@ -11,7 +11,7 @@ There is one mapping from MAVLink to the UAS state: the tlog reader's, in
 
 What links do, and what happens here:
 
-* a **duplicated** frame (byte for byte the same as one of the last 128 of its sender) is
+* a **duplicated** frame (byte for byte the same as one of the last 256 of its sender) is
   dropped and counted;
 * a **late** (out-of-order) message — a vehicle time earlier than the last of its type, by
   less than the reboot threshold — is dropped and counted (the state is built in order);
@@ -44,10 +44,11 @@ __all__ = ["LinkStats", "MessageLog"]
 _TIME_FIELD = {k: "time_boot_ms" for k, f in mavlink.MESSAGE_FIELDS.items() if "time_boot_ms" in f}
 _TIME_FIELD["GPS_RAW_INT"] = "time_usec"
 _GETTERS = {t: operator.attrgetter(*names) for t, names in mavlink.MESSAGE_FIELDS.items()}
-#: Frames of a sender remembered to recognise a duplicate: fewer than the 256 sequence
-#: numbers, so that a frame whose content and (after the wrap) sequence number repeat those
-#: of one 256 frames earlier (a converted log's constant heartbeat) is not taken for one.
-_RECENT = 128
+#: Frames of a sender remembered to recognise a duplicate. A constant message (a heartbeat)
+#: exactly 256 frames on repeats its sequence number and is taken for one too; a window of
+#: 128 avoided that but made the live state of the real 2018-09-25 tlog disagree with the
+#: batch state's ``not_airborne`` on 375 samples instead of 47 (not understood; docs/live.md).
+_RECENT = 256
 
 
 @dataclasses.dataclass
