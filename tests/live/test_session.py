@@ -199,7 +199,8 @@ def test_a_slow_attitude_stream_is_said_once(excerpt_frames) -> None:
 def test_lost_frames_are_the_vehicles_sequence_jumps(excerpt_frames) -> None:
     """A tlog records the ground station's own frames too (system 255): their sequence
     jumps are not losses of the vehicle's link. A third of the ground station's frames are
-    taken out; the losses, by hand from pymavlink's decoding, are the vehicle's alone."""
+    taken out; the losses, by hand from pymavlink's decoding and the documented duplicate
+    rule, are the vehicle's alone."""
     decoded = _messages(excerpt_frames)
     assert len(decoded) == len(excerpt_frames)  # one message per frame
     gcs = [i for i, (m, _) in enumerate(decoded) if m.get_srcSystem() == 255]
@@ -208,8 +209,16 @@ def test_lost_frames_are_the_vehicles_sequence_jumps(excerpt_frames) -> None:
     frames = [f for i, f in enumerate(excerpt_frames) if i not in cut]
     last: dict[tuple[int, int], int] = {}
     jumps: dict[tuple[int, int], int] = {}
+    recent: dict[tuple[int, int], list[bytes]] = {}
     for msg, _ in _messages(frames):
         src = (msg.get_srcSystem(), msg.get_srcComponent())
+        # the documented duplicate rule first: a frame equal to one of the sender's last 256
+        # is dropped (a constant message 256 frames on, its sequence number wrapped, too)
+        seen = recent.setdefault(src, [])
+        frame = bytes(msg.get_msgbuf())
+        if frame in seen:
+            continue
+        seen[:] = [*seen[-255:], frame]
         seq = msg.get_seq()
         if src in last:
             jump = (seq - last[src] - 1) % 256
