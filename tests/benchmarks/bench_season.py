@@ -137,7 +137,7 @@ def main() -> None:
         r = results[n]
         print(
             f"{n:>3} day(s), {r['flights']:>3} flights, serial: wall {r['wall_s']:7.1f} s, "
-            f"CPU {r['cpu_s']:7.1f} s, peak {r['peak_gb']:.2f} GB "
+            f"CPU {r['cpu_s']:7.1f} s, peak {r['peak_gb']:.3f} GB "
             f"(twin {r['twin_s']:.1f} s, other tasks {r['tasks_s']:.1f} s)",
             flush=True,
         )
@@ -176,7 +176,7 @@ def main() -> None:
             t = timed[w]
             print(
                 f"\n{n} days, twin reused, {w} worker(s): wall {t['wall_s']:.1f} s, CPU "
-                f"{t['cpu_s']:.1f} s, main process {t['peak_gb']:.2f} GB, largest worker "
+                f"{t['cpu_s']:.1f} s, main process {t['peak_gb']:.3f} GB, largest worker "
                 f"{t['largest_child_gb']:.2f} GB"
             )
         speedup = timed[1]["wall_s"] / timed[args.workers]["wall_s"]

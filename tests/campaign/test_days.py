@@ -14,7 +14,7 @@ from windval.campaign.validate import days as days_module
 from windval.campaign.validate.days import DayRecords, Product, cut_by_day
 from windval.campaign.validate.rows import has_direction, time_between
 from windval.io.netcdf import read_netcdf, to_netcdf
-from windval.validation.averages import block_average, speed_only
+from windval.validation.averages import averaged_variables, block_average, speed_only
 from windval.validation.averages import has_direction as vector_direction
 from windval.validation.compare import at_height, compare, compare_averaged
 
@@ -100,6 +100,24 @@ def test_the_comparison_of_day_by_day_cuts_is_compare_of_the_whole_products(prod
     assert old.n == new.n and old.n > 0
     assert old.to_dict() == new.to_dict()
     xr.testing.assert_identical(old.blocks, new.blocks)
+
+
+@pytest.mark.parametrize("name", ["sodar", "sonic"])
+def test_the_averaged_variables_alone_average_as_the_whole_product(products, monkeypatch, name):
+    # the series, hover and fused jobs read these alone: what they average is the same
+    monkeypatch.setattr(days_module, "READ_BYTES", 1)
+    whole = read_netcdf(products[name])
+    product = Product(products[name], averaged_variables)
+    assert set(product.variables) < set(whole.data_vars)  # something is left out
+    bounds = [b for b in [whole["time"].attrs.get("bounds")] if b in whole]
+    qc = [f"qc_{v}" for v in product.variables if f"qc_{v}" in whole]
+    assert {*bounds, *qc} <= set(product.variables)
+    assert product.record_bytes < Product(products[name]).record_bytes
+    [got] = product.each([np.arange(whole.sizes["time"])])
+    assert set(got.data_vars) == set(product.variables)
+    names = list(product.variables)
+    xr.testing.assert_identical(got[names], whole[names])
+    xr.testing.assert_identical(block_average(got, "600s"), block_average(whole, "600s"))
 
 
 def test_flags_are_the_whole_products_direction_decisions(products, monkeypatch):

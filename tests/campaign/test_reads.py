@@ -106,3 +106,18 @@ def test_a_changed_file_named_by_an_option_reads_again(tmp_path, monkeypatch):
     mapping.write_text("a: 22\n")
     reads.open_once(log, mapping=str(mapping))
     assert len(calls) == 2
+
+
+def test_a_read_not_kept_is_taken_from_the_cache_but_not_put_there(tmp_path):
+    once, kept = tmp_path / "once.nc", tmp_path / "kept.nc"
+    _write(once, [1.0, 2.0])
+    _write(kept, [3.0, 4.0])
+    assert reads.open_once(once, keep=False)["eastward_wind"].values.tolist() == [1.0, 2.0]
+    assert len(reads._CACHE) == 0
+    reads.open_once(kept)
+    assert len(reads._CACHE) == 1
+    # a file already kept is given from the cache (a private copy) and stays there
+    got = reads.open_once(kept, keep=False)
+    got["eastward_wind"].values[:] = -9.0
+    assert len(reads._CACHE) == 1
+    assert reads.open_once(kept)["eastward_wind"].values.tolist() == [3.0, 4.0]

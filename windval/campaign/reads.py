@@ -42,13 +42,17 @@ _CACHE: OrderedDict[tuple[Any, ...], xr.Dataset] = OrderedDict()
 _LOCK = threading.Lock()
 
 
-def open_once(path: str | os.PathLike[str], **options: Any) -> xr.Dataset:
+def open_once(path: str | os.PathLike[str], *, keep: bool = True, **options: Any) -> xr.Dataset:
     """``windval.open_dataset(path, **options)`` read into memory, from the cache if unchanged.
 
     Parameters
     ----------
     path : path-like
         Any file :func:`windval.open_dataset` reads.
+    keep : bool
+        Keep what is read for the next caller (default). False: taken from the cache if
+        there, else read and not kept, for a job that reads each of a season's files once
+        when the next reader comes too late for the cache to hold it still.
     **options
         The reader's options (``rate_hz``, a mapping, ...).
 
@@ -75,7 +79,7 @@ def open_once(path: str | os.PathLike[str], **options: Any) -> xr.Dataset:
             _CACHE.move_to_end(key)
     if ds is None:
         ds = open_dataset(path, **options).load()
-        if ds.nbytes > LARGEST_KEPT:
+        if not keep or ds.nbytes > LARGEST_KEPT:
             return ds  # too large to keep (a season's instrument file): the caller's own
         with _LOCK:
             _CACHE[key] = ds

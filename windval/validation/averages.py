@@ -53,6 +53,7 @@ __all__ = [
     "wind_vector",
     "wind_flags",
     "wind_only",
+    "averaged_variables",
     "yamartino_std",
 ]
 
@@ -291,16 +292,60 @@ def has_direction(ds: xr.Dataset) -> bool:
     return bool((np.isfinite(east) & np.isfinite(north)).any())
 
 
+#: Suffixes of a wind variable's uncertainty variables that :func:`block_average` reads.
+UNCERTAINTY_SUFFIXES = (
+    "_standard_error",
+    "_error_correlation_time",
+    "_systematic_component",
+    "_systematic_error",
+)
+
+
+def averaged_variables(ds: xr.Dataset, *, uncertainty: bool = True) -> list[str]:
+    """The data variables of ``ds`` that its block, profile and window means are made of.
+
+    The variables whose standard names are the wind's (components, speed, from-direction),
+    their QC variables (``qc_<name>``), with ``uncertainty`` their standard and systematic
+    errors (``<name>_standard_error``, ``_error_correlation_time``,
+    ``_systematic_component``, ``_systematic_error``), ``time_bounds`` and a UAS track's
+    ``height``, ``latitude`` and ``longitude``. ``ds`` may be opened without decoding (names
+    and attributes are all that is read), so a file's reader can be told to read these alone:
+    a SoDAR product's beam-resolved variables and per-gate text are none of them.
+
+    Examples
+    --------
+    >>> t = np.array(["2020-01-01T00:00", "2020-01-01T00:00:01"], "datetime64[ns]")
+    >>> ds = xr.Dataset({"u": ("time", [1.0, 3.0]), "u_standard_error": ("time", [0.1, 0.1]),
+    ...                  "snr": ("time", [20.0, 21.0])}, coords={"time": t})
+    >>> ds["u"].attrs.update(contract.cf_attrs("eastward_wind"))
+    >>> averaged_variables(ds)
+    ['u', 'u_standard_error']
+    >>> averaged_variables(ds, uncertainty=False)
+    ['u']
+    """
+    wind = [
+        str(v)
+        for v in ds.data_vars
+        if ds[v].attrs.get("standard_name")
+        in ("eastward_wind", "northward_wind", "wind_speed", "wind_from_direction")
+    ]
+    keep = wind + [f"qc_{v}" for v in wind if f"qc_{v}" in ds.data_vars]
+    if uncertainty:
+        keep += [f"{v}{s}" for v in wind for s in UNCERTAINTY_SUFFIXES if f"{v}{s}" in ds]
+    bounds = ds["time"].attrs.get("bounds") if "time" in ds.variables else None
+    keep += [v for v in (bounds, *TRACK) if v and v in ds.data_vars]
+    return list(dict.fromkeys(keep))
+
+
 def wind_only(ds: xr.Dataset) -> xr.Dataset:
     """The wind of ``ds`` and what its means are made of, without its uncertainty.
 
-    The variables whose standard names are the wind's (components, speed, from-direction),
-    their QC variables (``qc_<name>``), ``time_bounds`` and a UAS track's ``height``,
-    ``latitude`` and ``longitude``; coordinates are kept. Block, profile and window means of
-    the result have the same wind, counts, QC and track as those of ``ds``, without the
-    standard and systematic errors. For means that need no uncertainty (the lines of a
-    figure, a SoDAR's before/after windows): a UAS estimate's error variables (ten sources
-    on ``wind_error_source``) make :func:`block_average` four times slower.
+    :func:`averaged_variables` without the uncertainty; coordinates are kept. Block, profile
+    and window means of the result have the same wind, counts, QC and track as those of
+    ``ds``, without the standard and systematic errors. For means that need no uncertainty
+    (the lines of a figure, a SoDAR's before/after windows): a UAS estimate's error
+    variables (ten sources on ``wind_error_source``) make :func:`block_average` four times
+    slower.
 
     Examples
     --------
@@ -311,16 +356,7 @@ def wind_only(ds: xr.Dataset) -> xr.Dataset:
     >>> list(wind_only(ds).data_vars)
     ['u']
     """
-    wind = [
-        str(v)
-        for v in ds.data_vars
-        if ds[v].attrs.get("standard_name")
-        in ("eastward_wind", "northward_wind", "wind_speed", "wind_from_direction")
-    ]
-    keep = wind + [f"qc_{v}" for v in wind if f"qc_{v}" in ds.data_vars]
-    bounds = ds["time"].attrs.get("bounds") if "time" in ds.variables else None
-    keep += [v for v in (bounds, *TRACK) if v and v in ds.data_vars]
-    return ds[list(dict.fromkeys(keep))]
+    return ds[averaged_variables(ds, uncertainty=False)]
 
 
 def speed_only(ds: xr.Dataset) -> xr.Dataset:

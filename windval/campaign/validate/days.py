@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import os
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -59,26 +59,45 @@ class Product:
     ----------
     path : path-like
         A product written by the run (:func:`windval.io.netcdf.to_netcdf`).
+    select : callable, optional
+        ``dataset -> names``: the data variables read, chosen on the file opened without
+        decoding (names and attributes), e.g.
+        :func:`~windval.validation.averages.averaged_variables` for a job that averages the
+        wind (a SoDAR product's beam-resolved variables and per-gate text are four fifths of
+        it); default every variable.
     """
 
-    def __init__(self, path: str | os.PathLike[str]) -> None:
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        select: Callable[[xr.Dataset], Sequence[str]] | None = None,
+    ) -> None:
         self.path = path
         self.axis = read_netcdf(path, variables=("time_bounds",))
         self.times = self.axis["time"].values
         with xr.open_dataset(path, engine="netcdf4", decode_times=False) as raw:  # no data
-            on_time = [v for v in raw.variables.values() if "time" in v.dims]
+            #: the data variables read (None: all)
+            self.variables = None if select is None else tuple(select(raw))
+            on_time = [
+                v
+                for name, v in raw.variables.items()
+                if "time" in v.dims
+                and (self.variables is None or name in self.variables or name in raw.coords)
+            ]
             size = sum(v.dtype.itemsize * v.size for v in on_time)
-        #: bytes of one record in memory (every variable on ``time``)
+        #: bytes of one record in memory (every variable read on ``time``)
         self.record_bytes = size / max(1, self.times.size)
 
     def records(self, positions: np.ndarray, **options: Any) -> xr.Dataset:
         """The records at these positions along ``time`` (``read_netcdf(path).isel(time=
-        positions)``); ``variables=`` as for :func:`~windval.io.netcdf.read_netcdf`."""
+        positions)``) of the product's variables; ``variables=`` as for
+        :func:`~windval.io.netcdf.read_netcdf` (default the product's ``select``)."""
         positions = np.asarray(positions, dtype=np.int64)
         run = positions.size and np.array_equal(
             positions, np.arange(positions[0], positions[0] + positions.size)
         )
         where = slice(int(positions[0]), int(positions[-1]) + 1) if run else positions
+        options.setdefault("variables", self.variables)
         return read_netcdf(self.path, time=where, **options)
 
     def span(self, start: Any, end: Any) -> np.ndarray:

@@ -18,6 +18,7 @@ from windval.campaign.validate.rows import (
     time_between,
 )
 from windval.io.netcdf import read_netcdf, to_netcdf
+from windval.validation.averages import averaged_variables
 from windval.validation.compare import point_height
 from windval.validation.fuse import fuse
 
@@ -30,7 +31,9 @@ def fused_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     c = plan.campaign
     out = c.outputs
     part = Part(job, "fused")
-    products = {name: Product(layout.instrument(name)) for name in plan.instruments}
+    products = {
+        name: Product(layout.instrument(name), averaged_variables) for name in plan.instruments
+    }
     model = model_names(plan)[0]
     heights = out.fuse_heights_m
     if heights is None:

@@ -27,7 +27,7 @@ from windval.campaign.validate.rows import (
 )
 from windval.errors import DataError
 from windval.validation.agreement import binned_errors
-from windval.validation.averages import speed_only, track_variable
+from windval.validation.averages import averaged_variables, speed_only, track_variable
 from windval.validation.compare import at_height, averaged, compare_averaged
 from windval.validation.figures import speed_bin_figure
 from windval.validation.metrics import (
@@ -62,7 +62,9 @@ def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     flights = compared_flights(plan, comp)
     # the references a day at a time: each hover's hour either side (and the figure's ten
     # minutes) from its day's span; whether each has a direction decided on all its days
-    products = {name: Product(layout.instrument(name)) for name in comp.references}
+    products = {
+        name: Product(layout.instrument(name), averaged_variables) for name in comp.references
+    }
     starts = day_starts(plan)
     directions = {name: p.flags(starts)[0] for name, p in products.items()}
     refs = {name: DayRecords(p, flights, np.timedelta64(1, "h")) for name, p in products.items()}
@@ -75,13 +77,16 @@ def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     # hover (and whether made speed only), whatever it is compared with; the estimates of
     # one hover are kept while it is compared (a season's would add up)
     estimates: dict[tuple[str, str], xr.Dataset] = {}
+    # a day's estimates are kept for its truth jobs; a season's are not: its truth jobs come
+    # after all its hovers, in day order, and the cache would hold only the last days'
+    keep = len(plan.days()) <= 1
     sides: dict[tuple[str, str, str, bool], tuple[xr.Dataset, str]] = {}
 
     def estimate(f: Any, model: str) -> xr.Dataset:
         if (f.name, model) not in estimates:
             if any(name != f.name for name, _ in estimates):
                 estimates.clear()
-            est = open_estimate(layout, f.name, model)
+            est = open_estimate(layout, f.name, model, keep=keep)
             estimates[f.name, model] = time_between(est, f.start, f.end)
         return estimates[f.name, model]
 

@@ -42,10 +42,10 @@ __all__ = [
 ]
 
 
-def open_product(path: str | os.PathLike[str]) -> xr.Dataset:
+def open_product(path: str | os.PathLike[str], *, keep: bool = True) -> xr.Dataset:
     """A product of the run (NetCDF), read into memory: the caller's own copy
-    (:func:`windval.campaign.reads.open_once`)."""
-    return open_once(path)
+    (:func:`windval.campaign.reads.open_once`, ``keep`` as there)."""
+    return open_once(path, keep=keep)
 
 
 def time_between(ds: xr.Dataset, start: Any, end: Any) -> xr.Dataset:
@@ -155,9 +155,10 @@ def model_names(plan: Plan) -> list[str]:
     return list(plan.campaign.estimation.models)
 
 
-def open_estimate(layout: Layout, flight: str, model: str) -> xr.Dataset:
-    """A flight's estimate with one model, read into memory."""
-    return open_product(layout.estimate(flight, model))
+def open_estimate(layout: Layout, flight: str, model: str, *, keep: bool = True) -> xr.Dataset:
+    """A flight's estimate with one model, read into memory (``keep`` as for
+    :func:`windval.campaign.reads.open_once`)."""
+    return open_product(layout.estimate(flight, model), keep=keep)
 
 
 def iso_time(t: Any) -> str:

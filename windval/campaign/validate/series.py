@@ -12,7 +12,7 @@ from windval.campaign.schema import ComparisonEntry
 from windval.campaign.tasks import Job
 from windval.campaign.validate.days import Product, cut_by_day, day_starts
 from windval.campaign.validate.rows import Part, rounded, summary_row
-from windval.validation.averages import block_average
+from windval.validation.averages import averaged_variables, block_average
 from windval.validation.compare import compare_averaged
 from windval.validation.figures import comparison_figure, scatter_figure, speed_bin_figure
 from windval.validation.metrics import (
@@ -91,7 +91,7 @@ def series_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     spans = _local_windows(plan, comp)
     starts = day_starts(plan)
     heights = comp.heights or [None]
-    cand = Product(layout.instrument(comp.candidate))
+    cand = Product(layout.instrument(comp.candidate), averaged_variables)
     cand_keep = _kept(cand, spans)
     cand_direction = cand.flags(starts, cand_keep)[0]
     cand_sides: dict[tuple[bool, bool], dict[Any, tuple[Any, str]]] = {}
@@ -99,7 +99,7 @@ def series_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     rows: list[list[Any]] = []
     bins: dict[str, list[dict[str, Any]]] = {}
     for ref_name in comp.references:
-        ref = Product(layout.instrument(ref_name))
+        ref = Product(layout.instrument(ref_name), averaged_variables)
         ref_keep = _kept(ref, spans)
         scalar = not (ref.flags(starts, ref_keep)[0] and cand_direction)
         # compare()'s own decision, on the series made speed only or not
