@@ -1440,9 +1440,13 @@ def formats() -> None:
 )
 def replay(log: str, to: str, speed: float) -> None:
     """Play a flight log (.tlog as recorded, DataFlash .bin converted) onto a MAVLink link."""
+    from windval.io.report import ReadReport
     from windval.live import replay as play
 
-    sent = play(log, to, speed=speed)
+    report = ReadReport(path=log, format="tlog")
+    sent = play(log, to, speed=speed, report=report)
+    if report.records_dropped:
+        _note(f"{report.records_dropped} record(s) of {log} not sent: {report.reasons_text()}")
     _summary(f"sent {sent} MAVLink frames of {log} to {to}")
 
 

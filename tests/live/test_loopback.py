@@ -262,3 +262,35 @@ def test_cli_replay_refuses_another_binary_format(tmp_path, capsys) -> None:
     assert main(["replay", str(nc), "--to", "udpout:127.0.0.1:9"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and ("not a telemetry log" in err[0] or "no MAVLink frame" in err[0])
+
+
+def test_a_damaged_tlog_is_replayed_and_what_was_left_out_said(
+    excerpt_frames, tmp_path, capsys
+) -> None:
+    """A bit flip in one frame and a last frame cut short: every other frame is sent, and
+    both are counted (by hand: one bad checksum, one record cut by the end of the file)."""
+    from tests.live.conftest import write_tlog
+    from windval.io.report import ReadReport
+    from windval.live.replay import tlog_frames
+
+    frames = excerpt_frames[:200]
+    data = bytearray(write_tlog(tmp_path / "a.tlog", frames).read_bytes())
+    # the 11th frame: its record starts after ten records of 8 + len(frame) bytes
+    at = sum(8 + len(f) for _, f in frames[:10]) + 8
+    payload = at + (10 if frames[10][1][0] == 0xFD else 6)
+    data[payload] ^= 0xFF  # one payload byte flipped: its checksum fails
+    cut = len(frames[-1][1]) // 2
+    damaged = tmp_path / "damaged.tlog"
+    damaged.write_bytes(bytes(data[:-cut]))
+    report = ReadReport(path=str(damaged), format="tlog")
+    got = tlog_frames(damaged, report)
+    assert [f for _, f in got] == [f for _, f in frames[:10] + frames[11:-1]]
+    assert report.dropped == {
+        "MAVLink frame with a bad checksum (skipped)": 1,
+        "damaged tlog framing (frames lost up to the next record)": 1,
+    }
+    assert main(["replay", str(damaged), "--to", "udpout:127.0.0.1:9", "--speed", "1000"]) == 0
+    captured = capsys.readouterr()
+    notes = [line for line in captured.err.splitlines() if line.startswith("note:")]
+    assert len(notes) == 1 and "2 record(s)" in notes[0] and "bad checksum" in notes[0]
+    assert f"sent {len(got)} MAVLink frames" in captured.out

@@ -23,6 +23,8 @@ import numpy as np
 
 from windval.errors import ConfigError, FormatError
 from windval.io.logs.dataflash import dataflash_streams
+from windval.io.logs.tlog import report_damage
+from windval.io.report import ReadReport
 from windval.live.session import open_connection
 
 __all__ = ["Perturb", "tlog_frames", "dataflash_frames", "log_frames", "replay"]
@@ -93,8 +95,16 @@ class Perturb:
 TLOG_COVERAGE = 0.5
 
 
-def tlog_frames(path: str | Path) -> list[tuple[float, bytes]]:
+def tlog_frames(path: str | Path, report: ReadReport | None = None) -> list[tuple[float, bytes]]:
     """``(reception time [s], raw frame)`` of every decodable frame of a ``.tlog``, in order.
+
+    Parameters
+    ----------
+    path : path-like
+    report : ReadReport, optional
+        Filled with what was left out and why, as the telemetry-log reader says it
+        (:func:`windval.io.logs.tlog.report_damage`: bad checksums, framing breaks, a last
+        frame cut short), and the undecodable rest of a file after a damaged frame.
 
     Raises
     ------
@@ -104,6 +114,7 @@ def tlog_frames(path: str | Path) -> list[tuple[float, bytes]]:
     """
     from pymavlink import mavutil
 
+    report = ReadReport(path=str(path), format="tlog") if report is None else report
     mavutil.set_dialect("ardupilotmega")
     try:
         log = mavutil.mavmmaplog(str(path))
@@ -114,12 +125,14 @@ def tlog_frames(path: str | Path) -> list[tuple[float, bytes]]:
         while True:
             try:
                 msg = log.recv_msg()
-            except Exception:  # a damaged tail: keep what was read
+            except Exception as exc:  # a damaged tail: keep what was read
+                report.drop("undecodable data after a damaged frame (rest of file)", count=1)
+                report.notes.append(f"pymavlink stopped after {len(out)} frames: {exc}")
                 break
             if msg is None:
                 break
             if msg.get_type() == "BAD_DATA":
-                continue
+                continue  # counted by report_damage below
             buf = msg.get_msgbuf()
             if buf:
                 out.append((float(msg._timestamp), bytes(buf)))
@@ -127,6 +140,8 @@ def tlog_frames(path: str | Path) -> list[tuple[float, bytes]]:
         log.close()
     if not out:
         raise FormatError("no MAVLink frame found (not a telemetry log?)", path=str(path))
+    report.records_read = len(out)
+    report_damage(str(path), report)
     # a tlog is frames, each after its 8-byte time: a file whose frames fill less than half
     # of it is another format in which a few bytes happened to pass a CRC
     size = Path(path).stat().st_size
@@ -217,8 +232,9 @@ def dataflash_frames(path: str | Path) -> list[tuple[float, bytes]]:
     return out
 
 
-def log_frames(path: str | Path) -> list[tuple[float, bytes]]:
-    """Frames of a ``.tlog`` (as recorded) or a DataFlash ``.bin`` (converted)."""
+def log_frames(path: str | Path, report: ReadReport | None = None) -> list[tuple[float, bytes]]:
+    """Frames of a ``.tlog`` (as recorded, what was left out in ``report``: see
+    :func:`tlog_frames`) or a DataFlash ``.bin`` (converted)."""
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"{path}: no such file")
@@ -226,7 +242,7 @@ def log_frames(path: str | Path) -> list[tuple[float, bytes]]:
         head = fh.read(4)
     if p.suffix.lower() == ".bin" or head[:2] == b"\xa3\x95":
         return dataflash_frames(p)
-    return tlog_frames(p)
+    return tlog_frames(p, report)
 
 
 def _paced(frames: list[tuple[float, bytes]], speed: float) -> Iterator[bytes]:
@@ -250,6 +266,7 @@ def replay(
     perturb: Perturb | None = None,
     start: float = 0.0,
     length: float | None = None,
+    report: ReadReport | None = None,
 ) -> int:
     """Send a log's frames to a pymavlink connection.
 
@@ -265,6 +282,8 @@ def replay(
         Link faults to make.
     start, length : float
         Stretch of the log [s from its first frame] to send (default: all of it).
+    report : ReadReport, optional
+        Filled with the frames of a ``.tlog`` left out and why (:func:`tlog_frames`).
 
     Returns
     -------
@@ -273,7 +292,7 @@ def replay(
     """
     if not speed > 0:
         raise ConfigError(f"--speed must be positive, not {speed}")
-    frames = log_frames(log)
+    frames = log_frames(log, report)
     t0 = frames[0][0]
     frames = [
         f for f in frames if f[0] - t0 >= start and (length is None or f[0] - t0 < start + length)

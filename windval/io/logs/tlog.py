@@ -65,6 +65,7 @@ __all__ = [
     "FrameDamage",
     "TimestampScan",
     "frame_damage",
+    "report_damage",
     "sniff_tlog",
     "tlog_streams",
 ]
@@ -116,15 +117,7 @@ def _read_messages(path: str, report: ReadReport) -> dict[str, Messages]:
         frames = int(getattr(log, "_count", 0) or 0)
         with contextlib.suppress(Exception):  # closing a half-open log
             log.close()
-    extra = {msgid: cls.crc_extra for msgid, cls in mavutil.mavlink.mavlink_map.items()}
-    damage = frame_damage(read_bytes(path), extra)
-    if damage.bad_crc:
-        report.drop("MAVLink frame with a bad checksum (skipped)", count=damage.bad_crc)
-    if damage.places:
-        report.drop("damaged tlog framing (frames lost up to the next record)", count=damage.places)
-        report.notes.append(
-            f"tlog framing broken in {damage.places} place(s), {damage.skipped} bytes skipped"
-        )
+    damage = report_damage(path, report)
     if scan.attempts:
         report.notes.append(
             f"time stamp resynchronised after {scan.attempts} damaged frame(s): "
@@ -264,6 +257,37 @@ class FrameDamage:
     bad_crc: int = 0  # framed records whose MAVLink checksum fails (any message type)
     places: int = 0  # breaks in the record framing (each loses at least one frame)
     skipped: int = 0  # bytes skipped there to resynchronise
+
+
+def report_damage(path: str, report: ReadReport) -> FrameDamage:
+    """Count a tlog's damage (:func:`frame_damage`, the dialect's checksums) in ``report``.
+
+    Bad checksums and framing breaks (a record cut short by the end of the file is one) are
+    dropped records with their reasons, with a note of the bytes skipped; the telemetry-log
+    reader and :func:`windval.live.replay.tlog_frames` say the same.
+
+    Parameters
+    ----------
+    path : str
+    report : ReadReport
+
+    Returns
+    -------
+    FrameDamage
+    """
+    from pymavlink import mavutil
+
+    mavutil.set_dialect("ardupilotmega")
+    extra = {msgid: cls.crc_extra for msgid, cls in mavutil.mavlink.mavlink_map.items()}
+    damage = frame_damage(read_bytes(path), extra)
+    if damage.bad_crc:
+        report.drop("MAVLink frame with a bad checksum (skipped)", count=damage.bad_crc)
+    if damage.places:
+        report.drop("damaged tlog framing (frames lost up to the next record)", count=damage.places)
+        report.notes.append(
+            f"tlog framing broken in {damage.places} place(s), {damage.skipped} bytes skipped"
+        )
+    return damage
 
 
 def frame_damage(data: bytes, crc_extra: Mapping[int, int]) -> FrameDamage:
