@@ -55,9 +55,11 @@ _DATA_STREAMS = (
     "MAV_DATA_STREAM_RC_CHANNELS",
 )
 
-#: Attitude rate below which :class:`RateWatch` speaks [Hz]: under ArduPilot's 4-Hz default,
-#: where three frames lost in a row already blank the state.
-SLOW_HZ = 3.0
+#: Attitude rate below which :class:`RateWatch` speaks [Hz]: below the estimator's 10-Hz
+#: grid, with room for a 10-Hz stream's jitter. Measured (docs/live.md, 10 % of the frames
+#: lost, two twin hovers, 10 seeds each): 60-s means within 0.02 m/s of the lossless run at
+#: 10 Hz, up to 0.16 m/s at 4-5 Hz and 0.2 m/s at 2 Hz (ArduPilot's default is 4 Hz).
+SLOW_HZ = 8.0
 _WATCH_S = 10.0
 _MAV_COMP_ID_AUTOPILOT1 = 1
 
@@ -270,7 +272,8 @@ class RateWatch:
                 "neither command, or a radio whose bandwidth caps the rate)"
             )
         return (
-            f"ATTITUDE arrives at {self.rate_hz:.1f} Hz (the last 10 s): a few lost frames "
-            "leave seconds without attitude; ask for 10 Hz (windval live --request-rate 10, "
-            "or the autopilot stream rate, ArduPilot SRn_EXTRA1)"
+            f"ATTITUDE arrives at {self.rate_hz:.1f} Hz (the last 10 s), below the "
+            "estimator's 10 Hz: lost frames move the wind (60-s means by up to 0.2 m/s with "
+            "10 % lost, measured at 2-5 Hz; 0.02 at 10 Hz); ask for 10 Hz (windval live "
+            "--request-rate 10, or the autopilot stream rate, ArduPilot SRn_EXTRA1)"
         )
