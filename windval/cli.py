@@ -1442,11 +1442,16 @@ def replay(log: str, to: str, speed: float) -> None:
     """Play a flight log (.tlog as recorded, DataFlash .bin converted) onto a MAVLink link."""
     from windval.io.report import ReadReport
     from windval.live import replay as play
+    from windval.live.replay import log_frames
 
     report = ReadReport(path=log, format="tlog")
-    sent = play(log, to, speed=speed, report=report)
+    frames = log_frames(log, report)  # what was found is said before the first frame goes
     if report.records_dropped:
-        _note(f"{report.records_dropped} record(s) of {log} not sent: {report.reasons_text()}")
+        _note(f"damage in {log}, its frames not sent: {report.reasons_text()}")
+    for text in report.notes:
+        if "damaged reception time" in text or "bytes skipped" in text:
+            _note(text)
+    sent = play(frames, to, speed=speed)
     _summary(f"sent {sent} MAVLink frames of {log} to {to}")
 
 

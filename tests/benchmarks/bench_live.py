@@ -100,6 +100,8 @@ def main() -> None:
     ap.add_argument("--rate", type=float, default=None, help="thin the streams to HZ")
     ap.add_argument("--seeds", type=int, default=3, help="loss runs (seeds 0..N-1)")
     args = ap.parse_args()
+    if args.rate is not None and not args.rate > 0:
+        ap.error("--rate must be positive")
     UPDATE_S[0] = args.update
     AIRCRAFT[0] = args.aircraft
     frames = log_frames(args.log)

@@ -10,6 +10,7 @@ import threading
 import time
 
 import numpy as np
+import pytest
 from pymavlink import mavutil
 
 import windval
@@ -292,5 +293,29 @@ def test_a_damaged_tlog_is_replayed_and_what_was_left_out_said(
     assert main(["replay", str(damaged), "--to", "udpout:127.0.0.1:9", "--speed", "1000"]) == 0
     captured = capsys.readouterr()
     notes = [line for line in captured.err.splitlines() if line.startswith("note:")]
-    assert len(notes) == 1 and "2 record(s)" in notes[0] and "bad checksum" in notes[0]
+    assert "damage in" in notes[0] and "bad checksum" in notes[0] and "framing" in notes[0]
     assert f"sent {len(got)} MAVLink frames" in captured.out
+
+
+def test_a_damaged_reception_time_is_replaced_and_said(excerpt_frames, tmp_path) -> None:
+    """A flipped byte in a record's 8-byte time: pymavlink decodes the frame with a time
+    centuries off, which would pace a replay for ever; it gets its predecessor's time."""
+    from tests.live.conftest import write_tlog
+    from windval.io.report import ReadReport
+    from windval.live.replay import tlog_frames
+
+    frames = excerpt_frames[:50]
+    data = bytearray(write_tlog(tmp_path / "a.tlog", frames).read_bytes())
+    at = sum(8 + len(f) for _, f in frames[:20])
+    data[at + 1] ^= 0xFF  # the second-highest byte of the 21st record's time
+    damaged = tmp_path / "time.tlog"
+    damaged.write_bytes(bytes(data))
+    report = ReadReport(path=str(damaged), format="tlog")
+    got = tlog_frames(damaged, report)
+    assert [f for _, f in got] == [f for _, f in frames]  # every frame kept
+    times = [t for t, _ in got]
+    assert times[20] == pytest.approx(frames[19][0], abs=1e-6)
+    assert times[:20] + times[21:] == pytest.approx([t for t, _ in frames[:20] + frames[21:]])
+    assert any("1 frame(s) with a damaged reception time" in n for n in report.notes)
+    # without a report nothing is said, and the frames are the same
+    assert tlog_frames(damaged) == got

@@ -72,3 +72,22 @@ def test_the_watch_is_per_vehicle_and_warns_again_after_a_reboot() -> None:
     # system 1 reboots (its boot clock starts again), still at 2 Hz: said again
     again = [w.observe("ATTITUDE", i * 0.5e6, 1) for i in range(25)]
     assert sum(1 for s in again if s) == 1
+
+
+@pytest.mark.parametrize(
+    "requested, hz, said",
+    [
+        (None, 4.0, "below the estimator's 10 Hz"),
+        (5.0, 5.0, "below the estimator's 10 Hz"),  # given what was asked: no "not honoured"
+        (10.0, 4.0, "although 10 Hz was asked for"),
+        (10.0, 10.0, None),
+    ],
+)
+def test_the_note_says_whether_the_vehicle_sends_what_was_asked(requested, hz, said) -> None:
+    w = RateWatch(requested_hz=requested)
+    lines = [w.observe("ATTITUDE", k * 1e6 / hz) for k in range(int(13 * hz))]
+    lines = [s for s in lines if s]
+    if said is None:
+        assert lines == []
+    else:
+        assert len(lines) == 1 and said in lines[0] and f"{hz:.1f} Hz" in lines[0]

@@ -13,6 +13,7 @@ from tests.validation.helpers import wind_dataset
 from windval import contract
 from windval.errors import ConfigError, DataError
 from windval.validation.averages import (
+    averaged_variables,
     block_average,
     parse_period,
     profile_average,
@@ -378,3 +379,31 @@ def test_means_keep_the_input_coordinates_in_order_with_their_indexes():
     # over all four records of gate b: (8/4, 4/4)
     assert vector_mean(ds).sel(gate="b")["eastward_wind"].item() == 2.0
     assert vector_mean(ds).sel(gate="a")["wind_speed"].item() == pytest.approx(np.sqrt(2.0))
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "uas/ardupilot_bin/copter-3.6.4_fmuv5_shorthovers_2019-03-27.bin",  # errors, track
+        "asc_sodar/valcex_mcrae_20120101_first24records.sdr",  # beams, gates, text
+        "gill_windsonic/ncas_cvao_sonic_2017-08-30.txt",
+    ],
+)
+def test_the_averaged_variables_alone_give_the_same_means(samples, name):
+    """What the season's jobs read (``averaged_variables``) is all the means are made of:
+    block and profile means of those alone are those of the whole dataset, errors included."""
+    import windval
+
+    ds = windval.open_dataset(samples / name)
+    if name.endswith(".bin"):
+        ds = windval.estimate_wind(ds)
+        suffixes = ("_standard_error", "_systematic_component")
+        assert {f"eastward_wind{s}" for s in suffixes} <= set(averaged_variables(ds))
+    part = ds[averaged_variables(ds)]
+    assert len(part.data_vars) < len(ds.data_vars)
+    xr.testing.assert_identical(block_average(part, "60s"), block_average(ds, "60s"))
+    if name.endswith(".bin"):
+        climb = ds.isel(time=slice(0, 3000))
+        xr.testing.assert_identical(
+            profile_average(climb[averaged_variables(climb)]), profile_average(climb)
+        )

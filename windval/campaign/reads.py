@@ -75,8 +75,8 @@ def open_once(path: str | os.PathLike[str], *, keep: bool = True, **options: Any
     key = (os.path.abspath(path), file, repr(sorted(options.items())), tuple(named))
     with _LOCK:
         ds = _CACHE.get(key)
-        if ds is not None:
-            _CACHE.move_to_end(key)
+        if ds is not None and keep:
+            _CACHE.move_to_end(key)  # a read not kept leaves the order as it was
     if ds is None:
         ds = open_dataset(path, **options).load()
         if not keep or ds.nbytes > LARGEST_KEPT:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time as _time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +27,15 @@ from windval.io.logs.tlog import report_damage
 from windval.io.report import ReadReport
 from windval.live.session import open_connection
 
-__all__ = ["Perturb", "tlog_frames", "dataflash_frames", "log_frames", "replay"]
+__all__ = [
+    "TIME_JUMP_S",
+    "TLOG_COVERAGE",
+    "Perturb",
+    "tlog_frames",
+    "dataflash_frames",
+    "log_frames",
+    "replay",
+]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,6 +102,10 @@ class Perturb:
 #: Share of a ``.tlog``'s bytes its decoded frames (with their 8-byte times) must fill.
 TLOG_COVERAGE = 0.5
 
+#: A frame's reception time this far from both neighbours' is damaged [s] (a day: a
+#: telemetry log's own pauses, a link down or a ground station left waiting, are shorter).
+TIME_JUMP_S = 86_400.0
+
 
 def tlog_frames(path: str | Path, report: ReadReport | None = None) -> list[tuple[float, bytes]]:
     """``(reception time [s], raw frame)`` of every decodable frame of a ``.tlog``, in order.
@@ -102,9 +114,17 @@ def tlog_frames(path: str | Path, report: ReadReport | None = None) -> list[tupl
     ----------
     path : path-like
     report : ReadReport, optional
-        Filled with what was left out and why, as the telemetry-log reader says it
+        Filled with the damage found, as the telemetry-log reader counts it
         (:func:`windval.io.logs.tlog.report_damage`: bad checksums, framing breaks, a last
-        frame cut short), and the undecodable rest of a file after a damaged frame.
+        frame cut short; the frames in them are not returned), the undecodable rest of a
+        file after a damaged frame, and the frames whose reception time was damaged.
+
+    Notes
+    -----
+    A frame whose reception time is more than :data:`TIME_JUMP_S` from both neighbours' (a
+    damaged 8-byte time stamp: pymavlink decodes the frame) is given its predecessor's time
+    (the first frame its successor's), so that a replay paced by the times does not wait
+    for centuries.
 
     Raises
     ------
@@ -114,7 +134,6 @@ def tlog_frames(path: str | Path, report: ReadReport | None = None) -> list[tupl
     """
     from pymavlink import mavutil
 
-    report = ReadReport(path=str(path), format="tlog") if report is None else report
     mavutil.set_dialect("ardupilotmega")
     try:
         log = mavutil.mavmmaplog(str(path))
@@ -126,13 +145,14 @@ def tlog_frames(path: str | Path, report: ReadReport | None = None) -> list[tupl
             try:
                 msg = log.recv_msg()
             except Exception as exc:  # a damaged tail: keep what was read
-                report.drop("undecodable data after a damaged frame (rest of file)", count=1)
-                report.notes.append(f"pymavlink stopped after {len(out)} frames: {exc}")
+                if report is not None:
+                    report.drop("undecodable data after a damaged frame (rest of file)")
+                    report.notes.append(f"pymavlink stopped after {len(out)} frames: {exc}")
                 break
             if msg is None:
                 break
             if msg.get_type() == "BAD_DATA":
-                continue  # counted by report_damage below
+                continue  # counted by report_damage (below) when asked
             buf = msg.get_msgbuf()
             if buf:
                 out.append((float(msg._timestamp), bytes(buf)))
@@ -140,8 +160,6 @@ def tlog_frames(path: str | Path, report: ReadReport | None = None) -> list[tupl
         log.close()
     if not out:
         raise FormatError("no MAVLink frame found (not a telemetry log?)", path=str(path))
-    report.records_read = len(out)
-    report_damage(str(path), report)
     # a tlog is frames, each after its 8-byte time: a file whose frames fill less than half
     # of it is another format in which a few bytes happened to pass a CRC
     size = Path(path).stat().st_size
@@ -151,6 +169,23 @@ def tlog_frames(path: str | Path, report: ReadReport | None = None) -> list[tupl
             f"not a telemetry log: {len(out)} MAVLink frame(s) fill {covered} of its {size} bytes",
             path=str(path),
         )
+    t = np.array([time for time, _ in out])
+    jump = np.abs(np.diff(t)) > TIME_JUMP_S
+    # a time far from both neighbours' (an end's from its one neighbour's)
+    bad = np.concatenate([[True], jump]) & np.concatenate([jump, [True]])
+    if t.size > 1 and bad.any() and not bad.all():
+        good = np.flatnonzero(~bad)
+        # each damaged time becomes the last good one before it (the first good one at the start)
+        take = good[np.clip(np.searchsorted(good, np.arange(t.size), "right") - 1, 0, None)]
+        out = [(float(t[j]), frame) for j, (_, frame) in zip(take, out, strict=True)]
+        if report is not None:
+            report.notes.append(
+                f"{int(bad.sum())} frame(s) with a damaged reception time (more than "
+                f"{TIME_JUMP_S:g} s from both neighbours) given their predecessor's time"
+            )
+    if report is not None:
+        report.records_read = len(out)  # frames decoded
+        report_damage(str(path), report)
     return out
 
 
@@ -259,7 +294,7 @@ def _paced(frames: list[tuple[float, bytes]], speed: float) -> Iterator[bytes]:
 
 
 def replay(
-    log: str | Path,
+    log: str | Path | Sequence[tuple[float, bytes]],
     to: str,
     *,
     speed: float = 1.0,
@@ -272,8 +307,8 @@ def replay(
 
     Parameters
     ----------
-    log : path-like
-        ``.tlog`` or DataFlash ``.bin``.
+    log : path-like or sequence
+        ``.tlog`` or DataFlash ``.bin``, or its frames (:func:`log_frames`).
     to : str
         pymavlink connection string (``udpout:127.0.0.1:14550``, ``tcp:127.0.0.1:5760`` ...).
     speed : float
@@ -292,7 +327,9 @@ def replay(
     """
     if not speed > 0:
         raise ConfigError(f"--speed must be positive, not {speed}")
-    frames = log_frames(log, report)
+    frames = log_frames(log, report) if isinstance(log, str | Path) else list(log)
+    if not frames:
+        raise ConfigError("no frames to replay")
     t0 = frames[0][0]
     frames = [
         f for f in frames if f[0] - t0 >= start and (length is None or f[0] - t0 < start + length)

@@ -264,7 +264,7 @@ class RateWatch:
         if system in self._warned or self.rate_hz >= self.slow_hz:
             return None
         self._warned.add(system)
-        if self.requested_hz is not None:
+        if self.requested_hz is not None and self.rate_hz < 0.8 * self.requested_hz:
             return (
                 f"ATTITUDE arrives at {self.rate_hz:.1f} Hz (the last 10 s) although "
                 f"{self.requested_hz:g} Hz was asked for: the vehicle or the link did not "

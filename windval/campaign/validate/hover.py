@@ -79,7 +79,7 @@ def hover_job(job: Job) -> tuple[list[str], dict[str, Any]]:
     estimates: dict[tuple[str, str], xr.Dataset] = {}
     # a day's estimates are kept for its truth jobs; a season's are not: its truth jobs come
     # after all its hovers, in day order, and the cache would hold only the last days'
-    keep = len(plan.days()) <= 1
+    keep = len({f.day for f in flights}) <= 1
     sides: dict[tuple[str, str, str, bool], tuple[xr.Dataset, str]] = {}
 
     def estimate(f: Any, model: str) -> xr.Dataset:
