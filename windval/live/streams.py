@@ -201,14 +201,14 @@ class RateWatch:
     slow_hz : float
         The rate below which it warns [Hz].
     requested_hz : float, optional
-        The rate asked of the vehicle (:class:`StreamRequest`): the warning then says the
-        request was not honoured instead of advising it.
+        The rate asked of the vehicle (:class:`StreamRequest`): below 0.8 of it, the
+        warning says the request was not honoured instead of advising it.
 
     Examples
     --------
     >>> w = RateWatch()
     >>> lines = [w.observe("ATTITUDE", t * 0.5e6) for t in range(25)]  # 2 Hz for 12 s
-    >>> [line.split(":")[0] for line in lines if line]
+    >>> [line.split(",")[0] for line in lines if line]
     ['ATTITUDE arrives at 2.0 Hz (the last 10 s)']
     >>> w.observe("ATTITUDE", 12.5e6) is None  # said once
     True
