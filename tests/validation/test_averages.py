@@ -401,9 +401,13 @@ def test_the_averaged_variables_alone_give_the_same_means(samples, name):
         assert {f"eastward_wind{s}" for s in suffixes} <= set(averaged_variables(ds))
     part = ds[averaged_variables(ds)]
     assert len(part.data_vars) < len(ds.data_vars)
-    xr.testing.assert_identical(block_average(part, "60s"), block_average(ds, "60s"))
+
+    def same(a: xr.Dataset, b: xr.Dataset) -> None:
+        # the history line names the call's time: not what is compared
+        a.attrs.pop("history"), b.attrs.pop("history")
+        xr.testing.assert_identical(a, b)
+
+    same(block_average(part, "60s"), block_average(ds, "60s"))
     if name.endswith(".bin"):
         climb = ds.isel(time=slice(0, 3000))
-        xr.testing.assert_identical(
-            profile_average(climb[averaged_variables(climb)]), profile_average(climb)
-        )
+        same(profile_average(climb[averaged_variables(climb)]), profile_average(climb))
