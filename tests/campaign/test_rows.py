@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from windval.campaign.validate.rows import difference_row, figures_row
+from windval import contract
+from windval.campaign.validate.rows import difference_row, figures_row, has_direction
 from windval.validation.metrics import ROW_KEYS
 
 
@@ -41,3 +42,17 @@ def test_difference_row_figures_worked_by_hand():
     assert row["direction_mbe"] == pytest.approx(-5.0)
     assert row["direction_rmse"] == pytest.approx(math.sqrt(250.0))
     assert row["height_m"] is None and row["period_s"] is None and row["missing"] is None
+
+
+def test_a_direction_is_found_by_standard_name_as_validation_finds_it() -> None:
+    t = np.array(["2018-06-05T18:00", "2018-06-05T18:00:01"], "datetime64[ns]")
+
+    def one(name: str, standard_name: str, values: list[float]) -> xr.Dataset:
+        ds = xr.Dataset({name: ("time", np.array(values))}, coords={"time": t})
+        ds[name].attrs.update(contract.cf_attrs(standard_name))
+        return ds
+
+    assert has_direction(one("wdir", "wind_from_direction", [np.nan, 90.0]))  # another name
+    assert has_direction(one("u", "eastward_wind", [1.0, np.nan]))
+    assert not has_direction(one("wdir", "wind_from_direction", [np.nan, np.nan]))
+    assert not has_direction(one("wind_speed", "wind_speed", [1.0, 2.0]))  # speed only

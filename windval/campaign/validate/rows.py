@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from windval import contract
 from windval.campaign.plan import FlightPlan, Plan
 from windval.campaign.products import clean_json
 from windval.campaign.reads import open_once
@@ -64,11 +65,17 @@ def span_of(ds: xr.Dataset, prefix: str) -> tuple[np.datetime64, np.datetime64]:
 
 
 def has_direction(ds: xr.Dataset) -> bool:
-    """Whether ``ds`` has any finite wind direction (components or direction)."""
-    if "eastward_wind" in ds and bool(np.isfinite(ds["eastward_wind"].values).any()):
-        return True
-    d = ds.get("wind_from_direction")
-    return d is not None and bool(np.isfinite(d.values).any())
+    """Whether ``ds`` has any finite wind direction (components or direction), the variables
+    found by standard name as validation finds them (:func:`windval.contract.by_standard_name`:
+    what :func:`~windval.validation.averages.averaged_variables` reads)."""
+    for standard_name in ("eastward_wind", "wind_from_direction"):
+        try:
+            da = contract.by_standard_name(ds, standard_name)
+        except KeyError:
+            continue
+        if bool(np.isfinite(da.values).any()):
+            return True
+    return False
 
 
 def summary_row(c: Comparison, **extra: Any) -> dict[str, Any]:
