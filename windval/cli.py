@@ -1449,8 +1449,7 @@ def replay(log: str, to: str, speed: float) -> None:
     if report.records_dropped:
         _note(f"damage in {log}, its frames not sent: {report.reasons_text()}")
     for text in report.notes:
-        if "damaged reception time" in text or "bytes skipped" in text:
-            _note(text)
+        _note(text)
     sent = play(frames, to, speed=speed)
     _summary(f"sent {sent} MAVLink frames of {log} to {to}")
 

@@ -301,14 +301,14 @@ def replay(
     perturb: Perturb | None = None,
     start: float = 0.0,
     length: float | None = None,
-    report: ReadReport | None = None,
 ) -> int:
     """Send a log's frames to a pymavlink connection.
 
     Parameters
     ----------
     log : path-like or sequence
-        ``.tlog`` or DataFlash ``.bin``, or its frames (:func:`log_frames`).
+        ``.tlog`` or DataFlash ``.bin``, or its frames (:func:`log_frames`, which also says
+        what a damaged ``.tlog`` left out).
     to : str
         pymavlink connection string (``udpout:127.0.0.1:14550``, ``tcp:127.0.0.1:5760`` ...).
     speed : float
@@ -317,9 +317,6 @@ def replay(
         Link faults to make.
     start, length : float
         Stretch of the log [s from its first frame] to send (default: all of it).
-    report : ReadReport, optional
-        Filled with the frames of a ``.tlog`` left out and why (:func:`tlog_frames`).
-
     Returns
     -------
     int
@@ -327,7 +324,7 @@ def replay(
     """
     if not speed > 0:
         raise ConfigError(f"--speed must be positive, not {speed}")
-    frames = log_frames(log, report) if isinstance(log, str | Path) else list(log)
+    frames = log_frames(log) if isinstance(log, str | Path) else list(log)
     if not frames:
         raise ConfigError("no frames to replay")
     t0 = frames[0][0]
