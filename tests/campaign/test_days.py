@@ -117,7 +117,9 @@ def test_the_averaged_variables_alone_average_as_the_whole_product(products, mon
     assert set(got.data_vars) == set(product.variables)
     names = list(product.variables)
     xr.testing.assert_identical(got[names], whole[names])
-    xr.testing.assert_identical(block_average(got, "600s"), block_average(whole, "600s"))
+    a, b = block_average(got, "600s"), block_average(whole, "600s")
+    a.attrs.pop("history"), b.attrs.pop("history")  # it names the call's time
+    xr.testing.assert_identical(a, b)
 
 
 def test_flags_are_the_whole_products_direction_decisions(products, monkeypatch):
